@@ -1,0 +1,83 @@
+//! Command-line flags. Only this module knows about clap; it turns flags
+//! into calls of [`crate::commands`].
+
+use crate::engine::Precision;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "skysail", version, about = "Monte Carlo mission analyser for sail-equipped aerostats")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The rayon CPU engine.
+    Cpu,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Fly a scenario's Monte Carlo trajectories and write the statistics.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Number of trajectories (overrides monte_carlo.trajectories).
+        #[arg(long)]
+        trajectories: Option<u32>,
+        /// Random seed (overrides monte_carlo.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output directory (default: output.dir, else reports/<scenario name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+        backend: Backend,
+        /// Worker threads of the CPU engine (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Trace the first K trajectories (overrides output.traces).
+        #[arg(long)]
+        trace: Option<u32>,
+        /// Working precision of the step loop.
+        #[arg(long, value_enum, default_value_t = Precision::F32)]
+        precision: Precision,
+        /// No progress bar and no summary on stdout.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Show, export or check aerodynamic tables.
+    Table {
+        #[command(subcommand)]
+        action: TableAction,
+    },
+    /// Write sampled wind histories to CSV.
+    Wind {
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 10)]
+        trajectories: u32,
+        #[arg(long)]
+        out: PathBuf,
+        /// Write every K-th step.
+        #[arg(long, default_value_t = 1)]
+        stride: u32,
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub enum TableAction {
+    /// Print the table of a scenario's design (or of the default design).
+    Show { scenario: Option<PathBuf> },
+    /// Write the table of a scenario's design (or of the default design) as CSV.
+    Export {
+        scenario: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Validate a table file and summarise it.
+    Check { file: PathBuf },
+}

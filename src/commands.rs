@@ -1,0 +1,218 @@
+//! The jobs behind each subcommand, readable top to bottom:
+//! load the scenario, build the engine, fly, summarise, write.
+
+use crate::engine::cpu::CpuEngine;
+use crate::engine::{Engine, Precision};
+use crate::error::Error;
+use crate::model::aero::{self, AeroTable};
+use crate::model::flight::trajectory_wind;
+use crate::model::wind::generator::{from_deg, wind_init, wind_step, wind_vector, WindParams};
+use crate::report::{self, Summary};
+use crate::scenario::{self, Overrides, Run};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of `skysail run`.
+#[derive(Clone, Debug)]
+pub struct RunArgs {
+    pub scenario: PathBuf,
+    pub trajectories: Option<u32>,
+    pub seed: Option<u64>,
+    pub out: Option<PathBuf>,
+    pub threads: Option<usize>,
+    pub trace: Option<u32>,
+    pub precision: Precision,
+    pub quiet: bool,
+}
+
+fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
+    let target = if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let pb = ProgressBar::with_draw_target(Some(n), target);
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} trajectories, eta {eta}")
+            .expect("valid template"),
+    );
+    pb
+}
+
+/// `skysail run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    if args.threads == Some(0) {
+        return Err(Error::Flag {
+            flag: "--threads".into(),
+            value: "0".into(),
+            valid: "must be at least 1".into(),
+        }
+        .into());
+    }
+    let overrides = Overrides {
+        trajectories: args.trajectories,
+        seed: args.seed,
+        traces: args.trace,
+    };
+    let run = scenario::load(&args.scenario, &overrides)?;
+    let dir = args
+        .out
+        .clone()
+        .or_else(|| run.output_dir.clone())
+        .unwrap_or_else(|| Path::new("reports").join(&run.name));
+    let engine = CpuEngine {
+        threads: args.threads,
+        precision: args.precision,
+        ..Default::default()
+    };
+    let pb = progress_bar(run.plan.trajectories as u64, args.quiet);
+    let t0 = Instant::now();
+    let out = engine.run(&run.plan, run.traces, &|n| pb.inc(n))?;
+    let wall = t0.elapsed().as_secs_f64();
+    pb.finish_and_clear();
+    let summary = Summary::new(&run, &out, wall);
+    report::write_run(&dir, &out, &summary).with_context(|| format!("writing the results of {}", run.name))?;
+    if !args.quiet {
+        print_summary(&summary, &dir);
+    }
+    Ok(())
+}
+
+fn print_summary(s: &Summary, dir: &Path) {
+    println!(
+        "{}: {} trajectories on {} ({}, {}) in {:.2} s, {:.3e} trajectory-steps/s",
+        s.scenario, s.trajectories, s.backend, s.adapter, s.precision, s.wall_s, s.throughput_traj_steps_per_s
+    );
+    println!(
+        "  completed {} ({:.1} %), diverged {}",
+        s.completed,
+        100.0 * s.completed as f64 / s.trajectories as f64,
+        s.diverged
+    );
+    let m = &s.metrics;
+    println!(
+        "  electrical energy {:.1} kJ (P95 {:.1} kJ), RMS cross-track {:.2} m (P95 {:.2} m), in corridor {:.1} %",
+        m.energy_j.mean / 1e3,
+        m.energy_j.p95 / 1e3,
+        m.rms_cross_track_m.mean,
+        m.rms_cross_track_m.p95,
+        100.0 * m.time_in_corridor_frac.mean
+    );
+    println!("  wrote {}", dir.display());
+}
+
+fn run_or_default(scenario: Option<&Path>) -> Result<Run> {
+    Ok(match scenario {
+        Some(p) => scenario::load(p, &Overrides::default())?,
+        None => scenario::default_run(&Overrides::default())?,
+    })
+}
+
+/// A human-readable description of a table.
+pub fn describe_table(t: &AeroTable<f64>) -> String {
+    let mut s = String::new();
+    let src = match &t.source {
+        aero::Source::Builtin => "builtin semi-empirical model".to_string(),
+        aero::Source::Imported { path, policy } => format!("{path} (out_of_range = {policy})"),
+    };
+    s += &format!("source: {src}\n");
+    s += &format!("reference density: {} kg/m^3, symmetric: {}\n", t.rho_ref_kg_m3, t.symmetric);
+    for (name, a, deg) in [("beta_a", t.beta, true), ("gamma_s", t.gamma, true), ("speed", t.speed, false)] {
+        let k = if deg { 180.0 / std::f64::consts::PI } else { 1.0 };
+        let u = if deg { "deg" } else { "m/s" };
+        s += &format!(
+            "{name:>8}: {} points, {:.3} .. {:.3} {u}, step {:.4} {u}\n",
+            a.n,
+            a.start * k,
+            a.end() * k,
+            a.step * k
+        );
+    }
+    s += &format!("filled or clamped cells: {:.2} %\n", 100.0 * t.filled_fraction());
+    s
+}
+
+/// `skysail table show`.
+pub fn table_show(scenario: Option<&Path>) -> Result<()> {
+    let run = run_or_default(scenario)?;
+    let t = &run.plan.table;
+    print!("{}", describe_table(t));
+    let iv = t.speed.index_of(5.0).unwrap_or(t.speed.n / 2);
+    let v = t.speed.value(iv);
+    let lookup = t.lookup_at_density(t.rho_ref_kg_m3);
+    for gamma_deg in [0.0, t.gamma.end().to_degrees()] {
+        println!("\nat speed {v} m/s, sail angle {gamma_deg:.1} deg:");
+        println!("{:>10} {:>10} {:>10} {:>10} {:>5}", "beta_deg", "P1_N", "P2_N", "M_P_Nm", "mask");
+        for b in (-180..=180).step_by(30) {
+            let r = lookup.table_lookup((b as f64).to_radians(), gamma_deg.to_radians(), v);
+            println!("{b:>10} {:>10.3} {:>10.3} {:>10.3} {:>5.2}", r[0], r[1], r[2], r[3]);
+        }
+    }
+    Ok(())
+}
+
+/// `skysail table export`.
+pub fn table_export(scenario: Option<&Path>, out: &Path) -> Result<()> {
+    let run = run_or_default(scenario)?;
+    report::write_atomic(out, aero::csv::to_string(&run.plan.table).as_bytes())?;
+    println!("wrote {} ({} cells)", out.display(), run.plan.table.cells.len());
+    Ok(())
+}
+
+/// `skysail table check`.
+pub fn table_check(file: &Path) -> Result<()> {
+    let t = aero::csv::read(file)?;
+    println!("{}: valid table", file.display());
+    print!("{}", describe_table(&t));
+    Ok(())
+}
+
+/// `skysail wind`: the sampled wind histories, exactly as the engines see them.
+pub fn wind(scenario: &Path, trajectories: u32, out: &Path, stride: u32, seed: Option<u64>) -> Result<()> {
+    if trajectories == 0 || stride == 0 {
+        let (flag, v) = if trajectories == 0 { ("--trajectories", trajectories) } else { ("--stride", stride) };
+        return Err(Error::Flag {
+            flag: flag.into(),
+            value: v.to_string(),
+            valid: "must be at least 1".into(),
+        }
+        .into());
+    }
+    let run = scenario::load(
+        scenario,
+        &Overrides {
+            trajectories: Some(trajectories),
+            seed,
+            traces: None,
+        },
+    )?;
+    let plan = &run.plan;
+    let key = plan.key();
+    let dt = plan.mission.step_s;
+    let mut text = String::from("t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg\n");
+    for id in 0..trajectories {
+        let p = WindParams::<f64>::new(&trajectory_wind(plan, id), dt);
+        let mut s = wind_init(&p, key, id);
+        for k in 0..=plan.steps() {
+            if k > 0 {
+                s = wind_step(&p, &s, key, id, k);
+            }
+            if k % stride == 0 {
+                let w = wind_vector(&p, &s);
+                text += &format!(
+                    "{:.3},{id},{},{},{},{}\n",
+                    k as f64 * dt,
+                    w.x,
+                    w.y,
+                    w.norm(),
+                    from_deg(w)
+                );
+            }
+        }
+    }
+    report::write_atomic(out, text.as_bytes())?;
+    println!("wrote {} ({} trajectories, {} s each)", out.display(), trajectories, plan.mission.duration_s);
+    Ok(())
+}

@@ -1,0 +1,93 @@
+//! The CPU engine: trajectories in parallel with rayon.
+//!
+//! Each trajectory is independent and its random numbers are keyed by its
+//! index, so the thread count and chunk size change the speed, never the
+//! answers.
+
+use super::{Engine, Precision, RunOutput};
+use crate::error::{Error, Result};
+use crate::model::flight::{fly, Context, FlightResult, TraceRow};
+use crate::model::real::Real;
+use crate::model::Plan;
+use rayon::prelude::*;
+
+/// Rayon backend.
+#[derive(Clone, Debug)]
+pub struct CpuEngine {
+    /// Worker threads; `None` for rayon's default (one per core).
+    pub threads: Option<usize>,
+    pub precision: Precision,
+    /// Smallest number of trajectories a worker takes at once.
+    pub chunk: usize,
+}
+
+impl Default for CpuEngine {
+    fn default() -> Self {
+        Self {
+            threads: None,
+            precision: Precision::F32,
+            chunk: 4,
+        }
+    }
+}
+
+impl CpuEngine {
+    fn thread_count(&self) -> usize {
+        self.threads.unwrap_or_else(rayon::current_num_threads)
+    }
+
+    fn fly_all<R: Real>(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
+        let ctx = Context::<R>::new(plan);
+        let capacity = plan.steps() as usize + 1;
+        (0..plan.trajectories)
+            .into_par_iter()
+            .with_min_len(self.chunk.max(1))
+            .map(|id| {
+                let mut trace = (id < traces).then(|| Vec::with_capacity(capacity));
+                let r = fly(&ctx, id, trace.as_mut());
+                progress(1);
+                (r, trace)
+            })
+            .collect()
+    }
+}
+
+impl Engine for CpuEngine {
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn adapter(&self) -> String {
+        format!("rayon, {} threads", self.thread_count())
+    }
+
+    fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.thread_count())
+            .build()
+            .map_err(|e| Error::Flag {
+                flag: "--threads".into(),
+                value: self.thread_count().to_string(),
+                valid: format!("a thread pool could not be built: {e}"),
+            })?;
+        let flown = pool.install(|| match self.precision {
+            Precision::F32 => self.fly_all::<f32>(plan, traces, progress),
+            Precision::F64 => self.fly_all::<f64>(plan, traces, progress),
+        });
+        let mut results = Vec::with_capacity(flown.len());
+        let mut out_traces = Vec::new();
+        for (r, t) in flown {
+            if let Some(t) = t {
+                out_traces.push((r.id, t));
+            }
+            results.push(r);
+        }
+        Ok(RunOutput {
+            results,
+            traces: out_traces,
+            backend: self.backend().to_string(),
+            adapter: self.adapter(),
+            precision: self.precision,
+        })
+    }
+}

@@ -1,0 +1,55 @@
+//! Errors a user can fix, said so they can fix them.
+//!
+//! Each variant names the file, the field or line, the offending value and
+//! what would be valid. `main` prints the chain once and exits with status 2.
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scenario field with a value outside its valid range.
+    #[error("{file}: field `{field}` = {value} is invalid: {valid}")]
+    Field {
+        file: String,
+        field: String,
+        value: String,
+        valid: String,
+    },
+    /// A scenario or study file that is not valid TOML for its schema.
+    #[error("{file}: {message}")]
+    Syntax { file: String, message: String },
+    /// An aerodynamic table that is malformed or inconsistent.
+    #[error("{file}: {message}")]
+    Table { file: String, message: String },
+    /// A file that cannot be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A command-line value that is out of range.
+    #[error("option `{flag}` = {value} is invalid: {valid}")]
+    Flag {
+        flag: String,
+        value: String,
+        valid: String,
+    },
+}
+
+impl Error {
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.into(),
+            source,
+        }
+    }
+    pub fn table(file: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Table {
+            file: file.into(),
+            message: message.into(),
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,47 @@
+//! The `skysail` command: parse flags, run the command, report errors once.
+
+use clap::Parser;
+use skysail::cli::{Cli, Command, TableAction};
+use skysail::commands;
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            trajectories,
+            seed,
+            out,
+            backend: _,
+            threads,
+            trace,
+            precision,
+            quiet,
+        } => commands::run(&commands::RunArgs {
+            scenario,
+            trajectories,
+            seed,
+            out,
+            threads,
+            trace,
+            precision,
+            quiet,
+        }),
+        Command::Table { action } => match action {
+            TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),
+            TableAction::Export { scenario, out } => commands::table_export(scenario.as_deref(), &out),
+            TableAction::Check { file } => commands::table_check(&file),
+        },
+        Command::Wind {
+            scenario,
+            trajectories,
+            out,
+            stride,
+            seed,
+        } => commands::wind(&scenario, trajectories, &out, stride, seed),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}

@@ -1,0 +1,217 @@
+//! Semi-empirical aerodynamics of a hull with rigid sails, for any design.
+//!
+//! The paper's Ansys Fluent tables are not public, so skysail builds its own
+//! table from component build-up (MODEL.md section 4):
+//! - hull axial drag from the volumetric drag coefficient of Jones &
+//!   DeLaurier (1983), "Aerodynamic estimation techniques for aerostats and
+//!   airships", J. Aircraft 20(2), with its Reynolds-number dependence;
+//! - the destabilising Munk moment of potential flow, q Vol (k2 - k1) sin 2 beta;
+//! - viscous crossflow normal force q eta C_dc A_side sin(beta)|sin(beta)| at
+//!   the centroid of side area (Allen & Perkins, NACA TR 1048; Li & Nahon
+//!   2007 for the full airship set);
+//! - for each sail, Helmbold's low-aspect-ratio lift slope with the hull as
+//!   an end plate, profile and induced drag, and Viterna-Corrigan post-stall
+//!   coefficients (Viterna & Corrigan 1981), with the centre of pressure moving
+//!   from quarter chord to mid chord beyond stall.
+//!
+//! Frame: the flow moves along +X of the flow frame; the nose points at
+//! beta from the upwind direction (-X), counter-clockwise positive. P1 is the
+//! force along +X (drag), P2 along +Y (left of the flow), M_P the yaw moment
+//! about G, counter-clockwise positive.
+
+use crate::model::design::Design;
+use crate::model::mass::lamb;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Kinematic viscosity used for Reynolds numbers, m^2/s (air near sea level).
+pub const KINEMATIC_VISCOSITY_M2_S: f64 = 1.5e-5;
+/// Crossflow drag coefficient of the hull section (supercritical-to-subcritical cylinder).
+pub const CROSSFLOW_CD: f64 = 0.8;
+/// Allen-Perkins crossflow efficiency for fineness 4-6.
+pub const CROSSFLOW_ETA: f64 = 0.65;
+/// Oswald efficiency of the sails' induced drag.
+pub const SAIL_OSWALD: f64 = 0.9;
+
+/// The component model of one design.
+#[derive(Clone, Debug)]
+pub struct SemiEmpirical {
+    vol_m3: f64,
+    length_m: f64,
+    fineness: f64,
+    side_area_m2: f64,
+    centroid_aft_m: f64,
+    munk_k: f64,
+    sail_count: f64,
+    sail_area_m2: f64,
+    chord_m: f64,
+    thickness_ratio: f64,
+    pivot_frac: f64,
+    lift_slope: f64,
+    ar_eff: f64,
+    stall_rad: f64,
+}
+
+/// Volumetric drag coefficient of Jones & DeLaurier at Reynolds number `re`
+/// (based on hull length) and fineness `f`.
+pub fn hull_cdv(re: f64, f: f64) -> f64 {
+    re.powf(-1.0 / 6.0) * (0.172 * f.powf(1.0 / 3.0) + 0.252 * f.powf(-1.2) + 1.032 * f.powf(-2.7))
+}
+
+/// Helmbold's lift-curve slope (per rad) at aspect ratio `ar`.
+pub fn helmbold_slope(ar: f64) -> f64 {
+    2.0 * PI * ar / (2.0 + (ar * ar + 4.0).sqrt())
+}
+
+impl SemiEmpirical {
+    pub fn new(design: &Design) -> Self {
+        let hull = &design.hull;
+        let sails = &design.sails;
+        let l = lamb(hull.fineness());
+        // The hull mirrors the sail root: each sail sees about twice its
+        // geometric aspect ratio.
+        let ar_eff = 2.0 * sails.aspect_ratio().max(1e-6);
+        Self {
+            vol_m3: hull.volume_m3(),
+            length_m: 2.0 * hull.semi_length_m,
+            fineness: hull.fineness(),
+            side_area_m2: hull.side_area_m2(),
+            centroid_aft_m: hull.centroid_aft_of_cg_m(),
+            munk_k: l.k2 - l.k1,
+            sail_count: sails.count as f64,
+            sail_area_m2: sails.chord_m * sails.span_m,
+            chord_m: sails.chord_m,
+            thickness_ratio: if sails.chord_m > 0.0 {
+                sails.thickness_m / sails.chord_m
+            } else {
+                0.0
+            },
+            pivot_frac: sails.pivot_frac,
+            lift_slope: helmbold_slope(ar_eff),
+            ar_eff,
+            stall_rad: sails.stall_rad,
+        }
+    }
+
+    /// Lift and drag coefficients of one sail at angle of attack `a` (rad,
+    /// any value), and the centre of pressure from the edge facing the flow
+    /// as a fraction of chord.
+    pub fn sail_coefficients(&self, a: f64, speed_mps: f64) -> (f64, f64, f64) {
+        let a = crate::model::real::wrap_pi(a);
+        let sign = if a < 0.0 { -1.0 } else { 1.0 };
+        let mut t = a.abs();
+        let reversed = t > FRAC_PI_2;
+        if reversed {
+            t = PI - t;
+        }
+        let re = (speed_mps * self.chord_m / KINEMATIC_VISCOSITY_M2_S).max(1e4);
+        let cf = 0.455 / re.log10().powf(2.58);
+        let tc = self.thickness_ratio;
+        let cd0 = 2.0 * cf * (1.0 + 2.0 * tc + 60.0 * tc.powi(4));
+        let induced = 1.0 / (PI * SAIL_OSWALD * self.ar_eff);
+        let s = self.stall_rad;
+        let (cl, cd, xcp) = if t <= s {
+            let cl = self.lift_slope * t;
+            (cl, cd0 + induced * cl * cl, 0.25)
+        } else {
+            // Viterna-Corrigan, continuous at stall.
+            let cd_max = 1.11 + 0.018 * self.ar_eff;
+            let cl_s = self.lift_slope * s;
+            let cd_s = cd0 + induced * cl_s * cl_s;
+            let kl = (cl_s - cd_max * s.sin() * s.cos()) * s.sin() / s.cos().powi(2);
+            let kd = (cd_s - cd_max * s.sin().powi(2)) / s.cos();
+            let cl = 0.5 * cd_max * (2.0 * t).sin() + kl * t.cos().powi(2) / t.sin();
+            let cd = cd_max * t.sin().powi(2) + kd * t.cos();
+            let xcp = 0.25 + 0.25 * (t - s) / (FRAC_PI_2 - s);
+            (cl, cd, xcp)
+        };
+        let cl = if reversed { -cl } else { cl };
+        (sign * cl, cd, xcp)
+    }
+
+    /// (P1, P2, M_P) in N, N, N m at hull angle `beta` (rad), sail angle
+    /// relative to the hull `gamma` (rad), airspeed `speed_mps` and density `rho`.
+    pub fn eval(&self, beta: f64, gamma: f64, speed_mps: f64, rho: f64) -> [f64; 3] {
+        let q = 0.5 * rho * speed_mps * speed_mps;
+        let (sb, cb) = beta.sin_cos();
+        // Hull axial drag along the axial flow component.
+        let re = (speed_mps * self.length_m / KINEMATIC_VISCOSITY_M2_S).max(1e4);
+        let axial = -q * self.vol_m3.powf(2.0 / 3.0) * hull_cdv(re, self.fineness) * cb * cb.abs();
+        // Crossflow normal force along the lateral flow component, at the side-area centroid.
+        let normal = q * CROSSFLOW_ETA * CROSSFLOW_CD * self.side_area_m2 * sb * sb.abs();
+        // Body axes in the flow frame: g1 = nose, g2 = left of the nose.
+        let g1 = (-cb, -sb);
+        let g2 = (sb, -cb);
+        let mut fx = axial * g1.0 + normal * g2.0;
+        let mut fy = axial * g1.1 + normal * g2.1;
+        let centroid = (-self.centroid_aft_m * g1.0, -self.centroid_aft_m * g1.1);
+        let mut m = centroid.0 * fy - centroid.1 * fx;
+        m += q * self.vol_m3 * self.munk_k * (2.0 * beta).sin();
+
+        if self.sail_count > 0.0 && self.sail_area_m2 > 0.0 {
+            let beta_s = beta + gamma;
+            let (cl, cd, xcp) = self.sail_coefficients(beta_s, speed_mps);
+            let qs = q * self.sail_area_m2 * self.sail_count;
+            let (dx, ly) = (qs * cd, -qs * cl);
+            // Chord direction towards the leading edge.
+            let (ss, cs) = beta_s.sin_cos();
+            let le = (-cs, -ss);
+            let reversed = crate::model::real::wrap_pi(beta_s).abs() > FRAC_PI_2;
+            let arm = if reversed {
+                (xcp - 1.0 + self.pivot_frac) * self.chord_m
+            } else {
+                (self.pivot_frac - xcp) * self.chord_m
+            };
+            let r = (arm * le.0, arm * le.1);
+            fx += dx;
+            fy += ly;
+            m += r.0 * ly - r.1 * dx;
+        }
+        [fx, fy, m]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cdv_matches_brief() {
+        assert!((hull_cdv(1e7, 4.0) - 0.024).abs() < 0.001);
+        assert!((hull_cdv(4e6, 4.0) - 0.027).abs() < 0.001);
+    }
+
+    #[test]
+    fn sail_coefficients_continuous_and_symmetric() {
+        let m = SemiEmpirical::new(&Design::reference());
+        let mut prev = m.sail_coefficients(-PI, 5.0);
+        let n = 7200;
+        for i in 1..=n {
+            let a = -PI + 2.0 * PI * i as f64 / n as f64;
+            let c = m.sail_coefficients(a, 5.0);
+            assert!((c.0 - prev.0).abs() < 0.02, "lift jump at {a}");
+            assert!((c.1 - prev.1).abs() < 0.02, "drag jump at {a}");
+            let mirror = m.sail_coefficients(-a, 5.0);
+            if a.abs() < PI - 1e-9 {
+                assert!((c.0 + mirror.0).abs() < 1e-12);
+                assert!((c.1 - mirror.1).abs() < 1e-12);
+            }
+            prev = c;
+        }
+        let (cl, cd, _) = m.sail_coefficients(FRAC_PI_2, 5.0);
+        assert!(cl.abs() < 1e-9 && (cd - 1.134).abs() < 0.01);
+    }
+
+    #[test]
+    fn hull_alone_is_drag_and_munk() {
+        let mut d = Design::reference();
+        d.sails.count = 0;
+        let m = SemiEmpirical::new(&d);
+        let [p1, p2, mp] = m.eval(0.0, 0.0, 5.0, 1.225);
+        assert!(p1 > 0.0 && p2.abs() < 1e-9 && mp.abs() < 1e-9);
+        // Destabilising: a positive hull angle produces a positive moment.
+        let [_, p2, mp] = m.eval(0.2, 0.0, 5.0, 1.225);
+        assert!(mp > 0.0);
+        // Positive hull angle pushes to the right of the flow.
+        assert!(p2 < 0.0);
+    }
+}

@@ -1,0 +1,204 @@
+//! Planar 3-DOF equations of motion and the RK4 step.
+//!
+//! Paper eq. 6, m xdd = P_x + F_x, m ydd = P_y + F_y, I add = M_P + M_F,
+//! extended by the added mass of the air (MODEL.md section 2; switched off,
+//! this is eq. 6 exactly). With relative velocity u_r = v - w and the added
+//! mass tensor A = R diag(a1, a2) R^T, the force of the air on the body is
+//! -d(A u_r)/dt plus the displaced-air term rho Vol dw/dt, so
+//!     (m + A) vdot = P + F + (rho Vol + A) wdot - Adot u_r,
+//!     Adot u_r = R r (a1 - a2) (y2, y1)  with body components y = R^T u_r.
+//! The Munk moment is part of the aerodynamic table and is not added here.
+//! `derivative` and `rk4_step` are the twins of the WGSL functions.
+
+use crate::model::aero::Lookup;
+use crate::model::real::{Real, V2};
+
+/// State of one aerostat.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct State<R> {
+    /// Position, m (x east, y north).
+    pub pos: V2<R>,
+    /// Hull heading alpha_a, rad counter-clockwise from east.
+    pub heading: R,
+    /// Ground velocity, m/s.
+    pub vel: V2<R>,
+    /// Yaw rate, rad/s.
+    pub yaw_rate: R,
+}
+
+/// Controls held over a control period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Controls<R> {
+    /// Sail angle relative to the hull gamma_s, rad.
+    pub sail: R,
+    /// Left engine thrust, N.
+    pub f1: R,
+    /// Right engine thrust, N.
+    pub f2: R,
+}
+
+/// Mass constants of one trajectory in the working precision.
+#[derive(Clone, Copy, Debug)]
+pub struct Body<R> {
+    /// m + a1 and m + a2, kg.
+    pub mass_axial: R,
+    pub mass_lateral: R,
+    /// a1 - a2, kg.
+    pub added_diff: R,
+    /// rho Vol + a1, rho Vol + a2, kg (coefficients of wdot).
+    pub wind_axial: R,
+    pub wind_lateral: R,
+    /// I + I_a, kg m^2.
+    pub inertia: R,
+    /// Engine arm d, m.
+    pub arm: R,
+    /// Multiplier on P1 (parameter uncertainty).
+    pub drag_scale: R,
+}
+
+impl<R: Real> Body<R> {
+    /// From mass properties, scaling the rigid mass and inertia by `mass_scale`.
+    pub fn new(m: &crate::model::mass::MassProps, arm_m: f64, mass_scale: f64, drag_scale: f64) -> Self {
+        let mass = m.mass_kg * mass_scale;
+        Self {
+            mass_axial: R::c(mass + m.added_axial_kg),
+            mass_lateral: R::c(mass + m.added_lateral_kg),
+            added_diff: R::c(m.added_axial_kg - m.added_lateral_kg),
+            wind_axial: R::c(m.displaced_kg + m.added_axial_kg),
+            wind_lateral: R::c(m.displaced_kg + m.added_lateral_kg),
+            inertia: R::c(m.inertia_kg_m2 * mass_scale + m.added_inertia_kg_m2),
+            arm: R::c(arm_m),
+            drag_scale: R::c(drag_scale),
+        }
+    }
+}
+
+/// Time derivative of a state.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Deriv<R> {
+    pub vel: V2<R>,
+    pub yaw_rate: R,
+    pub acc: V2<R>,
+    pub yaw_acc: R,
+}
+
+/// Relative airflow seen by the hull.
+#[derive(Clone, Copy, Debug)]
+pub struct Airflow<R> {
+    /// Airspeed |w - v|, m/s.
+    pub speed: R,
+    /// Unit vector of the flow (direction the air moves relative to the hull).
+    pub flow: V2<R>,
+    /// Hull angle beta_a: from where the relative wind comes from to the nose, rad.
+    pub beta: R,
+}
+
+/// The relative airflow for heading `heading` and relative air velocity `v_air = w - v`.
+#[inline(always)]
+pub fn airflow<R: Real>(heading: R, v_air: V2<R>) -> Airflow<R> {
+    let speed = v_air.norm();
+    let flow = if speed > R::c(1e-9) {
+        v_air.scale(R::one() / speed)
+    } else {
+        V2::new(R::one(), R::zero())
+    };
+    // The relative wind comes from -flow.
+    let from = (-flow.y).atan2(-flow.x);
+    Airflow {
+        speed,
+        flow,
+        beta: heading - from,
+    }
+}
+
+/// Aerodynamic force (global, N), yaw moment (N m) and fallback mask.
+#[inline(always)]
+pub fn aero_force<R: Real>(table: &Lookup<R>, body: &Body<R>, air: &Airflow<R>, sail: R) -> (V2<R>, R, R) {
+    let [p1, p2, m, mask] = table.table_lookup(air.beta, sail, air.speed);
+    let p1 = p1 * body.drag_scale;
+    (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)
+}
+
+/// State derivative under controls `c`, wind `w` and wind rate `dw` (m/s^2).
+/// Returns the derivative and the table's fallback mask at this evaluation.
+#[inline]
+pub fn derivative<R: Real>(
+    table: &Lookup<R>,
+    body: &Body<R>,
+    s: &State<R>,
+    c: &Controls<R>,
+    w: V2<R>,
+    dw: V2<R>,
+) -> (Deriv<R>, R) {
+    let air = airflow(s.heading, w - s.vel);
+    let (f_aero, m_aero, mask) = aero_force(table, body, &air, c.sail);
+    let axis = V2::from_angle(s.heading);
+    let left = axis.perp();
+    let ur = s.vel - w;
+    let (y1, y2) = (ur.dot(axis), ur.dot(left));
+    let rhs = f_aero + axis.scale(c.f1 + c.f2);
+    let r = s.yaw_rate;
+    let b1 = rhs.dot(axis) + body.wind_axial * dw.dot(axis) - r * body.added_diff * y2;
+    let b2 = rhs.dot(left) + body.wind_lateral * dw.dot(left) - r * body.added_diff * y1;
+    let acc = axis.scale(b1 / body.mass_axial) + left.scale(b2 / body.mass_lateral);
+    let m_thrust = (c.f2 - c.f1) * body.arm;
+    (
+        Deriv {
+            vel: s.vel,
+            yaw_rate: r,
+            acc,
+            yaw_acc: (m_aero + m_thrust) / body.inertia,
+        },
+        mask,
+    )
+}
+
+#[inline(always)]
+fn advance<R: Real>(s: &State<R>, d: &Deriv<R>, h: R) -> State<R> {
+    State {
+        pos: s.pos + d.vel.scale(h),
+        heading: s.heading + d.yaw_rate * h,
+        vel: s.vel + d.acc.scale(h),
+        yaw_rate: s.yaw_rate + d.yaw_acc * h,
+    }
+}
+
+/// One classical RK4 step of length `dt` with the wind linear from `w0` to
+/// `w1` over the step and controls held. Returns the new state and the
+/// fallback mask of the first stage.
+#[inline]
+pub fn rk4_step<R: Real>(
+    table: &Lookup<R>,
+    body: &Body<R>,
+    s: &State<R>,
+    c: &Controls<R>,
+    w0: V2<R>,
+    w1: V2<R>,
+    dt: R,
+) -> (State<R>, R) {
+    let half = R::c(0.5) * dt;
+    let dw = (w1 - w0).scale(R::one() / dt);
+    let wm = (w0 + w1).scale(R::c(0.5));
+    let (k1, mask) = derivative(table, body, s, c, w0, dw);
+    let (k2, _) = derivative(table, body, &advance(s, &k1, half), c, wm, dw);
+    let (k3, _) = derivative(table, body, &advance(s, &k2, half), c, wm, dw);
+    let (k4, _) = derivative(table, body, &advance(s, &k3, dt), c, w1, dw);
+    let sixth = dt / R::c(6.0);
+    let two = R::c(2.0);
+    let comb = |a: R, b: R, c: R, d: R| (a + two * (b + c) + d) * sixth;
+    let next = State {
+        pos: s.pos
+            + V2::new(
+                comb(k1.vel.x, k2.vel.x, k3.vel.x, k4.vel.x),
+                comb(k1.vel.y, k2.vel.y, k3.vel.y, k4.vel.y),
+            ),
+        heading: s.heading + comb(k1.yaw_rate, k2.yaw_rate, k3.yaw_rate, k4.yaw_rate),
+        vel: s.vel
+            + V2::new(
+                comb(k1.acc.x, k2.acc.x, k3.acc.x, k4.acc.x),
+                comb(k1.acc.y, k2.acc.y, k3.acc.y, k4.acc.y),
+            ),
+        yaw_rate: s.yaw_rate + comb(k1.yaw_acc, k2.yaw_acc, k3.yaw_acc, k4.yaw_acc),
+    };
+    (next, mask)
+}

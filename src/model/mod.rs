@@ -1,0 +1,95 @@
+//! The physics of sky sailing: atmosphere, aerostat, aerodynamic table,
+//! wind, mission path, controller, dynamics and the per-trajectory step loop.
+//!
+//! [`Plan`] is the fully built, validated model of one run in f64; the
+//! engines turn it into a [`flight::Context`] in their working precision.
+
+pub mod aero;
+pub mod atmosphere;
+pub mod control;
+pub mod design;
+pub mod dynamics;
+pub mod engines;
+pub mod flight;
+pub mod mass;
+pub mod path;
+pub mod real;
+pub mod wind;
+
+use aero::AeroTable;
+use control::Gains;
+use design::Design;
+use mass::MassProps;
+use path::Path;
+use wind::{Climate, Uncertainty};
+
+/// Mission timing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission {
+    /// Longest flight time, s.
+    pub duration_s: f64,
+    /// Integration step, s.
+    pub step_s: f64,
+    /// Control period (a whole number of steps), s.
+    pub control_period_s: f64,
+}
+
+/// Everything one Monte Carlo run needs, built and validated.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub design: Design,
+    /// Air density at the flight altitude, kg/m^3.
+    pub rho_kg_m3: f64,
+    pub mass: MassProps,
+    pub table: AeroTable<f64>,
+    pub climate: Climate,
+    pub uncertainty: Uncertainty,
+    pub path: Path,
+    pub gains: Gains,
+    pub mission: Mission,
+    pub seed: u64,
+    pub trajectories: u32,
+}
+
+impl Plan {
+    /// Assembles a plan, deriving density and mass properties from the design.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        design: Design,
+        table: AeroTable<f64>,
+        climate: Climate,
+        uncertainty: Uncertainty,
+        path: Path,
+        gains: Gains,
+        mission: Mission,
+        seed: u64,
+        trajectories: u32,
+    ) -> Self {
+        let rho = atmosphere::glenn(design.altitude_m).density_kg_m3;
+        let mass = MassProps::new(&design, rho);
+        Self {
+            design,
+            rho_kg_m3: rho,
+            mass,
+            table,
+            climate,
+            uncertainty,
+            path,
+            gains,
+            mission,
+            seed,
+            trajectories,
+        }
+    }
+    pub fn key(&self) -> [u32; 2] {
+        wind::philox::key_for_seed(self.seed)
+    }
+    /// Integration steps in the mission duration.
+    pub fn steps(&self) -> u32 {
+        (self.mission.duration_s / self.mission.step_s).round() as u32
+    }
+    /// Integration steps per control period.
+    pub fn control_every(&self) -> u32 {
+        ((self.mission.control_period_s / self.mission.step_s).round() as u32).max(1)
+    }
+}

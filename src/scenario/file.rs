@@ -1,0 +1,350 @@
+//! The scenario file as written: serde structures with defaults.
+//!
+//! Field names carry their units. Unknown keys are rejected. Defaults
+//! reproduce the paper's reference aerostat; `docs/scenario.md` documents
+//! every field. Nothing here is validated: `build` does that.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default)]
+    pub mission: MissionFile,
+    #[serde(default)]
+    pub aerostat: AerostatFile,
+    #[serde(default)]
+    pub aero: AeroFile,
+    #[serde(default)]
+    pub wind: WindFile,
+    #[serde(default)]
+    pub path: PathFile,
+    #[serde(default)]
+    pub control: ControlFile,
+    #[serde(default)]
+    pub monte_carlo: MonteCarloFile,
+    #[serde(default)]
+    pub output: OutputFile,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionFile {
+    pub duration_s: f64,
+    pub step_s: f64,
+    pub control_period_s: f64,
+}
+
+impl Default for MissionFile {
+    fn default() -> Self {
+        Self {
+            duration_s: 1200.0,
+            step_s: 0.05,
+            control_period_s: 0.1,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AerostatFile {
+    pub altitude_m: f64,
+    pub hull_length_m: f64,
+    pub hull_diameter_m: f64,
+    pub cg_from_nose_m: f64,
+    pub mass_kg: Option<f64>,
+    pub payload_kg: f64,
+    pub added_mass: bool,
+    pub sails: SailsFile,
+    pub engines: EnginesFile,
+}
+
+impl Default for AerostatFile {
+    fn default() -> Self {
+        Self {
+            altitude_m: 100.0,
+            hull_length_m: 12.0,
+            hull_diameter_m: 3.0,
+            cg_from_nose_m: 5.75,
+            mass_kg: None,
+            payload_kg: 10.0,
+            added_mass: true,
+            sails: SailsFile::default(),
+            engines: EnginesFile::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SailsFile {
+    pub count: u32,
+    pub chord_m: f64,
+    pub span_m: f64,
+    pub thickness_m: f64,
+    pub pivot_frac: f64,
+    pub max_angle_deg: f64,
+    pub max_rate_deg_s: f64,
+    pub stall_deg: f64,
+    pub scale: f64,
+}
+
+impl Default for SailsFile {
+    fn default() -> Self {
+        Self {
+            count: 2,
+            chord_m: 2.97,
+            span_m: 1.995,
+            thickness_m: 0.551,
+            pivot_frac: 0.15,
+            max_angle_deg: 30.0,
+            max_rate_deg_s: 40.0,
+            stall_deg: 25.0,
+            scale: 1.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnginesFile {
+    pub arm_m: f64,
+    pub max_thrust_n: f64,
+    pub reversible: bool,
+    pub disk_area_m2: f64,
+    pub efficiency: f64,
+    pub slew_n_per_s: f64,
+}
+
+impl Default for EnginesFile {
+    fn default() -> Self {
+        Self {
+            arm_m: 2.5,
+            max_thrust_n: 80.0,
+            reversible: true,
+            disk_area_m2: 0.5,
+            efficiency: 0.65,
+            slew_n_per_s: 200.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AeroFile {
+    /// `"builtin"` or the path of a CSV table (relative to the scenario file).
+    pub source: String,
+    pub out_of_range: String,
+    pub beta_step_deg: f64,
+    pub gamma_step_deg: f64,
+    pub speed_min_mps: f64,
+    pub speed_max_mps: f64,
+    pub speed_step_mps: f64,
+}
+
+impl Default for AeroFile {
+    fn default() -> Self {
+        Self {
+            source: "builtin".into(),
+            out_of_range: "fill".into(),
+            beta_step_deg: 2.5,
+            gamma_step_deg: 2.5,
+            speed_min_mps: 1.0,
+            speed_max_mps: 15.0,
+            speed_step_mps: 1.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindFile {
+    pub speed: SpeedFile,
+    pub direction: DirectionFile,
+    pub drift: DriftFile,
+    pub turbulence: TurbulenceFile,
+    pub gusts: Option<GustsFile>,
+}
+
+impl Default for WindFile {
+    fn default() -> Self {
+        Self {
+            speed: SpeedFile::Weibull {
+                k: 2.0,
+                c_mps: None,
+                mean_mps: Some(4.0),
+            },
+            direction: DirectionFile::VonMises {
+                mean_from_deg: 270.0,
+                kappa: 4.0,
+            },
+            drift: DriftFile::default(),
+            turbulence: TurbulenceFile::Dryden {
+                intensity: Some(0.15),
+                severity: None,
+                iec_class: None,
+                length_scale_m: None,
+            },
+            gusts: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "distribution", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SpeedFile {
+    Fixed {
+        speed_mps: f64,
+    },
+    Weibull {
+        k: f64,
+        c_mps: Option<f64>,
+        mean_mps: Option<f64>,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "distribution", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DirectionFile {
+    Fixed { from_deg: f64 },
+    VonMises { mean_from_deg: f64, kappa: f64 },
+    Sectors { weights: Vec<f64> },
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DriftFile {
+    pub speed_sigma_mps: f64,
+    pub speed_tau_s: f64,
+    pub direction_sigma_deg: f64,
+    pub direction_tau_s: f64,
+}
+
+impl Default for DriftFile {
+    fn default() -> Self {
+        Self {
+            speed_sigma_mps: 0.5,
+            speed_tau_s: 300.0,
+            direction_sigma_deg: 10.0,
+            direction_tau_s: 600.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TurbulenceFile {
+    None,
+    Dryden {
+        intensity: Option<f64>,
+        severity: Option<String>,
+        iec_class: Option<String>,
+        length_scale_m: Option<f64>,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GustsFile {
+    pub rate_per_hour: f64,
+    pub amplitude_mps: f64,
+    pub duration_s: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PathFile {
+    Survey {
+        #[serde(default)]
+        origin_m: [f64; 2],
+        length_m: f64,
+        width_m: f64,
+        line_spacing_m: f64,
+        #[serde(default)]
+        orientation_deg: f64,
+        corridor_half_width_m: f64,
+    },
+    Waypoints {
+        points_m: Vec<[f64; 2]>,
+        corridor_half_width_m: f64,
+    },
+}
+
+impl Default for PathFile {
+    fn default() -> Self {
+        Self::Survey {
+            origin_m: [0.0, 0.0],
+            length_m: 300.0,
+            width_m: 120.0,
+            line_spacing_m: 40.0,
+            orientation_deg: 0.0,
+            corridor_half_width_m: 10.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlFile {
+    pub mode: String,
+    pub q: f64,
+    pub speed_mps: f64,
+    pub lookahead_m: f64,
+    pub velocity_gain_per_s: f64,
+    pub max_force_n: Option<f64>,
+    pub heading_frequency_rad_s: f64,
+    pub heading_damping: f64,
+    pub max_hull_angle_deg: f64,
+}
+
+impl Default for ControlFile {
+    fn default() -> Self {
+        Self {
+            mode: "combined".into(),
+            q: 0.01,
+            speed_mps: 2.5,
+            lookahead_m: 20.0,
+            velocity_gain_per_s: 0.4,
+            max_force_n: None,
+            heading_frequency_rad_s: 0.8,
+            heading_damping: 0.8,
+            max_hull_angle_deg: 25.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MonteCarloFile {
+    pub trajectories: u32,
+    pub seed: u64,
+    pub mass_sigma_frac: f64,
+    pub drag_sigma_frac: f64,
+}
+
+impl Default for MonteCarloFile {
+    fn default() -> Self {
+        Self {
+            trajectories: 1000,
+            seed: 1,
+            mass_sigma_frac: 0.03,
+            drag_sigma_frac: 0.1,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputFile {
+    pub dir: Option<String>,
+    pub traces: u32,
+}
+
+impl Default for OutputFile {
+    fn default() -> Self {
+        Self { dir: None, traces: 3 }
+    }
+}

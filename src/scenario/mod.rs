@@ -1,0 +1,128 @@
+//! Scenario files: TOML in, a typed and validated [`Run`] out.
+//!
+//! `file` holds the serde structures as written; `build` checks every field
+//! and builds the model. Command-line overrides are applied to the parsed
+//! file before validation, so they are checked like any other value.
+
+pub mod build;
+pub mod file;
+
+use crate::error::{Error, Result};
+use crate::model::Plan;
+use build::Check;
+use file::ScenarioFile;
+use std::path::{Path, PathBuf};
+
+/// Command-line values that replace scenario fields.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub trajectories: Option<u32>,
+    pub seed: Option<u64>,
+    pub traces: Option<u32>,
+}
+
+/// A validated run: the built plan plus what the reports need to say about it.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub name: String,
+    pub description: String,
+    /// The scenario file, or `None` for the built-in default.
+    pub file: Option<PathBuf>,
+    /// The scenario text as run.
+    pub toml: String,
+    pub plan: Plan,
+    /// Number of trajectories to trace.
+    pub traces: u32,
+    /// Output directory from the scenario, if it names one.
+    pub output_dir: Option<PathBuf>,
+}
+
+/// Parses scenario text; `file` names it in errors.
+pub fn parse(text: &str, file: &str) -> Result<ScenarioFile> {
+    toml::from_str(text).map_err(|e| Error::Syntax {
+        file: file.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Reads, validates and builds a scenario file.
+pub fn load(path: &Path, overrides: &Overrides) -> Result<Run> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let file = path.display().to_string();
+    let parsed = parse(&text, &file)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    from_file(parsed, &file, base, stem, text, Some(path.to_path_buf()), overrides)
+}
+
+/// Builds a run from a parsed scenario.
+pub fn from_file(
+    mut parsed: ScenarioFile,
+    file: &str,
+    base: &Path,
+    stem: Option<String>,
+    text: String,
+    path: Option<PathBuf>,
+    overrides: &Overrides,
+) -> Result<Run> {
+    if let Some(n) = overrides.trajectories {
+        if n == 0 {
+            return Err(Error::Flag {
+                flag: "--trajectories".into(),
+                value: "0".into(),
+                valid: "must be at least 1".into(),
+            });
+        }
+        parsed.monte_carlo.trajectories = n;
+    }
+    if let Some(s) = overrides.seed {
+        parsed.monte_carlo.seed = s;
+    }
+    if let Some(t) = overrides.traces {
+        parsed.output.traces = t;
+    }
+    let check = Check { file };
+    let model = build::model(&check, &parsed, base)?;
+    let table = build::table(&model)?;
+    let name = parsed
+        .name
+        .clone()
+        .or(stem)
+        .unwrap_or_else(|| "default".to_string());
+    if name.is_empty() || name.contains(['/', '\\']) {
+        return Err(check.fail("name", format!("\"{name}\""), "must be a non-empty name without path separators"));
+    }
+    let plan = Plan::new(
+        model.design,
+        table,
+        model.climate,
+        model.uncertainty,
+        model.path,
+        model.gains,
+        model.mission,
+        model.seed,
+        model.trajectories,
+    );
+    Ok(Run {
+        name,
+        description: parsed.description.clone(),
+        file: path,
+        toml: text,
+        plan,
+        traces: model.traces.min(model.trajectories),
+        output_dir: parsed.output.dir.as_ref().map(PathBuf::from),
+    })
+}
+
+/// The built-in default scenario (the paper's aerostat on the default survey).
+pub fn default_run(overrides: &Overrides) -> Result<Run> {
+    from_file(
+        ScenarioFile::default(),
+        "<default scenario>",
+        Path::new("."),
+        Some("default".into()),
+        String::new(),
+        None,
+        overrides,
+    )
+}
