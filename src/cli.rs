@@ -6,7 +6,11 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "skysail", version, about = "Monte Carlo mission analyser for sail-equipped aerostats")]
+#[command(
+    name = "skysail",
+    version,
+    about = "Monte Carlo mission analyser for sail-equipped aerostats"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

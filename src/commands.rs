@@ -11,8 +11,21 @@ use crate::report::{self, Summary};
 use crate::scenario::{self, Overrides, Run};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Writes to stdout; a closed pipe (`skysail table show | head`) is not an error.
+fn emit(text: &str) -> Result<()> {
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+macro_rules! say {
+    ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*)))? };
+}
 
 /// Options of `skysail run`.
 #[derive(Clone, Debug)]
@@ -35,8 +48,10 @@ fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
     };
     let pb = ProgressBar::with_draw_target(Some(n), target);
     pb.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} trajectories, eta {eta}")
-            .expect("valid template"),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} trajectories, eta {eta}",
+        )
+        .expect("valid template"),
     );
     pb
 }
@@ -73,26 +88,33 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = Summary::new(&run, &out, wall);
-    report::write_run(&dir, &out, &summary).with_context(|| format!("writing the results of {}", run.name))?;
+    report::write_run(&dir, &out, &summary)
+        .with_context(|| format!("writing the results of {}", run.name))?;
     if !args.quiet {
-        print_summary(&summary, &dir);
+        print_summary(&summary, &dir)?;
     }
     Ok(())
 }
 
-fn print_summary(s: &Summary, dir: &Path) {
-    println!(
+fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
+    say!(
         "{}: {} trajectories on {} ({}, {}) in {:.2} s, {:.3e} trajectory-steps/s",
-        s.scenario, s.trajectories, s.backend, s.adapter, s.precision, s.wall_s, s.throughput_traj_steps_per_s
+        s.scenario,
+        s.trajectories,
+        s.backend,
+        s.adapter,
+        s.precision,
+        s.wall_s,
+        s.throughput_traj_steps_per_s
     );
-    println!(
+    say!(
         "  completed {} ({:.1} %), diverged {}",
         s.completed,
         100.0 * s.completed as f64 / s.trajectories as f64,
         s.diverged
     );
     let m = &s.metrics;
-    println!(
+    say!(
         "  electrical energy {:.1} kJ (P95 {:.1} kJ), RMS cross-track {:.2} m (P95 {:.2} m), in corridor {:.1} %",
         m.energy_j.mean / 1e3,
         m.energy_j.p95 / 1e3,
@@ -100,7 +122,8 @@ fn print_summary(s: &Summary, dir: &Path) {
         m.rms_cross_track_m.p95,
         100.0 * m.time_in_corridor_frac.mean
     );
-    println!("  wrote {}", dir.display());
+    say!("  wrote {}", dir.display());
+    Ok(())
 }
 
 fn run_or_default(scenario: Option<&Path>) -> Result<Run> {
@@ -118,9 +141,20 @@ pub fn describe_table(t: &AeroTable<f64>) -> String {
         aero::Source::Imported { path, policy } => format!("{path} (out_of_range = {policy})"),
     };
     s += &format!("source: {src}\n");
-    s += &format!("reference density: {} kg/m^3, symmetric: {}\n", t.rho_ref_kg_m3, t.symmetric);
-    for (name, a, deg) in [("beta_a", t.beta, true), ("gamma_s", t.gamma, true), ("speed", t.speed, false)] {
-        let k = if deg { 180.0 / std::f64::consts::PI } else { 1.0 };
+    s += &format!(
+        "reference density: {} kg/m^3, symmetric: {}\n",
+        t.rho_ref_kg_m3, t.symmetric
+    );
+    for (name, a, deg) in [
+        ("beta_a", t.beta, true),
+        ("gamma_s", t.gamma, true),
+        ("speed", t.speed, false),
+    ] {
+        let k = if deg {
+            180.0 / std::f64::consts::PI
+        } else {
+            1.0
+        };
         let u = if deg { "deg" } else { "m/s" };
         s += &format!(
             "{name:>8}: {} points, {:.3} .. {:.3} {u}, step {:.4} {u}\n",
@@ -130,7 +164,10 @@ pub fn describe_table(t: &AeroTable<f64>) -> String {
             a.step * k
         );
     }
-    s += &format!("filled or clamped cells: {:.2} %\n", 100.0 * t.filled_fraction());
+    s += &format!(
+        "filled or clamped cells: {:.2} %\n",
+        100.0 * t.filled_fraction()
+    );
     s
 }
 
@@ -138,16 +175,29 @@ pub fn describe_table(t: &AeroTable<f64>) -> String {
 pub fn table_show(scenario: Option<&Path>) -> Result<()> {
     let run = run_or_default(scenario)?;
     let t = &run.plan.table;
-    print!("{}", describe_table(t));
+    emit(&describe_table(t))?;
     let iv = t.speed.index_of(5.0).unwrap_or(t.speed.n / 2);
     let v = t.speed.value(iv);
     let lookup = t.lookup_at_density(t.rho_ref_kg_m3);
     for gamma_deg in [0.0, t.gamma.end().to_degrees()] {
-        println!("\nat speed {v} m/s, sail angle {gamma_deg:.1} deg:");
-        println!("{:>10} {:>10} {:>10} {:>10} {:>5}", "beta_deg", "P1_N", "P2_N", "M_P_Nm", "mask");
+        say!("\nat speed {v} m/s, sail angle {gamma_deg:.1} deg:");
+        say!(
+            "{:>10} {:>10} {:>10} {:>10} {:>5}",
+            "beta_deg",
+            "P1_N",
+            "P2_N",
+            "M_P_Nm",
+            "mask"
+        );
         for b in (-180..=180).step_by(30) {
             let r = lookup.table_lookup((b as f64).to_radians(), gamma_deg.to_radians(), v);
-            println!("{b:>10} {:>10.3} {:>10.3} {:>10.3} {:>5.2}", r[0], r[1], r[2], r[3]);
+            say!(
+                "{b:>10} {:>10.3} {:>10.3} {:>10.3} {:>5.2}",
+                r[0],
+                r[1],
+                r[2],
+                r[3]
+            );
         }
     }
     Ok(())
@@ -157,22 +207,36 @@ pub fn table_show(scenario: Option<&Path>) -> Result<()> {
 pub fn table_export(scenario: Option<&Path>, out: &Path) -> Result<()> {
     let run = run_or_default(scenario)?;
     report::write_atomic(out, aero::csv::to_string(&run.plan.table).as_bytes())?;
-    println!("wrote {} ({} cells)", out.display(), run.plan.table.cells.len());
+    say!(
+        "wrote {} ({} cells)",
+        out.display(),
+        run.plan.table.cells.len()
+    );
     Ok(())
 }
 
 /// `skysail table check`.
 pub fn table_check(file: &Path) -> Result<()> {
     let t = aero::csv::read(file)?;
-    println!("{}: valid table", file.display());
-    print!("{}", describe_table(&t));
+    say!("{}: valid table", file.display());
+    emit(&describe_table(&t))?;
     Ok(())
 }
 
 /// `skysail wind`: the sampled wind histories, exactly as the engines see them.
-pub fn wind(scenario: &Path, trajectories: u32, out: &Path, stride: u32, seed: Option<u64>) -> Result<()> {
+pub fn wind(
+    scenario: &Path,
+    trajectories: u32,
+    out: &Path,
+    stride: u32,
+    seed: Option<u64>,
+) -> Result<()> {
     if trajectories == 0 || stride == 0 {
-        let (flag, v) = if trajectories == 0 { ("--trajectories", trajectories) } else { ("--stride", stride) };
+        let (flag, v) = if trajectories == 0 {
+            ("--trajectories", trajectories)
+        } else {
+            ("--stride", stride)
+        };
         return Err(Error::Flag {
             flag: flag.into(),
             value: v.to_string(),
@@ -213,6 +277,11 @@ pub fn wind(scenario: &Path, trajectories: u32, out: &Path, stride: u32, seed: O
         }
     }
     report::write_atomic(out, text.as_bytes())?;
-    println!("wrote {} ({} trajectories, {} s each)", out.display(), trajectories, plan.mission.duration_s);
+    say!(
+        "wrote {} ({} trajectories, {} s each)",
+        out.display(),
+        trajectories,
+        plan.mission.duration_s
+    );
     Ok(())
 }

@@ -29,7 +29,9 @@ fn main() {
         }),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),
-            TableAction::Export { scenario, out } => commands::table_export(scenario.as_deref(), &out),
+            TableAction::Export { scenario, out } => {
+                commands::table_export(scenario.as_deref(), &out)
+            }
             TableAction::Check { file } => commands::table_check(&file),
         },
         Command::Wind {

@@ -36,7 +36,12 @@ impl CpuEngine {
         self.threads.unwrap_or_else(rayon::current_num_threads)
     }
 
-    fn fly_all<R: Real>(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
+    fn fly_all<R: Real>(
+        &self,
+        plan: &Plan,
+        traces: u32,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
         let ctx = Context::<R>::new(plan);
         let capacity = plan.steps() as usize + 1;
         (0..plan.trajectories)

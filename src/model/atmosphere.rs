@@ -61,9 +61,15 @@ mod tests {
     }
 
     #[test]
-    fn upper_layer_is_continuous_enough() {
-        let below = glenn(24_999.0).density_kg_m3;
-        let above = glenn(25_001.0).density_kg_m3;
-        assert!((below / above - 1.0).abs() < 0.01);
+    fn layers_meet_within_the_models_own_step() {
+        // The published fits meet with steps of under 2 % in density.
+        for h in [11_000.0, 25_000.0] {
+            let below = glenn(h - 1.0).density_kg_m3;
+            let above = glenn(h + 1.0).density_kg_m3;
+            assert!(
+                (below / above - 1.0).abs() < 0.02,
+                "h = {h} m: {below} vs {above}"
+            );
+        }
     }
 }

@@ -1,26 +1,26 @@
 //! The mission controller: guidance, inverse dynamics and control allocation.
 //!
 //! Paper section 4 poses J = int (s - s_bar)^2 dt + q int F . v dt and leaves
-//! its solution to an inverse-dynamics method. skysail's controller, run
+//! its solution to an inverse-dynamics method. skysail's controller runs
 //! every control period (zero-order hold in between):
-//! 1. Guidance: line-of-sight course chi = path angle + atan(-e / lookahead)
-//!    at the reference ground speed; desired force F_req = m k_v (v_des - v),
-//!    saturated.
-//! 2. Heading: the engines push along the hull, so the hull is pointed, within
-//!    +-beta_max of the relative wind, along what the aerodynamics leave to the
-//!    engines (F_req - P); the required yaw moment follows by inverse dynamics,
-//!    M_F = I (w_n^2 heading error - 2 zeta w_n r) - M_P.
-//! 3. Allocation: for a fixed set of sail angles reachable within the
-//!    sail's rate limit, the thrusts follow in closed form: the differential
-//!    thrust gives M_F (priority: yaw authority keeps the hull stable
-//!    against the Munk moment), the common thrust gives the axial part of
-//!    F_req - P, shrunk by the energy weight q (a soft threshold, the exact
-//!    minimiser of a quadratic residual plus q times a power linear in |T|),
-//!    both within the thrust and slew limits. The candidate minimising
+//!
+//! 1. Guidance: line-of-sight course at the reference ground speed; desired
+//!    force F_req = m k_v (v_des - v), saturated.
+//! 2. Heading: the engines push along the hull, so the nose is tilted from
+//!    the relative wind towards the lateral part of what the engines must
+//!    supply, within a hull-angle limit that shrinks where the Munk moment
+//!    would exceed half the engines' yaw authority; the yaw moment follows by
+//!    inverse dynamics, M_F = I (w_n^2 heading error - 2 zeta w_n r) - M_P.
+//! 3. Allocation: for a fixed set of sail angles reachable within the sail's
+//!    rate limit the thrusts follow in closed form (differential thrust for
+//!    M_F first, then the common thrust for the axial need, shrunk by q),
+//!    within thrust and slew limits; the candidate with the least
 //!    (residual / F_ref)^2 + q * electrical power wins.
+//!
 //! Modes: `engines` holds the sail at zero (the baseline), `sail` uses the
 //! sail alone with the engines off (semi-active), `combined` uses both.
-//! `control_update` is the twin of the WGSL function of the same name.
+//! `docs/model.md` gives the reasoning. `control_update` is the twin of the
+//! WGSL function of the same name.
 
 use crate::model::aero::Lookup;
 use crate::model::dynamics::{aero_force, airflow, Body, Controls, State};
@@ -136,6 +136,7 @@ fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
     x.max(lo).min(hi)
 }
 
+#[allow(clippy::too_many_arguments)]
 /// New controls from the state, the wind at the control instant, the path
 /// tracking and the controls in force until now.
 #[inline]

@@ -11,7 +11,7 @@
 //! `derivative` and `rk4_step` are the twins of the WGSL functions.
 
 use crate::model::aero::Lookup;
-use crate::model::real::{Real, V2};
+use crate::model::real::{fast_atan2, Real, V2};
 
 /// State of one aerostat.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -58,7 +58,12 @@ pub struct Body<R> {
 
 impl<R: Real> Body<R> {
     /// From mass properties, scaling the rigid mass and inertia by `mass_scale`.
-    pub fn new(m: &crate::model::mass::MassProps, arm_m: f64, mass_scale: f64, drag_scale: f64) -> Self {
+    pub fn new(
+        m: &crate::model::mass::MassProps,
+        arm_m: f64,
+        mass_scale: f64,
+        drag_scale: f64,
+    ) -> Self {
         let mass = m.mass_kg * mass_scale;
         Self {
             mass_axial: R::c(mass + m.added_axial_kg),
@@ -103,7 +108,7 @@ pub fn airflow<R: Real>(heading: R, v_air: V2<R>) -> Airflow<R> {
         V2::new(R::one(), R::zero())
     };
     // The relative wind comes from -flow.
-    let from = (-flow.y).atan2(-flow.x);
+    let from = fast_atan2(-flow.y, -flow.x);
     Airflow {
         speed,
         flow,
@@ -113,7 +118,12 @@ pub fn airflow<R: Real>(heading: R, v_air: V2<R>) -> Airflow<R> {
 
 /// Aerodynamic force (global, N), yaw moment (N m) and fallback mask.
 #[inline(always)]
-pub fn aero_force<R: Real>(table: &Lookup<R>, body: &Body<R>, air: &Airflow<R>, sail: R) -> (V2<R>, R, R) {
+pub fn aero_force<R: Real>(
+    table: &Lookup<R>,
+    body: &Body<R>,
+    air: &Airflow<R>,
+    sail: R,
+) -> (V2<R>, R, R) {
     let [p1, p2, m, mask] = table.table_lookup(air.beta, sail, air.speed);
     let p1 = p1 * body.drag_scale;
     (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)

@@ -45,7 +45,11 @@ impl<R: Real> EngineParams<R> {
 #[inline(always)]
 pub fn engine_power<R: Real>(p: &EngineParams<R>, thrust: R, axial_airspeed: R) -> R {
     let t = thrust.abs();
-    let v_par = if thrust < R::zero() { -axial_airspeed } else { axial_airspeed };
+    let v_par = if thrust < R::zero() {
+        -axial_airspeed
+    } else {
+        axial_airspeed
+    };
     let half = R::c(0.5) * v_par;
     let vi = -half + (half * half + t / p.two_rho_area).sqrt();
     (t * (v_par + vi) * p.inv_efficiency).max(R::zero())

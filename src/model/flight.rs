@@ -77,7 +77,11 @@ impl<'a, R: Real> Context<'a, R> {
             plan,
             table: plan.table.convert::<R>().lookup_at_density(plan.rho_kg_m3),
             path: PathGeom::new(&plan.path, plan.gains.lookahead_m * 0.5),
-            engines: EngineParams::new(&plan.design.engines, plan.rho_kg_m3, plan.mission.control_period_s),
+            engines: EngineParams::new(
+                &plan.design.engines,
+                plan.rho_kg_m3,
+                plan.mission.control_period_s,
+            ),
             dt: R::c(plan.mission.step_s),
             bounds: [
                 R::c(b[0] - margin),
@@ -132,11 +136,20 @@ pub fn trajectory_wind(plan: &Plan, id: u32) -> TrajectoryWind {
 }
 
 /// Flies trajectory `id`; appends every step to `trace` when given.
-pub fn fly<R: Real>(ctx: &Context<R>, id: u32, mut trace: Option<&mut Vec<TraceRow>>) -> FlightResult {
+pub fn fly<R: Real>(
+    ctx: &Context<R>,
+    id: u32,
+    mut trace: Option<&mut Vec<TraceRow>>,
+) -> FlightResult {
     let plan = ctx.plan;
     let tw = trajectory_wind(plan, id);
     let wp = WindParams::<R>::new(&tw, plan.mission.step_s);
-    let body = Body::<R>::new(&plan.mass, plan.design.engines.arm_m, tw.mass_scale, tw.drag_scale);
+    let body = Body::<R>::new(
+        &plan.mass,
+        plan.design.engines.arm_m,
+        tw.mass_scale,
+        tw.drag_scale,
+    );
     let sails = &plan.design.sails;
     let cp = ControlParams::new(
         &plan.gains,
@@ -169,8 +182,12 @@ pub fn fly<R: Real>(ctx: &Context<R>, id: u32, mut trace: Option<&mut Vec<TraceR
     let mut seg = 0usize;
     let mut track = path_track(&ctx.path, &mut seg, s.pos);
 
-    let (mut energy, mut work, mut e2, mut in_corridor) =
-        (Kahan::<R>::default(), Kahan::<R>::default(), Kahan::<R>::default(), Kahan::<R>::default());
+    let (mut energy, mut work, mut e2, mut in_corridor) = (
+        Kahan::<R>::default(),
+        Kahan::<R>::default(),
+        Kahan::<R>::default(),
+        Kahan::<R>::default(),
+    );
     let mut max_e = track.cross_track.abs();
     let mut progress = track.progress;
     let mut fallback = 0u32;
@@ -192,7 +209,12 @@ pub fn fly<R: Real>(ctx: &Context<R>, id: u32, mut trace: Option<&mut Vec<TraceR
         let (mut next, mask) = rk4_step(&ctx.table, &body, &s, &c, w0, w1, dt);
         next.heading = wrap_pi(next.heading);
         let b = &ctx.bounds;
-        if !finite(&next) || next.pos.x < b[0] || next.pos.y < b[1] || next.pos.x > b[2] || next.pos.y > b[3] {
+        if !finite(&next)
+            || next.pos.x < b[0]
+            || next.pos.y < b[1]
+            || next.pos.x > b[2]
+            || next.pos.y > b[3]
+        {
             diverged = true;
             break;
         }

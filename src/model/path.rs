@@ -68,7 +68,12 @@ impl Path {
     pub fn bounds(&self) -> [f64; 4] {
         let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
         for p in &self.waypoints {
-            b = [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])];
+            b = [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ];
         }
         b
     }
@@ -195,7 +200,10 @@ mod tests {
         assert!((t.progress - 30.0).abs() < 1e-12);
         let t = path_track(&g, &mut seg, V2::new(95.0, -1.0));
         assert_eq!(seg, 1);
-        assert!((t.cross_track - 5.0).abs() < 1e-12, "left of the northbound leg is west");
+        assert!(
+            (t.cross_track - 5.0).abs() < 1e-12,
+            "left of the northbound leg is west"
+        );
         assert!(!t.at_end);
         let t = path_track(&g, &mut seg, V2::new(101.0, 48.0));
         assert!(t.at_end);

@@ -16,10 +16,35 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn c(x: f64) -> Self;
     /// Widens to `f64` for statistics and output.
     fn f64(self) -> f64;
+    /// Truncates a non-negative value to an index (like WGSL's `u32()`).
+    fn index(self) -> usize;
+    /// `floor` for |x| < 2^31 without a library call.
+    #[inline(always)]
+    fn floor_fast(self) -> Self {
+        let t = Self::c(self.f64() as i64 as f64);
+        if t > self {
+            t - Self::one()
+        } else {
+            t
+        }
+    }
 }
 
 impl Real for f32 {
     const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn index(self) -> usize {
+        self as usize
+    }
+    #[inline(always)]
+    fn floor_fast(self) -> Self {
+        let t = self as i64 as f32;
+        if t > self {
+            t - 1.0
+        } else {
+            t
+        }
+    }
     #[inline(always)]
     fn c(x: f64) -> Self {
         x as f32
@@ -32,6 +57,19 @@ impl Real for f32 {
 
 impl Real for f64 {
     const NAME: &'static str = "f64";
+    #[inline(always)]
+    fn index(self) -> usize {
+        self as usize
+    }
+    #[inline(always)]
+    fn floor_fast(self) -> Self {
+        let t = self as i64 as f64;
+        if t > self {
+            t - 1.0
+        } else {
+            t
+        }
+    }
     #[inline(always)]
     fn c(x: f64) -> Self {
         x
@@ -120,7 +158,33 @@ impl<R: Real> std::ops::Neg for V2<R> {
 #[inline(always)]
 pub fn wrap_pi<R: Real>(a: R) -> R {
     let two_pi = R::PI() + R::PI();
-    a - two_pi * ((a + R::PI()) / two_pi).floor()
+    a - two_pi * ((a + R::PI()) * R::c(0.5 / std::f64::consts::PI)).floor_fast()
+}
+
+/// atan2(y, x) by the polynomial of Abramowitz & Stegun 4.4.47 (max error
+/// 1e-5 rad), a fraction of the cost of the library call; the same
+/// polynomial runs on every backend.
+#[inline(always)]
+pub fn fast_atan2<R: Real>(y: R, x: R) -> R {
+    let (ax, ay) = (x.abs(), y.abs());
+    let hi = ax.max(ay).max(R::c(1e-30));
+    let a = ax.min(ay) / hi;
+    let s = a * a;
+    let mut r = a
+        * (R::c(0.999_866)
+            + s * (R::c(-0.330_299_5)
+                + s * (R::c(0.180_141) + s * (R::c(-0.085_133) + s * R::c(0.020_835_1)))));
+    if ay > ax {
+        r = R::FRAC_PI_2() - r;
+    }
+    if x < R::zero() {
+        r = R::PI() - r;
+    }
+    if y < R::zero() {
+        -r
+    } else {
+        r
+    }
 }
 
 /// Kahan-compensated running sum: the integrated metrics add thousands of
@@ -153,6 +217,21 @@ mod tests {
             assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&w));
             assert!(((a - w) / (2.0 * std::f64::consts::PI)).fract().abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn fast_atan2_is_accurate() {
+        let mut worst = 0.0f64;
+        for i in 0..3600 {
+            let a = (i as f64 * 0.1 - 180.0).to_radians();
+            for r in [1e-3, 1.0, 1e3] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                let d = wrap_pi(fast_atan2(y, x) - y.atan2(x)).abs();
+                worst = worst.max(d);
+            }
+        }
+        assert!(worst < 1.2e-5, "worst error {worst} rad");
+        assert_eq!(fast_atan2(0.0f64, 0.0), 0.0);
     }
 
     #[test]

@@ -10,7 +10,9 @@ use crate::model::aero::{self, GridSpec, OutOfRange, TableSpec};
 use crate::model::control::{Gains, Mode};
 use crate::model::design::{Design, Engines, Hull, Sails};
 use crate::model::path::{Path, Survey};
-use crate::model::wind::{Climate, Direction, Drift, Gusts, MeanSpeed, Sigma, Turbulence, Uncertainty};
+use crate::model::wind::{
+    Climate, Direction, Drift, Gusts, MeanSpeed, Sigma, Turbulence, Uncertainty,
+};
 use crate::model::Mission;
 
 /// Checks fields of one file.
@@ -19,7 +21,12 @@ pub struct Check<'a> {
 }
 
 impl Check<'_> {
-    pub fn fail(&self, field: &str, value: impl std::fmt::Display, valid: impl Into<String>) -> Error {
+    pub fn fail(
+        &self,
+        field: &str,
+        value: impl std::fmt::Display,
+        valid: impl Into<String>,
+    ) -> Error {
         Error::Field {
             file: self.file.to_string(),
             field: field.to_string(),
@@ -28,13 +35,27 @@ impl Check<'_> {
         }
     }
     /// `lo <= v <= hi` (or `lo < v` when `open_lo`), finite.
-    pub fn range(&self, field: &str, v: f64, lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<f64> {
+    pub fn range(
+        &self,
+        field: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        open_lo: bool,
+        unit: &str,
+    ) -> Result<f64> {
         let ok = v.is_finite() && (if open_lo { v > lo } else { v >= lo }) && v <= hi;
         if ok {
             Ok(v)
         } else {
             let l = if open_lo { "(" } else { "[" };
-            Err(self.fail(field, v, format!("must be in {l}{lo}, {hi}] {unit}").trim_end().to_string()))
+            Err(self.fail(
+                field,
+                v,
+                format!("must be in {l}{lo}, {hi}] {unit}")
+                    .trim_end()
+                    .to_string(),
+            ))
         }
     }
     pub fn positive(&self, field: &str, v: f64, hi: f64, unit: &str) -> Result<f64> {
@@ -58,11 +79,32 @@ pub struct Model {
 }
 
 pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
-    let len = c.range("aerostat.hull_length_m", a.hull_length_m, 0.5, 500.0, false, "m")?;
-    let dia = c.positive("aerostat.hull_diameter_m", a.hull_diameter_m, 0.95 * len, "m (below the hull length: the hull is a prolate ellipsoid)")?;
-    let cg = c.positive("aerostat.cg_from_nose_m", a.cg_from_nose_m, len, "m (on the hull, nose = 0)")?;
+    let len = c.range(
+        "aerostat.hull_length_m",
+        a.hull_length_m,
+        0.5,
+        500.0,
+        false,
+        "m",
+    )?;
+    let dia = c.positive(
+        "aerostat.hull_diameter_m",
+        a.hull_diameter_m,
+        0.95 * len,
+        "m (below the hull length: the hull is a prolate ellipsoid)",
+    )?;
+    let cg = c.positive(
+        "aerostat.cg_from_nose_m",
+        a.cg_from_nose_m,
+        len,
+        "m (on the hull, nose = 0)",
+    )?;
     if cg >= len {
-        return Err(c.fail("aerostat.cg_from_nose_m", cg, format!("must be in (0, {len}) m")));
+        return Err(c.fail(
+            "aerostat.cg_from_nose_m",
+            cg,
+            format!("must be in (0, {len}) m"),
+        ));
     }
     let mass = match a.mass_kg {
         Some(m) => Some(c.positive("aerostat.mass_kg", m, 1e6, "kg")?),
@@ -73,10 +115,24 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
     if s.count > 8 {
         return Err(c.fail("aerostat.sails.count", s.count, "must be in [0, 8]"));
     }
-    let scale = c.range("aerostat.sails.scale", s.scale, 0.0, 5.0, false, "(factor on chord and span)")?;
+    let scale = c.range(
+        "aerostat.sails.scale",
+        s.scale,
+        0.0,
+        5.0,
+        false,
+        "(factor on chord and span)",
+    )?;
     let chord = c.positive("aerostat.sails.chord_m", s.chord_m, 50.0, "m")?;
     let span = c.positive("aerostat.sails.span_m", s.span_m, 50.0, "m")?;
-    let thick = c.range("aerostat.sails.thickness_m", s.thickness_m, 0.0, chord, false, "m (at most the chord)")?;
+    let thick = c.range(
+        "aerostat.sails.thickness_m",
+        s.thickness_m,
+        0.0,
+        chord,
+        false,
+        "m (at most the chord)",
+    )?;
     let count = if scale == 0.0 { 0 } else { s.count };
     let scale = if scale == 0.0 { 1.0 } else { scale };
     let sails = Sails {
@@ -84,17 +140,54 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
         chord_m: chord * scale,
         span_m: span * scale,
         thickness_m: thick * scale,
-        pivot_frac: c.range("aerostat.sails.pivot_frac", s.pivot_frac, 0.0, 1.0, false, "(fraction of chord from the leading edge)")?,
-        max_angle_rad: c.range("aerostat.sails.max_angle_deg", s.max_angle_deg, 0.0, 90.0, false, "deg")?.to_radians(),
-        max_rate_rad_s: c.positive("aerostat.sails.max_rate_deg_s", s.max_rate_deg_s, 360.0, "deg/s")?.to_radians(),
-        stall_rad: c.range("aerostat.sails.stall_deg", s.stall_deg, 5.0, 45.0, false, "deg")?.to_radians(),
+        pivot_frac: c.range(
+            "aerostat.sails.pivot_frac",
+            s.pivot_frac,
+            0.0,
+            1.0,
+            false,
+            "(fraction of chord from the leading edge)",
+        )?,
+        max_angle_rad: c
+            .range(
+                "aerostat.sails.max_angle_deg",
+                s.max_angle_deg,
+                0.0,
+                90.0,
+                false,
+                "deg",
+            )?
+            .to_radians(),
+        max_rate_rad_s: c
+            .positive(
+                "aerostat.sails.max_rate_deg_s",
+                s.max_rate_deg_s,
+                360.0,
+                "deg/s",
+            )?
+            .to_radians(),
+        stall_rad: c
+            .range(
+                "aerostat.sails.stall_deg",
+                s.stall_deg,
+                5.0,
+                45.0,
+                false,
+                "deg",
+            )?
+            .to_radians(),
     };
     let e = &a.engines;
     let engines = Engines {
         arm_m: c.positive("aerostat.engines.arm_m", e.arm_m, 50.0, "m")?,
         max_thrust_n: c.positive("aerostat.engines.max_thrust_n", e.max_thrust_n, 1e5, "N")?,
         reversible: e.reversible,
-        disk_area_m2: c.positive("aerostat.engines.disk_area_m2", e.disk_area_m2, 100.0, "m^2")?,
+        disk_area_m2: c.positive(
+            "aerostat.engines.disk_area_m2",
+            e.disk_area_m2,
+            100.0,
+            "m^2",
+        )?,
         efficiency: c.positive("aerostat.engines.efficiency", e.efficiency, 1.0, "")?,
         slew_n_per_s: c.positive("aerostat.engines.slew_n_per_s", e.slew_n_per_s, 1e6, "N/s")?,
     };
@@ -106,7 +199,14 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
         },
         sails,
         engines,
-        altitude_m: c.range("aerostat.altitude_m", a.altitude_m, 0.0, 30_000.0, false, "m")?,
+        altitude_m: c.range(
+            "aerostat.altitude_m",
+            a.altitude_m,
+            0.0,
+            30_000.0,
+            false,
+            "m",
+        )?,
         mass_kg: mass,
         payload_kg: payload,
         added_mass: a.added_mass,
@@ -129,20 +229,62 @@ fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<Tab
         "fill" => OutOfRange::Fill,
         "clamp" => OutOfRange::Clamp,
         "error" => OutOfRange::Error,
-        other => return Err(c.fail("aero.out_of_range", format!("\"{other}\""), "must be \"fill\", \"clamp\" or \"error\"")),
+        other => {
+            return Err(c.fail(
+                "aero.out_of_range",
+                format!("\"{other}\""),
+                "must be \"fill\", \"clamp\" or \"error\"",
+            ))
+        }
     };
     if a.source == "builtin" {
         let lo = c.positive("aero.speed_min_mps", a.speed_min_mps, 50.0, "m/s")?;
-        let hi = c.range("aero.speed_max_mps", a.speed_max_mps, lo, 100.0, true, "m/s (above speed_min_mps)")?;
+        let hi = c.range(
+            "aero.speed_max_mps",
+            a.speed_max_mps,
+            lo,
+            100.0,
+            true,
+            "m/s (above speed_min_mps)",
+        )?;
         Ok(TableSpec::Builtin(GridSpec {
-            beta_step_rad: c.range("aero.beta_step_deg", a.beta_step_deg, 0.1, 30.0, false, "deg")?.to_radians(),
-            gamma_step_rad: c.range("aero.gamma_step_deg", a.gamma_step_deg, 0.1, 15.0, false, "deg")?.to_radians(),
+            beta_step_rad: c
+                .range(
+                    "aero.beta_step_deg",
+                    a.beta_step_deg,
+                    0.1,
+                    30.0,
+                    false,
+                    "deg",
+                )?
+                .to_radians(),
+            gamma_step_rad: c
+                .range(
+                    "aero.gamma_step_deg",
+                    a.gamma_step_deg,
+                    0.1,
+                    15.0,
+                    false,
+                    "deg",
+                )?
+                .to_radians(),
             speed_min_mps: lo,
             speed_max_mps: hi,
-            speed_step_mps: c.range("aero.speed_step_mps", a.speed_step_mps, 0.0, hi - lo, true, "m/s (at most the speed range)")?,
+            speed_step_mps: c.range(
+                "aero.speed_step_mps",
+                a.speed_step_mps,
+                0.0,
+                hi - lo,
+                true,
+                "m/s (at most the speed range)",
+            )?,
         }))
     } else if a.source.is_empty() {
-        Err(c.fail("aero.source", "\"\"", "must be \"builtin\" or the path of a CSV table"))
+        Err(c.fail(
+            "aero.source",
+            "\"\"",
+            "must be \"builtin\" or the path of a CSV table",
+        ))
     } else {
         Ok(TableSpec::Csv {
             path: base_dir.join(&a.source),
@@ -153,60 +295,153 @@ fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<Tab
 
 fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
     let speed = match &w.speed {
-        SpeedFile::Fixed { speed_mps } => MeanSpeed::Fixed(c.range("wind.speed.speed_mps", *speed_mps, 0.0, 60.0, false, "m/s")?),
+        SpeedFile::Fixed { speed_mps } => MeanSpeed::Fixed(c.range(
+            "wind.speed.speed_mps",
+            *speed_mps,
+            0.0,
+            60.0,
+            false,
+            "m/s",
+        )?),
         SpeedFile::Weibull { k, c_mps, mean_mps } => {
             let k = c.range("wind.speed.k", *k, 0.5, 20.0, false, "(Weibull shape)")?;
             let scale = match (c_mps, mean_mps) {
                 (Some(s), None) => c.positive("wind.speed.c_mps", *s, 60.0, "m/s")?,
-                (None, Some(m)) => c.positive("wind.speed.mean_mps", *m, 60.0, "m/s")? / crate::model::wind::climate::gamma_fn(1.0 + 1.0 / k),
-                _ => return Err(c.fail("wind.speed", "both or neither of c_mps and mean_mps", "give exactly one of c_mps (scale) or mean_mps")),
+                (None, Some(m)) => {
+                    c.positive("wind.speed.mean_mps", *m, 60.0, "m/s")?
+                        / crate::model::wind::climate::gamma_fn(1.0 + 1.0 / k)
+                }
+                _ => {
+                    return Err(c.fail(
+                        "wind.speed",
+                        "both or neither of c_mps and mean_mps",
+                        "give exactly one of c_mps (scale) or mean_mps",
+                    ))
+                }
             };
             MeanSpeed::Weibull { k, c_mps: scale }
         }
     };
     let direction = match &w.direction {
         DirectionFile::Fixed { from_deg } => Direction::Fixed {
-            from_rad: c.range("wind.direction.from_deg", *from_deg, 0.0, 360.0, false, "deg")?.to_radians(),
+            from_rad: c
+                .range(
+                    "wind.direction.from_deg",
+                    *from_deg,
+                    0.0,
+                    360.0,
+                    false,
+                    "deg",
+                )?
+                .to_radians(),
         },
-        DirectionFile::VonMises { mean_from_deg, kappa } => Direction::VonMises {
-            mean_from_rad: c.range("wind.direction.mean_from_deg", *mean_from_deg, 0.0, 360.0, false, "deg")?.to_radians(),
+        DirectionFile::VonMises {
+            mean_from_deg,
+            kappa,
+        } => Direction::VonMises {
+            mean_from_rad: c
+                .range(
+                    "wind.direction.mean_from_deg",
+                    *mean_from_deg,
+                    0.0,
+                    360.0,
+                    false,
+                    "deg",
+                )?
+                .to_radians(),
             kappa: c.range("wind.direction.kappa", *kappa, 0.0, 1000.0, false, "")?,
         },
         DirectionFile::Sectors { weights } => {
             if weights.is_empty() || weights.len() > 360 {
-                return Err(c.fail("wind.direction.weights", format!("{} sectors", weights.len()), "must have 1 to 360 sectors"));
+                return Err(c.fail(
+                    "wind.direction.weights",
+                    format!("{} sectors", weights.len()),
+                    "must have 1 to 360 sectors",
+                ));
             }
             for (i, x) in weights.iter().enumerate() {
-                c.range(&format!("wind.direction.weights[{i}]"), *x, 0.0, 1e9, false, "")?;
+                c.range(
+                    &format!("wind.direction.weights[{i}]"),
+                    *x,
+                    0.0,
+                    1e9,
+                    false,
+                    "",
+                )?;
             }
             if weights.iter().sum::<f64>() <= 0.0 {
-                return Err(c.fail("wind.direction.weights", "all zero", "at least one weight must be positive"));
+                return Err(c.fail(
+                    "wind.direction.weights",
+                    "all zero",
+                    "at least one weight must be positive",
+                ));
             }
-            Direction::Sectors { weights: weights.clone() }
+            Direction::Sectors {
+                weights: weights.clone(),
+            }
         }
     };
     let d = &w.drift;
     let drift = Drift {
-        speed_sigma_mps: c.range("wind.drift.speed_sigma_mps", d.speed_sigma_mps, 0.0, 20.0, false, "m/s")?,
+        speed_sigma_mps: c.range(
+            "wind.drift.speed_sigma_mps",
+            d.speed_sigma_mps,
+            0.0,
+            20.0,
+            false,
+            "m/s",
+        )?,
         speed_tau_s: c.positive("wind.drift.speed_tau_s", d.speed_tau_s, 1e6, "s")?,
-        direction_sigma_rad: c.range("wind.drift.direction_sigma_deg", d.direction_sigma_deg, 0.0, 180.0, false, "deg")?.to_radians(),
+        direction_sigma_rad: c
+            .range(
+                "wind.drift.direction_sigma_deg",
+                d.direction_sigma_deg,
+                0.0,
+                180.0,
+                false,
+                "deg",
+            )?
+            .to_radians(),
         direction_tau_s: c.positive("wind.drift.direction_tau_s", d.direction_tau_s, 1e6, "s")?,
     };
     let turbulence = match &w.turbulence {
         TurbulenceFile::None => None,
-        TurbulenceFile::Dryden { intensity, severity, iec_class, length_scale_m } => {
-            let given = intensity.is_some() as u8 + severity.is_some() as u8 + iec_class.is_some() as u8;
+        TurbulenceFile::Dryden {
+            intensity,
+            severity,
+            iec_class,
+            length_scale_m,
+        } => {
+            let given =
+                intensity.is_some() as u8 + severity.is_some() as u8 + iec_class.is_some() as u8;
             if given != 1 {
-                return Err(c.fail("wind.turbulence", format!("{given} of intensity, severity, iec_class"), "give exactly one of intensity, severity or iec_class"));
+                return Err(c.fail(
+                    "wind.turbulence",
+                    format!("{given} of intensity, severity, iec_class"),
+                    "give exactly one of intensity, severity or iec_class",
+                ));
             }
             let sigma = if let Some(i) = intensity {
-                Sigma::Intensity(c.range("wind.turbulence.intensity", *i, 0.0, 1.0, false, "(sigma / mean speed)")?)
+                Sigma::Intensity(c.range(
+                    "wind.turbulence.intensity",
+                    *i,
+                    0.0,
+                    1.0,
+                    false,
+                    "(sigma / mean speed)",
+                )?)
             } else if let Some(s) = severity {
                 let kt = match s.as_str() {
                     "light" => 15.0,
                     "moderate" => 30.0,
                     "severe" => 45.0,
-                    _ => return Err(c.fail("wind.turbulence.severity", format!("\"{s}\""), "must be \"light\", \"moderate\" or \"severe\"")),
+                    _ => {
+                        return Err(c.fail(
+                            "wind.turbulence.severity",
+                            format!("\"{s}\""),
+                            "must be \"light\", \"moderate\" or \"severe\"",
+                        ))
+                    }
                 };
                 Sigma::W20(kt * 0.514444)
             } else {
@@ -215,12 +450,25 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
                     "A" => 0.16,
                     "B" => 0.14,
                     "C" => 0.12,
-                    _ => return Err(c.fail("wind.turbulence.iec_class", format!("\"{s}\""), "must be \"A\", \"B\" or \"C\"")),
+                    _ => {
+                        return Err(c.fail(
+                            "wind.turbulence.iec_class",
+                            format!("\"{s}\""),
+                            "must be \"A\", \"B\" or \"C\"",
+                        ))
+                    }
                 };
                 Sigma::Iec { i_ref }
             };
             let length_m = match length_scale_m {
-                Some(l) => Some(c.range("wind.turbulence.length_scale_m", *l, 1.0, 10_000.0, false, "m")?),
+                Some(l) => Some(c.range(
+                    "wind.turbulence.length_scale_m",
+                    *l,
+                    1.0,
+                    10_000.0,
+                    false,
+                    "m",
+                )?),
                 None => None,
             };
             Some(Turbulence { sigma, length_m })
@@ -229,17 +477,44 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
     let gusts = match &w.gusts {
         None => None,
         Some(g) => Some(Gusts {
-            rate_per_s: c.range("wind.gusts.rate_per_hour", g.rate_per_hour, 0.0, 3600.0, false, "1/h")? / 3600.0,
-            amplitude_mps: c.range("wind.gusts.amplitude_mps", g.amplitude_mps, 0.0, 30.0, false, "m/s")?,
+            rate_per_s: c.range(
+                "wind.gusts.rate_per_hour",
+                g.rate_per_hour,
+                0.0,
+                3600.0,
+                false,
+                "1/h",
+            )? / 3600.0,
+            amplitude_mps: c.range(
+                "wind.gusts.amplitude_mps",
+                g.amplitude_mps,
+                0.0,
+                30.0,
+                false,
+                "m/s",
+            )?,
             duration_s: c.positive("wind.gusts.duration_s", g.duration_s, 600.0, "s")?,
         }),
     };
-    Ok(Climate { speed, direction, drift, turbulence, gusts })
+    Ok(Climate {
+        speed,
+        direction,
+        drift,
+        turbulence,
+        gusts,
+    })
 }
 
 fn path(c: &Check, p: &PathFile) -> Result<Path> {
     match p {
-        PathFile::Survey { origin_m, length_m, width_m, line_spacing_m, orientation_deg, corridor_half_width_m } => {
+        PathFile::Survey {
+            origin_m,
+            length_m,
+            width_m,
+            line_spacing_m,
+            orientation_deg,
+            corridor_half_width_m,
+        } => {
             for (i, v) in origin_m.iter().enumerate() {
                 c.range(&format!("path.origin_m[{i}]"), *v, -1e6, 1e6, false, "m")?;
             }
@@ -248,34 +523,75 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
                 length_m: c.positive("path.length_m", *length_m, 1e5, "m")?,
                 width_m: c.range("path.width_m", *width_m, 0.0, 1e5, false, "m")?,
                 line_spacing_m: c.positive("path.line_spacing_m", *line_spacing_m, 1e5, "m")?,
-                orientation_rad: c.range("path.orientation_deg", *orientation_deg, -360.0, 360.0, false, "deg")?.to_radians(),
+                orientation_rad: c
+                    .range(
+                        "path.orientation_deg",
+                        *orientation_deg,
+                        -360.0,
+                        360.0,
+                        false,
+                        "deg",
+                    )?
+                    .to_radians(),
             };
             if s.width_m / s.line_spacing_m > 1000.0 {
-                return Err(c.fail("path.line_spacing_m", s.line_spacing_m, "must give at most 1000 survey lines across path.width_m"));
+                return Err(c.fail(
+                    "path.line_spacing_m",
+                    s.line_spacing_m,
+                    "must give at most 1000 survey lines across path.width_m",
+                ));
             }
             Ok(Path {
                 waypoints: s.waypoints(),
-                corridor_half_width_m: c.positive("path.corridor_half_width_m", *corridor_half_width_m, 1e4, "m")?,
+                corridor_half_width_m: c.positive(
+                    "path.corridor_half_width_m",
+                    *corridor_half_width_m,
+                    1e4,
+                    "m",
+                )?,
             })
         }
-        PathFile::Waypoints { points_m, corridor_half_width_m } => {
+        PathFile::Waypoints {
+            points_m,
+            corridor_half_width_m,
+        } => {
             if points_m.len() < 2 || points_m.len() > 10_000 {
-                return Err(c.fail("path.points_m", format!("{} points", points_m.len()), "must have 2 to 10000 points"));
+                return Err(c.fail(
+                    "path.points_m",
+                    format!("{} points", points_m.len()),
+                    "must have 2 to 10000 points",
+                ));
             }
             for (i, pt) in points_m.iter().enumerate() {
                 for (j, v) in pt.iter().enumerate() {
-                    c.range(&format!("path.points_m[{i}][{j}]"), *v, -1e6, 1e6, false, "m")?;
+                    c.range(
+                        &format!("path.points_m[{i}][{j}]"),
+                        *v,
+                        -1e6,
+                        1e6,
+                        false,
+                        "m",
+                    )?;
                 }
                 if i > 0 {
                     let q = points_m[i - 1];
                     if ((pt[0] - q[0]).powi(2) + (pt[1] - q[1]).powi(2)).sqrt() < 1e-3 {
-                        return Err(c.fail(&format!("path.points_m[{i}]"), format!("{pt:?}"), "must differ from the previous point (segments need a length)"));
+                        return Err(c.fail(
+                            &format!("path.points_m[{i}]"),
+                            format!("{pt:?}"),
+                            "must differ from the previous point (segments need a length)",
+                        ));
                     }
                 }
             }
             Ok(Path {
                 waypoints: points_m.clone(),
-                corridor_half_width_m: c.positive("path.corridor_half_width_m", *corridor_half_width_m, 1e4, "m")?,
+                corridor_half_width_m: c.positive(
+                    "path.corridor_half_width_m",
+                    *corridor_half_width_m,
+                    1e4,
+                    "m",
+                )?,
             })
         }
     }
@@ -286,31 +602,74 @@ fn gains(c: &Check, g: &ControlFile, design: &Design) -> Result<Gains> {
         "engines" => Mode::Engines,
         "sail" => Mode::Sail,
         "combined" => Mode::Combined,
-        other => return Err(c.fail("control.mode", format!("\"{other}\""), "must be \"engines\", \"sail\" or \"combined\"")),
+        other => {
+            return Err(c.fail(
+                "control.mode",
+                format!("\"{other}\""),
+                "must be \"engines\", \"sail\" or \"combined\"",
+            ))
+        }
     };
     Ok(Gains {
         mode,
         q: c.range("control.q", g.q, 0.0, 1e3, false, "m^2/W")?,
         speed_mps: c.positive("control.speed_mps", g.speed_mps, 30.0, "m/s")?,
         lookahead_m: c.positive("control.lookahead_m", g.lookahead_m, 1e4, "m")?,
-        velocity_gain_per_s: c.positive("control.velocity_gain_per_s", g.velocity_gain_per_s, 10.0, "1/s")?,
+        velocity_gain_per_s: c.positive(
+            "control.velocity_gain_per_s",
+            g.velocity_gain_per_s,
+            10.0,
+            "1/s",
+        )?,
         max_force_n: match g.max_force_n {
             Some(f) => c.positive("control.max_force_n", f, 1e6, "N")?,
             None => 2.0 * design.engines.max_thrust_n,
         },
-        heading_frequency_rad_s: c.positive("control.heading_frequency_rad_s", g.heading_frequency_rad_s, 20.0, "rad/s")?,
+        heading_frequency_rad_s: c.positive(
+            "control.heading_frequency_rad_s",
+            g.heading_frequency_rad_s,
+            20.0,
+            "rad/s",
+        )?,
         heading_damping: c.positive("control.heading_damping", g.heading_damping, 5.0, "")?,
-        max_hull_angle_rad: c.range("control.max_hull_angle_deg", g.max_hull_angle_deg, 0.0, 90.0, false, "deg")?.to_radians(),
+        max_hull_angle_rad: c
+            .range(
+                "control.max_hull_angle_deg",
+                g.max_hull_angle_deg,
+                0.0,
+                90.0,
+                false,
+                "deg",
+            )?
+            .to_radians(),
     })
 }
 
 fn mission(c: &Check, m: &MissionFile) -> Result<Mission> {
     let step = c.positive("mission.step_s", m.step_s, 1.0, "s")?;
-    let duration = c.range("mission.duration_s", m.duration_s, step, 86_400.0, false, "s (at least one step)")?;
-    let period = c.range("mission.control_period_s", m.control_period_s, step, 10.0, false, "s (at least mission.step_s)")?;
+    let duration = c.range(
+        "mission.duration_s",
+        m.duration_s,
+        step,
+        86_400.0,
+        false,
+        "s (at least one step)",
+    )?;
+    let period = c.range(
+        "mission.control_period_s",
+        m.control_period_s,
+        step,
+        10.0,
+        false,
+        "s (at least mission.step_s)",
+    )?;
     let ratio = period / step;
     if (ratio - ratio.round()).abs() > 1e-6 * ratio {
-        return Err(c.fail("mission.control_period_s", period, format!("must be a whole multiple of mission.step_s = {step} s")));
+        return Err(c.fail(
+            "mission.control_period_s",
+            period,
+            format!("must be a whole multiple of mission.step_s = {step} s"),
+        ));
     }
     if duration / step > 4e9 {
         return Err(c.fail("mission.duration_s", duration, "gives more than 4e9 steps"));
@@ -327,7 +686,11 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
     let design = design(c, &f.aerostat)?;
     let mc = &f.monte_carlo;
     if mc.trajectories == 0 || mc.trajectories > 100_000_000 {
-        return Err(c.fail("monte_carlo.trajectories", mc.trajectories, "must be in [1, 100000000]"));
+        return Err(c.fail(
+            "monte_carlo.trajectories",
+            mc.trajectories,
+            "must be in [1, 100000000]",
+        ));
     }
     if f.output.traces > 1000 {
         return Err(c.fail("output.traces", f.output.traces, "must be in [0, 1000]"));
@@ -336,8 +699,22 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
         table: table_spec(c, &f.aero, base_dir)?,
         climate: climate(c, &f.wind)?,
         uncertainty: Uncertainty {
-            mass_sigma: c.range("monte_carlo.mass_sigma_frac", mc.mass_sigma_frac, 0.0, 0.3, false, "")?,
-            drag_sigma: c.range("monte_carlo.drag_sigma_frac", mc.drag_sigma_frac, 0.0, 0.3, false, "")?,
+            mass_sigma: c.range(
+                "monte_carlo.mass_sigma_frac",
+                mc.mass_sigma_frac,
+                0.0,
+                0.3,
+                false,
+                "",
+            )?,
+            drag_sigma: c.range(
+                "monte_carlo.drag_sigma_frac",
+                mc.drag_sigma_frac,
+                0.0,
+                0.3,
+                false,
+                "",
+            )?,
         },
         path: path(c, &f.path)?,
         gains: gains(c, &f.control, &design)?,

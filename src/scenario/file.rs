@@ -345,6 +345,9 @@ pub struct OutputFile {
 
 impl Default for OutputFile {
     fn default() -> Self {
-        Self { dir: None, traces: 3 }
+        Self {
+            dir: None,
+            traces: 3,
+        }
     }
 }

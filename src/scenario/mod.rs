@@ -52,7 +52,15 @@ pub fn load(path: &Path, overrides: &Overrides) -> Result<Run> {
     let parsed = parse(&text, &file)?;
     let base = path.parent().unwrap_or(Path::new("."));
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-    from_file(parsed, &file, base, stem, text, Some(path.to_path_buf()), overrides)
+    from_file(
+        parsed,
+        &file,
+        base,
+        stem,
+        text,
+        Some(path.to_path_buf()),
+        overrides,
+    )
 }
 
 /// Builds a run from a parsed scenario.
@@ -90,7 +98,11 @@ pub fn from_file(
         .or(stem)
         .unwrap_or_else(|| "default".to_string());
     if name.is_empty() || name.contains(['/', '\\']) {
-        return Err(check.fail("name", format!("\"{name}\""), "must be a non-empty name without path separators"));
+        return Err(check.fail(
+            "name",
+            format!("\"{name}\""),
+            "must be a non-empty name without path separators",
+        ));
     }
     let plan = Plan::new(
         model.design,
@@ -125,4 +137,10 @@ pub fn default_run(overrides: &Overrides) -> Result<Run> {
         None,
         overrides,
     )
+}
+
+/// Builds a run from scenario text (relative table paths resolve against `base`).
+pub fn from_str(text: &str, file: &str, base: &Path, overrides: &Overrides) -> Result<Run> {
+    let parsed = parse(text, file)?;
+    from_file(parsed, file, base, None, text.to_string(), None, overrides)
 }

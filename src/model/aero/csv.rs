@@ -13,7 +13,14 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
 
-const COLUMNS: [&str; 6] = ["beta_a_deg", "gamma_s_deg", "speed_mps", "p1_n", "p2_n", "mp_nm"];
+const COLUMNS: [&str; 6] = [
+    "beta_a_deg",
+    "gamma_s_deg",
+    "speed_mps",
+    "p1_n",
+    "p2_n",
+    "mp_nm",
+];
 
 struct Row {
     line: u64,
@@ -46,12 +53,18 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
         match k {
             "rho_ref_kg_m3" => {
                 let rho: f64 = v.parse().map_err(|_| {
-                    err(file, format!("line {}: rho_ref_kg_m3 = {v} is not a number", i + 1))
+                    err(
+                        file,
+                        format!("line {}: rho_ref_kg_m3 = {v} is not a number", i + 1),
+                    )
                 })?;
                 if !(rho.is_finite() && rho > 0.0 && rho < 2.0) {
                     return Err(err(
                         file,
-                        format!("line {}: rho_ref_kg_m3 = {v} is outside (0, 2) kg/m^3", i + 1),
+                        format!(
+                            "line {}: rho_ref_kg_m3 = {v} is outside (0, 2) kg/m^3",
+                            i + 1
+                        ),
                     ));
                 }
                 rho_ref = Some(rho);
@@ -86,7 +99,13 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
     let mut col = [0usize; 6];
     for (j, name) in COLUMNS.iter().enumerate() {
         col[j] = headers.iter().position(|h| h == *name).ok_or_else(|| {
-            err(file, format!("missing column `{name}`; the columns are {}", COLUMNS.join(", ")))
+            err(
+                file,
+                format!(
+                    "missing column `{name}`; the columns are {}",
+                    COLUMNS.join(", ")
+                ),
+            )
         })?;
     }
     let mut rows = Vec::new();
@@ -97,12 +116,18 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
         for j in 0..6 {
             let s = rec.get(col[j]).unwrap_or("");
             let x: f64 = s.parse().map_err(|_| {
-                err(file, format!("line {line}: {} = `{s}` is not a number", COLUMNS[j]))
+                err(
+                    file,
+                    format!("line {line}: {} = `{s}` is not a number", COLUMNS[j]),
+                )
             })?;
             if !x.is_finite() {
                 return Err(err(
                     file,
-                    format!("line {line}: {} = {s} is not finite (values must be finite numbers)", COLUMNS[j]),
+                    format!(
+                        "line {line}: {} = {s} is not finite (values must be finite numbers)",
+                        COLUMNS[j]
+                    ),
                 ));
             }
             v[j] = x;
@@ -112,7 +137,10 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
     if rows.len() < 8 {
         return Err(err(
             file,
-            format!("{} data rows; a table needs at least 2 points on each of its 3 axes", rows.len()),
+            format!(
+                "{} data rows; a table needs at least 2 points on each of its 3 axes",
+                rows.len()
+            ),
         ));
     }
 
@@ -143,7 +171,13 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
     let nv = rows.len() / plane;
     let speed = axis_from(file, "speed_mps", rows.iter().step_by(plane), 2)?;
     if speed.start <= 0.0 {
-        return Err(err(file, format!("speed_mps axis starts at {}; speeds must be > 0", speed.start)));
+        return Err(err(
+            file,
+            format!(
+                "speed_mps axis starts at {}; speeds must be > 0",
+                speed.start
+            ),
+        ));
     }
     let mut cells = Vec::with_capacity(rows.len());
     for (i, r) in rows.iter().enumerate() {
@@ -205,7 +239,10 @@ fn axis_from<'a>(
     if pts.len() < 2 {
         return Err(err(
             file,
-            format!("axis {name} has {} value(s); at least 2 are needed", pts.len()),
+            format!(
+                "axis {name} has {} value(s); at least 2 are needed",
+                pts.len()
+            ),
         ));
     }
     for w in pts.windows(2) {
@@ -280,9 +317,14 @@ pub fn to_string(table: &AeroTable<f64>) -> String {
     let mut out = Vec::new();
     let source = match &table.source {
         Source::Builtin => "builtin semi-empirical model".to_string(),
-        Source::Imported { path, policy } => format!("imported from {path}, out_of_range = {policy}"),
+        Source::Imported { path, policy } => {
+            format!("imported from {path}, out_of_range = {policy}")
+        }
     };
-    let _ = writeln!(out, "# skysail aerodynamic table, format 1 (docs/table-format.md)");
+    let _ = writeln!(
+        out,
+        "# skysail aerodynamic table, format 1 (docs/table-format.md)"
+    );
     let _ = writeln!(out, "# source: {source}");
     let _ = writeln!(out, "# rho_ref_kg_m3 = {}", table.rho_ref_kg_m3);
     let _ = writeln!(out, "# symmetric = {}", table.symmetric);

@@ -116,7 +116,11 @@ fn grow(axis: Axis, lo: f64, hi: f64) -> (Axis, usize) {
     let below = ((axis.start - lo) / axis.step - eps).ceil().max(0.0) as usize;
     let above = ((hi - axis.end()) / axis.step - eps).ceil().max(0.0) as usize;
     (
-        Axis::new(axis.start - below as f64 * axis.step, axis.step, axis.n + below + above),
+        Axis::new(
+            axis.start - below as f64 * axis.step,
+            axis.step,
+            axis.n + below + above,
+        ),
         below,
     )
 }
@@ -170,8 +174,12 @@ pub fn extend(
                 let cell = if inside {
                     imported.cell(jb as usize, jg as usize, iv)
                 } else if policy == OutOfRange::Fill {
-                    let [p1, p2, m] =
-                        model.eval(beta.value(ib), gamma.value(ig), imported.speed.value(iv), rho);
+                    let [p1, p2, m] = model.eval(
+                        beta.value(ib),
+                        gamma.value(ig),
+                        imported.speed.value(iv),
+                        rho,
+                    );
                     [p1, p2, m, 1.0]
                 } else {
                     let cb = jb.clamp(0, imported.beta.n as isize - 1) as usize;

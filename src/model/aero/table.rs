@@ -183,11 +183,9 @@ impl AeroTable<f64> {
 /// Splits a coordinate into a clamped cell index and fraction.
 #[inline(always)]
 fn cell_coord<R: Real>(x: R, x0: R, inv_dx: R, n: usize) -> (usize, R) {
-    let f = (x - x0) * inv_dx;
-    let max_i = R::c((n - 2) as f64);
-    let i = f.floor().max(R::zero()).min(max_i);
-    let t = (f - i).max(R::zero()).min(R::one());
-    (i.to_usize().unwrap_or(0), t)
+    let f = ((x - x0) * inv_dx).max(R::zero()).min(R::c((n - 1) as f64));
+    let i = f.index().min(n - 2);
+    (i, f - R::c(i as f64))
 }
 
 #[inline(always)]
@@ -205,7 +203,7 @@ impl<R: Real> Lookup<R> {
     /// `gamma` (rad, clamped to the axis) and airspeed `speed` (m/s).
     /// Outside the speed axis, forces scale with V^2 from the nearest speed,
     /// so they vanish smoothly as V -> 0.
-    #[inline]
+    #[inline(always)]
     pub fn table_lookup(&self, beta: R, gamma: R, speed: R) -> [R; 4] {
         let g = &self.grid;
         let (ib, tb) = cell_coord(wrap_pi(beta), g.b0, g.inv_db, self.nb);
@@ -247,10 +245,14 @@ mod tests {
             for ig in [0, t.gamma.n / 2, t.gamma.n - 1] {
                 for ib in (0..t.beta.n).step_by(7) {
                     let want = t.cell(ib, ig, iv);
-                    let got = l.table_lookup(t.beta.value(ib), t.gamma.value(ig), t.speed.value(iv));
+                    let got =
+                        l.table_lookup(t.beta.value(ib), t.gamma.value(ig), t.speed.value(iv));
                     for k in 0..3 {
                         let tol = 1e-9 * want[k].abs().max(1.0);
-                        assert!((got[k] - want[k]).abs() < tol, "cell {ib},{ig},{iv} value {k}");
+                        assert!(
+                            (got[k] - want[k]).abs() < tol,
+                            "cell {ib},{ig},{iv} value {k}"
+                        );
                     }
                 }
             }
@@ -261,7 +263,12 @@ mod tests {
     fn symmetric_where_the_geometry_is() {
         let t = reference_table();
         let l = t.lookup_at_density(1.225);
-        for &(b, g, v) in &[(0.3, 0.1, 4.2), (1.7, -0.2, 7.9), (-2.9, 0.33, 2.6), (0.05, 0.0, 11.0)] {
+        for &(b, g, v) in &[
+            (0.3, 0.1, 4.2),
+            (1.7, -0.2, 7.9),
+            (-2.9, 0.33, 2.6),
+            (0.05, 0.0, 11.0),
+        ] {
             let p = l.table_lookup(b, g, v);
             let m = l.table_lookup(-b, -g, v);
             let tol = 1e-9 * p[0].abs().max(p[1].abs()).max(p[2].abs()).max(1.0);

@@ -24,12 +24,19 @@ pub enum MeanSpeed {
 /// where the wind blows from, clockwise from north).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Direction {
-    Fixed { from_rad: f64 },
+    Fixed {
+        from_rad: f64,
+    },
     /// Von Mises around `mean_from_rad` with concentration `kappa`.
-    VonMises { mean_from_rad: f64, kappa: f64 },
+    VonMises {
+        mean_from_rad: f64,
+        kappa: f64,
+    },
     /// A wind rose: sector i is centred on i * 360/n deg from north, with
     /// relative weight `weights[i]`; uniform within a sector.
-    Sectors { weights: Vec<f64> },
+    Sectors {
+        weights: Vec<f64>,
+    },
 }
 
 /// Slow Ornstein-Uhlenbeck drift of speed and direction.
@@ -159,7 +166,11 @@ fn von_mises(key: [u32; 2], trajectory: u32, mean: f64, kappa: f64) -> f64 {
         let c = kappa * (r - f);
         let u2 = philox::uniform_open0(d[1]);
         if c * (2.0 - c) - u2 > 0.0 || (c / u2).ln() + 1.0 - c >= 0.0 {
-            let s = if philox::uniform(d[2]) < 0.5 { -1.0 } else { 1.0 };
+            let s = if philox::uniform(d[2]) < 0.5 {
+                -1.0
+            } else {
+                1.0
+            };
             return mean + s * f.clamp(-1.0, 1.0).acos();
         }
     }
@@ -192,9 +203,10 @@ impl Climate {
         let r = philox::draw(key, trajectory, stream::TRAJECTORY, 0);
         let a = match &self.direction {
             Direction::Fixed { from_rad } => *from_rad,
-            Direction::VonMises { mean_from_rad, kappa } => {
-                von_mises(key, trajectory, *mean_from_rad, *kappa)
-            }
+            Direction::VonMises {
+                mean_from_rad,
+                kappa,
+            } => von_mises(key, trajectory, *mean_from_rad, *kappa),
             Direction::Sectors { weights } => {
                 let total: f64 = weights.iter().sum();
                 let u = philox::uniform(r[1]) * total;
@@ -208,7 +220,8 @@ impl Climate {
                     }
                 }
                 let width = 2.0 * PI / weights.len() as f64;
-                let inner = philox::uniform(philox::draw(key, trajectory, stream::TRAJECTORY, 1)[1]);
+                let inner =
+                    philox::uniform(philox::draw(key, trajectory, stream::TRAJECTORY, 1)[1]);
                 (sector as f64 - 0.5 + inner) * width
             }
         };
@@ -246,10 +259,18 @@ impl Climate {
             from_rad: from,
             drift_speed_a: dsa,
             drift_speed_b: dsb,
-            drift_speed_sigma: if dsb > 0.0 { self.drift.speed_sigma_mps } else { 0.0 },
+            drift_speed_sigma: if dsb > 0.0 {
+                self.drift.speed_sigma_mps
+            } else {
+                0.0
+            },
             drift_dir_a: dda,
             drift_dir_b: ddb,
-            drift_dir_sigma: if ddb > 0.0 { self.drift.direction_sigma_rad } else { 0.0 },
+            drift_dir_sigma: if ddb > 0.0 {
+                self.drift.direction_sigma_rad
+            } else {
+                0.0
+            },
             turb_u_a: 1.0,
             turb_v_phi: [1.0, 0.0, 0.0, 1.0],
             mass_scale: factor(uncertainty.mass_sigma, n_mass),

@@ -85,7 +85,11 @@ pub fn wind_init<R: Real>(p: &WindParams<R>, key: [u32; 2], id: u32) -> WindStat
     let (n0, n1) = philox::normal_pair::<R>(a[0], a[1]);
     let (n2, n3) = philox::normal_pair::<R>(a[2], a[3]);
     let (n4, _) = philox::normal_pair::<R>(b[0], b[1]);
-    let unit = if p.turb_u_sigma > R::zero() { R::one() } else { R::zero() };
+    let unit = if p.turb_u_sigma > R::zero() {
+        R::one()
+    } else {
+        R::zero()
+    };
     WindState {
         drift_speed: p.drift_speed_sigma * n0,
         drift_dir: p.drift_dir_sigma * n1,
@@ -99,7 +103,13 @@ pub fn wind_init<R: Real>(p: &WindParams<R>, key: [u32; 2], id: u32) -> WindStat
 
 /// Advances the wind from step `k - 1` to step `k` (k >= 1).
 #[inline]
-pub fn wind_step<R: Real>(p: &WindParams<R>, s: &WindState<R>, key: [u32; 2], id: u32, k: u32) -> WindState<R> {
+pub fn wind_step<R: Real>(
+    p: &WindParams<R>,
+    s: &WindState<R>,
+    key: [u32; 2],
+    id: u32,
+    k: u32,
+) -> WindState<R> {
     let a = philox::draw(key, id, stream::STEP_A, k);
     let b = philox::draw(key, id, stream::STEP_B, k);
     let (n0, n1) = philox::normal_pair::<R>(a[0], a[1]);

@@ -9,5 +9,7 @@ pub mod climate;
 pub mod generator;
 pub mod philox;
 
-pub use climate::{Climate, Direction, Drift, Gusts, MeanSpeed, Sigma, TrajectoryWind, Turbulence, Uncertainty};
+pub use climate::{
+    Climate, Direction, Drift, Gusts, MeanSpeed, Sigma, TrajectoryWind, Turbulence, Uncertainty,
+};
 pub use generator::{WindParams, WindState};

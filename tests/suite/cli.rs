@@ -1,0 +1,333 @@
+//! Bad input: exit status 2, one clear message, no panic, nothing clobbered.
+
+use crate::{root, skysail, SMALL};
+use std::path::Path;
+use std::process::Output;
+
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    skysail().current_dir(dir).args(args).output().unwrap()
+}
+
+fn assert_fails(out: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+}
+
+fn scenario_with(dir: &Path, name: &str, extra: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, format!("{SMALL}\n{extra}")).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn malformed_toml() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("broken.toml");
+    std::fs::write(&p, "name = \"x\"\n[mission\nduration_s = 3").unwrap();
+    assert_fails(
+        &run_in(dir.path(), &["run", p.to_str().unwrap()]),
+        &["broken.toml", "line 2"],
+    );
+}
+
+#[test]
+fn unknown_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), "typo.toml", "[control]\nmodee = \"sail\"\n");
+    assert_fails(
+        &run_in(dir.path(), &["run", &p]),
+        &["typo.toml", "unknown field `modee`"],
+    );
+}
+
+#[test]
+fn out_of_range_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "[aerostat.sails]\nchord_m = -2.0\n",
+            "aerostat.sails.chord_m",
+            "-2",
+        ),
+        (
+            "[wind.speed]\ndistribution = \"weibull\"\nk = 0.1\nmean_mps = 4.0\n",
+            "wind.speed.k",
+            "0.1",
+        ),
+        (
+            "[control]\nmode = \"rudder\"\n",
+            "control.mode",
+            "\"rudder\"",
+        ),
+        (
+            "[aerostat.engines]\nefficiency = 1.5\n",
+            "aerostat.engines.efficiency",
+            "1.5",
+        ),
+    ];
+    for (i, (extra, field, value)) in cases.iter().enumerate() {
+        let p = scenario_with(dir.path(), &format!("bad{i}.toml"), extra);
+        assert_fails(
+            &run_in(dir.path(), &["run", &p]),
+            &[&format!("bad{i}.toml"), field, value, "must be"],
+        );
+    }
+    let mission = dir.path().join("mission.toml");
+    std::fs::write(
+        &mission,
+        SMALL.replace(
+            "duration_s = 120.0",
+            "duration_s = 120.0\ncontrol_period_s = 0.07",
+        ),
+    )
+    .unwrap();
+    assert_fails(
+        &run_in(dir.path(), &["run", mission.to_str().unwrap()]),
+        &["mission.control_period_s", "0.07", "whole multiple"],
+    );
+}
+
+#[test]
+fn missing_scenario_and_table_files() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_fails(
+        &run_in(dir.path(), &["run", "nowhere.toml"]),
+        &["nowhere.toml"],
+    );
+    let p = scenario_with(dir.path(), "t.toml", "[aero]\nsource = \"absent.csv\"\n");
+    assert_fails(&run_in(dir.path(), &["run", &p]), &["absent.csv"]);
+}
+
+const HEADER: &str = "# rho_ref_kg_m3 = 1.225\nbeta_a_deg,gamma_s_deg,speed_mps,p1_n,p2_n,mp_nm\n";
+
+fn grid(skip: Option<(i32, i32, i32)>, nan_at: Option<(i32, i32, i32)>, swap_beta: bool) -> String {
+    let mut s = String::from(HEADER);
+    for v in [2, 4] {
+        for g in [-10, 0, 10] {
+            let betas: Vec<i32> = if swap_beta {
+                vec![-30, 30, 0]
+            } else {
+                vec![-30, 0, 30]
+            };
+            for b in betas {
+                if skip == Some((b, g, v)) {
+                    continue;
+                }
+                let p1 = if nan_at == Some((b, g, v)) {
+                    "NaN".to_string()
+                } else {
+                    format!("{}", v * v)
+                };
+                s += &format!("{b},{g},{v},{p1},{},{}\n", -b, 2 * b);
+            }
+        }
+    }
+    s
+}
+
+#[test]
+fn inconsistent_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "order.csv",
+            grid(None, None, true),
+            vec!["order.csv", "beta_a_deg", "not strictly increasing"],
+        ),
+        (
+            "missing.csv",
+            grid(Some((0, 10, 4)), None, false),
+            vec!["missing.csv", "missing"],
+        ),
+        (
+            "nan.csv",
+            grid(None, Some((30, 0, 2)), false),
+            vec!["nan.csv", "p1_n", "not finite"],
+        ),
+        (
+            "nodensity.csv",
+            grid(None, None, false).replace("# rho_ref_kg_m3 = 1.225\n", ""),
+            vec!["nodensity.csv", "rho_ref_kg_m3"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        std::fs::write(dir.path().join(name), text).unwrap();
+        assert_fails(&run_in(dir.path(), &["table", "check", name]), &needles);
+        let p = scenario_with(
+            dir.path(),
+            &format!("{name}.toml"),
+            &format!("[aero]\nsource = \"{name}\"\n"),
+        );
+        assert_fails(&run_in(dir.path(), &["run", &p]), &needles);
+    }
+    std::fs::write(dir.path().join("good.csv"), grid(None, None, false)).unwrap();
+    let ok = run_in(dir.path(), &["table", "check", "good.csv"]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+}
+
+#[test]
+fn bad_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), "s.toml", "");
+    assert_fails(
+        &run_in(dir.path(), &["run", &p, "--trajectories", "many"]),
+        &["--trajectories"],
+    );
+    assert_fails(
+        &run_in(dir.path(), &["run", &p, "--precision", "f16"]),
+        &["--precision"],
+    );
+    assert_fails(
+        &run_in(dir.path(), &["run", &p, "--trajectories", "0"]),
+        &["--trajectories", "0"],
+    );
+    assert_fails(
+        &run_in(dir.path(), &["run", &p, "--threads", "0"]),
+        &["--threads"],
+    );
+    assert_fails(&run_in(dir.path(), &["frobnicate"]), &["frobnicate"]);
+}
+
+#[test]
+fn failed_run_keeps_earlier_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = scenario_with(dir.path(), "good.toml", "");
+    let ok = run_in(dir.path(), &["run", &good, "--quiet", "--out", "out"]);
+    assert!(ok.status.success());
+    let before = std::fs::read(dir.path().join("out/summary.json")).unwrap();
+    let bad = scenario_with(dir.path(), "bad.toml", "[mission]\nstep_s = 0.0\n");
+    let failed = run_in(dir.path(), &["run", &bad, "--out", "out"]);
+    assert_eq!(failed.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read(dir.path().join("out/summary.json")).unwrap(),
+        before
+    );
+    assert!(dir.path().join("out/traces/trace-1.csv").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path().join("out"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn run_writes_the_promised_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), "s.toml", "");
+    let ok = run_in(dir.path(), &["run", &p, "--quiet", "--trace", "3"]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let out = dir.path().join("reports/small");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "scenario",
+        "backend",
+        "adapter",
+        "precision",
+        "trajectories",
+        "seed",
+        "steps_per_trajectory",
+        "wall_s",
+        "throughput_traj_steps_per_s",
+        "air_density_kg_m3",
+        "completed",
+        "diverged",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    let energy = &summary["metrics"]["energy_j"];
+    for key in [
+        "mean", "std", "ci95", "p05", "p50", "p95", "p99", "min", "max",
+    ] {
+        assert!(energy.get(key).is_some(), "metric lacks {key}");
+    }
+    assert_eq!(summary["trajectories"], 64);
+    let csv = std::fs::read_to_string(out.join("trajectories.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "id",
+        "energy_j",
+        "work_j",
+        "cost",
+        "rms_cross_track_m",
+        "max_cross_track_m",
+        "time_in_corridor_frac",
+        "progress_frac",
+        "completed",
+        "diverged",
+        "mean_wind_speed_mps",
+        "mean_wind_from_deg",
+        "table_fallback_frac",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "trajectories.csv lacks {col}"
+        );
+    }
+    assert_eq!(csv.lines().count(), 65);
+    for id in 0..3 {
+        let t = std::fs::read_to_string(out.join(format!("traces/trace-{id}.csv"))).unwrap();
+        assert!(t.starts_with("t_s,x_m,y_m,heading_deg,vx_mps,vy_mps,wind_x_mps,wind_y_mps,sail_deg,f1_n,f2_n,cross_track_m"));
+        assert!(t.lines().count() > 100);
+    }
+    assert!(!out.join("traces/trace-3.csv").exists());
+}
+
+#[test]
+fn wind_and_table_commands() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), "s.toml", "");
+    let ok = run_in(
+        dir.path(),
+        &[
+            "wind",
+            &p,
+            "--trajectories",
+            "3",
+            "--out",
+            "wind.csv",
+            "--stride",
+            "20",
+        ],
+    );
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let w = std::fs::read_to_string(dir.path().join("wind.csv")).unwrap();
+    assert!(w.starts_with("t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg"));
+    assert_eq!(w.lines().count(), 1 + 3 * 121);
+    let crop = root().join("scenarios/crop-survey.toml");
+    let ok = run_in(
+        dir.path(),
+        &["table", "export", crop.to_str().unwrap(), "--out", "t.csv"],
+    );
+    assert!(ok.status.success());
+    let ok = run_in(dir.path(), &["table", "check", "t.csv"]);
+    assert!(ok.status.success());
+    let ok = run_in(dir.path(), &["table", "show"]);
+    assert!(String::from_utf8_lossy(&ok.stdout).contains("builtin"));
+}
+
+#[test]
+fn bundled_scenarios_load() {
+    for name in ["crop-survey", "forest-transect"] {
+        let path = root().join(format!("scenarios/{name}.toml"));
+        let run = skysail::scenario::load(&path, &Default::default()).unwrap();
+        assert_eq!(run.name, name);
+    }
+}

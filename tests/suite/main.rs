@@ -1,0 +1,33 @@
+//! The integration suite: one test binary, one module per concern.
+
+mod cli;
+mod determinism;
+mod physics;
+mod table_io;
+mod wind_stats;
+
+/// A short scenario used where the bundled ones would be slow.
+pub const SMALL: &str = r#"
+name = "small"
+[mission]
+duration_s = 120.0
+[path]
+kind = "waypoints"
+points_m = [[0.0, 0.0], [150.0, 0.0], [150.0, 60.0]]
+corridor_half_width_m = 10.0
+[monte_carlo]
+trajectories = 64
+seed = 11
+[output]
+traces = 2
+"#;
+
+/// Path of the `skysail` binary under test.
+pub fn skysail() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_skysail"))
+}
+
+/// The repository root (where `scenarios/` lives).
+pub fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
