@@ -173,10 +173,19 @@ pub fn control_update<R: Real>(
     // nose simply turns towards the need, or holds when there is none.
     let air = airflow(s.heading, wind - s.vel);
     let upwind = -air.flow;
-    let (f_now, _, _) = aero_force(table, body, &air, prev.sail);
-    let need = f_req - f_now;
+    let drag = table.table_lookup(zero, zero, air.speed)[0] * body.drag_scale;
+    let need = f_req + upwind.scale(drag);
     let need_axial = need.dot(upwind);
-    let need_lateral = need.dot(upwind.perp());
+    // With the sail in use, its lift takes the lateral need first; the hull
+    // tilts only for the rest.
+    let sail_on = cp.mode != Mode::Engines;
+    let sail_lift = if sail_on {
+        half * table.table_lookup(zero, cp.sail_max, air.speed)[1].abs()
+    } else {
+        zero
+    };
+    let lateral = need.dot(upwind.perp());
+    let need_lateral = lateral - clamp(lateral, -sail_lift, sail_lift);
     let forward = need_axial >= zero;
     let reversible = ep.min_thrust < zero;
     let offset = if forward || reversible {
@@ -205,8 +214,7 @@ pub fn control_update<R: Real>(
     // 3. Allocation over reachable sail angles.
     let axis = V2::from_angle(s.heading);
     let axial_airspeed = (s.vel - wind).dot(axis);
-    let engines_on = cp.mode != crate::model::control::Mode::Sail;
-    let sail_on = cp.mode != crate::model::control::Mode::Engines;
+    let engines_on = cp.mode != Mode::Sail;
     let (lo1, hi1) = (
         (prev.f1 - ep.slew_per_period).max(ep.min_thrust),
         (prev.f1 + ep.slew_per_period).min(ep.max_thrust),
