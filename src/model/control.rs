@@ -26,7 +26,7 @@ use crate::model::aero::Lookup;
 use crate::model::dynamics::{aero_force, airflow, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::Tracking;
-use crate::model::real::{wrap_pi, Real, V2};
+use crate::model::real::{fast_atan2, wrap_pi, Real, V2};
 
 /// Number of sail-angle candidates evaluated per control update.
 pub const SAIL_CANDIDATES: usize = 7;
@@ -155,7 +155,7 @@ pub fn control_update<R: Real>(
     let half = R::c(0.5);
 
     // 1. Guidance.
-    let course = track.tangent.angle() + (-track.cross_track).atan2(cp.lookahead);
+    let course = track.tangent.angle() + fast_atan2(-track.cross_track, cp.lookahead);
     let v_des = V2::from_angle(course).scale(cp.speed);
     let mut f_req = (v_des - s.vel).scale(cp.mass * cp.k_v);
     let f_norm = f_req.norm();
@@ -190,7 +190,7 @@ pub fn control_update<R: Real>(
     let reversible = ep.min_thrust < zero;
     let offset = if forward || reversible {
         let sign = if forward { one } else { -one };
-        (sign * need_lateral).atan2(need_axial.abs() + cp.soft_force)
+        fast_atan2(sign * need_lateral, need_axial.abs() + cp.soft_force)
     } else {
         zero
     };

@@ -9,8 +9,10 @@ use crate::model::aero::Lookup;
 use crate::model::control::{control_update, ControlParams};
 use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
+use crate::model::path::Tracking;
 use crate::model::path::{path_track, PathGeom};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
+use crate::model::wind::generator::WindState;
 use crate::model::wind::generator::{wind_init, wind_step, wind_vector, WindParams};
 use crate::model::wind::TrajectoryWind;
 use crate::model::Plan;
@@ -64,6 +66,8 @@ pub struct Context<'a, R> {
     pub path: PathGeom<R>,
     pub engines: EngineParams<R>,
     pub dt: R,
+    pub steps: u32,
+    pub control_every: u32,
     /// [min x, min y, max x, max y] beyond which a trajectory is diverged, m.
     pub bounds: [R; 4],
 }
@@ -83,6 +87,8 @@ impl<'a, R: Real> Context<'a, R> {
                 plan.mission.control_period_s,
             ),
             dt: R::c(plan.mission.step_s),
+            steps: plan.steps(),
+            control_every: plan.control_every(),
             bounds: [
                 R::c(b[0] - margin),
                 R::c(b[1] - margin),
@@ -135,135 +141,286 @@ pub fn trajectory_wind(plan: &Plan, id: u32) -> TrajectoryWind {
     )
 }
 
-/// Flies trajectory `id`; appends every step to `trace` when given.
-pub fn fly<R: Real>(
-    ctx: &Context<R>,
-    id: u32,
-    mut trace: Option<&mut Vec<TraceRow>>,
-) -> FlightResult {
-    let plan = ctx.plan;
-    let tw = trajectory_wind(plan, id);
-    let wp = WindParams::<R>::new(&tw, plan.mission.step_s);
-    let body = Body::<R>::new(
-        &plan.mass,
-        plan.design.engines.arm_m,
-        tw.mass_scale,
-        tw.drag_scale,
-    );
-    let sails = &plan.design.sails;
-    let cp = ControlParams::new(
-        &plan.gains,
-        &body,
-        sails.max_angle_rad,
-        sails.max_rate_rad_s,
-        plan.design.engines.max_thrust_n,
-        plan.mission.control_period_s,
-    );
-    let key = plan.key();
-    let dt = ctx.dt;
-    let steps = plan.steps();
-    let control_every = plan.control_every();
+/// Everything that changes along one trajectory: the state the GPU keeps
+/// per invocation between dispatches (`TrajState` in `shaders/flight.wgsl`).
+#[derive(Clone, Copy, Debug)]
+pub struct Flight<R> {
+    pub s: State<R>,
+    pub ws: WindState<R>,
+    /// Wind at the current step boundary.
+    pub w0: V2<R>,
+    pub c: Controls<R>,
+    pub seg: usize,
+    pub cross_track: R,
+    /// Electrical power and thrust work rate at the start of the step, W.
+    pub p0: R,
+    pub wr0: R,
+    pub energy: Kahan<R>,
+    pub work: Kahan<R>,
+    pub e2: Kahan<R>,
+    pub in_corridor: Kahan<R>,
+    pub max_e: R,
+    pub progress: R,
+    pub fallback: u32,
+    pub flown: u32,
+    pub completed: bool,
+    pub diverged: bool,
+}
 
-    let mut ws = wind_init(&wp, key, id);
-    let mut w0 = wind_vector(&wp, &ws);
+impl<R: Real> Flight<R> {
+    pub fn done(&self) -> bool {
+        self.completed || self.diverged
+    }
+}
+
+/// Per-trajectory constants of the step loop.
+#[derive(Clone, Copy, Debug)]
+pub struct TrajectoryConsts<R> {
+    pub wind: WindParams<R>,
+    pub body: Body<R>,
+    pub control: ControlParams<R>,
+    /// The f64 draws, for the reported mean wind and scale factors.
+    pub draws: TrajectoryWind,
+}
+
+impl<R: Real> TrajectoryConsts<R> {
+    pub fn new(plan: &Plan, id: u32) -> Self {
+        let tw = trajectory_wind(plan, id);
+        let body = Body::<R>::new(
+            &plan.mass,
+            plan.design.engines.arm_m,
+            tw.mass_scale,
+            tw.drag_scale,
+        );
+        let sails = &plan.design.sails;
+        let control = ControlParams::new(
+            &plan.gains,
+            &body,
+            sails.max_angle_rad,
+            sails.max_rate_rad_s,
+            plan.design.engines.max_thrust_n,
+            plan.mission.control_period_s,
+        );
+        Self {
+            wind: WindParams::new(&tw, plan.mission.step_s),
+            body,
+            control,
+            draws: tw,
+        }
+    }
+}
+
+fn tracking<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> Tracking<R> {
+    Tracking {
+        cross_track: f.cross_track,
+        progress: f.progress,
+        tangent: ctx.path.segments[f.seg].tangent,
+        at_end: false,
+    }
+}
+
+/// The state of trajectory `id` at t = 0: at rest on the first waypoint,
+/// nose into the initial wind.
+pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32) -> Flight<R> {
+    let ws = wind_init(&tc.wind, ctx.plan.key(), id);
+    let w0 = wind_vector(&tc.wind, &ws);
     let start = ctx.path.segments[0].start;
     let heading = if w0.norm() > R::c(0.1) {
         (-w0).angle()
     } else {
         ctx.path.segments[0].tangent.angle()
     };
-    let mut s = State {
+    let s = State {
         pos: start,
         heading,
         vel: V2::zero(),
         yaw_rate: R::zero(),
     };
-    let mut c = Controls::default();
     let mut seg = 0usize;
-    let mut track = path_track(&ctx.path, &mut seg, s.pos);
+    let track = path_track(&ctx.path, &mut seg, s.pos);
+    Flight {
+        s,
+        ws,
+        w0,
+        c: Controls::default(),
+        seg,
+        cross_track: track.cross_track,
+        p0: R::zero(),
+        wr0: R::zero(),
+        energy: Kahan::default(),
+        work: Kahan::default(),
+        e2: Kahan::default(),
+        in_corridor: Kahan::default(),
+        max_e: track.cross_track.abs(),
+        progress: track.progress,
+        fallback: 0,
+        flown: 0,
+        completed: false,
+        diverged: false,
+    }
+}
 
-    let (mut energy, mut work, mut e2, mut in_corridor) = (
-        Kahan::<R>::default(),
-        Kahan::<R>::default(),
-        Kahan::<R>::default(),
-        Kahan::<R>::default(),
-    );
-    let mut max_e = track.cross_track.abs();
-    let mut progress = track.progress;
-    let mut fallback = 0u32;
-    let mut flown = 0u32;
-    let (mut completed, mut diverged) = (false, false);
+/// Integrates step `k` (from t_k to t_k+1) of a trajectory that is not done.
+#[inline]
+pub fn flight_step<R: Real>(
+    ctx: &Context<R>,
+    tc: &TrajectoryConsts<R>,
+    id: u32,
+    f: &mut Flight<R>,
+    k: u32,
+) {
+    let dt = ctx.dt;
     let half_dt = R::c(0.5) * dt;
-    let (mut p0, mut wr0) = (R::zero(), R::zero());
+    let body = &tc.body;
+    if k % ctx.control_every == 0 {
+        let track = tracking(ctx, f);
+        f.c = control_update(
+            &tc.control,
+            &ctx.engines,
+            &ctx.table,
+            body,
+            &f.s,
+            f.w0,
+            &track,
+            &f.c,
+        );
+        (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
+    }
+    f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
+    let w1 = wind_vector(&tc.wind, &f.ws);
+    let (mut next, mask) = rk4_step(&ctx.table, body, &f.s, &f.c, f.w0, w1, dt);
+    next.heading = wrap_pi(next.heading);
+    let b = &ctx.bounds;
+    if !finite(&next)
+        || next.pos.x < b[0]
+        || next.pos.y < b[1]
+        || next.pos.x > b[2]
+        || next.pos.y > b[3]
+    {
+        f.diverged = true;
+        return;
+    }
+    let (p1, wr1) = rates(&ctx.engines, &next, &f.c, w1);
+    f.energy.add(half_dt * (f.p0 + p1));
+    f.work.add(half_dt * (f.wr0 + wr1));
+    let e_prev = f.cross_track;
+    let track = path_track(&ctx.path, &mut f.seg, next.pos);
+    let e = track.cross_track;
+    f.e2.add(half_dt * (e_prev * e_prev + e * e));
+    if e.abs() <= ctx.path.corridor {
+        f.in_corridor.add(dt);
+    }
+    f.max_e = f.max_e.max(e.abs());
+    f.progress = f.progress.max(track.progress);
+    if mask > R::zero() {
+        f.fallback += 1;
+    }
+    f.cross_track = e;
+    f.s = next;
+    f.w0 = w1;
+    (f.p0, f.wr0) = (p1, wr1);
+    f.flown = k + 1;
+    f.completed = track.at_end;
+}
 
-    if let Some(tr) = trace.as_deref_mut() {
-        tr.push(trace_row(0.0, &s, w0, &c, track.cross_track));
-    }
-    for k in 0..steps {
-        if k % control_every == 0 {
-            c = control_update(&cp, &ctx.engines, &ctx.table, &body, &s, w0, &track, &c);
-            (p0, wr0) = rates(&ctx.engines, &s, &c, w0);
-        }
-        ws = wind_step(&wp, &ws, key, id, k + 1);
-        let w1 = wind_vector(&wp, &ws);
-        let (mut next, mask) = rk4_step(&ctx.table, &body, &s, &c, w0, w1, dt);
-        next.heading = wrap_pi(next.heading);
-        let b = &ctx.bounds;
-        if !finite(&next)
-            || next.pos.x < b[0]
-            || next.pos.y < b[1]
-            || next.pos.x > b[2]
-            || next.pos.y > b[3]
-        {
-            diverged = true;
-            break;
-        }
-        let (p1, wr1) = rates(&ctx.engines, &next, &c, w1);
-        energy.add(half_dt * (p0 + p1));
-        work.add(half_dt * (wr0 + wr1));
-        let e_prev = track.cross_track;
-        track = path_track(&ctx.path, &mut seg, next.pos);
-        let e = track.cross_track;
-        e2.add(half_dt * (e_prev * e_prev + e * e));
-        if e.abs() <= ctx.path.corridor {
-            in_corridor.add(dt);
-        }
-        max_e = max_e.max(e.abs());
-        progress = progress.max(track.progress);
-        if mask > R::zero() {
-            fallback += 1;
-        }
-        s = next;
-        w0 = w1;
-        (p0, wr0) = (p1, wr1);
-        flown = k + 1;
-        if let Some(tr) = trace.as_deref_mut() {
-            tr.push(trace_row(flown as f64 * plan.mission.step_s, &s, w0, &c, e));
-        }
-        if track.at_end {
-            completed = true;
-            break;
-        }
-    }
-    let t = (flown as f64 * plan.mission.step_s).max(1e-9);
-    let e2 = e2.sum.f64();
-    let work = work.sum.f64();
+/// The trace row of a trajectory's current state.
+pub fn flight_trace_row<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> TraceRow {
+    trace_row(
+        f.flown as f64 * ctx.plan.mission.step_s,
+        &f.s,
+        f.w0,
+        &f.c,
+        f.cross_track,
+    )
+}
+
+/// The per-trajectory result of a finished (or timed-out) trajectory.
+pub fn flight_result<R: Real>(
+    ctx: &Context<R>,
+    tc: &TrajectoryConsts<R>,
+    id: u32,
+    f: &Flight<R>,
+) -> FlightResult {
+    summarize(
+        ctx.plan,
+        id,
+        &tc.draws,
+        &Accumulated {
+            energy_j: f.energy.sum.f64(),
+            work_j: f.work.sum.f64(),
+            e2: f.e2.sum.f64(),
+            in_corridor_s: f.in_corridor.sum.f64(),
+            max_e: f.max_e.f64(),
+            progress_m: f.progress.f64(),
+            fallback: f.fallback,
+            flown: f.flown,
+            completed: f.completed,
+            diverged: f.diverged,
+        },
+    )
+}
+
+/// Raw end-of-flight accumulators, as both backends deliver them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Accumulated {
+    pub energy_j: f64,
+    pub work_j: f64,
+    /// Integral of the squared cross-track error, m^2 s.
+    pub e2: f64,
+    pub in_corridor_s: f64,
+    pub max_e: f64,
+    pub progress_m: f64,
+    pub fallback: u32,
+    pub flown: u32,
+    pub completed: bool,
+    pub diverged: bool,
+}
+
+/// Turns accumulators into the reported metrics (in f64, for every backend).
+pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) -> FlightResult {
+    let t = (a.flown as f64 * plan.mission.step_s).max(1e-9);
     FlightResult {
         id,
-        energy_j: energy.sum.f64(),
-        work_j: work,
-        cost: e2 + plan.gains.q * work,
-        rms_cross_track_m: (e2 / t).sqrt(),
-        max_cross_track_m: max_e.f64(),
-        time_in_corridor_frac: in_corridor.sum.f64() / t,
-        progress_frac: (progress / ctx.path.total_length).f64().min(1.0),
-        completed,
-        diverged,
-        mean_wind_speed_mps: tw.mean_speed_mps,
-        mean_wind_from_deg: tw.from_rad.to_degrees(),
-        table_fallback_frac: fallback as f64 / flown.max(1) as f64,
-        flight_time_s: flown as f64 * plan.mission.step_s,
-        mass_scale: tw.mass_scale,
-        drag_scale: tw.drag_scale,
+        energy_j: a.energy_j,
+        work_j: a.work_j,
+        cost: a.e2 + plan.gains.q * a.work_j,
+        rms_cross_track_m: (a.e2 / t).sqrt(),
+        max_cross_track_m: a.max_e,
+        time_in_corridor_frac: a.in_corridor_s / t,
+        progress_frac: (a.progress_m / plan.path.length_m()).min(1.0),
+        completed: a.completed,
+        diverged: a.diverged,
+        mean_wind_speed_mps: draws.mean_speed_mps,
+        mean_wind_from_deg: draws.from_rad.to_degrees(),
+        table_fallback_frac: a.fallback as f64 / a.flown.max(1) as f64,
+        flight_time_s: a.flown as f64 * plan.mission.step_s,
+        mass_scale: draws.mass_scale,
+        drag_scale: draws.drag_scale,
     }
+}
+
+/// Flies trajectory `id`; appends every step to `trace` when given.
+pub fn fly<R: Real>(
+    ctx: &Context<R>,
+    id: u32,
+    mut trace: Option<&mut Vec<TraceRow>>,
+) -> FlightResult {
+    let tc = TrajectoryConsts::<R>::new(ctx.plan, id);
+    let mut f = flight_init(ctx, &tc, id);
+    if let Some(tr) = trace.as_deref_mut() {
+        tr.push(flight_trace_row(ctx, &f));
+    }
+    for k in 0..ctx.steps {
+        flight_step(ctx, &tc, id, &mut f, k);
+        if f.diverged {
+            break;
+        }
+        if let Some(tr) = trace.as_deref_mut() {
+            tr.push(flight_trace_row(ctx, &f));
+        }
+        if f.completed {
+            break;
+        }
+    }
+    flight_result(ctx, &tc, id, &f)
 }

@@ -124,9 +124,10 @@ impl<R: Real> V2<R> {
     pub fn scale(self, s: R) -> Self {
         Self::new(self.x * s, self.y * s)
     }
+    /// Direction, rad (the polynomial [`fast_atan2`] on every backend).
     #[inline(always)]
     pub fn angle(self) -> R {
-        self.y.atan2(self.x)
+        fast_atan2(self.y, self.x)
     }
 }
 

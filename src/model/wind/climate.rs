@@ -154,19 +154,19 @@ pub fn dryden_lateral(w0: f64, dt: f64) -> ([f64; 4], [f64; 3]) {
 fn von_mises(key: [u32; 2], trajectory: u32, mean: f64, kappa: f64) -> f64 {
     if kappa < 1e-6 {
         let r = philox::draw(key, trajectory, stream::TRAJECTORY, 1);
-        return mean + 2.0 * PI * philox::uniform(r[0]);
+        return mean + 2.0 * PI * philox::uniform01(r[0]);
     }
     let tau = 1.0 + (1.0 + 4.0 * kappa * kappa).sqrt();
     let rho = (tau - (2.0 * tau).sqrt()) / (2.0 * kappa);
     let r = (1.0 + rho * rho) / (2.0 * rho);
     for attempt in 0..64 {
         let d = philox::draw(key, trajectory, stream::TRAJECTORY, 8 + attempt);
-        let z = (PI * philox::uniform(d[0])).cos();
+        let z = (PI * philox::uniform01(d[0])).cos();
         let f = (1.0 + r * z) / (r + z);
         let c = kappa * (r - f);
         let u2 = philox::uniform_open0(d[1]);
         if c * (2.0 - c) - u2 > 0.0 || (c / u2).ln() + 1.0 - c >= 0.0 {
-            let s = if philox::uniform(d[2]) < 0.5 {
+            let s = if philox::uniform01(d[2]) < 0.5 {
                 -1.0
             } else {
                 1.0
@@ -209,7 +209,7 @@ impl Climate {
             } => von_mises(key, trajectory, *mean_from_rad, *kappa),
             Direction::Sectors { weights } => {
                 let total: f64 = weights.iter().sum();
-                let u = philox::uniform(r[1]) * total;
+                let u = philox::uniform01(r[1]) * total;
                 let mut acc = 0.0;
                 let mut sector = weights.len() - 1;
                 for (i, w) in weights.iter().enumerate() {
@@ -221,7 +221,7 @@ impl Climate {
                 }
                 let width = 2.0 * PI / weights.len() as f64;
                 let inner =
-                    philox::uniform(philox::draw(key, trajectory, stream::TRAJECTORY, 1)[1]);
+                    philox::uniform01(philox::draw(key, trajectory, stream::TRAJECTORY, 1)[1]);
                 (sector as f64 - 0.5 + inner) * width
             }
         };

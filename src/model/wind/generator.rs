@@ -125,9 +125,9 @@ pub fn wind_step<R: Real>(
             gust_t = -R::one();
         }
     }
-    if gust_t < R::zero() && R::c(philox::uniform(b[2])) < p.gust_p {
+    if gust_t < R::zero() && R::c(philox::uniform01(b[2])) < p.gust_p {
         gust_t = R::zero();
-        gust_amp = p.gust_amplitude * (R::c(0.5) + R::c(philox::uniform(b[3])));
+        gust_amp = p.gust_amplitude * (R::c(0.5) + R::c(philox::uniform01(b[3])));
     }
     WindState {
         drift_speed: p.drift_speed_a * s.drift_speed + p.drift_speed_b * n0,

@@ -60,7 +60,7 @@ pub fn draw(key: [u32; 2], trajectory: u32, stream: u32, step: u32) -> [u32; 4] 
 
 /// Uniform in [0, 1): `(x >> 8) * 2^-24`.
 #[inline(always)]
-pub fn uniform(x: u32) -> f64 {
+pub fn uniform01(x: u32) -> f64 {
     (x >> 8) as f64 * (1.0 / 16_777_216.0)
 }
 
@@ -74,7 +74,7 @@ pub fn uniform_open0(x: u32) -> f64 {
 #[inline]
 pub fn normal_pair<R: crate::model::real::Real>(a: u32, b: u32) -> (R, R) {
     let u1 = R::c(uniform_open0(a));
-    let u2 = R::c(uniform(b));
+    let u2 = R::c(uniform01(b));
     let r = (R::c(-2.0) * u1.ln()).sqrt();
     let (s, c) = (R::c(2.0 * std::f64::consts::PI) * u2).sin_cos();
     (r * c, r * s)
@@ -106,8 +106,8 @@ mod tests {
 
     #[test]
     fn uniform_ranges() {
-        assert_eq!(uniform(0), 0.0);
-        assert!(uniform(u32::MAX) < 1.0);
+        assert_eq!(uniform01(0), 0.0);
+        assert!(uniform01(u32::MAX) < 1.0);
         assert!(uniform_open0(0) > 0.0);
         assert_eq!(uniform_open0(u32::MAX), 1.0);
     }
