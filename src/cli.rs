@@ -18,6 +18,10 @@ pub struct Cli {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Backend {
+    /// A hardware GPU when there is one, else the CPU.
+    Auto,
+    /// Any GPU adapter, software ones (Mesa's llvmpipe) included.
+    Gpu,
     /// The rayon CPU engine.
     Cpu,
 }
@@ -37,7 +41,7 @@ pub enum Command {
         /// Output directory (default: output.dir, else reports/<scenario name>/).
         #[arg(long)]
         out: Option<PathBuf>,
-        #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
         /// Worker threads of the CPU engine (default: one per core).
         #[arg(long)]
@@ -51,6 +55,22 @@ pub enum Command {
         /// No progress bar and no summary on stdout.
         #[arg(long)]
         quiet: bool,
+    },
+    /// List the GPU adapters wgpu finds, with the limits that matter.
+    Devices,
+    /// Measure throughput: fly a scenario and print the time split.
+    Bench {
+        /// Scenario file (default: scenarios/crop-survey.toml).
+        scenario: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        #[arg(long)]
+        trajectories: Option<u32>,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
     },
     /// Show, export or check aerodynamic tables.
     Table {

@@ -1,7 +1,9 @@
 //! The jobs behind each subcommand, readable top to bottom:
 //! load the scenario, build the engine, fly, summarise, write.
 
+use crate::cli::Backend;
 use crate::engine::cpu::CpuEngine;
+use crate::engine::gpu::{GpuEngine, Want};
 use crate::engine::{Engine, Precision};
 use crate::error::Error;
 use crate::model::aero::{self, AeroTable};
@@ -30,6 +32,7 @@ macro_rules! say {
 /// Options of `skysail run`.
 #[derive(Clone, Debug)]
 pub struct RunArgs {
+    pub backend: Backend,
     pub scenario: PathBuf,
     pub trajectories: Option<u32>,
     pub seed: Option<u64>,
@@ -77,14 +80,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .clone()
         .or_else(|| run.output_dir.clone())
         .unwrap_or_else(|| Path::new("reports").join(&run.name));
-    let engine = CpuEngine {
-        threads: args.threads,
-        precision: args.precision,
-        ..Default::default()
-    };
+    let engine = choose_engine(args.backend, args.threads, args.precision, args.quiet)?;
     let pb = progress_bar(run.plan.trajectories as u64, args.quiet);
     let t0 = Instant::now();
-    let out = engine.run(&run.plan, run.traces, &|n| pb.inc(n))?;
+    let out = fly(
+        engine.as_ref(),
+        &run,
+        args.threads,
+        args.precision,
+        args.backend,
+        &pb,
+    )?;
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = Summary::new(&run, &out, wall);
@@ -94,6 +100,71 @@ pub fn run(args: &RunArgs) -> Result<()> {
         print_summary(&summary, &dir)?;
     }
     Ok(())
+}
+
+/// The engine for a `--backend` choice. `auto` takes a hardware GPU when
+/// there is one and the CPU otherwise, and says which on stderr.
+pub fn choose_engine(
+    backend: Backend,
+    threads: Option<usize>,
+    precision: Precision,
+    quiet: bool,
+) -> Result<Box<dyn Engine>> {
+    let cpu = || -> Box<dyn Engine> {
+        Box::new(CpuEngine {
+            threads,
+            precision,
+            ..Default::default()
+        })
+    };
+    let engine: Box<dyn Engine> = match backend {
+        Backend::Cpu => cpu(),
+        Backend::Gpu => {
+            if precision == Precision::F64 {
+                return Err(Error::Flag {
+                    flag: "--precision".into(),
+                    value: "f64".into(),
+                    valid: "the GPU engine runs in f32; use --backend cpu for the f64 reference"
+                        .into(),
+                }
+                .into());
+            }
+            Box::new(GpuEngine::open(Want::Any)?)
+        }
+        Backend::Auto => match (precision, GpuEngine::open(Want::Hardware)) {
+            (Precision::F32, Ok(gpu)) => Box::new(gpu),
+            _ => cpu(),
+        },
+    };
+    if !quiet {
+        eprintln!("backend: {} ({})", engine.backend(), engine.adapter());
+    }
+    Ok(engine)
+}
+
+/// Flies a run on `engine`; under `auto`, a GPU that fails mid-run hands
+/// the run to the CPU.
+fn fly(
+    engine: &dyn Engine,
+    run: &Run,
+    threads: Option<usize>,
+    precision: Precision,
+    backend: Backend,
+    pb: &ProgressBar,
+) -> Result<crate::engine::RunOutput> {
+    match engine.run(&run.plan, run.traces, &|n| pb.inc(n)) {
+        Err(e @ (Error::Gpu { .. } | Error::GpuLost { .. })) if backend == Backend::Auto => {
+            eprintln!("warning: {e}; finishing the run on the CPU");
+            pb.reset();
+            let cpu = CpuEngine {
+                threads,
+                precision,
+                ..Default::default()
+            };
+            Ok(cpu.run(&run.plan, run.traces, &|n| pb.inc(n))?)
+        }
+        other => Ok(other?),
+    }
 }
 
 fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
@@ -169,6 +240,111 @@ pub fn describe_table(t: &AeroTable<f64>) -> String {
         100.0 * t.filled_fraction()
     );
     s
+}
+
+/// `skysail devices`.
+pub fn devices() -> Result<()> {
+    let list = crate::engine::gpu::device::adapters();
+    if list.is_empty() {
+        say!("no GPU adapters found (on Linux: apt-get install mesa-vulkan-drivers libvulkan1 gives a software one)");
+    }
+    for a in list {
+        let i = a.get_info();
+        let l = a.limits();
+        say!("{}", crate::engine::gpu::device::describe(&i));
+        say!("  driver: {} {}", i.driver, i.driver_info);
+        say!(
+            "  max storage binding {} MiB, max buffer {} MiB, max workgroups per dimension {}, \
+             max invocations per workgroup {}, max 3D texture {}, FLOAT32_FILTERABLE {}",
+            l.max_storage_buffer_binding_size as u64 >> 20,
+            l.max_buffer_size >> 20,
+            l.max_compute_workgroups_per_dimension,
+            l.max_compute_invocations_per_workgroup,
+            l.max_texture_dimension_3d,
+            a.features().contains(wgpu::Features::FLOAT32_FILTERABLE)
+        );
+    }
+    Ok(())
+}
+
+/// `skysail bench`.
+pub fn bench(
+    scenario: Option<&Path>,
+    backend: Backend,
+    trajectories: Option<u32>,
+    threads: Option<usize>,
+    json: bool,
+) -> Result<()> {
+    let t_build = Instant::now();
+    let default = Path::new("scenarios/crop-survey.toml");
+    let path = scenario.unwrap_or(default);
+    let run = scenario::load(
+        path,
+        &Overrides {
+            trajectories,
+            seed: None,
+            traces: Some(0),
+        },
+    )?;
+    let table_build_s = t_build.elapsed().as_secs_f64();
+    let engine = choose_engine(backend, threads, Precision::F32, json)?;
+    let t0 = Instant::now();
+    let out = engine.run(&run.plan, 0, &|_| {})?;
+    let wall = t0.elapsed().as_secs_f64();
+    let t_stats = Instant::now();
+    let summary = Summary::new(&run, &out, wall);
+    let stats_s = t_stats.elapsed().as_secs_f64();
+    let t = &out.timings;
+    let report = serde_json::json!({
+        "scenario": run.name,
+        "backend": out.backend,
+        "adapter": out.adapter,
+        "trajectories": run.plan.trajectories,
+        "steps_per_trajectory": run.plan.steps(),
+        "integrated_steps": summary.integrated_steps,
+        "wall_s": wall,
+        "traj_steps_per_s": summary.throughput_traj_steps_per_s,
+        "table_build_s": table_build_s,
+        "setup_upload_s": t.setup_s,
+        "trajectory_upload_s": t.upload_s,
+        "dispatch_s": t.dispatch_s,
+        "readback_s": t.readback_s,
+        "statistics_s": stats_s,
+        "dispatches": t.dispatches,
+        "longest_dispatch_s": t.longest_dispatch_s,
+        "completed": summary.completed,
+        "diverged": summary.diverged,
+    });
+    if json {
+        say!("{report}");
+    } else {
+        say!(
+            "{} on {} ({}): {} trajectories x up to {} steps",
+            run.name,
+            out.backend,
+            out.adapter,
+            run.plan.trajectories,
+            run.plan.steps()
+        );
+        say!(
+            "  {:.3e} trajectory-steps/s ({} steps integrated in {:.3} s)",
+            summary.throughput_traj_steps_per_s,
+            summary.integrated_steps,
+            wall
+        );
+        say!(
+            "  table build {:.3} s, setup and upload {:.3} s, per-trajectory upload {:.3} s, flying {:.3} s, readback {:.3} s, statistics {:.3} s",
+            table_build_s, t.setup_s, t.upload_s, t.dispatch_s, t.readback_s, stats_s
+        );
+        if t.dispatches > 0 {
+            say!(
+                "  {} dispatches, longest {:.3} s",
+                t.dispatches,
+                t.longest_dispatch_s
+            );
+        }
+    }
+    Ok(())
 }
 
 /// `skysail table show`.

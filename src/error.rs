@@ -28,6 +28,12 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// No usable GPU, or a GPU operation that failed.
+    #[error("GPU: {message}")]
+    Gpu { message: String },
+    /// The GPU device was lost during a run.
+    #[error("GPU device lost: {message}")]
+    GpuLost { message: String },
     /// A command-line value that is out of range.
     #[error("option `{flag}` = {value} is invalid: {valid}")]
     Flag {

@@ -12,12 +12,13 @@ fn main() {
             trajectories,
             seed,
             out,
-            backend: _,
+            backend,
             threads,
             trace,
             precision,
             quiet,
         } => commands::run(&commands::RunArgs {
+            backend,
             scenario,
             trajectories,
             seed,
@@ -27,6 +28,14 @@ fn main() {
             precision,
             quiet,
         }),
+        Command::Devices => commands::devices(),
+        Command::Bench {
+            scenario,
+            backend,
+            trajectories,
+            threads,
+            json,
+        } => commands::bench(scenario.as_deref(), backend, trajectories, threads, json),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),
             TableAction::Export { scenario, out } => {

@@ -4,7 +4,7 @@
 //! index, so the thread count and chunk size change the speed, never the
 //! answers.
 
-use super::{Engine, Precision, RunOutput};
+use super::{Engine, Precision, RunOutput, Timings};
 use crate::error::{Error, Result};
 use crate::model::flight::{fly, Context, FlightResult, TraceRow};
 use crate::model::real::Real;
@@ -75,6 +75,7 @@ impl Engine for CpuEngine {
                 value: self.thread_count().to_string(),
                 valid: format!("a thread pool could not be built: {e}"),
             })?;
+        let t0 = std::time::Instant::now();
         let flown = pool.install(|| match self.precision {
             Precision::F32 => self.fly_all::<f32>(plan, traces, progress),
             Precision::F64 => self.fly_all::<f64>(plan, traces, progress),
@@ -93,6 +94,10 @@ impl Engine for CpuEngine {
             backend: self.backend().to_string(),
             adapter: self.adapter(),
             precision: self.precision,
+            timings: Timings {
+                dispatch_s: t0.elapsed().as_secs_f64(),
+                ..Default::default()
+            },
         })
     }
 }

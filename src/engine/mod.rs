@@ -4,6 +4,7 @@
 //! the same plan: the CPU path (`cpu`, rayon) is the reference.
 
 pub mod cpu;
+pub mod gpu;
 
 use crate::error::Result;
 use crate::model::flight::{FlightResult, TraceRow};
@@ -37,6 +38,24 @@ pub struct RunOutput {
     pub backend: String,
     pub adapter: String,
     pub precision: Precision,
+    pub timings: Timings,
+}
+
+/// Where an engine's time went, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timings {
+    /// Context, table conversion and device uploads of the table and path.
+    pub setup_s: f64,
+    /// Per-trajectory constants: drawing them and uploading them.
+    pub upload_s: f64,
+    /// Flying (the dispatches, or the CPU workers).
+    pub dispatch_s: f64,
+    /// Copying results back.
+    pub readback_s: f64,
+    /// Number of dispatches (GPU).
+    pub dispatches: u32,
+    /// Longest single dispatch, s (GPU).
+    pub longest_dispatch_s: f64,
 }
 
 /// A backend that flies trajectories.

@@ -234,7 +234,7 @@ pub fn control_update<R: Real>(
         f1: zero,
         f2: zero,
     };
-    let mut best_cost = R::infinity();
+    let mut best_cost = R::max_value();
     let mid = R::c(((SAIL_CANDIDATES - 1) / 2) as f64);
     for j in 0..SAIL_CANDIDATES {
         let frac = (R::c(j as f64) - mid) / mid;

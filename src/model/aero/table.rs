@@ -199,6 +199,15 @@ fn lerp4<R: Real>(a: [R; 4], b: [R; 4], t: R) -> [R; 4] {
 }
 
 impl<R: Real> Lookup<R> {
+    /// Cells at the flight density, hull angle fastest (the GPU texture's texels).
+    pub fn cells(&self) -> &[[R; 4]] {
+        &self.cells
+    }
+    /// (hull-angle, sail-angle, speed) point counts.
+    pub fn dims(&self) -> [usize; 3] {
+        [self.nb, self.ng, self.nv]
+    }
+
     /// (P1, P2, M_P, mask) at hull angle `beta` (rad, any value), sail angle
     /// `gamma` (rad, clamped to the axis) and airspeed `speed` (m/s).
     /// Outside the speed axis, forces scale with V^2 from the nearest speed,

@@ -1,0 +1,214 @@
+// Shared declarations of the flight kernel: the uniform parameters, the
+// per-trajectory buffers, and the small numeric helpers that mirror
+// src/model/real.rs. Layouts match src/engine/gpu/layout.rs field for field.
+
+struct Params {
+    n_traj: u32,
+    traj_offset: u32,
+    step_begin: u32,
+    step_end: u32,
+    steps_total: u32,
+    control_every: u32,
+    n_segments: u32,
+    trace_count: u32,
+    key0: u32,
+    key1: u32,
+    nb: u32,
+    ng: u32,
+    nv: u32,
+    mode: u32,
+    pad0: u32,
+    pad1: u32,
+    dt: f32,
+    corridor: f32,
+    switch_distance: f32,
+    bound_x0: f32,
+    bound_y0: f32,
+    bound_x1: f32,
+    bound_y1: f32,
+    b0: f32,
+    inv_db: f32,
+    g0: f32,
+    inv_dg: f32,
+    v0: f32,
+    inv_dv: f32,
+    v_lo: f32,
+    v_hi: f32,
+    max_thrust: f32,
+    min_thrust: f32,
+    slew_per_period: f32,
+    two_rho_area: f32,
+    inv_efficiency: f32,
+    q: f32,
+    speed: f32,
+    lookahead: f32,
+    k_v: f32,
+    max_force: f32,
+    k_p: f32,
+    k_d: f32,
+    max_hull_angle: f32,
+    sail_max: f32,
+    sail_step: f32,
+    soft_force: f32,
+    pad2: f32,
+}
+
+// Per-trajectory constants (TrajectoryConsts in src/model/flight.rs).
+struct TrajIn {
+    mean_speed: f32,
+    from_rad: f32,
+    drift_speed_a: f32,
+    drift_speed_b: f32,
+    drift_speed_sigma: f32,
+    drift_dir_a: f32,
+    drift_dir_b: f32,
+    drift_dir_sigma: f32,
+    turb_u_a: f32,
+    turb_u_b: f32,
+    turb_u_sigma: f32,
+    phi0: f32,
+    phi1: f32,
+    phi2: f32,
+    phi3: f32,
+    chol0: f32,
+    chol1: f32,
+    chol2: f32,
+    turb_v_gain: f32,
+    gust_p: f32,
+    gust_amplitude: f32,
+    gust_duration: f32,
+    mass_axial: f32,
+    mass_lateral: f32,
+    added_diff: f32,
+    wind_axial: f32,
+    wind_lateral: f32,
+    inertia: f32,
+    arm: f32,
+    drag_scale: f32,
+    control_mass: f32,
+    force_ref: f32,
+}
+
+// The evolving state of one trajectory (Flight in src/model/flight.rs).
+struct TrajState {
+    px: f32,
+    py: f32,
+    heading: f32,
+    vx: f32,
+    vy: f32,
+    yaw_rate: f32,
+    drift_speed: f32,
+    drift_dir: f32,
+    turb_u: f32,
+    x1: f32,
+    x2: f32,
+    gust_t: f32,
+    gust_amp: f32,
+    w0x: f32,
+    w0y: f32,
+    sail: f32,
+    f1: f32,
+    f2: f32,
+    seg: u32,
+    cross_track: f32,
+    p0: f32,
+    wr0: f32,
+    energy: f32,
+    energy_c: f32,
+    work: f32,
+    work_c: f32,
+    e2: f32,
+    e2_c: f32,
+    corridor_t: f32,
+    corridor_c: f32,
+    max_e: f32,
+    progress: f32,
+    fallback: u32,
+    flown: u32,
+    flags: u32,
+    pad: u32,
+}
+
+struct Segment {
+    sx: f32,
+    sy: f32,
+    tx: f32,
+    ty: f32,
+    length: f32,
+    s0: f32,
+    pad0: f32,
+    pad1: f32,
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read> traj_in: array<TrajIn>;
+@group(0) @binding(2) var<storage, read_write> traj_state: array<TrajState>;
+@group(0) @binding(3) var<storage, read> segments: array<Segment>;
+@group(0) @binding(4) var table_tex: texture_3d<f32>;
+@group(0) @binding(5) var<storage, read_write> traces: array<f32>;
+
+const PI: f32 = 3.1415927;
+const TWO_PI: f32 = 6.2831855;
+const HALF_PI: f32 = 1.5707964;
+const INV_TWO_PI: f32 = 0.15915494;
+
+const FLAG_COMPLETED: u32 = 1u;
+const FLAG_DIVERGED: u32 = 2u;
+
+const MODE_ENGINES: u32 = 0u;
+const MODE_SAIL: u32 = 1u;
+const MODE_COMBINED: u32 = 2u;
+
+fn wrap_pi(a: f32) -> f32 {
+    return a - TWO_PI * floor((a + PI) * INV_TWO_PI);
+}
+
+fn fast_atan2(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let ay = abs(y);
+    let hi = max(max(ax, ay), 1e-30);
+    let a = min(ax, ay) / hi;
+    let s = a * a;
+    var r = a * (0.999866 + s * (-0.3302995 + s * (0.180141 + s * (-0.085133 + s * 0.0208351))));
+    if (ay > ax) {
+        r = HALF_PI - r;
+    }
+    if (x < 0.0) {
+        r = PI - r;
+    }
+    if (y < 0.0) {
+        return -r;
+    }
+    return r;
+}
+
+fn from_angle(a: f32) -> vec2<f32> {
+    return vec2<f32>(cos(a), sin(a));
+}
+
+fn perp(v: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(-v.y, v.x);
+}
+
+fn dot2(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    return a.x * b.x + a.y * b.y;
+}
+
+fn cross2(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    return a.x * b.y - a.y * b.x;
+}
+
+fn norm2(v: vec2<f32>) -> f32 {
+    return sqrt(dot2(v, v));
+}
+
+fn angle2(v: vec2<f32>) -> f32 {
+    return fast_atan2(v.y, v.x);
+}
+
+// Kahan-compensated add: returns (sum, compensation).
+fn kahan_add(sum: f32, comp: f32, x: f32) -> vec2<f32> {
+    let y = x - comp;
+    let t = sum + y;
+    return vec2<f32>(t, (t - sum) - y);
+}

@@ -1,0 +1,111 @@
+// Equations of motion and RK4, twin of src/model/dynamics.rs and
+// src/model/engines.rs.
+
+struct State {
+    pos: vec2<f32>,
+    heading: f32,
+    vel: vec2<f32>,
+    yaw_rate: f32,
+}
+
+struct Controls {
+    sail: f32,
+    f1: f32,
+    f2: f32,
+}
+
+struct Deriv {
+    vel: vec2<f32>,
+    yaw_rate: f32,
+    acc: vec2<f32>,
+    yaw_acc: f32,
+    mask: f32,
+}
+
+struct Airflow {
+    speed: f32,
+    flow: vec2<f32>,
+    beta: f32,
+}
+
+struct Aero {
+    force: vec2<f32>,
+    moment: f32,
+    mask: f32,
+}
+
+fn airflow(heading: f32, v_air: vec2<f32>) -> Airflow {
+    let speed = norm2(v_air);
+    var flow = vec2<f32>(1.0, 0.0);
+    if (speed > 1e-9) {
+        flow = v_air * (1.0 / speed);
+    }
+    let from_dir = fast_atan2(-flow.y, -flow.x);
+    return Airflow(speed, flow, heading - from_dir);
+}
+
+fn aero_force(b: TrajIn, air: Airflow, sail: f32) -> Aero {
+    let t = table_lookup(air.beta, sail, air.speed);
+    let p1 = t.x * b.drag_scale;
+    return Aero(air.flow * p1 + perp(air.flow) * t.y, t.z, t.w);
+}
+
+fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>) -> Deriv {
+    let air = airflow(s.heading, w - s.vel);
+    let a = aero_force(b, air, c.sail);
+    let axis = from_angle(s.heading);
+    let left = perp(axis);
+    let ur = s.vel - w;
+    let y1 = dot2(ur, axis);
+    let y2 = dot2(ur, left);
+    let rhs = a.force + axis * (c.f1 + c.f2);
+    let r = s.yaw_rate;
+    let b1 = dot2(rhs, axis) + b.wind_axial * dot2(dw, axis) - r * b.added_diff * y2;
+    let b2 = dot2(rhs, left) + b.wind_lateral * dot2(dw, left) - r * b.added_diff * y1;
+    let acc = axis * (b1 / b.mass_axial) + left * (b2 / b.mass_lateral);
+    let m_thrust = (c.f2 - c.f1) * b.arm;
+    return Deriv(s.vel, r, acc, (a.moment + m_thrust) / b.inertia, a.mask);
+}
+
+fn advance(s: State, d: Deriv, h: f32) -> State {
+    return State(s.pos + d.vel * h, s.heading + d.yaw_rate * h, s.vel + d.acc * h, s.yaw_rate + d.yaw_acc * h);
+}
+
+fn comb(a: f32, b: f32, c: f32, d: f32, sixth: f32) -> f32 {
+    return (a + 2.0 * (b + c) + d) * sixth;
+}
+
+struct Step {
+    s: State,
+    mask: f32,
+}
+
+fn rk4_step(b: TrajIn, s: State, c: Controls, w0: vec2<f32>, w1: vec2<f32>, dt: f32) -> Step {
+    let half = 0.5 * dt;
+    let dw = (w1 - w0) * (1.0 / dt);
+    let wm = (w0 + w1) * 0.5;
+    let k1 = derivative(b, s, c, w0, dw);
+    let k2 = derivative(b, advance(s, k1, half), c, wm, dw);
+    let k3 = derivative(b, advance(s, k2, half), c, wm, dw);
+    let k4 = derivative(b, advance(s, k3, dt), c, w1, dw);
+    let sixth = dt / 6.0;
+    let pos = s.pos + vec2<f32>(
+        comb(k1.vel.x, k2.vel.x, k3.vel.x, k4.vel.x, sixth),
+        comb(k1.vel.y, k2.vel.y, k3.vel.y, k4.vel.y, sixth),
+    );
+    let heading = s.heading + comb(k1.yaw_rate, k2.yaw_rate, k3.yaw_rate, k4.yaw_rate, sixth);
+    let vel = s.vel + vec2<f32>(
+        comb(k1.acc.x, k2.acc.x, k3.acc.x, k4.acc.x, sixth),
+        comb(k1.acc.y, k2.acc.y, k3.acc.y, k4.acc.y, sixth),
+    );
+    let yaw_rate = s.yaw_rate + comb(k1.yaw_acc, k2.yaw_acc, k3.yaw_acc, k4.yaw_acc, sixth);
+    return Step(State(pos, heading, vel, yaw_rate), k1.mask);
+}
+
+fn engine_power(thrust: f32, axial_airspeed: f32) -> f32 {
+    let t = abs(thrust);
+    let v_par = select(axial_airspeed, -axial_airspeed, thrust < 0.0);
+    let half = 0.5 * v_par;
+    let vi = -half + sqrt(half * half + t / P.two_rho_area);
+    return max(t * (v_par + vi) * P.inv_efficiency, 0.0);
+}

@@ -1,0 +1,217 @@
+// The flight kernel: one invocation flies one trajectory through the steps
+// [step_begin, step_end) of this dispatch, keeping its state in traj_state
+// between dispatches. Twin of flight_init / flight_step in
+// src/model/flight.rs.
+
+const TRACE_WIDTH: u32 = 12u;
+
+fn load_state(t: TrajState) -> State {
+    return State(vec2<f32>(t.px, t.py), t.heading, vec2<f32>(t.vx, t.vy), t.yaw_rate);
+}
+
+fn load_wind(t: TrajState) -> WindState {
+    return WindState(t.drift_speed, t.drift_dir, t.turb_u, t.x1, t.x2, t.gust_t, t.gust_amp);
+}
+
+fn is_finite(x: f32) -> bool {
+    // NaN fails the comparison; infinities exceed the largest float.
+    return abs(x) <= 3.4028235e38;
+}
+
+fn write_trace(i: u32, t: TrajState) {
+    if (P.traj_offset + i >= P.trace_count) {
+        return;
+    }
+    let base = ((P.traj_offset + i) * (P.steps_total + 1u) + t.flown) * TRACE_WIDTH;
+    traces[base + 0u] = f32(t.flown);
+    traces[base + 1u] = t.px;
+    traces[base + 2u] = t.py;
+    traces[base + 3u] = t.heading;
+    traces[base + 4u] = t.vx;
+    traces[base + 5u] = t.vy;
+    traces[base + 6u] = t.w0x;
+    traces[base + 7u] = t.w0y;
+    traces[base + 8u] = t.sail;
+    traces[base + 9u] = t.f1;
+    traces[base + 10u] = t.f2;
+    traces[base + 11u] = t.cross_track;
+}
+
+fn rates(s: State, c: Controls, w: vec2<f32>) -> vec2<f32> {
+    let axis = from_angle(s.heading);
+    let axial = dot2(s.vel - w, axis);
+    let power = engine_power(c.f1, axial) + engine_power(c.f2, axial);
+    let work = dot2(axis * (c.f1 + c.f2), s.vel);
+    return vec2<f32>(power, work);
+}
+
+fn flight_init(p: TrajIn, id: u32) -> TrajState {
+    let ws = wind_init(p, id);
+    let w0 = wind_vector(p, ws);
+    let first = segments[0];
+    var heading = angle2(vec2<f32>(first.tx, first.ty));
+    if (norm2(w0) > 0.1) {
+        heading = angle2(-w0);
+    }
+    let pos = vec2<f32>(first.sx, first.sy);
+    let track = path_track(0u, pos);
+    var t: TrajState;
+    t.px = pos.x;
+    t.py = pos.y;
+    t.heading = heading;
+    t.vx = 0.0;
+    t.vy = 0.0;
+    t.yaw_rate = 0.0;
+    t.drift_speed = ws.drift_speed;
+    t.drift_dir = ws.drift_dir;
+    t.turb_u = ws.turb_u;
+    t.x1 = ws.x1;
+    t.x2 = ws.x2;
+    t.gust_t = ws.gust_t;
+    t.gust_amp = ws.gust_amp;
+    t.w0x = w0.x;
+    t.w0y = w0.y;
+    t.sail = 0.0;
+    t.f1 = 0.0;
+    t.f2 = 0.0;
+    t.seg = track.seg;
+    t.cross_track = track.cross_track;
+    t.p0 = 0.0;
+    t.wr0 = 0.0;
+    t.energy = 0.0;
+    t.energy_c = 0.0;
+    t.work = 0.0;
+    t.work_c = 0.0;
+    t.e2 = 0.0;
+    t.e2_c = 0.0;
+    t.corridor_t = 0.0;
+    t.corridor_c = 0.0;
+    t.max_e = abs(track.cross_track);
+    t.progress = track.progress;
+    t.fallback = 0u;
+    t.flown = 0u;
+    t.flags = 0u;
+    t.pad = 0u;
+    return t;
+}
+
+fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
+    let dt = P.dt;
+    let half_dt = 0.5 * dt;
+    var t = *st;
+    var s = load_state(t);
+    var c = Controls(t.sail, t.f1, t.f2);
+    let w0 = vec2<f32>(t.w0x, t.w0y);
+    if (k % P.control_every == 0u) {
+        let seg = segments[t.seg];
+        c = control_update(p, s, w0, t.cross_track, vec2<f32>(seg.tx, seg.ty), c);
+        let r0 = rates(s, c, w0);
+        t.p0 = r0.x;
+        t.wr0 = r0.y;
+        t.sail = c.sail;
+        t.f1 = c.f1;
+        t.f2 = c.f2;
+    }
+    let ws = wind_step(p, load_wind(t), id, k + 1u);
+    let w1 = wind_vector(p, ws);
+    let step = rk4_step(p, s, c, w0, w1, dt);
+    var next = step.s;
+    next.heading = wrap_pi(next.heading);
+    let finite = is_finite(next.pos.x + next.pos.y + next.heading + next.vel.x + next.vel.y + next.yaw_rate);
+    let inside = next.pos.x >= P.bound_x0 && next.pos.y >= P.bound_y0 && next.pos.x <= P.bound_x1 && next.pos.y <= P.bound_y1;
+    if (!finite || !inside) {
+        t.flags = t.flags | FLAG_DIVERGED;
+        *st = t;
+        return;
+    }
+    let r1 = rates(next, c, w1);
+    let en = kahan_add(t.energy, t.energy_c, half_dt * (t.p0 + r1.x));
+    t.energy = en.x;
+    t.energy_c = en.y;
+    let wk = kahan_add(t.work, t.work_c, half_dt * (t.wr0 + r1.y));
+    t.work = wk.x;
+    t.work_c = wk.y;
+    let e_prev = t.cross_track;
+    let track = path_track(t.seg, next.pos);
+    let e = track.cross_track;
+    let sq = kahan_add(t.e2, t.e2_c, half_dt * (e_prev * e_prev + e * e));
+    t.e2 = sq.x;
+    t.e2_c = sq.y;
+    if (abs(e) <= P.corridor) {
+        let co = kahan_add(t.corridor_t, t.corridor_c, dt);
+        t.corridor_t = co.x;
+        t.corridor_c = co.y;
+    }
+    t.max_e = max(t.max_e, abs(e));
+    t.progress = max(t.progress, track.progress);
+    if (step.mask > 0.0) {
+        t.fallback = t.fallback + 1u;
+    }
+    t.seg = track.seg;
+    t.cross_track = e;
+    t.px = next.pos.x;
+    t.py = next.pos.y;
+    t.heading = next.heading;
+    t.vx = next.vel.x;
+    t.vy = next.vel.y;
+    t.yaw_rate = next.yaw_rate;
+    t.drift_speed = ws.drift_speed;
+    t.drift_dir = ws.drift_dir;
+    t.turb_u = ws.turb_u;
+    t.x1 = ws.x1;
+    t.x2 = ws.x2;
+    t.gust_t = ws.gust_t;
+    t.gust_amp = ws.gust_amp;
+    t.w0x = w1.x;
+    t.w0y = w1.y;
+    t.p0 = r1.x;
+    t.wr0 = r1.y;
+    t.flown = k + 1u;
+    if (track.at_end) {
+        t.flags = t.flags | FLAG_COMPLETED;
+    }
+    *st = t;
+}
+
+@compute @workgroup_size(64)
+fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = gid.x + gid.y * groups.x * 64u;
+    if (i >= P.n_traj) {
+        return;
+    }
+    let id = P.traj_offset + i;
+    let p = traj_in[i];
+    var t: TrajState;
+    if (P.step_begin == 0u) {
+        t = flight_init(p, id);
+        write_trace(i, t);
+    } else {
+        t = traj_state[i];
+    }
+    for (var k = P.step_begin; k < P.step_end; k++) {
+        if (t.flags != 0u) {
+            break;
+        }
+        flight_step(p, id, &t, k);
+        if ((t.flags & FLAG_DIVERGED) == 0u) {
+            write_trace(i, t);
+        }
+    }
+    traj_state[i] = t;
+}
+
+// Philox check: invocation i writes the four outputs of counter
+// (i, i % 4, 7 i, 0) under the run's key as 16-bit halves (low, high), each
+// exact in an f32.
+@compute @workgroup_size(64)
+fn philox_check(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n_traj) {
+        return;
+    }
+    let r = draw(i, i % 4u, 7u * i);
+    for (var j = 0u; j < 4u; j++) {
+        traces[8u * i + 2u * j] = f32(r[j] & 0xffffu);
+        traces[8u * i + 2u * j + 1u] = f32(r[j] >> 16u);
+    }
+}

@@ -1,0 +1,80 @@
+// The per-step wind generator, twin of src/model/wind/generator.rs.
+
+struct WindState {
+    drift_speed: f32,
+    drift_dir: f32,
+    turb_u: f32,
+    x1: f32,
+    x2: f32,
+    gust_t: f32,
+    gust_amp: f32,
+}
+
+fn wind_init(p: TrajIn, id: u32) -> WindState {
+    let a = draw(id, STREAM_INIT, 0u);
+    let b = draw(id, STREAM_INIT, 1u);
+    let n01 = normal_pair(a.x, a.y);
+    let n23 = normal_pair(a.z, a.w);
+    let n4 = normal_pair(b.x, b.y).x;
+    let unit = select(0.0, 1.0, p.turb_u_sigma > 0.0);
+    return WindState(
+        p.drift_speed_sigma * n01.x,
+        p.drift_dir_sigma * n01.y,
+        p.turb_u_sigma * n23.x,
+        unit * n23.y,
+        unit * n4,
+        -1.0,
+        0.0,
+    );
+}
+
+fn wind_step(p: TrajIn, s: WindState, id: u32, k: u32) -> WindState {
+    let a = draw(id, STREAM_STEP_A, k);
+    let b = draw(id, STREAM_STEP_B, k);
+    let n01 = normal_pair(a.x, a.y);
+    let n23 = normal_pair(a.z, a.w);
+    let n4 = normal_pair(b.x, b.y).x;
+    let x1 = p.phi0 * s.x1 + p.phi1 * s.x2 + p.chol0 * n23.y;
+    let x2 = p.phi2 * s.x1 + p.phi3 * s.x2 + p.chol1 * n23.y + p.chol2 * n4;
+    var gust_t = s.gust_t;
+    var gust_amp = s.gust_amp;
+    if (gust_t >= 0.0) {
+        gust_t = gust_t + P.dt;
+        if (gust_t > p.gust_duration) {
+            gust_t = -1.0;
+        }
+    }
+    if (gust_t < 0.0 && uniform01(b.z) < p.gust_p) {
+        gust_t = 0.0;
+        gust_amp = p.gust_amplitude * (0.5 + uniform01(b.w));
+    }
+    return WindState(
+        p.drift_speed_a * s.drift_speed + p.drift_speed_b * n01.x,
+        p.drift_dir_a * s.drift_dir + p.drift_dir_b * n01.y,
+        p.turb_u_a * s.turb_u + p.turb_u_b * n23.x,
+        x1,
+        x2,
+        gust_t,
+        gust_amp,
+    );
+}
+
+fn turb_v(p: TrajIn, s: WindState) -> f32 {
+    return p.turb_v_gain * (s.x1 + 1.7320508 * s.x2);
+}
+
+fn gust(p: TrajIn, s: WindState) -> f32 {
+    if (s.gust_t < 0.0) {
+        return 0.0;
+    }
+    let phase = TWO_PI * s.gust_t / p.gust_duration;
+    return 0.5 * s.gust_amp * (1.0 - cos(phase));
+}
+
+fn wind_vector(p: TrajIn, s: WindState) -> vec2<f32> {
+    let along = max(p.mean_speed + s.drift_speed, 0.0) + s.turb_u + gust(p, s);
+    let lateral = turb_v(p, s);
+    let f = p.from_rad + s.drift_dir;
+    let to = vec2<f32>(-sin(f), -cos(f));
+    return to * along + perp(to) * lateral;
+}

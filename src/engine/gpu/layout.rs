@@ -1,0 +1,261 @@
+//! Structures shared with the WGSL kernel, field for field
+//! (`shaders/common.wgsl`). Scalars only (no vec3, no implicit padding), so
+//! the Rust and WGSL layouts agree by construction; sizes are asserted.
+
+use crate::model::control::Mode;
+use crate::model::flight::{Accumulated, Context, TrajectoryConsts};
+use bytemuck::{Pod, Zeroable};
+
+/// Uniform parameters of one dispatch.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Params {
+    pub n_traj: u32,
+    pub traj_offset: u32,
+    pub step_begin: u32,
+    pub step_end: u32,
+    pub steps_total: u32,
+    pub control_every: u32,
+    pub n_segments: u32,
+    pub trace_count: u32,
+    pub key0: u32,
+    pub key1: u32,
+    pub nb: u32,
+    pub ng: u32,
+    pub nv: u32,
+    pub mode: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub dt: f32,
+    pub corridor: f32,
+    pub switch_distance: f32,
+    pub bound_x0: f32,
+    pub bound_y0: f32,
+    pub bound_x1: f32,
+    pub bound_y1: f32,
+    pub b0: f32,
+    pub inv_db: f32,
+    pub g0: f32,
+    pub inv_dg: f32,
+    pub v0: f32,
+    pub inv_dv: f32,
+    pub v_lo: f32,
+    pub v_hi: f32,
+    pub max_thrust: f32,
+    pub min_thrust: f32,
+    pub slew_per_period: f32,
+    pub two_rho_area: f32,
+    pub inv_efficiency: f32,
+    pub q: f32,
+    pub speed: f32,
+    pub lookahead: f32,
+    pub k_v: f32,
+    pub max_force: f32,
+    pub k_p: f32,
+    pub k_d: f32,
+    pub max_hull_angle: f32,
+    pub sail_max: f32,
+    pub sail_step: f32,
+    pub soft_force: f32,
+    pub pad2: f32,
+}
+const _: () = assert!(std::mem::size_of::<Params>() == 192);
+
+/// Per-trajectory constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct TrajIn {
+    pub wind: [f32; 22],
+    pub body: [f32; 8],
+    pub control_mass: f32,
+    pub force_ref: f32,
+}
+const _: () = assert!(std::mem::size_of::<TrajIn>() == 128);
+
+/// Per-trajectory evolving state, read back at the end of a chunk.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct TrajState {
+    pub state: [f32; 6],
+    pub wind: [f32; 7],
+    pub w0: [f32; 2],
+    pub controls: [f32; 3],
+    pub seg: u32,
+    pub cross_track: f32,
+    pub p0: f32,
+    pub wr0: f32,
+    pub energy: [f32; 2],
+    pub work: [f32; 2],
+    pub e2: [f32; 2],
+    pub corridor: [f32; 2],
+    pub max_e: f32,
+    pub progress: f32,
+    pub fallback: u32,
+    pub flown: u32,
+    pub flags: u32,
+    pub pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<TrajState>() == 144);
+
+pub const FLAG_COMPLETED: u32 = 1;
+pub const FLAG_DIVERGED: u32 = 2;
+
+/// One path segment.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Segment {
+    pub start: [f32; 2],
+    pub tangent: [f32; 2],
+    pub length: f32,
+    pub s0: f32,
+    pub pad: [f32; 2],
+}
+const _: () = assert!(std::mem::size_of::<Segment>() == 32);
+
+/// Floats per trace row: step, x, y, heading (rad), vx, vy, wind x, wind y,
+/// sail (rad), F1, F2, cross-track.
+pub const TRACE_WIDTH: usize = 12;
+
+impl Params {
+    /// The parameters shared by every dispatch of a run.
+    pub fn new(ctx: &Context<f32>, trace_count: u32) -> Self {
+        let plan = ctx.plan;
+        let t = &plan.table;
+        let cp = crate::model::control::ControlParams::<f32>::new(
+            &plan.gains,
+            &TrajectoryConsts::<f32>::new(plan, 0).body,
+            plan.design.sails.max_angle_rad,
+            plan.design.sails.max_rate_rad_s,
+            plan.design.engines.max_thrust_n,
+            plan.mission.control_period_s,
+        );
+        let e = &ctx.engines;
+        let key = plan.key();
+        Self {
+            steps_total: ctx.steps,
+            control_every: ctx.control_every,
+            n_segments: ctx.path.segments.len() as u32,
+            trace_count,
+            key0: key[0],
+            key1: key[1],
+            nb: t.beta.n as u32,
+            ng: t.gamma.n as u32,
+            nv: t.speed.n as u32,
+            mode: match plan.gains.mode {
+                Mode::Engines => 0,
+                Mode::Sail => 1,
+                Mode::Combined => 2,
+            },
+            dt: ctx.dt,
+            corridor: ctx.path.corridor,
+            switch_distance: ctx.path.switch_distance,
+            bound_x0: ctx.bounds[0],
+            bound_y0: ctx.bounds[1],
+            bound_x1: ctx.bounds[2],
+            bound_y1: ctx.bounds[3],
+            b0: t.beta.start as f32,
+            inv_db: (1.0 / t.beta.step) as f32,
+            g0: t.gamma.start as f32,
+            inv_dg: (1.0 / t.gamma.step) as f32,
+            v0: t.speed.start as f32,
+            inv_dv: (1.0 / t.speed.step) as f32,
+            v_lo: t.speed.start as f32,
+            v_hi: t.speed.end() as f32,
+            max_thrust: e.max_thrust,
+            min_thrust: e.min_thrust,
+            slew_per_period: e.slew_per_period,
+            two_rho_area: e.two_rho_area,
+            inv_efficiency: e.inv_efficiency,
+            q: cp.q,
+            speed: cp.speed,
+            lookahead: cp.lookahead,
+            k_v: cp.k_v,
+            max_force: cp.max_force,
+            k_p: cp.k_p,
+            k_d: cp.k_d,
+            max_hull_angle: cp.max_hull_angle,
+            sail_max: cp.sail_max,
+            sail_step: cp.sail_step,
+            soft_force: cp.soft_force,
+            ..Default::default()
+        }
+    }
+}
+
+impl TrajIn {
+    pub fn new(tc: &TrajectoryConsts<f32>) -> Self {
+        let w = &tc.wind;
+        let b = &tc.body;
+        Self {
+            wind: [
+                w.mean_speed,
+                w.from_rad,
+                w.drift_speed_a,
+                w.drift_speed_b,
+                w.drift_speed_sigma,
+                w.drift_dir_a,
+                w.drift_dir_b,
+                w.drift_dir_sigma,
+                w.turb_u_a,
+                w.turb_u_b,
+                w.turb_u_sigma,
+                w.phi[0],
+                w.phi[1],
+                w.phi[2],
+                w.phi[3],
+                w.chol[0],
+                w.chol[1],
+                w.chol[2],
+                w.turb_v_gain,
+                w.gust_p,
+                w.gust_amplitude,
+                w.gust_duration,
+            ],
+            body: [
+                b.mass_axial,
+                b.mass_lateral,
+                b.added_diff,
+                b.wind_axial,
+                b.wind_lateral,
+                b.inertia,
+                b.arm,
+                b.drag_scale,
+            ],
+            control_mass: tc.control.mass,
+            force_ref: tc.control.force_ref,
+        }
+    }
+}
+
+impl TrajState {
+    /// The accumulators the CPU turns into metrics.
+    pub fn accumulated(&self) -> Accumulated {
+        Accumulated {
+            energy_j: self.energy[0] as f64,
+            work_j: self.work[0] as f64,
+            e2: self.e2[0] as f64,
+            in_corridor_s: self.corridor[0] as f64,
+            max_e: self.max_e as f64,
+            progress_m: self.progress as f64,
+            fallback: self.fallback,
+            flown: self.flown,
+            completed: self.flags & FLAG_COMPLETED != 0,
+            diverged: self.flags & FLAG_DIVERGED != 0,
+        }
+    }
+}
+
+/// The path segments for the storage buffer.
+pub fn segments(ctx: &Context<f32>) -> Vec<Segment> {
+    ctx.path
+        .segments
+        .iter()
+        .map(|s| Segment {
+            start: [s.start.x, s.start.y],
+            tangent: [s.tangent.x, s.tangent.y],
+            length: s.length,
+            s0: s.s0,
+            pad: [0.0; 2],
+        })
+        .collect()
+}

@@ -1,0 +1,559 @@
+//! The GPU engine: whole trajectories in WGSL compute shaders through wgpu.
+//!
+//! Every wgpu call of skysail lives under this module. One invocation flies
+//! one trajectory (wind, table lookup, controller, RK4, metrics); a dispatch
+//! covers many steps and the state stays on the device between dispatches,
+//! so the host only writes a small uniform per dispatch and reads back once
+//! per chunk. Trajectories are split into chunks that fit the adapter's
+//! storage-binding and workgroup limits, and time into dispatches sized
+//! (from the measured speed) to stay well under a watchdog's limit.
+
+pub mod device;
+pub mod layout;
+
+use super::{Engine, Precision, RunOutput, Timings};
+use crate::error::{Error, Result};
+use crate::model::flight::{summarize, Context, TraceRow, TrajectoryConsts};
+use crate::model::Plan;
+pub use device::{Gpu, Want};
+use layout::{Params, Segment, TrajIn, TrajState, TRACE_WIDTH};
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+/// The kernel source: the twins of the Rust model, in dependency order.
+pub const SHADER: &str = concat!(
+    include_str!("../../../shaders/common.wgsl"),
+    include_str!("../../../shaders/philox.wgsl"),
+    include_str!("../../../shaders/wind.wgsl"),
+    include_str!("../../../shaders/table.wgsl"),
+    include_str!("../../../shaders/dynamics.wgsl"),
+    include_str!("../../../shaders/path.wgsl"),
+    include_str!("../../../shaders/control.wgsl"),
+    include_str!("../../../shaders/flight.wgsl"),
+);
+
+const WORKGROUP: u32 = 64;
+
+/// Compiled pipelines on one device.
+struct Kernels {
+    layout: wgpu::BindGroupLayout,
+    fly: wgpu::ComputePipeline,
+    philox: wgpu::ComputePipeline,
+}
+
+fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl Kernels {
+    fn new(gpu: &Gpu) -> Result<Self> {
+        let device = &gpu.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("skysail flight kernel"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("skysail bindings"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1, true),
+                storage(2, false),
+                storage(3, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                storage(5, false),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skysail pipeline layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let fly = pipeline("fly");
+        let philox = pipeline("philox_check");
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu {
+                message: format!(
+                    "the flight kernel did not compile on {}: {e}",
+                    gpu.describe()
+                ),
+            });
+        }
+        gpu.check()?;
+        Ok(Self {
+            layout,
+            fly,
+            philox,
+        })
+    }
+}
+
+/// The wgpu backend.
+pub struct GpuEngine {
+    pub gpu: Arc<Gpu>,
+    kernels: Kernels,
+    /// Most trajectories per chunk (`None`: as many as the limits allow).
+    pub chunk: Option<u32>,
+    /// Steps per dispatch (`None`: sized from the measured speed).
+    pub steps_per_dispatch: Option<u32>,
+    /// Wall time aimed at for one dispatch, s.
+    pub target_dispatch_s: f64,
+}
+
+struct Buffers {
+    params: wgpu::Buffer,
+    traj_in: wgpu::Buffer,
+    state: wgpu::Buffer,
+    segments: wgpu::Buffer,
+    texture: wgpu::TextureView,
+    traces: wgpu::Buffer,
+}
+
+impl GpuEngine {
+    /// Compiles the kernels on `gpu`.
+    pub fn new(gpu: Arc<Gpu>) -> Result<Self> {
+        let kernels = Kernels::new(&gpu)?;
+        Ok(Self {
+            gpu,
+            kernels,
+            chunk: None,
+            steps_per_dispatch: None,
+            target_dispatch_s: 0.2,
+        })
+    }
+
+    /// Opens a device (`want`) and compiles the kernels.
+    pub fn open(want: Want) -> Result<Self> {
+        Self::new(Arc::new(Gpu::open(want)?))
+    }
+
+    /// Largest chunk the adapter's limits allow.
+    pub fn max_chunk(&self) -> u32 {
+        let l = &self.gpu.limits;
+        let per = std::mem::size_of::<TrajState>().max(std::mem::size_of::<TrajIn>()) as u64;
+        let by_binding = l.max_storage_buffer_binding_size as u64 / per;
+        let by_buffer = l.max_buffer_size / per;
+        let by_groups = l.max_compute_workgroups_per_dimension as u64
+            * l.max_compute_workgroups_per_dimension as u64
+            * WORKGROUP as u64;
+        by_binding.min(by_buffer).min(by_groups).min(1 << 20) as u32
+    }
+
+    fn dispatch_size(&self, groups: u32) -> (u32, u32) {
+        let max = self.gpu.limits.max_compute_workgroups_per_dimension.max(1);
+        if groups <= max {
+            (groups, 1)
+        } else {
+            (max, groups.div_ceil(max))
+        }
+    }
+
+    fn wait(&self) -> Result<()> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| Error::GpuLost {
+                message: format!("{}: {e}", self.gpu.describe()),
+            })?;
+        self.gpu.check()
+    }
+
+    fn read_back(&self, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let device = &self.gpu.device;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+        self.gpu.queue.submit([enc.finish()]);
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|_| Error::Gpu {
+                message: "readback was abandoned".into(),
+            })?
+            .map_err(|e| Error::Gpu {
+                message: format!("readback failed: {e}"),
+            })?;
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu {
+                message: format!("readback failed: {e}"),
+            })?
+            .to_vec();
+        staging.unmap();
+        Ok(bytes)
+    }
+
+    fn bind_group(&self, b: &Buffers) -> wgpu::BindGroup {
+        fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            }
+        }
+        self.gpu
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("skysail bind group"),
+                layout: &self.kernels.layout,
+                entries: &[
+                    entry(0, &b.params),
+                    entry(1, &b.traj_in),
+                    entry(2, &b.state),
+                    entry(3, &b.segments),
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::TextureView(&b.texture),
+                    },
+                    entry(5, &b.traces),
+                ],
+            })
+    }
+
+    fn table_texture(&self, ctx: &Context<f32>) -> wgpu::TextureView {
+        let [nb, ng, nv] = ctx.table.dims();
+        let size = wgpu::Extent3d {
+            width: nb as u32,
+            height: ng as u32,
+            depth_or_array_layers: nv as u32,
+        };
+        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("aerodynamic table"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        self.gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(ctx.table.cells()),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(nb as u32 * 16),
+                rows_per_image: Some(ng as u32),
+            },
+            size,
+        );
+        texture.create_view(&Default::default())
+    }
+
+    fn buffer_init(&self, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage,
+            })
+    }
+
+    fn empty(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// The Philox outputs of counters (i, i % 4, 7 i, 0), i < n, under `key`,
+    /// computed on the device.
+    pub fn philox_stream(&self, key: [u32; 2], n: u32) -> Result<Vec<[u32; 4]>> {
+        let params = Params {
+            n_traj: n,
+            key0: key[0],
+            key1: key[1],
+            ..Default::default()
+        };
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("unused table"),
+            size: wgpu::Extent3d {
+                width: 2,
+                height: 2,
+                depth_or_array_layers: 2,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let b = Buffers {
+            params: self.buffer_init(
+                "params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            ),
+            traj_in: self.empty("traj_in", 128, storage),
+            state: self.empty("state", 144, storage),
+            segments: self.empty("segments", 32, storage),
+            texture: texture.create_view(&Default::default()),
+            traces: self.empty("out", n as u64 * 32, storage),
+        };
+        let bind = self.bind_group(&b);
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.kernels.philox);
+            pass.set_bind_group(0, &bind, &[]);
+            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        self.wait()?;
+        let bytes = self.read_back(&b.traces, n as u64 * 32)?;
+        let halves: &[f32] = bytemuck::cast_slice(&bytes);
+        Ok((0..n as usize)
+            .map(|i| {
+                std::array::from_fn(|j| {
+                    halves[8 * i + 2 * j] as u32 | (halves[8 * i + 2 * j + 1] as u32) << 16
+                })
+            })
+            .collect())
+    }
+
+    fn run_inner(
+        &self,
+        plan: &Plan,
+        traces: u32,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<RunOutput> {
+        let t_setup = Instant::now();
+        let ctx = Context::<f32>::new(plan);
+        let base = Params::new(&ctx, traces);
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let texture = self.table_texture(&ctx);
+        let segments = self.buffer_init(
+            "segments",
+            bytemuck::cast_slice::<Segment, u8>(&layout::segments(&ctx)),
+            storage,
+        );
+        let rows = plan.steps() as u64 + 1;
+        let trace_bytes = traces as u64 * rows * TRACE_WIDTH as u64 * 4;
+        if trace_bytes > self.gpu.limits.max_storage_buffer_binding_size as u64 {
+            return Err(Error::Gpu {
+                message: format!(
+                    "{traces} traces of {rows} steps need {trace_bytes} bytes, more than the adapter's \
+                     storage binding limit of {} bytes; trace fewer trajectories",
+                    self.gpu.limits.max_storage_buffer_binding_size
+                ),
+            });
+        }
+        let traces_buf = self.empty("traces", trace_bytes, storage);
+        let params_buf = self.empty(
+            "params",
+            std::mem::size_of::<Params>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        self.wait()?;
+        let mut timings = Timings {
+            setup_s: t_setup.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+
+        let chunk = self.chunk.unwrap_or(u32::MAX).min(self.max_chunk()).max(1);
+        let steps = plan.steps();
+        let mut results = Vec::with_capacity(plan.trajectories as usize);
+        let mut start = 0u32;
+        while start < plan.trajectories {
+            let n = chunk.min(plan.trajectories - start);
+            let t_up = Instant::now();
+            let consts: Vec<TrajectoryConsts<f32>> = (start..start + n)
+                .into_par_iter()
+                .map(|id| TrajectoryConsts::new(plan, id))
+                .collect();
+            let tin: Vec<TrajIn> = consts.iter().map(TrajIn::new).collect();
+            let b = Buffers {
+                params: params_buf.clone(),
+                traj_in: self.buffer_init("traj_in", bytemuck::cast_slice(&tin), storage),
+                state: self.empty(
+                    "state",
+                    n as u64 * std::mem::size_of::<TrajState>() as u64,
+                    storage,
+                ),
+                segments: segments.clone(),
+                texture: texture.clone(),
+                traces: traces_buf.clone(),
+            };
+            let bind = self.bind_group(&b);
+            timings.upload_s += t_up.elapsed().as_secs_f64();
+
+            let t_run = Instant::now();
+            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
+            // A first short dispatch measures the speed; later ones aim at the target time.
+            let mut per = self
+                .steps_per_dispatch
+                .unwrap_or_else(|| (200_000 / n).clamp(1, 200))
+                .max(1);
+            let mut k = 0u32;
+            let mut reported = 0u64;
+            while k < steps {
+                let k1 = (k + per).min(steps);
+                let params = Params {
+                    n_traj: n,
+                    traj_offset: start,
+                    step_begin: k,
+                    step_end: k1,
+                    ..base
+                };
+                self.gpu
+                    .queue
+                    .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
+                let t0 = Instant::now();
+                let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+                {
+                    let mut pass = enc.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(&self.kernels.fly);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups(x, y, 1);
+                }
+                self.gpu.queue.submit([enc.finish()]);
+                self.wait()?;
+                timings.dispatches += 1;
+                let took = t0.elapsed().as_secs_f64().max(1e-6);
+                timings.longest_dispatch_s = timings.longest_dispatch_s.max(took);
+                if self.steps_per_dispatch.is_none() {
+                    let scale = (self.target_dispatch_s / took).clamp(0.25, 4.0);
+                    per = ((k1 - k) as f64 * scale).round().clamp(1.0, steps as f64) as u32;
+                }
+                let done = n as u64 * k1 as u64 / steps as u64;
+                progress(done - reported);
+                reported = done;
+                k = k1;
+            }
+            timings.dispatch_s += t_run.elapsed().as_secs_f64();
+
+            let t_read = Instant::now();
+            let bytes =
+                self.read_back(&b.state, n as u64 * std::mem::size_of::<TrajState>() as u64)?;
+            let states: &[TrajState] = bytemuck::cast_slice(&bytes);
+            for (i, st) in states.iter().enumerate() {
+                let id = start + i as u32;
+                results.push(summarize(plan, id, &consts[i].draws, &st.accumulated()));
+            }
+            timings.readback_s += t_read.elapsed().as_secs_f64();
+            progress(n as u64 - reported);
+            start += n;
+        }
+
+        let t_read = Instant::now();
+        let mut out_traces = Vec::new();
+        if traces > 0 {
+            let bytes = self.read_back(&traces_buf, trace_bytes)?;
+            let f: &[f32] = bytemuck::cast_slice(&bytes);
+            for id in 0..traces {
+                let r = &results[id as usize];
+                let n_rows = (r.flight_time_s / plan.mission.step_s).round() as usize + 1;
+                let rows = (0..n_rows)
+                    .map(|k| {
+                        let v = &f[(id as usize * (steps as usize + 1) + k) * TRACE_WIDTH..]
+                            [..TRACE_WIDTH];
+                        TraceRow {
+                            t_s: v[0] as f64 * plan.mission.step_s,
+                            x_m: v[1] as f64,
+                            y_m: v[2] as f64,
+                            heading_deg: crate::model::real::wrap_pi(v[3]) as f64 * 180.0
+                                / std::f64::consts::PI,
+                            vx_mps: v[4] as f64,
+                            vy_mps: v[5] as f64,
+                            wind_x_mps: v[6] as f64,
+                            wind_y_mps: v[7] as f64,
+                            sail_deg: (v[8] as f64).to_degrees(),
+                            f1_n: v[9] as f64,
+                            f2_n: v[10] as f64,
+                            cross_track_m: v[11] as f64,
+                        }
+                    })
+                    .collect();
+                out_traces.push((id, rows));
+            }
+        }
+        timings.readback_s += t_read.elapsed().as_secs_f64();
+        Ok(RunOutput {
+            results,
+            traces: out_traces,
+            backend: self.backend().to_string(),
+            adapter: self.adapter(),
+            precision: Precision::F32,
+            timings,
+        })
+    }
+}
+
+impl Engine for GpuEngine {
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn adapter(&self) -> String {
+        self.gpu.describe()
+    }
+
+    fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
+        self.run_inner(plan, traces, progress)
+    }
+}
