@@ -50,7 +50,7 @@ struct Params {
     sail_max: f32,
     sail_step: f32,
     soft_force: f32,
-    pad2: f32,
+    one: f32,
 }
 
 // Per-trajectory constants (TrajectoryConsts in src/model/flight.rs).
@@ -119,8 +119,8 @@ struct TrajState {
     work_c: f32,
     e2: f32,
     e2_c: f32,
-    corridor_t: f32,
-    corridor_c: f32,
+    corridor_steps: u32,
+    pad1: u32,
     max_e: f32,
     progress: f32,
     fallback: u32,
@@ -206,9 +206,11 @@ fn angle2(v: vec2<f32>) -> f32 {
     return fast_atan2(v.y, v.x);
 }
 
-// Kahan-compensated add: returns (sum, compensation).
+// Kahan-compensated add: returns (sum, compensation). The product with
+// P.one (1.0 at run time) hides the algebra from optimisers that would
+// otherwise reduce (t - sum) - y to zero.
 fn kahan_add(sum: f32, comp: f32, x: f32) -> vec2<f32> {
     let y = x - comp;
-    let t = sum + y;
+    let t = (sum + y) * P.one;
     return vec2<f32>(t, (t - sum) - y);
 }

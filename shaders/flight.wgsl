@@ -84,8 +84,8 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.work_c = 0.0;
     t.e2 = 0.0;
     t.e2_c = 0.0;
-    t.corridor_t = 0.0;
-    t.corridor_c = 0.0;
+    t.corridor_steps = 0u;
+    t.pad1 = 0u;
     t.max_e = abs(track.cross_track);
     t.progress = track.progress;
     t.fallback = 0u;
@@ -138,9 +138,7 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     t.e2 = sq.x;
     t.e2_c = sq.y;
     if (abs(e) <= P.corridor) {
-        let co = kahan_add(t.corridor_t, t.corridor_c, dt);
-        t.corridor_t = co.x;
-        t.corridor_c = co.y;
+        t.corridor_steps = t.corridor_steps + 1u;
     }
     t.max_e = max(t.max_e, abs(e));
     t.progress = max(t.progress, track.progress);

@@ -158,7 +158,8 @@ pub struct Flight<R> {
     pub energy: Kahan<R>,
     pub work: Kahan<R>,
     pub e2: Kahan<R>,
-    pub in_corridor: Kahan<R>,
+    /// Steps that ended inside the corridor.
+    pub in_corridor: u32,
     pub max_e: R,
     pub progress: R,
     pub fallback: u32,
@@ -250,7 +251,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         energy: Kahan::default(),
         work: Kahan::default(),
         e2: Kahan::default(),
-        in_corridor: Kahan::default(),
+        in_corridor: 0,
         max_e: track.cross_track.abs(),
         progress: track.progress,
         fallback: 0,
@@ -308,7 +309,7 @@ pub fn flight_step<R: Real>(
     let e = track.cross_track;
     f.e2.add(half_dt * (e_prev * e_prev + e * e));
     if e.abs() <= ctx.path.corridor {
-        f.in_corridor.add(dt);
+        f.in_corridor += 1;
     }
     f.max_e = f.max_e.max(e.abs());
     f.progress = f.progress.max(track.progress);
@@ -349,7 +350,7 @@ pub fn flight_result<R: Real>(
             energy_j: f.energy.sum.f64(),
             work_j: f.work.sum.f64(),
             e2: f.e2.sum.f64(),
-            in_corridor_s: f.in_corridor.sum.f64(),
+            in_corridor_steps: f.in_corridor,
             max_e: f.max_e.f64(),
             progress_m: f.progress.f64(),
             fallback: f.fallback,
@@ -367,7 +368,7 @@ pub struct Accumulated {
     pub work_j: f64,
     /// Integral of the squared cross-track error, m^2 s.
     pub e2: f64,
-    pub in_corridor_s: f64,
+    pub in_corridor_steps: u32,
     pub max_e: f64,
     pub progress_m: f64,
     pub fallback: u32,
@@ -386,7 +387,7 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         cost: a.e2 + plan.gains.q * a.work_j,
         rms_cross_track_m: (a.e2 / t).sqrt(),
         max_cross_track_m: a.max_e,
-        time_in_corridor_frac: a.in_corridor_s / t,
+        time_in_corridor_frac: a.in_corridor_steps as f64 / a.flown.max(1) as f64,
         progress_frac: (a.progress_m / plan.path.length_m()).min(1.0),
         completed: a.completed,
         diverged: a.diverged,

@@ -331,3 +331,34 @@ fn bundled_scenarios_load() {
         assert_eq!(run.name, name);
     }
 }
+
+#[test]
+fn missing_gpu_is_a_clear_error_and_auto_falls_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), "s.toml", "");
+    let hidden = |args: &[&str]| {
+        skysail()
+            .current_dir(dir.path())
+            .env("VK_ICD_FILENAMES", "/nonexistent.json")
+            .env("VK_DRIVER_FILES", "/nonexistent.json")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    assert_fails(
+        &hidden(&["run", &p, "--backend", "gpu"]),
+        &["no GPU adapter"],
+    );
+    let auto = hidden(&["run", &p, "--backend", "auto", "--out", "auto"]);
+    assert!(auto.status.success());
+    assert!(String::from_utf8_lossy(&auto.stderr).contains("backend: cpu"));
+    let summary = std::fs::read_to_string(dir.path().join("auto/summary.json")).unwrap();
+    assert!(summary.contains("\"backend\": \"cpu\""));
+    assert_fails(
+        &run_in(
+            dir.path(),
+            &["run", &p, "--backend", "gpu", "--precision", "f64"],
+        ),
+        &["--precision", "f32"],
+    );
+}

@@ -2,6 +2,7 @@
 
 mod cli;
 mod determinism;
+mod gpu;
 mod physics;
 mod table_io;
 mod wind_stats;

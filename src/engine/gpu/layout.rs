@@ -57,7 +57,8 @@ pub struct Params {
     pub sail_max: f32,
     pub sail_step: f32,
     pub soft_force: f32,
-    pub pad2: f32,
+    /// 1.0, unknown to the shader compiler: keeps compensated sums from being simplified away.
+    pub one: f32,
 }
 const _: () = assert!(std::mem::size_of::<Params>() == 192);
 
@@ -87,7 +88,8 @@ pub struct TrajState {
     pub energy: [f32; 2],
     pub work: [f32; 2],
     pub e2: [f32; 2],
-    pub corridor: [f32; 2],
+    pub corridor_steps: u32,
+    pub pad1: u32,
     pub max_e: f32,
     pub progress: f32,
     pub fallback: u32,
@@ -177,6 +179,7 @@ impl Params {
             sail_max: cp.sail_max,
             sail_step: cp.sail_step,
             soft_force: cp.soft_force,
+            one: 1.0,
             ..Default::default()
         }
     }
@@ -234,7 +237,7 @@ impl TrajState {
             energy_j: self.energy[0] as f64,
             work_j: self.work[0] as f64,
             e2: self.e2[0] as f64,
-            in_corridor_s: self.corridor[0] as f64,
+            in_corridor_steps: self.corridor_steps,
             max_e: self.max_e as f64,
             progress_m: self.progress as f64,
             fallback: self.fallback,

@@ -36,6 +36,13 @@ pub const SHADER: &str = concat!(
 
 const WORKGROUP: u32 = 64;
 
+/// Most steps one dispatch integrates. Mesa's llvmpipe stops a loop nest
+/// after 65535 iterations of all its loops together (an infinite-loop guard),
+/// and one step runs about six inner-loop iterations (sail candidates, path
+/// segments), so longer dispatches would silently truncate trajectories
+/// there. On a hardware GPU the cap costs one submit per 2048 steps.
+pub const MAX_STEPS_PER_DISPATCH: u32 = 2048;
+
 /// Compiled pipelines on one device.
 struct Kernels {
     layout: wgpu::BindGroupLayout,
@@ -444,6 +451,7 @@ impl GpuEngine {
 
             let t_run = Instant::now();
             let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
+            let cap = MAX_STEPS_PER_DISPATCH;
             // A first short dispatch measures the speed; later ones aim at the target time.
             let mut per = self
                 .steps_per_dispatch
@@ -478,7 +486,7 @@ impl GpuEngine {
                 timings.longest_dispatch_s = timings.longest_dispatch_s.max(took);
                 if self.steps_per_dispatch.is_none() {
                     let scale = (self.target_dispatch_s / took).clamp(0.25, 4.0);
-                    per = ((k1 - k) as f64 * scale).round().clamp(1.0, steps as f64) as u32;
+                    per = ((k1 - k) as f64 * scale).round().clamp(1.0, cap as f64) as u32;
                 }
                 let done = n as u64 * k1 as u64 / steps as u64;
                 progress(done - reported);

@@ -1,0 +1,228 @@
+//! The GPU engine against the CPU reference: one case, every path.
+//!
+//! Tests that need an adapter skip (saying so) when there is none, unless
+//! SKYSAIL_REQUIRE_GPU=1 (set by `.ci/run`, where Mesa's lavapipe is
+//! installed), which makes a missing adapter a failure.
+
+use skysail::engine::cpu::CpuEngine;
+use skysail::engine::gpu::{GpuEngine, Want, SHADER};
+use skysail::engine::{Engine, Precision, RunOutput};
+use skysail::model::flight::FlightResult;
+use skysail::model::wind::philox;
+use skysail::scenario::{self, Overrides, Run};
+
+#[test]
+fn shader_validates() {
+    let module = naga::front::wgsl::parse_str(SHADER)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(SHADER)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    for entry in ["fly", "philox_check"] {
+        assert!(
+            module.entry_points.iter().any(|e| e.name == entry),
+            "entry point {entry} missing"
+        );
+    }
+}
+
+fn gpu() -> Option<GpuEngine> {
+    match GpuEngine::open(Want::Any) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("SKYSAIL_REQUIRE_GPU").as_deref() == Ok("1") => {
+            panic!("SKYSAIL_REQUIRE_GPU=1 but no usable adapter: {e}")
+        }
+        Err(e) => {
+            eprintln!(
+                "SKIPPED: no GPU adapter ({e}); set SKYSAIL_REQUIRE_GPU=1 to make this a failure"
+            );
+            None
+        }
+    }
+}
+
+#[test]
+fn philox_streams_are_identical() {
+    let Some(g) = gpu() else { return };
+    for seed in [0u64, 1, 0xDEAD_BEEF_1234_5678] {
+        let key = philox::key_for_seed(seed);
+        let n = 4096;
+        let got = g.philox_stream(key, n).unwrap();
+        for (i, r) in got.iter().enumerate() {
+            let i = i as u32;
+            assert_eq!(
+                *r,
+                philox::draw(key, i, i % 4, 7 * i),
+                "seed {seed}, counter {i}"
+            );
+        }
+    }
+}
+
+fn bundled(name: &str, trajectories: u32) -> Run {
+    let path = crate::root().join(format!("scenarios/{name}.toml"));
+    scenario::load(
+        &path,
+        &Overrides {
+            trajectories: Some(trajectories),
+            traces: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-9)
+}
+
+fn mean(r: &[FlightResult], f: fn(&FlightResult) -> f64) -> f64 {
+    let ok: Vec<f64> = r.iter().filter(|x| !x.diverged).map(f).collect();
+    ok.iter().sum::<f64>() / ok.len() as f64
+}
+
+fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Per-trajectory agreement of the GPU with the CPU f32 path.
+///
+/// Both run the same f32 arithmetic, but not bit for bit: WGSL's sin, cos,
+/// log and sqrt are not correctly rounded and a GPU compiler may fuse
+/// multiply-adds. The controller then amplifies last-bit differences in the
+/// odd trajectory, because choosing the cheapest sail angle is a
+/// discontinuous decision (the same happens between f32 and f64 on the
+/// CPU). So most trajectories agree to ~1e-5 while a few drift apart by
+/// percent; the tolerance bounds the median and the 90th percentile per
+/// trajectory, and the ensemble means.
+fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
+    let metrics: [(&str, fn(&FlightResult) -> f64); 4] = [
+        ("energy_j", |r| r.energy_j),
+        ("rms_cross_track_m", |r| r.rms_cross_track_m),
+        ("time_in_corridor_frac", |r| r.time_in_corridor_frac),
+        ("progress_frac", |r| r.progress_frac),
+    ];
+    for (metric, f) in metrics {
+        let d: Vec<f64> = cpu
+            .results
+            .iter()
+            .zip(&gpu.results)
+            .filter(|(a, b)| !a.diverged && !b.diverged)
+            .map(|(a, b)| rel(f(b), f(a)))
+            .collect();
+        let (p50, p90) = (quantile(d.clone(), 0.5), quantile(d, 0.9));
+        eprintln!(
+            "{name} {metric}: GPU vs CPU f32 per trajectory, median {p50:.1e}, p90 {p90:.1e}"
+        );
+        assert!(
+            p50 < 1e-4,
+            "{name} {metric}: median relative difference {p50}"
+        );
+        assert!(
+            p90 < 2e-2,
+            "{name} {metric}: 90th percentile relative difference {p90}"
+        );
+        let (mc, mg) = (mean(&cpu.results, f), mean(&gpu.results, f));
+        assert!(
+            rel(mg, mc) < 0.02,
+            "{name} {metric}: means {mg} (GPU) vs {mc} (CPU)"
+        );
+    }
+    let completed = |o: &RunOutput| o.results.iter().filter(|r| r.completed).count() as i64;
+    assert!((completed(cpu) - completed(gpu)).abs() <= 1 + cpu.results.len() as i64 / 50);
+    // Traces: the same rows as the CPU's for the first trajectories.
+    for ((ic, tc), (ig, tg)) in cpu.traces.iter().zip(&gpu.traces) {
+        assert_eq!(ic, ig);
+        assert!(
+            tc.len().abs_diff(tg.len()) <= tc.len() / 20,
+            "{name}: trace {ic} lengths {} vs {}",
+            tc.len(),
+            tg.len()
+        );
+        for k in [0usize, 1, 10, 100] {
+            let (a, b) = (&tc[k], &tg[k]);
+            assert_eq!(a.t_s, b.t_s);
+            let close = (a.x_m - b.x_m).abs() < 1e-3
+                && (a.heading_deg - b.heading_deg).abs() < 1e-3
+                && (a.wind_x_mps - b.wind_x_mps).abs() < 1e-5
+                && (a.wind_y_mps - b.wind_y_mps).abs() < 1e-5
+                && (a.f1_n - b.f1_n).abs() < 1e-2;
+            assert!(close, "{name}: trace {ic} row {k}: {a:?} vs {b:?}");
+        }
+    }
+}
+
+#[test]
+fn every_backend_thread_count_and_chunking_agrees() {
+    let gpu_engine = gpu();
+    for (name, n) in [("crop-survey", 48u32), ("forest-transect", 32)] {
+        let run = bundled(name, n);
+        let plan = &run.plan;
+        let cpu = |threads: usize, chunk: usize, precision: Precision| {
+            CpuEngine {
+                threads: Some(threads),
+                chunk,
+                precision,
+            }
+            .run(plan, run.traces, &|_| {})
+            .unwrap()
+        };
+        let reference = cpu(1, 1, Precision::F32);
+        for (threads, chunk) in [(2, 1), (2, 5), (1, 16)] {
+            let other = cpu(threads, chunk, Precision::F32);
+            assert_eq!(
+                other.results, reference.results,
+                "{name}: {threads} threads, chunk {chunk}"
+            );
+            assert_eq!(other.traces, reference.traces);
+        }
+        // The f32 error against the f64 reference: small per trajectory in
+        // the typical case, larger in the odd chaotic one.
+        let f64_run = cpu(2, 4, Precision::F64);
+        for (metric, f) in [
+            (
+                "energy_j",
+                (|r: &FlightResult| r.energy_j) as fn(&FlightResult) -> f64,
+            ),
+            ("rms_cross_track_m", |r| r.rms_cross_track_m),
+        ] {
+            let d: Vec<f64> = reference
+                .results
+                .iter()
+                .zip(&f64_run.results)
+                .map(|(a, b)| rel(f(a), f(b)))
+                .collect();
+            let p50 = quantile(d, 0.5);
+            let e = rel(mean(&reference.results, f), mean(&f64_run.results, f));
+            eprintln!("{name} {metric}: f32 vs f64 reference, median per trajectory {p50:.1e}, mean {e:.1e}");
+            assert!(
+                p50 < 0.02 && e < 0.05,
+                "{name} {metric}: f32 vs f64 median {p50}, mean {e}"
+            );
+        }
+        let Some(mut g) = gpu_engine
+            .as_ref()
+            .map(|_| GpuEngine::open(Want::Any).unwrap())
+        else {
+            continue;
+        };
+        g.steps_per_dispatch = Some(500);
+        let base = g.run(plan, run.traces, &|_| {}).unwrap();
+        assert_agrees(name, &reference, &base);
+        // Chunk size and dispatch length change nothing on the device.
+        for (chunk, per) in [(Some(7), Some(1237)), (Some(n), Some(2048)), (None, None)] {
+            g.chunk = chunk;
+            g.steps_per_dispatch = per;
+            let other = g.run(plan, run.traces, &|_| {}).unwrap();
+            assert_eq!(
+                other.results, base.results,
+                "{name}: chunk {chunk:?}, steps per dispatch {per:?}"
+            );
+            assert_eq!(other.traces, base.traces);
+        }
+    }
+}
