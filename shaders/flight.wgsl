@@ -213,3 +213,19 @@ fn philox_check(@builtin(global_invocation_id) gid: vec3<u32>) {
         traces[8u * i + 2u * j + 1u] = f32(r[j] >> 16u);
     }
 }
+
+// Table probe: invocation i reads (beta, gamma, speed) from traces[8 i ..]
+// and writes the lookup to traces[8 i + 4 ..], so a test can compare the
+// device's interpolation with the CPU's.
+@compute @workgroup_size(64)
+fn table_probe(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n_traj) {
+        return;
+    }
+    let r = table_lookup(traces[8u * i], traces[8u * i + 1u], traces[8u * i + 2u]);
+    traces[8u * i + 4u] = r.x;
+    traces[8u * i + 5u] = r.y;
+    traces[8u * i + 6u] = r.z;
+    traces[8u * i + 7u] = r.w;
+}

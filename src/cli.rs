@@ -55,6 +55,10 @@ pub enum Command {
         /// No progress bar and no summary on stdout.
         #[arg(long)]
         quiet: bool,
+        /// GPU only: read the table through a hardware-filtering sampler
+        /// (faster on some GPUs, less accurate; docs/performance.md).
+        #[arg(long)]
+        filtered_table: bool,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
     Devices,
@@ -71,6 +75,9 @@ pub enum Command {
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
+        /// GPU only: read the table through a hardware-filtering sampler.
+        #[arg(long)]
+        filtered_table: bool,
     },
     /// Show, export or check aerodynamic tables.
     Table {

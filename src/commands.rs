@@ -33,6 +33,7 @@ macro_rules! say {
 #[derive(Clone, Debug)]
 pub struct RunArgs {
     pub backend: Backend,
+    pub filtered_table: bool,
     pub scenario: PathBuf,
     pub trajectories: Option<u32>,
     pub seed: Option<u64>,
@@ -80,7 +81,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .clone()
         .or_else(|| run.output_dir.clone())
         .unwrap_or_else(|| Path::new("reports").join(&run.name));
-    let engine = choose_engine(args.backend, args.threads, args.precision, args.quiet)?;
+    let engine = choose_engine(
+        args.backend,
+        args.threads,
+        args.precision,
+        args.filtered_table,
+        args.quiet,
+    )?;
     let pb = progress_bar(run.plan.trajectories as u64, args.quiet);
     let t0 = Instant::now();
     let out = fly(
@@ -108,8 +115,23 @@ pub fn choose_engine(
     backend: Backend,
     threads: Option<usize>,
     precision: Precision,
+    filtered_table: bool,
     quiet: bool,
 ) -> Result<Box<dyn Engine>> {
+    let open = |want| -> crate::error::Result<GpuEngine> {
+        GpuEngine::new(
+            std::sync::Arc::new(crate::engine::gpu::Gpu::open(want)?),
+            filtered_table,
+        )
+    };
+    if filtered_table && backend == Backend::Cpu {
+        return Err(Error::Flag {
+            flag: "--filtered-table".into(),
+            value: "with --backend cpu".into(),
+            valid: "the filtered table is a GPU sampler path; use --backend gpu or auto".into(),
+        }
+        .into());
+    }
     let cpu = || -> Box<dyn Engine> {
         Box::new(CpuEngine {
             threads,
@@ -129,9 +151,9 @@ pub fn choose_engine(
                 }
                 .into());
             }
-            Box::new(GpuEngine::open(Want::Any)?)
+            Box::new(open(Want::Any)?)
         }
-        Backend::Auto => match (precision, GpuEngine::open(Want::Hardware)) {
+        Backend::Auto => match (precision, open(Want::Hardware)) {
             (Precision::F32, Ok(gpu)) => Box::new(gpu),
             _ => cpu(),
         },
@@ -267,17 +289,30 @@ pub fn devices() -> Result<()> {
     Ok(())
 }
 
+/// Options of `skysail bench`.
+#[derive(Clone, Debug)]
+pub struct BenchArgs {
+    pub scenario: Option<PathBuf>,
+    pub backend: Backend,
+    pub trajectories: Option<u32>,
+    pub threads: Option<usize>,
+    pub json: bool,
+    pub filtered_table: bool,
+}
+
 /// `skysail bench`.
-pub fn bench(
-    scenario: Option<&Path>,
-    backend: Backend,
-    trajectories: Option<u32>,
-    threads: Option<usize>,
-    json: bool,
-) -> Result<()> {
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let BenchArgs {
+        ref scenario,
+        backend,
+        trajectories,
+        threads,
+        json,
+        filtered_table,
+    } = *args;
     let t_build = Instant::now();
     let default = Path::new("scenarios/crop-survey.toml");
-    let path = scenario.unwrap_or(default);
+    let path = scenario.as_deref().unwrap_or(default);
     let run = scenario::load(
         path,
         &Overrides {
@@ -287,7 +322,7 @@ pub fn bench(
         },
     )?;
     let table_build_s = t_build.elapsed().as_secs_f64();
-    let engine = choose_engine(backend, threads, Precision::F32, json)?;
+    let engine = choose_engine(backend, threads, Precision::F32, filtered_table, json)?;
     let t0 = Instant::now();
     let out = engine.run(&run.plan, 0, &|_| {})?;
     let wall = t0.elapsed().as_secs_f64();
@@ -310,6 +345,7 @@ pub fn bench(
         "dispatch_s": t.dispatch_s,
         "readback_s": t.readback_s,
         "statistics_s": stats_s,
+        "filtered_table": filtered_table,
         "dispatches": t.dispatches,
         "longest_dispatch_s": t.longest_dispatch_s,
         "completed": summary.completed,

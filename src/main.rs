@@ -17,7 +17,9 @@ fn main() {
             trace,
             precision,
             quiet,
+            filtered_table,
         } => commands::run(&commands::RunArgs {
+            filtered_table,
             backend,
             scenario,
             trajectories,
@@ -35,7 +37,15 @@ fn main() {
             trajectories,
             threads,
             json,
-        } => commands::bench(scenario.as_deref(), backend, trajectories, threads, json),
+            filtered_table,
+        } => commands::bench(&commands::BenchArgs {
+            scenario,
+            backend,
+            trajectories,
+            threads,
+            json,
+            filtered_table,
+        }),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),
             TableAction::Export { scenario, out } => {

@@ -226,3 +226,61 @@ fn every_backend_thread_count_and_chunking_agrees() {
         }
     }
 }
+
+/// Lookups at random points across the whole table (hull angle, sail angle
+/// within the limits, speeds below, inside and above the axis).
+fn probe_points(n: usize) -> Vec<[f32; 3]> {
+    let key = philox::key_for_seed(42);
+    (0..n as u32)
+        .map(|i| {
+            let r = philox::draw(key, i, 9, 0);
+            let u = |x: u32| philox::uniform01(x) as f32;
+            [
+                (u(r[0]) * 2.0 - 1.0) * std::f32::consts::PI,
+                (u(r[1]) * 2.0 - 1.0) * 30f32.to_radians(),
+                u(r[2]) * 18.0,
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn texture_lookup_matches_the_cpu_and_filtered_error_is_bounded() {
+    let Some(exact) = gpu() else { return };
+    let run = bundled("crop-survey", 1);
+    let ctx = skysail::model::flight::Context::<f32>::new(&run.plan);
+    let points = probe_points(20_000);
+    let want: Vec<[f32; 4]> = points
+        .iter()
+        .map(|p| ctx.table.table_lookup(p[0], p[1], p[2]))
+        .collect();
+    // Force scale: the largest magnitude of each channel over the probe.
+    let scale: Vec<f32> = (0..3)
+        .map(|k| want.iter().map(|w| w[k].abs()).fold(1e-6, f32::max))
+        .collect();
+    let worst = |got: &[[f32; 4]]| -> [f32; 3] {
+        let mut w = [0f32; 3];
+        for (g, x) in got.iter().zip(&want) {
+            for k in 0..3 {
+                w[k] = w[k].max((g[k] - x[k]).abs() / scale[k]);
+            }
+        }
+        w
+    };
+    let got = exact.table_probe(&run.plan, &points).unwrap();
+    let e = worst(&got);
+    eprintln!("texel-load lookup vs CPU: worst error / channel scale = {e:?}");
+    assert!(e.iter().all(|&x| x < 1e-5), "{e:?}");
+
+    let mut filtered = GpuEngine::new(exact.gpu.clone(), true).unwrap();
+    for half in [false, true] {
+        filtered.half_table = half;
+        let got = filtered.table_probe(&run.plan, &points).unwrap();
+        let e = worst(&got);
+        eprintln!(
+            "filtered lookup ({:?}) vs CPU: worst error / channel scale = {e:?}",
+            filtered.table_format()
+        );
+        assert!(e.iter().all(|&x| x < 2e-2), "{e:?}");
+    }
+}

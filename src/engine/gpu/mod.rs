@@ -22,17 +22,25 @@ use std::sync::Arc;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
+macro_rules! kernel_source {
+    ($table:literal) => {
+        concat!(
+            include_str!("../../../shaders/common.wgsl"),
+            include_str!("../../../shaders/philox.wgsl"),
+            include_str!("../../../shaders/wind.wgsl"),
+            include_str!($table),
+            include_str!("../../../shaders/dynamics.wgsl"),
+            include_str!("../../../shaders/path.wgsl"),
+            include_str!("../../../shaders/control.wgsl"),
+            include_str!("../../../shaders/flight.wgsl"),
+        )
+    };
+}
+
 /// The kernel source: the twins of the Rust model, in dependency order.
-pub const SHADER: &str = concat!(
-    include_str!("../../../shaders/common.wgsl"),
-    include_str!("../../../shaders/philox.wgsl"),
-    include_str!("../../../shaders/wind.wgsl"),
-    include_str!("../../../shaders/table.wgsl"),
-    include_str!("../../../shaders/dynamics.wgsl"),
-    include_str!("../../../shaders/path.wgsl"),
-    include_str!("../../../shaders/control.wgsl"),
-    include_str!("../../../shaders/flight.wgsl"),
-);
+pub const SHADER: &str = kernel_source!("../../../shaders/table.wgsl");
+/// The same kernel with the hardware-filtered table lookup.
+pub const SHADER_FILTERED: &str = kernel_source!("../../../shaders/table_filtered.wgsl");
 
 const WORKGROUP: u32 = 64;
 
@@ -48,6 +56,9 @@ struct Kernels {
     layout: wgpu::BindGroupLayout,
     fly: wgpu::ComputePipeline,
     philox: wgpu::ComputePipeline,
+    probe: wgpu::ComputePipeline,
+    /// Sampler of the filtered variant.
+    sampler: Option<wgpu::Sampler>,
 }
 
 fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -64,41 +75,65 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl Kernels {
-    fn new(gpu: &Gpu) -> Result<Self> {
+    fn new(gpu: &Gpu, filtered: bool) -> Result<Self> {
         let device = &gpu.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("skysail flight kernel"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(
+                if filtered { SHADER_FILTERED } else { SHADER }.into(),
+            ),
         });
+        let mut entries = vec![
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            storage(1, true),
+            storage(2, false),
+            storage(3, true),
+            wgpu::BindGroupLayoutEntry {
+                binding: 4,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float {
+                        filterable: filtered,
+                    },
+                    view_dimension: wgpu::TextureViewDimension::D3,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            storage(5, false),
+        ];
+        if filtered {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: 6,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            });
+        }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("skysail bindings"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage(1, true),
-                storage(2, false),
-                storage(3, true),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                storage(5, false),
-            ],
+            entries: &entries,
+        });
+        let sampler = filtered.then(|| {
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("table sampler"),
+                address_mode_u: wgpu::AddressMode::ClampToEdge,
+                address_mode_v: wgpu::AddressMode::ClampToEdge,
+                address_mode_w: wgpu::AddressMode::ClampToEdge,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            })
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("skysail pipeline layout"),
@@ -117,6 +152,7 @@ impl Kernels {
         };
         let fly = pipeline("fly");
         let philox = pipeline("philox_check");
+        let probe = pipeline("table_probe");
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu {
                 message: format!(
@@ -130,6 +166,8 @@ impl Kernels {
             layout,
             fly,
             philox,
+            probe,
+            sampler,
         })
     }
 }
@@ -144,6 +182,11 @@ pub struct GpuEngine {
     pub steps_per_dispatch: Option<u32>,
     /// Wall time aimed at for one dispatch, s.
     pub target_dispatch_s: f64,
+    /// Whether the table is read through a hardware-filtering sampler.
+    pub filtered: bool,
+    /// Filtered path only: store the table as rgba16float even where
+    /// rgba32float could be filtered (what adapters without FLOAT32_FILTERABLE get).
+    pub half_table: bool,
 }
 
 struct Buffers {
@@ -157,20 +200,32 @@ struct Buffers {
 
 impl GpuEngine {
     /// Compiles the kernels on `gpu`.
-    pub fn new(gpu: Arc<Gpu>) -> Result<Self> {
-        let kernels = Kernels::new(&gpu)?;
+    pub fn new(gpu: Arc<Gpu>, filtered: bool) -> Result<Self> {
+        let kernels = Kernels::new(&gpu, filtered)?;
         Ok(Self {
             gpu,
             kernels,
             chunk: None,
             steps_per_dispatch: None,
             target_dispatch_s: 0.2,
+            filtered,
+            half_table: false,
         })
     }
 
-    /// Opens a device (`want`) and compiles the kernels.
+    /// Opens a device (`want`) and compiles the kernels (exact texel loads).
     pub fn open(want: Want) -> Result<Self> {
-        Self::new(Arc::new(Gpu::open(want)?))
+        Self::new(Arc::new(Gpu::open(want)?), false)
+    }
+
+    /// Texture format of the table: rgba32float, or rgba16float for the
+    /// filtered path on adapters without FLOAT32_FILTERABLE.
+    pub fn table_format(&self) -> wgpu::TextureFormat {
+        if self.filtered && (self.half_table || !self.gpu.float32_filterable) {
+            wgpu::TextureFormat::Rgba16Float
+        } else {
+            wgpu::TextureFormat::Rgba32Float
+        }
     }
 
     /// Largest chunk the adapter's limits allow.
@@ -248,27 +303,34 @@ impl GpuEngine {
                 resource: buffer.as_entire_binding(),
             }
         }
+        let mut entries = vec![
+            entry(0, &b.params),
+            entry(1, &b.traj_in),
+            entry(2, &b.state),
+            entry(3, &b.segments),
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::TextureView(&b.texture),
+            },
+            entry(5, &b.traces),
+        ];
+        if let Some(sampler) = &self.kernels.sampler {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 6,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            });
+        }
         self.gpu
             .device
             .create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("skysail bind group"),
                 layout: &self.kernels.layout,
-                entries: &[
-                    entry(0, &b.params),
-                    entry(1, &b.traj_in),
-                    entry(2, &b.state),
-                    entry(3, &b.segments),
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: wgpu::BindingResource::TextureView(&b.texture),
-                    },
-                    entry(5, &b.traces),
-                ],
+                entries: &entries,
             })
     }
 
-    fn table_texture(&self, ctx: &Context<f32>) -> wgpu::TextureView {
-        let [nb, ng, nv] = ctx.table.dims();
+    fn table_texture(&self, table: &crate::model::aero::Lookup<f32>) -> wgpu::TextureView {
+        let [nb, ng, nv] = table.dims();
         let size = wgpu::Extent3d {
             width: nb as u32,
             height: ng as u32,
@@ -280,10 +342,22 @@ impl GpuEngine {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::Rgba32Float,
+            format: self.table_format(),
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
+        let (bytes, texel): (Vec<u8>, u32) = match self.table_format() {
+            wgpu::TextureFormat::Rgba16Float => (
+                table
+                    .cells()
+                    .iter()
+                    .flatten()
+                    .flat_map(|&x| f16_bits(x).to_le_bytes())
+                    .collect(),
+                8,
+            ),
+            _ => (bytemuck::cast_slice(table.cells()).to_vec(), 16),
+        };
         self.gpu.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &texture,
@@ -291,10 +365,10 @@ impl GpuEngine {
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
-            bytemuck::cast_slice(ctx.table.cells()),
+            &bytes,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(nb as u32 * 16),
+                bytes_per_row: Some(nb as u32 * texel),
                 rows_per_image: Some(ng as u32),
             },
             size,
@@ -343,7 +417,7 @@ impl GpuEngine {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::Rgba32Float,
+            format: self.table_format(),
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
@@ -381,6 +455,59 @@ impl GpuEngine {
             .collect())
     }
 
+    /// The device's table lookups at `points` (hull angle rad, sail angle
+    /// rad, airspeed m/s) for `plan`'s table at its flight density.
+    pub fn table_probe(&self, plan: &Plan, points: &[[f32; 3]]) -> Result<Vec<[f32; 4]>> {
+        let ctx = Context::<f32>::new(plan);
+        let n = points.len() as u32;
+        let params = Params {
+            n_traj: n,
+            ..Params::new(&ctx, 0)
+        };
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let io: Vec<f32> = points
+            .iter()
+            .flat_map(|p| [p[0], p[1], p[2], 0.0, 0.0, 0.0, 0.0, 0.0])
+            .collect();
+        let b = Buffers {
+            params: self.buffer_init(
+                "params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            ),
+            traj_in: self.empty("traj_in", 128, storage),
+            state: self.empty("state", 144, storage),
+            segments: self.empty("segments", 32, storage),
+            texture: self.table_texture(&ctx.table),
+            traces: self.buffer_init("probe", bytemuck::cast_slice(&io), storage),
+        };
+        let bind = self.bind_group(&b);
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.kernels.probe);
+            pass.set_bind_group(0, &bind, &[]);
+            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        self.wait()?;
+        let bytes = self.read_back(&b.traces, io.len() as u64 * 4)?;
+        let out: &[f32] = bytemuck::cast_slice(&bytes);
+        Ok((0..n as usize)
+            .map(|i| {
+                [
+                    out[8 * i + 4],
+                    out[8 * i + 5],
+                    out[8 * i + 6],
+                    out[8 * i + 7],
+                ]
+            })
+            .collect())
+    }
+
     fn run_inner(
         &self,
         plan: &Plan,
@@ -393,7 +520,7 @@ impl GpuEngine {
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
-        let texture = self.table_texture(&ctx);
+        let texture = self.table_texture(&ctx.table);
         let segments = self.buffer_init(
             "segments",
             bytemuck::cast_slice::<Segment, u8>(&layout::segments(&ctx)),
@@ -563,5 +690,58 @@ impl Engine for GpuEngine {
 
     fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
         self.run_inner(plan, traces, progress)
+    }
+}
+
+/// IEEE half-precision bits of `x`, rounded to nearest even (for the
+/// rgba16float table of the filtered path).
+pub fn f16_bits(x: f32) -> u16 {
+    let b = x.to_bits();
+    let sign = ((b >> 16) & 0x8000) as u16;
+    let exp = ((b >> 23) & 0xff) as i32;
+    let man = b & 0x007f_ffff;
+    if exp == 0xff {
+        return sign | 0x7c00 | if man != 0 { 0x200 } else { 0 };
+    }
+    let e = exp - 127 + 15;
+    if e >= 0x1f {
+        return sign | 0x7c00;
+    }
+    if e <= 0 {
+        if e < -10 {
+            return sign;
+        }
+        // Subnormal: shift the implicit bit in and round.
+        let m = man | 0x0080_0000;
+        let shift = (14 - e) as u32;
+        let half = 1u32 << (shift - 1);
+        let rest = m & ((1 << shift) - 1);
+        let mut h = m >> shift;
+        if rest > half || (rest == half && h & 1 == 1) {
+            h += 1;
+        }
+        return sign | h as u16;
+    }
+    let mut h = ((e as u32) << 10) | (man >> 13);
+    let rest = man & 0x1fff;
+    if rest > 0x1000 || (rest == 0x1000 && h & 1 == 1) {
+        h += 1;
+    }
+    sign | h as u16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::f16_bits;
+
+    #[test]
+    fn half_precision_bits() {
+        assert_eq!(f16_bits(0.0), 0);
+        assert_eq!(f16_bits(1.0), 0x3c00);
+        assert_eq!(f16_bits(-2.0), 0xc000);
+        assert_eq!(f16_bits(65504.0), 0x7bff);
+        assert_eq!(f16_bits(1e6), 0x7c00);
+        assert_eq!(f16_bits(0.333_333_34), 0x3555);
+        assert_eq!(f16_bits(6.0e-8), 0x0001);
     }
 }
