@@ -278,7 +278,7 @@ pub fn devices() -> Result<()> {
         say!(
             "  max storage binding {} MiB, max buffer {} MiB, max workgroups per dimension {}, \
              max invocations per workgroup {}, max 3D texture {}, FLOAT32_FILTERABLE {}",
-            l.max_storage_buffer_binding_size as u64 >> 20,
+            l.max_storage_buffer_binding_size >> 20,
             l.max_buffer_size >> 20,
             l.max_compute_workgroups_per_dimension,
             l.max_compute_invocations_per_workgroup,

@@ -11,6 +11,8 @@ use skysail::model::flight::FlightResult;
 use skysail::model::wind::philox;
 use skysail::scenario::{self, Overrides, Run};
 
+type MetricOf = fn(&FlightResult) -> f64;
+
 #[test]
 fn shader_validates() {
     let module = naga::front::wgsl::parse_str(SHADER)
@@ -100,7 +102,7 @@ fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
 /// percent; the tolerance bounds the median and the 90th percentile per
 /// trajectory, and the ensemble means.
 fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
-    let metrics: [(&str, fn(&FlightResult) -> f64); 4] = [
+    let metrics: [(&str, MetricOf); 4] = [
         ("energy_j", |r| r.energy_j),
         ("rms_cross_track_m", |r| r.rms_cross_track_m),
         ("time_in_corridor_frac", |r| r.time_in_corridor_frac),

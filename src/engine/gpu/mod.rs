@@ -51,6 +51,12 @@ const WORKGROUP: u32 = 64;
 /// there. On a hardware GPU the cap costs one submit per 2048 steps.
 pub const MAX_STEPS_PER_DISPATCH: u32 = 2048;
 
+/// Steps a dispatch should cover at least, when chunks are sized automatically.
+pub const MIN_STEPS_PER_DISPATCH: u32 = 16;
+
+/// Trajectories in the first chunk when chunks are sized automatically.
+pub const FIRST_CHUNK: u32 = 65_536;
+
 /// Compiled pipelines on one device.
 struct Kernels {
     layout: wgpu::BindGroupLayout,
@@ -232,7 +238,7 @@ impl GpuEngine {
     pub fn max_chunk(&self) -> u32 {
         let l = &self.gpu.limits;
         let per = std::mem::size_of::<TrajState>().max(std::mem::size_of::<TrajIn>()) as u64;
-        let by_binding = l.max_storage_buffer_binding_size as u64 / per;
+        let by_binding = l.max_storage_buffer_binding_size / per;
         let by_buffer = l.max_buffer_size / per;
         let by_groups = l.max_compute_workgroups_per_dimension as u64
             * l.max_compute_workgroups_per_dimension as u64
@@ -528,7 +534,7 @@ impl GpuEngine {
         );
         let rows = plan.steps() as u64 + 1;
         let trace_bytes = traces as u64 * rows * TRACE_WIDTH as u64 * 4;
-        if trace_bytes > self.gpu.limits.max_storage_buffer_binding_size as u64 {
+        if trace_bytes > self.gpu.limits.max_storage_buffer_binding_size {
             return Err(Error::Gpu {
                 message: format!(
                     "{traces} traces of {rows} steps need {trace_bytes} bytes, more than the adapter's \
@@ -549,7 +555,13 @@ impl GpuEngine {
             ..Default::default()
         };
 
-        let chunk = self.chunk.unwrap_or(u32::MAX).min(self.max_chunk()).max(1);
+        // Without a fixed chunk size, the first chunk measures the device's
+        // speed and later chunks are sized so that one dispatch of the target
+        // duration still covers MIN_STEPS_PER_DISPATCH steps: a slow adapter
+        // then flies fewer trajectories at a time instead of one step per
+        // dispatch (which would be state traffic, not integration).
+        let max_chunk = self.max_chunk();
+        let mut chunk = self.chunk.unwrap_or(FIRST_CHUNK).min(max_chunk).max(1);
         let steps = plan.steps();
         let mut results = Vec::with_capacity(plan.trajectories as usize);
         let mut start = 0u32;
@@ -633,6 +645,11 @@ impl GpuEngine {
             timings.readback_s += t_read.elapsed().as_secs_f64();
             progress(n as u64 - reported);
             start += n;
+            if self.chunk.is_none() {
+                let rate = n as f64 * steps as f64 / t_run.elapsed().as_secs_f64().max(1e-6);
+                let fit = rate * self.target_dispatch_s / MIN_STEPS_PER_DISPATCH as f64;
+                chunk = (fit as u32).clamp(WORKGROUP * 16, max_chunk);
+            }
         }
 
         let t_read = Instant::now();
