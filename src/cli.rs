@@ -59,6 +59,9 @@ pub enum Command {
         /// (faster on some GPUs, less accurate; docs/performance.md).
         #[arg(long)]
         filtered_table: bool,
+        /// Write the data files only, no figures or page.
+        #[arg(long)]
+        no_report: bool,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
     Devices,
@@ -78,6 +81,11 @@ pub enum Command {
         /// GPU only: read the table through a hardware-filtering sampler.
         #[arg(long)]
         filtered_table: bool,
+    },
+    /// Re-render the figures and index.html of a finished run from its files.
+    Report {
+        /// Output directory of a `skysail run`.
+        dir: PathBuf,
     },
     /// Show, export or check aerodynamic tables.
     Table {
@@ -111,4 +119,10 @@ pub enum TableAction {
     },
     /// Validate a table file and summarise it.
     Check { file: PathBuf },
+    /// Draw the table of a scenario's design (or of the default design) as SVG.
+    Plot {
+        scenario: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
 }

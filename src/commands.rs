@@ -42,6 +42,7 @@ pub struct RunArgs {
     pub trace: Option<u32>,
     pub precision: Precision,
     pub quiet: bool,
+    pub no_report: bool,
 }
 
 fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
@@ -90,9 +91,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
     )?;
     let pb = progress_bar(run.plan.trajectories as u64, args.quiet);
     let t0 = Instant::now();
+    // Trace enough trajectories for the track figure as well.
+    let traced = run
+        .traces
+        .max(report::TRACK_SAMPLE.min(run.plan.trajectories));
     let out = fly(
         engine.as_ref(),
         &run,
+        traced,
         args.threads,
         args.precision,
         args.backend,
@@ -101,8 +107,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = Summary::new(&run, &out, wall);
-    report::write_run(&dir, &out, &summary)
-        .with_context(|| format!("writing the results of {}", run.name))?;
+    report::write_run(
+        &dir,
+        &out,
+        &summary,
+        run.traces,
+        &run.toml,
+        run.plan.mission.step_s,
+    )
+    .with_context(|| format!("writing the results of {}", run.name))?;
+    if !args.no_report {
+        report::render(&dir).with_context(|| format!("rendering the report of {}", run.name))?;
+    }
     if !args.quiet {
         print_summary(&summary, &dir)?;
     }
@@ -166,15 +182,17 @@ pub fn choose_engine(
 
 /// Flies a run on `engine`; under `auto`, a GPU that fails mid-run hands
 /// the run to the CPU.
+#[allow(clippy::too_many_arguments)]
 fn fly(
     engine: &dyn Engine,
     run: &Run,
+    traces: u32,
     threads: Option<usize>,
     precision: Precision,
     backend: Backend,
     pb: &ProgressBar,
 ) -> Result<crate::engine::RunOutput> {
-    match engine.run(&run.plan, run.traces, &|n| pb.inc(n)) {
+    match engine.run(&run.plan, traces, &|n| pb.inc(n)) {
         Err(e @ (Error::Gpu { .. } | Error::GpuLost { .. })) if backend == Backend::Auto => {
             eprintln!("warning: {e}; finishing the run on the CPU");
             pb.reset();
@@ -183,7 +201,7 @@ fn fly(
                 precision,
                 ..Default::default()
             };
-            Ok(cpu.run(&run.plan, run.traces, &|n| pb.inc(n))?)
+            Ok(cpu.run(&run.plan, traces, &|n| pb.inc(n))?)
         }
         other => Ok(other?),
     }
@@ -380,6 +398,24 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+/// `skysail report DIR`: re-renders figures and page from a finished run.
+pub fn report_dir(dir: &Path) -> Result<()> {
+    report::render(dir).with_context(|| format!("re-rendering the report in {}", dir.display()))?;
+    say!("wrote {}", dir.join("index.html").display());
+    Ok(())
+}
+
+/// `skysail table plot`.
+pub fn table_plot(scenario: Option<&Path>, out: &Path) -> Result<()> {
+    let run = run_or_default(scenario)?;
+    let svg = report::figures::table(&run.plan.table).map_err(|e| Error::Report {
+        message: format!("rendering {} failed: {e}", out.display()),
+    })?;
+    report::write_atomic(out, svg.as_bytes())?;
+    say!("wrote {}", out.display());
     Ok(())
 }
 

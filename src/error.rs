@@ -34,6 +34,9 @@ pub enum Error {
     /// The GPU device was lost during a run.
     #[error("GPU device lost: {message}")]
     GpuLost { message: String },
+    /// A figure or page that could not be rendered.
+    #[error("report: {message}")]
+    Report { message: String },
     /// A command-line value that is out of range.
     #[error("option `{flag}` = {value} is invalid: {valid}")]
     Flag {

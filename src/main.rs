@@ -18,8 +18,10 @@ fn main() {
             precision,
             quiet,
             filtered_table,
+            no_report,
         } => commands::run(&commands::RunArgs {
             filtered_table,
+            no_report,
             backend,
             scenario,
             trajectories,
@@ -31,6 +33,7 @@ fn main() {
             quiet,
         }),
         Command::Devices => commands::devices(),
+        Command::Report { dir } => commands::report_dir(&dir),
         Command::Bench {
             scenario,
             backend,
@@ -52,6 +55,7 @@ fn main() {
                 commands::table_export(scenario.as_deref(), &out)
             }
             TableAction::Check { file } => commands::table_check(&file),
+            TableAction::Plot { scenario, out } => commands::table_plot(scenario.as_deref(), &out),
         },
         Command::Wind {
             scenario,

@@ -59,6 +59,14 @@ impl Metrics {
     }
 }
 
+/// The climate's mean-speed distribution, for the report's overlay.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "distribution", rename_all = "snake_case")]
+pub enum SpeedDistribution {
+    Fixed { speed_mps: f64 },
+    Weibull { k: f64, c_mps: f64 },
+}
+
 /// The contents of `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -83,6 +91,13 @@ pub struct Summary {
     pub table_filled_cell_frac: f64,
     pub completed: usize,
     pub diverged: usize,
+    /// Planned path (waypoints, m) and corridor half-width (m), for the figures.
+    pub path_m: Vec<[f64; 2]>,
+    pub corridor_half_width_m: f64,
+    pub wind_speed: SpeedDistribution,
+    /// The command that produced the run, and the skysail commit when known.
+    pub command_line: String,
+    pub git_commit: Option<String>,
     pub metrics: Metrics,
 }
 
@@ -119,6 +134,20 @@ impl Summary {
             table_filled_cell_frac: plan.table.filled_fraction(),
             completed: out.results.iter().filter(|r| r.completed).count(),
             diverged: out.results.iter().filter(|r| r.diverged).count(),
+            path_m: plan.path.waypoints.clone(),
+            corridor_half_width_m: plan.path.corridor_half_width_m,
+            wind_speed: match plan.climate.speed {
+                crate::model::wind::MeanSpeed::Fixed(u) => {
+                    SpeedDistribution::Fixed { speed_mps: u }
+                }
+                crate::model::wind::MeanSpeed::Weibull { k, c_mps } => {
+                    SpeedDistribution::Weibull { k, c_mps }
+                }
+            },
+            command_line: std::env::args().collect::<Vec<_>>().join(" "),
+            git_commit: option_env!("SKYSAIL_GIT_COMMIT")
+                .filter(|c| !c.is_empty())
+                .map(String::from),
             metrics: Metrics::of(&out.results),
         }
     }

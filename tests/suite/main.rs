@@ -4,6 +4,7 @@ mod cli;
 mod determinism;
 mod gpu;
 mod physics;
+mod report;
 mod table_io;
 mod wind_stats;
 
