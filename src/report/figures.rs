@@ -665,7 +665,8 @@ pub fn convergence(d: &RunData) -> Plot<String> {
 pub fn trace(id: u32, rows: &[crate::model::flight::TraceRow]) -> Plot<String> {
     let t1 = rows.last().map_or(1.0, |r| r.t_s).max(1e-3);
     type Get = fn(&crate::model::flight::TraceRow) -> f64;
-    let panels: [(&str, &str, Vec<(&str, Get, RGBColor)>); 4] = [
+    type Panel<'a> = (&'a str, &'a str, Vec<(&'a str, Get, RGBColor)>);
+    let panels: [Panel; 4] = [
         (
             "cross-track error",
             "m",

@@ -85,7 +85,7 @@ pub fn page(d: &RunData) -> String {
     h += &format!("<title>skysail: {}</title>\n", escape(&s.scenario));
     h += "<style>\nbody{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}\n\
           table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\n\
-          th[scope=row]{text-align:left}thead th{background:#eef}\n\
+          th[scope=row]{text-align:left}thead th{background:#eef}thead th:first-child{text-align:left}\n\
           figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{color:#555;font-size:0.95em}\n\
           pre{background:#f6f6f6;padding:1em;overflow-x:auto;font-size:0.85em}.counts td{text-align:left}\n</style>\n</head>\n<body>\n";
     h += &format!(

@@ -284,6 +284,16 @@ fn run_writes_the_promised_files() {
         assert!(t.lines().count() > 100);
     }
     assert!(!out.join("traces/trace-3.csv").exists());
+    assert!(out.join("index.html").exists() && out.join("tracks.svg").exists());
+    let bare = run_in(
+        dir.path(),
+        &["run", &p, "--quiet", "--no-report", "--out", "bare"],
+    );
+    assert!(bare.status.success());
+    assert!(
+        dir.path().join("bare/summary.json").exists()
+            && !dir.path().join("bare/index.html").exists()
+    );
 }
 
 #[test]
