@@ -270,20 +270,20 @@ pub fn distribution(
 /// Electrical energy against RMS cross-track error, one point per trajectory.
 pub fn tradeoff(d: &RunData) -> Plot<String> {
     let ok = ok_results(d);
-    let (x0, x1) = padded(
-        0.0,
-        finite(ok.iter().map(|r| r.rms_cross_track_m))
-            .into_iter()
-            .fold(0.0, f64::max),
-        0.03,
-    );
-    let (y0, y1) = padded(
-        0.0,
-        finite(ok.iter().map(|r| r.energy_j / 1e3))
-            .into_iter()
-            .fold(0.0, f64::max),
-        0.03,
-    );
+    // Log axes: a few strong-wind trajectories sit orders of magnitude away.
+    let xs = finite(ok.iter().map(|r| r.rms_cross_track_m).filter(|x| *x > 0.0));
+    let ys = finite(ok.iter().map(|r| r.energy_j / 1e3).filter(|y| *y > 0.0));
+    let range = |v: &[f64]| {
+        let lo = v.iter().cloned().fold(f64::MAX, f64::min);
+        let hi = v.iter().cloned().fold(f64::MIN, f64::max);
+        if lo.is_finite() && hi.is_finite() && lo < hi {
+            (lo / 1.2, hi * 1.2)
+        } else {
+            (0.1, 10.0)
+        }
+    };
+    let (x0, x1) = range(&xs);
+    let (y0, y1) = range(&ys);
     svg(W, 560, |root| {
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -296,11 +296,12 @@ pub fn tradeoff(d: &RunData) -> Plot<String> {
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d(x0.max(0.0)..x1, y0.max(0.0)..y1)?;
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
         chart
             .configure_mesh()
-            .x_desc("RMS cross-track error (m)")
-            .y_desc("electrical energy (kJ)")
+            .light_line_style(WHITE.mix(0.0))
+            .x_desc("RMS cross-track error (m, log scale)")
+            .y_desc("electrical energy (kJ, log scale)")
             .draw()?;
         for (completed, color, label) in [(true, BLUE, "completed"), (false, ORANGE, "incomplete")]
         {
@@ -308,7 +309,7 @@ pub fn tradeoff(d: &RunData) -> Plot<String> {
                 .iter()
                 .filter(|r| r.completed == completed)
                 .map(|r| (r.rms_cross_track_m, r.energy_j / 1e3))
-                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
                 .collect();
             let n = pts.len();
             chart
