@@ -82,6 +82,22 @@ pub enum Command {
         #[arg(long)]
         filtered_table: bool,
     },
+    /// Run a study (a sweep of cases) and compare the cases.
+    Sweep {
+        /// Study file (TOML).
+        study: PathBuf,
+        #[arg(long)]
+        trajectories: Option<u32>,
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output directory (default: reports/studies/<study name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Re-render the figures and index.html of a finished run from its files.
     Report {
         /// Output directory of a `skysail run`.

@@ -89,26 +89,52 @@ pub fn run(args: &RunArgs) -> Result<()> {
         args.filtered_table,
         args.quiet,
     )?;
-    let pb = progress_bar(run.plan.trajectories as u64, args.quiet);
+    let how = Execution {
+        backend: args.backend,
+        threads: args.threads,
+        precision: args.precision,
+        quiet: args.quiet,
+        no_report: args.no_report,
+    };
+    let summary = execute(engine.as_ref(), &run, &dir, &how)?;
+    if !args.quiet {
+        print_summary(&summary, &dir)?;
+    }
+    Ok(())
+}
+
+/// How a run is executed (the parts of the command line below the scenario).
+#[derive(Clone, Copy, Debug)]
+pub struct Execution {
+    pub backend: Backend,
+    pub threads: Option<usize>,
+    pub precision: Precision,
+    pub quiet: bool,
+    pub no_report: bool,
+}
+
+/// Flies `run` on `engine` and writes its data files and report into `dir`.
+pub fn execute(engine: &dyn Engine, run: &Run, dir: &Path, how: &Execution) -> Result<Summary> {
+    let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
     let t0 = Instant::now();
     // Trace enough trajectories for the track figure as well.
     let traced = run
         .traces
         .max(report::TRACK_SAMPLE.min(run.plan.trajectories));
     let out = fly(
-        engine.as_ref(),
-        &run,
+        engine,
+        run,
         traced,
-        args.threads,
-        args.precision,
-        args.backend,
+        how.threads,
+        how.precision,
+        how.backend,
         &pb,
     )?;
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
-    let summary = Summary::new(&run, &out, wall);
+    let summary = Summary::new(run, &out, wall);
     report::write_run(
-        &dir,
+        dir,
         &out,
         &summary,
         run.traces,
@@ -116,13 +142,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         run.plan.mission.step_s,
     )
     .with_context(|| format!("writing the results of {}", run.name))?;
-    if !args.no_report {
-        report::render(&dir).with_context(|| format!("rendering the report of {}", run.name))?;
+    if !how.no_report {
+        report::render(dir).with_context(|| format!("rendering the report of {}", run.name))?;
     }
-    if !args.quiet {
-        print_summary(&summary, &dir)?;
-    }
-    Ok(())
+    Ok(summary)
 }
 
 /// The engine for a `--backend` choice. `auto` takes a hardware GPU when
@@ -397,6 +420,80 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 t.longest_dispatch_s
             );
         }
+    }
+    Ok(())
+}
+
+/// Options of `skysail sweep`.
+#[derive(Clone, Debug)]
+pub struct SweepArgs {
+    pub study: PathBuf,
+    pub trajectories: Option<u32>,
+    pub backend: Backend,
+    pub threads: Option<usize>,
+    pub out: Option<PathBuf>,
+    pub quiet: bool,
+}
+
+/// `skysail sweep`: every case into its own folder (finished cases with the
+/// same settings are reused), then the comparison.
+pub fn sweep(args: &SweepArgs) -> Result<()> {
+    let study = crate::study::load(&args.study, args.trajectories)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("reports").join("studies").join(&study.name));
+    let engine = choose_engine(
+        args.backend,
+        args.threads,
+        Precision::F32,
+        false,
+        args.quiet,
+    )?;
+    let how = Execution {
+        backend: args.backend,
+        threads: args.threads,
+        precision: Precision::F32,
+        quiet: args.quiet,
+        no_report: false,
+    };
+    let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
+    let mut reused = Vec::with_capacity(study.cases.len());
+    for (i, case) in study.cases.iter().enumerate() {
+        let dir = out.join("cases").join(&case.name);
+        let key = crate::study::case_key(case, &engine_key);
+        if crate::study::finished(&dir, &key) {
+            if !args.quiet {
+                say!(
+                    "[{}/{}] {}: finished earlier, reused",
+                    i + 1,
+                    study.cases.len(),
+                    case.name
+                );
+            }
+            reused.push(true);
+            continue;
+        }
+        let summary = execute(engine.as_ref(), &case.run, &dir, &how)?;
+        report::write_atomic(&dir.join("case.key"), key.as_bytes())?;
+        reused.push(false);
+        if !args.quiet {
+            say!(
+                "[{}/{}] {}: completed {} of {}, energy {:.1} kJ, RMS cross-track {:.2} m ({:.1} s)",
+                i + 1,
+                study.cases.len(),
+                case.name,
+                summary.completed,
+                summary.trajectories,
+                summary.metrics.energy_j.mean / 1e3,
+                summary.metrics.rms_cross_track_m.mean,
+                summary.wall_s
+            );
+        }
+    }
+    crate::study::compare(&study, &out, &reused)?;
+    if !args.quiet {
+        say!("wrote {}", out.join("index.html").display());
     }
     Ok(())
 }

@@ -3,7 +3,8 @@
 //! The pipeline, one module per stage, data flowing one way:
 //! `scenario` (TOML -> validated run) -> `model` (physics and the step
 //! loop) -> `engine` (backends that fly trajectories) -> `stats` ->
-//! `report` (files). `commands` strings them together for the CLI.
+//! `report` (files); `study` runs sweeps of cases through the same
+//! pipeline. `commands` strings them together for the CLI.
 
 pub mod cli;
 pub mod commands;
@@ -13,3 +14,4 @@ pub mod model;
 pub mod report;
 pub mod scenario;
 pub mod stats;
+pub mod study;

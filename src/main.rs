@@ -34,6 +34,21 @@ fn main() {
         }),
         Command::Devices => commands::devices(),
         Command::Report { dir } => commands::report_dir(&dir),
+        Command::Sweep {
+            study,
+            trajectories,
+            backend,
+            threads,
+            out,
+            quiet,
+        } => commands::sweep(&commands::SweepArgs {
+            study,
+            trajectories,
+            backend,
+            threads,
+            out,
+            quiet,
+        }),
         Command::Bench {
             scenario,
             backend,

@@ -5,6 +5,7 @@ mod determinism;
 mod gpu;
 mod physics;
 mod report;
+mod study;
 mod table_io;
 mod wind_stats;
 

@@ -1,0 +1,369 @@
+//! Study files: a base scenario and the axes to vary, expanded into cases.
+//!
+//! An axis either sets a scenario field by dotted path to each of a list of
+//! values (`path = "control.q"`, `values = [...]`), or applies named blocks
+//! at a path (`options`): merged into the table there, or replacing it
+//! (`replace = true`, for whole wind climates). Cases are the product of the
+//! axes, or an explicit list of assignments. Every case is validated as a
+//! scenario before anything runs.
+
+use crate::error::{Error, Result};
+use crate::scenario::{self, Overrides, Run};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: String,
+    /// Base scenario, relative to the study file.
+    pub base: String,
+    pub trajectories: Option<u32>,
+    pub seed: Option<u64>,
+    #[serde(default)]
+    pub axis: Vec<AxisFile>,
+    /// Explicit cases instead of the product: each maps an axis name to one
+    /// of its values (or option names).
+    #[serde(default)]
+    pub cases: Vec<toml::Table>,
+    /// The baseline case, as axis name -> value; default the first case.
+    pub baseline: Option<toml::Table>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisFile {
+    /// Label of the axis (default: its path).
+    pub name: Option<String>,
+    /// Dotted path of the scenario field or table the axis sets.
+    pub path: String,
+    /// Scalar values for the field.
+    pub values: Option<Vec<toml::Value>>,
+    /// Named tables applied at `path`.
+    pub options: Option<toml::Table>,
+    /// Whether an option replaces the table at `path` instead of merging into it.
+    #[serde(default)]
+    pub replace: bool,
+}
+
+/// One axis, expanded.
+#[derive(Clone, Debug)]
+pub struct Axis {
+    pub name: String,
+    pub path: String,
+    /// (label, value) per level.
+    pub levels: Vec<(String, toml::Value)>,
+    pub replace: bool,
+}
+
+/// One case of a study.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// Folder-safe name, unique in the study.
+    pub name: String,
+    /// (axis name, level label) per axis.
+    pub labels: Vec<(String, String)>,
+    /// The case's scenario text.
+    pub toml: String,
+    pub run: Run,
+}
+
+/// A validated study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub name: String,
+    pub description: String,
+    pub file: PathBuf,
+    pub axes: Vec<Axis>,
+    pub cases: Vec<Case>,
+    /// Index of the baseline case.
+    pub baseline: usize,
+}
+
+fn err(file: &str, field: &str, value: impl std::fmt::Display, valid: &str) -> Error {
+    Error::Field {
+        file: file.to_string(),
+        field: field.to_string(),
+        value: value.to_string(),
+        valid: valid.to_string(),
+    }
+}
+
+fn label(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Sets `value` at dotted `path` in `root`, merging or replacing tables.
+fn apply(
+    root: &mut toml::Table,
+    path: &str,
+    value: &toml::Value,
+    replace: bool,
+) -> std::result::Result<(), String> {
+    let parts: Vec<&str> = path.split('.').collect();
+    let mut t = root;
+    for p in &parts[..parts.len() - 1] {
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    let last = parts[parts.len() - 1].to_string();
+    match (value, t.get_mut(&last)) {
+        (toml::Value::Table(v), Some(toml::Value::Table(existing))) if !replace => {
+            merge(existing, v);
+        }
+        _ => {
+            t.insert(last, value.clone());
+        }
+    }
+    Ok(())
+}
+
+fn merge(into: &mut toml::Table, from: &toml::Table) {
+    for (k, v) in from {
+        match (into.get_mut(k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            _ => {
+                into.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+fn folder(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._=-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Reads, expands and validates a study.
+pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let s: StudyFile = toml::from_str(&text).map_err(|e| Error::Syntax {
+        file: file.clone(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let base_path = dir.join(&s.base);
+    let base_text = std::fs::read_to_string(&base_path).map_err(|e| Error::io(&base_path, e))?;
+    let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Syntax {
+        file: base_path.display().to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+
+    let mut axes = Vec::new();
+    for (i, a) in s.axis.iter().enumerate() {
+        let field = format!("axis[{i}]");
+        if a.path.is_empty() || a.path.split('.').any(str::is_empty) {
+            return Err(err(
+                &file,
+                &format!("{field}.path"),
+                format!("\"{}\"", a.path),
+                "must be a dotted scenario path such as \"control.q\"",
+            ));
+        }
+        let levels: Vec<(String, toml::Value)> = match (&a.values, &a.options) {
+            (Some(v), None) => v.iter().map(|x| (label(x), x.clone())).collect(),
+            (None, Some(o)) => {
+                for (k, v) in o {
+                    if !v.is_table() {
+                        return Err(err(
+                            &file,
+                            &format!("{field}.options.{k}"),
+                            v,
+                            "must be a table of scenario fields",
+                        ));
+                    }
+                }
+                o.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+            }
+            _ => {
+                return Err(err(
+                    &file,
+                    &field,
+                    "values and options",
+                    "give exactly one of `values` or `options`",
+                ))
+            }
+        };
+        if levels.is_empty() {
+            return Err(err(
+                &file,
+                &field,
+                "an empty axis",
+                "must have at least one value",
+            ));
+        }
+        axes.push(Axis {
+            name: a.name.clone().unwrap_or_else(|| a.path.clone()),
+            path: a.path.clone(),
+            levels,
+            replace: a.replace,
+        });
+    }
+    if axes.is_empty() {
+        return Err(err(
+            &file,
+            "axis",
+            "none",
+            "a study needs at least one axis",
+        ));
+    }
+
+    // Level index per axis, per case.
+    let level_of = |t: &toml::Table, what: &str| -> Result<Vec<usize>> {
+        axes.iter()
+            .map(|a| {
+                let v = t.get(&a.name).ok_or_else(|| {
+                    err(
+                        &file,
+                        what,
+                        format!("no value for axis `{}`", a.name),
+                        "name a value of every axis",
+                    )
+                })?;
+                let l = label(v);
+                a.levels
+                    .iter()
+                    .position(|(name, _)| *name == l)
+                    .ok_or_else(|| {
+                        err(
+                            &file,
+                            &format!("{what}.{}", a.name),
+                            &l,
+                            &format!(
+                                "must be one of {:?}",
+                                a.levels.iter().map(|x| &x.0).collect::<Vec<_>>()
+                            ),
+                        )
+                    })
+            })
+            .collect()
+    };
+    let combos: Vec<Vec<usize>> = if s.cases.is_empty() {
+        let mut all = vec![vec![]];
+        for a in &axes {
+            all = all
+                .into_iter()
+                .flat_map(|c: Vec<usize>| {
+                    (0..a.levels.len()).map(move |l| [c.clone(), vec![l]].concat())
+                })
+                .collect();
+        }
+        all
+    } else {
+        s.cases
+            .iter()
+            .enumerate()
+            .map(|(i, c)| level_of(c, &format!("cases[{i}]")))
+            .collect::<Result<_>>()?
+    };
+    let baseline = match &s.baseline {
+        None => 0,
+        Some(b) => {
+            let want = level_of(b, "baseline")?;
+            combos.iter().position(|c| *c == want).ok_or_else(|| {
+                err(
+                    &file,
+                    "baseline",
+                    "a combination",
+                    "must be one of the study's cases",
+                )
+            })?
+        }
+    };
+
+    let overrides = Overrides {
+        trajectories: trajectories.or(s.trajectories),
+        seed: s.seed,
+        traces: None,
+    };
+    let base_name = base
+        .get("name")
+        .and_then(|v| v.as_str())
+        .unwrap_or("case")
+        .to_string();
+    let mut cases = Vec::with_capacity(combos.len());
+    for (ci, combo) in combos.iter().enumerate() {
+        let mut t = base.clone();
+        let mut labels = Vec::new();
+        for (a, &l) in axes.iter().zip(combo) {
+            let (name, value) = &a.levels[l];
+            apply(&mut t, &a.path, value, a.replace)
+                .map_err(|m| err(&file, &a.name, &a.path, &m))?;
+            labels.push((a.name.clone(), name.clone()));
+        }
+        let tag = labels
+            .iter()
+            .map(|(a, l)| format!("{}={l}", a.rsplit('.').next().unwrap_or(a)))
+            .collect::<Vec<_>>()
+            .join("-");
+        let name = folder(&format!("c{ci:02}-{tag}"));
+        t.insert(
+            "name".into(),
+            toml::Value::String(format!("{base_name}-{name}")),
+        );
+        // The size and seed go into the case's own scenario text, so that
+        // `scenario.toml` in its folder reproduces it alone.
+        if let Some(n) = overrides.trajectories {
+            apply(
+                &mut t,
+                "monte_carlo.trajectories",
+                &toml::Value::Integer(n as i64),
+                false,
+            )
+            .map_err(|m| err(&file, "trajectories", n, &m))?;
+        }
+        if let Some(seed) = overrides.seed {
+            apply(
+                &mut t,
+                "monte_carlo.seed",
+                &toml::Value::Integer(seed as i64),
+                false,
+            )
+            .map_err(|m| err(&file, "seed", seed, &m))?;
+        }
+        let case_toml =
+            toml::to_string(&t).map_err(|e| err(&file, "case", &name, &e.to_string()))?;
+        let label = format!("{file} (case {name})");
+        let run = scenario::from_str(
+            &case_toml,
+            &label,
+            base_path.parent().unwrap_or(Path::new(".")),
+            &Overrides::default(),
+        )?;
+        cases.push(Case {
+            name,
+            labels,
+            toml: case_toml,
+            run,
+        });
+    }
+    Ok(Study {
+        name: s.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|x| x.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "study".into())
+        }),
+        description: s.description,
+        file: path.to_path_buf(),
+        axes,
+        cases,
+        baseline,
+    })
+}

@@ -1,0 +1,92 @@
+//! Studies: sweeps over designs, climates, control modes, q and any scalar
+//! field, with paired comparisons.
+//!
+//! `file` expands a study into validated cases, `run` flies them (reusing
+//! cases finished earlier with the same settings), `compare` computes the
+//! paired statistics and `page` draws the comparison.
+
+pub mod compare;
+pub mod file;
+pub mod page;
+
+use crate::error::{Error, Result};
+use crate::report::{self, Summary};
+use compare::{case_summary, CaseSummary, StudySummary};
+pub use file::{load, Case, Study};
+use std::path::Path;
+
+/// FNV-1a, 64-bit: a stable fingerprint of a case's settings.
+pub fn fingerprint(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// What identifies a finished case: its scenario, size, seed and how it was run.
+pub fn case_key(case: &Case, how: &str) -> String {
+    fingerprint(&format!(
+        "{}\n{}\n{}\n{}\n{}",
+        case.toml,
+        case.run.plan.trajectories,
+        case.run.plan.seed,
+        how,
+        env!("CARGO_PKG_VERSION")
+    ))
+}
+
+/// Whether `dir` holds this case finished with the same key.
+pub fn finished(dir: &Path, key: &str) -> bool {
+    std::fs::read_to_string(dir.join("case.key")).is_ok_and(|k| k.trim() == key)
+        && dir.join("summary.json").exists()
+        && dir.join("trajectories.csv").exists()
+}
+
+fn read_summary(dir: &Path) -> Result<Summary> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::Table {
+        file: path.display().to_string(),
+        message: format!("not a skysail summary: {e}"),
+    })
+}
+
+/// Builds `study.json`, `cases.csv` and the comparison page from the case
+/// folders under `out/cases/`.
+pub fn compare(study: &Study, out: &Path, reused: &[bool]) -> Result<StudySummary> {
+    let dir = |c: &Case| out.join("cases").join(&c.name);
+    let base_results =
+        report::data::read_results(&dir(&study.cases[study.baseline]).join("trajectories.csv"))?;
+    let mut cases: Vec<CaseSummary> = Vec::with_capacity(study.cases.len());
+    for (i, c) in study.cases.iter().enumerate() {
+        let d = dir(c);
+        let summary = read_summary(&d)?;
+        let results = report::data::read_results(&d.join("trajectories.csv"))?;
+        cases.push(case_summary(
+            &c.name,
+            &c.labels,
+            &summary,
+            &results,
+            &base_results,
+            reused[i],
+        ));
+    }
+    let s = StudySummary {
+        study: study.name.clone(),
+        description: study.description.clone(),
+        baseline: study.cases[study.baseline].name.clone(),
+        axes: study.axes.iter().map(|a| a.name.clone()).collect(),
+        cases,
+    };
+    report::write_atomic(&out.join("cases.csv"), compare::cases_csv(&s).as_bytes())?;
+    report::write_atomic(
+        &out.join("study.json"),
+        serde_json::to_string_pretty(&s)
+            .expect("serialises")
+            .as_bytes(),
+    )?;
+    page::write(study, &s, out)?;
+    Ok(s)
+}

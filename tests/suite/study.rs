@@ -1,0 +1,233 @@
+//! Studies: common random numbers, table changes with sail size, agreement
+//! with single runs, resume, and errors before anything runs.
+
+use crate::{root, skysail, SMALL};
+use skysail::model::aero::{self, GridSpec};
+use skysail::model::design::Design;
+use std::path::Path;
+
+fn write_study(dir: &Path, body: &str) -> std::path::PathBuf {
+    std::fs::write(dir.join("base.toml"), SMALL).unwrap();
+    let p = dir.join("study.toml");
+    std::fs::write(
+        &p,
+        format!("base = \"base.toml\"\ntrajectories = 24\n{body}"),
+    )
+    .unwrap();
+    p
+}
+
+fn sweep(dir: &Path, study: &Path, out: &str) -> std::process::Output {
+    skysail()
+        .current_dir(dir)
+        .args([
+            "sweep",
+            study.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out,
+        ])
+        .output()
+        .unwrap()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn identical_cases_have_exactly_zero_paired_difference() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(
+        tmp.path(),
+        "[[axis]]\nname = \"scale\"\npath = \"aerostat.sails.scale\"\nvalues = [1.0, 1.0]\n",
+    );
+    let ok = sweep(tmp.path(), &study, "out");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let s = json(&tmp.path().join("out/study.json"));
+    let second = &s["cases"][1];
+    for d in second["vs_baseline"].as_array().unwrap() {
+        assert_eq!(d["mean"].as_f64().unwrap(), 0.0, "{d}");
+        assert_eq!(d["paired_ci95"][0].as_f64().unwrap(), 0.0);
+        assert_eq!(d["paired_ci95"][1].as_f64().unwrap(), 0.0);
+    }
+    let csv = std::fs::read_to_string(tmp.path().join("out/cases.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3);
+    let html = std::fs::read_to_string(tmp.path().join("out/index.html")).unwrap();
+    roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for f in ["cases.svg", "paired.svg"] {
+        roxmltree::Document::parse(
+            &std::fs::read_to_string(tmp.path().join("out").join(f)).unwrap(),
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn sail_scale_changes_the_table_as_geometry_says() {
+    let table = |scale: f64| {
+        let mut d = Design::reference();
+        d.sails.chord_m *= scale;
+        d.sails.span_m *= scale;
+        d.sails.thickness_m *= scale;
+        if scale == 0.0 {
+            d.sails.count = 0;
+        }
+        aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(1.225)
+    };
+    let g = 20f64.to_radians();
+    // Scale 0: no sail contribution, whatever the sail angle.
+    let bare = table(0.0);
+    for b in [-1.0, 0.0, 0.4, 2.5] {
+        assert_eq!(bare.table_lookup(b, g, 5.0), bare.table_lookup(b, 0.0, 5.0));
+    }
+    // Larger sails: more side force and more yaw authority per sail angle.
+    let (one, big) = (table(1.0), table(1.5));
+    let side = |t: &aero::Lookup<f64>| t.table_lookup(0.0, g, 5.0)[1].abs();
+    let yaw = |t: &aero::Lookup<f64>| {
+        (t.table_lookup(0.0, g, 5.0)[2] - t.table_lookup(0.0, -g, 5.0)[2]).abs()
+    };
+    assert!(
+        side(&big) > 1.5 * side(&one),
+        "side force {} vs {}",
+        side(&big),
+        side(&one)
+    );
+    assert!(
+        yaw(&big) > yaw(&one),
+        "yaw authority {} vs {}",
+        yaw(&big),
+        yaw(&one)
+    );
+    // The scenario field does the same through the study path.
+    let run = skysail::scenario::from_str(
+        &format!("{SMALL}\n[aerostat.sails]\nscale = 0.0\n"),
+        "s.toml",
+        Path::new("."),
+        &Default::default(),
+    )
+    .unwrap();
+    assert_eq!(run.plan.design.sails.count, 0);
+}
+
+#[test]
+fn a_case_equals_the_same_scenario_run_alone_and_resume_skips_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(
+        tmp.path(),
+        "[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.3]\n",
+    );
+    let ok = sweep(tmp.path(), &study, "out");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let case = tmp.path().join("out/cases/c01-q=0.3");
+    let alone = skysail()
+        .current_dir(tmp.path())
+        .args([
+            "run",
+            case.join("scenario.toml").to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--no-report",
+            "--out",
+            "alone",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        alone.status.success(),
+        "{}",
+        String::from_utf8_lossy(&alone.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(case.join("trajectories.csv")).unwrap(),
+        std::fs::read_to_string(tmp.path().join("alone/trajectories.csv")).unwrap()
+    );
+    // Re-running reuses both cases; removing one recomputes only that one.
+    let again = sweep(tmp.path(), &study, "out");
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert_eq!(text.matches("reused").count(), 2, "{text}");
+    std::fs::remove_dir_all(tmp.path().join("out/cases/c00-q=0.0")).unwrap();
+    let third = sweep(tmp.path(), &study, "out");
+    let text = String::from_utf8_lossy(&third.stdout);
+    assert_eq!(text.matches("reused").count(), 1, "{text}");
+    assert!(
+        json(&tmp.path().join("out/study.json"))["cases"][1]["reused"]
+            .as_bool()
+            .unwrap()
+    );
+    // Different settings are not reused.
+    let bigger = skysail()
+        .current_dir(tmp.path())
+        .args([
+            "sweep",
+            study.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--trajectories",
+            "30",
+            "--out",
+            "out",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&bigger.stdout)
+            .matches("reused")
+            .count(),
+        0
+    );
+}
+
+#[test]
+fn malformed_studies_fail_before_anything_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        ("[[axis]]\npath = \"control.speeed_mps\"\nvalues = [1.0]\n", "speeed_mps"),
+        ("[[axis]]\npath = \"control.q\"\nvalues = []\n", "at least one value"),
+        ("[[axis]]\npath = \"control.q\"\nvalues = [-1.0]\n", "control.q"),
+        ("[[axis]]\npath = \"control.q\"\n", "exactly one of `values` or `options`"),
+        ("", "at least one axis"),
+        ("baseline = { q = 5.0 }\n[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0]\n", "baseline.q"),
+    ];
+    for (i, (body, needle)) in cases.iter().enumerate() {
+        let study = write_study(tmp.path(), body);
+        let out = format!("out{i}");
+        let r = sweep(tmp.path(), &study, &out);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "case {i}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("study.toml") && !err.contains("panicked"),
+            "case {i}: {err}"
+        );
+        assert!(!tmp.path().join(out).exists(), "case {i} wrote output");
+    }
+}
+
+#[test]
+fn bundled_studies_load() {
+    for name in ["sail-size", "q-tradeoff"] {
+        let s = skysail::study::load(
+            &root().join(format!("scenarios/studies/{name}.toml")),
+            Some(10),
+        )
+        .unwrap();
+        assert!(s.cases.len() >= 10, "{name}: {} cases", s.cases.len());
+    }
+}
