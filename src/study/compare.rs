@@ -13,8 +13,11 @@ use crate::report::Summary;
 use crate::stats::Metric;
 use serde::{Deserialize, Serialize};
 
+/// A per-trajectory metric.
+pub type MetricOf = fn(&FlightResult) -> f64;
+
 /// Metrics compared across cases: (name, getter).
-pub const COMPARED: [(&str, fn(&FlightResult) -> f64); 4] = [
+pub const COMPARED: [(&str, MetricOf); 4] = [
     ("energy_j", |r| r.energy_j),
     ("rms_cross_track_m", |r| r.rms_cross_track_m),
     ("time_in_corridor_frac", |r| r.time_in_corridor_frac),

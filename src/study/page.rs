@@ -47,12 +47,17 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// One row of an interval plot: label, value, interval, optional second interval.
+type IntervalRow = (String, f64, [f64; 2], Option<[f64; 2]>);
+/// Points of one line of the trade-off plot: (RMS m, energy kJ, q).
+type Group = (String, Vec<(f64, f64, f64)>);
+
 /// One row per case: a value with its interval(s).
 fn intervals(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     title: &str,
     unit: &str,
-    rows: &[(String, f64, [f64; 2], Option<[f64; 2]>)],
+    rows: &[IntervalRow],
 ) -> Plot {
     let (lo, hi) = span(rows.iter().flat_map(|r| {
         [
@@ -153,7 +158,7 @@ fn paired(s: &StudySummary) -> Plot<String> {
             (FONT, 18),
         )?;
         let (l, r) = root.split_horizontally(500);
-        let pick = |m: usize, k: f64| -> Vec<(String, f64, [f64; 2], Option<[f64; 2]>)> {
+        let pick = |m: usize, k: f64| -> Vec<IntervalRow> {
             s.cases
                 .iter()
                 .map(|c| {
@@ -185,7 +190,7 @@ fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let mut groups: Vec<(String, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
     for c in &s.cases {
         let q: f64 = c.levels[q_axis].1.parse().unwrap_or(f64::NAN);
         let p = (c.rms_cross_track_m.mean, c.energy_j.mean / 1e3, q);
