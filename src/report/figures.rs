@@ -7,18 +7,21 @@ use crate::model::flight::FlightResult;
 use crate::stats::Metric;
 use plotters::prelude::*;
 
-type Plot<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+/// Result of drawing: plotters' errors boxed.
+pub type Plot<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
 
 const W: u32 = 960;
-const FONT: &str = "sans-serif";
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(230, 120, 20);
-const GREEN: RGBColor = RGBColor(44, 160, 44);
-const RED_: RGBColor = RGBColor(214, 39, 40);
-const PURPLE: RGBColor = RGBColor(148, 103, 189);
+/// Font family of all figure text (rendered by the viewer).
+pub const FONT: &str = "sans-serif";
+pub const BLUE: RGBColor = RGBColor(31, 119, 180);
+pub const ORANGE: RGBColor = RGBColor(230, 120, 20);
+pub const GREEN: RGBColor = RGBColor(44, 160, 44);
+pub const RED_: RGBColor = RGBColor(214, 39, 40);
+pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
 const GREY: RGBColor = RGBColor(120, 120, 120);
 
-fn svg(
+/// Draws one SVG of `width` x `height` px with `draw` and returns its text.
+pub fn svg(
     width: u32,
     height: u32,
     draw: impl FnOnce(DrawingArea<SVGBackend, plotters::coord::Shift>) -> Plot,

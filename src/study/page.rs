@@ -8,33 +8,9 @@ use crate::report::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 
-type Plot<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
-const FONT: &str = "sans-serif";
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(230, 120, 20);
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(230, 120, 20),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
+use crate::report::figures::{svg, Plot, BLUE, FONT, GREEN, ORANGE, PURPLE, RED_};
 
-fn svg(
-    w: u32,
-    h: u32,
-    draw: impl FnOnce(DrawingArea<SVGBackend, plotters::coord::Shift>) -> Plot,
-) -> Plot<String> {
-    let mut out = String::new();
-    {
-        let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
-        root.fill(&WHITE)?;
-        draw(root.clone())?;
-        root.present()?;
-    }
-    Ok(out)
-}
+const PALETTE: [RGBColor; 6] = [BLUE, ORANGE, GREEN, RED_, PURPLE, RGBColor(140, 86, 75)];
 
 fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();

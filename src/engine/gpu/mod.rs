@@ -401,6 +401,46 @@ impl GpuEngine {
         })
     }
 
+    /// Runs a utility kernel (`philox_check`, `table_probe`) over `n`
+    /// invocations with `io` as its read-write buffer; returns the buffer.
+    fn utility(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        params: &Params,
+        texture: wgpu::TextureView,
+        io: &[f32],
+        n: u32,
+    ) -> Result<Vec<f32>> {
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let b = Buffers {
+            params: self.buffer_init(
+                "params",
+                bytemuck::bytes_of(params),
+                wgpu::BufferUsages::UNIFORM,
+            ),
+            traj_in: self.empty("traj_in", 128, storage),
+            state: self.empty("state", 144, storage),
+            segments: self.empty("segments", 32, storage),
+            texture,
+            traces: self.buffer_init("io", bytemuck::cast_slice(io), storage),
+        };
+        let bind = self.bind_group(&b);
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        self.wait()?;
+        let bytes = self.read_back(&b.traces, io.len() as u64 * 4)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
     /// The Philox outputs of counters (i, i % 4, 7 i, 0), i < n, under `key`,
     /// computed on the device.
     pub fn philox_stream(&self, key: [u32; 2], n: u32) -> Result<Vec<[u32; 4]>> {
@@ -410,9 +450,6 @@ impl GpuEngine {
             key1: key[1],
             ..Default::default()
         };
-        let storage = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_SRC
-            | wgpu::BufferUsages::COPY_DST;
         let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("unused table"),
             size: wgpu::Extent3d {
@@ -427,31 +464,13 @@ impl GpuEngine {
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
-        let b = Buffers {
-            params: self.buffer_init(
-                "params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
-            ),
-            traj_in: self.empty("traj_in", 128, storage),
-            state: self.empty("state", 144, storage),
-            segments: self.empty("segments", 32, storage),
-            texture: texture.create_view(&Default::default()),
-            traces: self.empty("out", n as u64 * 32, storage),
-        };
-        let bind = self.bind_group(&b);
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&self.kernels.philox);
-            pass.set_bind_group(0, &bind, &[]);
-            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
-            pass.dispatch_workgroups(x, y, 1);
-        }
-        self.gpu.queue.submit([enc.finish()]);
-        self.wait()?;
-        let bytes = self.read_back(&b.traces, n as u64 * 32)?;
-        let halves: &[f32] = bytemuck::cast_slice(&bytes);
+        let halves = self.utility(
+            &self.kernels.philox,
+            &params,
+            texture.create_view(&Default::default()),
+            &vec![0.0; 8 * n as usize],
+            n,
+        )?;
         Ok((0..n as usize)
             .map(|i| {
                 std::array::from_fn(|j| {
@@ -470,38 +489,17 @@ impl GpuEngine {
             n_traj: n,
             ..Params::new(&ctx, 0)
         };
-        let storage = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_SRC
-            | wgpu::BufferUsages::COPY_DST;
         let io: Vec<f32> = points
             .iter()
             .flat_map(|p| [p[0], p[1], p[2], 0.0, 0.0, 0.0, 0.0, 0.0])
             .collect();
-        let b = Buffers {
-            params: self.buffer_init(
-                "params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
-            ),
-            traj_in: self.empty("traj_in", 128, storage),
-            state: self.empty("state", 144, storage),
-            segments: self.empty("segments", 32, storage),
-            texture: self.table_texture(&ctx.table),
-            traces: self.buffer_init("probe", bytemuck::cast_slice(&io), storage),
-        };
-        let bind = self.bind_group(&b);
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&self.kernels.probe);
-            pass.set_bind_group(0, &bind, &[]);
-            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
-            pass.dispatch_workgroups(x, y, 1);
-        }
-        self.gpu.queue.submit([enc.finish()]);
-        self.wait()?;
-        let bytes = self.read_back(&b.traces, io.len() as u64 * 4)?;
-        let out: &[f32] = bytemuck::cast_slice(&bytes);
+        let out = self.utility(
+            &self.kernels.probe,
+            &params,
+            self.table_texture(&ctx.table),
+            &io,
+            n,
+        )?;
         Ok((0..n as usize)
             .map(|i| {
                 [
