@@ -1,7 +1,6 @@
 //! Command-line flags. Only this module knows about clap; it turns flags
 //! into calls of [`crate::commands`].
 
-use crate::engine::Precision;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -14,6 +13,24 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// Working precision of the step loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PrecisionFlag {
+    /// Single precision, as on the GPU (default).
+    F32,
+    /// Double precision, the reference that quantifies the f32 error.
+    F64,
+}
+
+impl From<PrecisionFlag> for crate::engine::Precision {
+    fn from(p: PrecisionFlag) -> Self {
+        match p {
+            PrecisionFlag::F32 => Self::F32,
+            PrecisionFlag::F64 => Self::F64,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -50,8 +67,8 @@ pub enum Command {
         #[arg(long)]
         trace: Option<u32>,
         /// Working precision of the step loop.
-        #[arg(long, value_enum, default_value_t = Precision::F32)]
-        precision: Precision,
+        #[arg(long, value_enum, default_value_t = PrecisionFlag::F32)]
+        precision: PrecisionFlag,
         /// No progress bar and no summary on stdout.
         #[arg(long)]
         quiet: bool,

@@ -29,7 +29,7 @@ fn main() {
             out,
             threads,
             trace,
-            precision,
+            precision: precision.into(),
             quiet,
         }),
         Command::Devices => commands::devices(),

@@ -11,7 +11,7 @@ use crate::model::flight::{FlightResult, TraceRow};
 use crate::model::Plan;
 
 /// Working precision of the step loop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Precision {
     /// Single precision, as on the GPU (default).
     F32,
