@@ -21,6 +21,9 @@ pub enum Error {
     /// An aerodynamic table that is malformed or inconsistent.
     #[error("{file}: {message}")]
     Table { file: String, message: String },
+    /// A run's or study's output file that is missing a part or malformed.
+    #[error("{file}: {message}")]
+    Malformed { file: String, message: String },
     /// A file that cannot be read or written.
     #[error("{}: {source}", path.display())]
     Io {

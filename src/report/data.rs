@@ -62,7 +62,7 @@ fn read(path: &Path) -> Result<String> {
 }
 
 fn malformed(path: &Path, message: impl Into<String>) -> Error {
-    Error::Table {
+    Error::Malformed {
         file: path.display().to_string(),
         message: message.into(),
     }

@@ -47,7 +47,7 @@ pub fn finished(dir: &Path, key: &str) -> bool {
 fn read_summary(dir: &Path) -> Result<Summary> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    serde_json::from_str(&text).map_err(|e| Error::Table {
+    serde_json::from_str(&text).map_err(|e| Error::Malformed {
         file: path.display().to_string(),
         message: format!("not a skysail summary: {e}"),
     })
