@@ -133,11 +133,24 @@ pub fn execute(engine: &dyn Engine, run: &Run, dir: &Path, how: &Execution) -> R
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = Summary::new(run, &out, wall);
+    // Failed trajectories beyond the traced ones are re-flown on the CPU
+    // (the same model, deterministic) so the track figure shows them.
+    let ctx = crate::model::flight::Context::<f32>::new(&run.plan);
+    let extra: Vec<(u32, Vec<crate::model::flight::TraceRow>)> =
+        report::failed_sample(&out.results)
+            .into_iter()
+            .map(|id| {
+                let mut rows = Vec::new();
+                crate::model::flight::fly(&ctx, id, Some(&mut rows));
+                (id, rows)
+            })
+            .collect();
     report::write_run(
         dir,
         &out,
         &summary,
         run.traces,
+        &extra,
         &run.toml,
         run.plan.mission.step_s,
     )

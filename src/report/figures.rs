@@ -55,14 +55,36 @@ fn ok_results(d: &RunData) -> Vec<&FlightResult> {
 }
 
 /// Flown tracks over the planned path and its corridor, equal aspect.
-pub fn tracks(d: &RunData) -> Plot<String> {
+/// `overview` frames every track; otherwise the view is the path with a
+/// margin of a quarter of its extent, and tracks leaving it are clipped.
+pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
     let path = &d.summary.path_m;
     let half = d.summary.corridor_half_width_m;
     let mut xs: Vec<f64> = path.iter().map(|p| p[0]).collect();
     let mut ys: Vec<f64> = path.iter().map(|p| p[1]).collect();
-    for t in &d.tracks {
-        xs.extend(t.points_m.iter().map(|p| p.0));
-        ys.extend(t.points_m.iter().map(|p| p.1));
+    if overview {
+        for t in &d.tracks {
+            xs.extend(t.points_m.iter().map(|p| p.0));
+            ys.extend(t.points_m.iter().map(|p| p.1));
+        }
+    } else {
+        let extent = (xs.iter().cloned().fold(f64::MIN, f64::max)
+            - xs.iter().cloned().fold(f64::MAX, f64::min))
+        .max(
+            ys.iter().cloned().fold(f64::MIN, f64::max)
+                - ys.iter().cloned().fold(f64::MAX, f64::min),
+        );
+        let m = 0.25 * extent + 2.0 * half;
+        let (xa, xb) = (
+            xs.iter().cloned().fold(f64::MAX, f64::min) - m,
+            xs.iter().cloned().fold(f64::MIN, f64::max) + m,
+        );
+        let (ya, yb) = (
+            ys.iter().cloned().fold(f64::MAX, f64::min) - m,
+            ys.iter().cloned().fold(f64::MIN, f64::max) + m,
+        );
+        xs.extend([xa, xb]);
+        ys.extend([ya, yb]);
     }
     let (x0, x1) = padded(
         xs.iter().cloned().fold(f64::MAX, f64::min) - half,
@@ -94,9 +116,15 @@ pub fn tracks(d: &RunData) -> Plot<String> {
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 format!(
-                    "Flown tracks: {} of {} trajectories",
+                    "Flown tracks{}: {} of {} trajectories (the first {} and failures)",
+                    if overview {
+                        ", overview"
+                    } else {
+                        " over the path"
+                    },
                     d.tracks.len(),
-                    d.summary.trajectories
+                    d.summary.trajectories,
+                    super::TRACK_SAMPLE.min(d.summary.trajectories)
                 ),
                 (FONT, 20),
             )
@@ -137,8 +165,23 @@ pub fn tracks(d: &RunData) -> Plot<String> {
         ] {
             let mut first = true;
             for t in d.tracks.iter().filter(|t| t.status == status) {
+                // Pieces inside the view: a track that leaves it is broken
+                // there rather than drawn along the frame.
+                let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+                let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+                for p in &t.points_m {
+                    if inside(p) {
+                        pieces.last_mut().expect("one piece").push(*p);
+                    } else if !pieces.last().expect("one piece").is_empty() {
+                        pieces.push(Vec::new());
+                    }
+                }
+                pieces.retain(|piece| piece.len() > 1);
+                let Some(first_piece) = pieces.first() else {
+                    continue;
+                };
                 let s = chart.draw_series(LineSeries::new(
-                    t.points_m.iter().cloned(),
+                    first_piece.iter().cloned(),
                     color.stroke_width(width),
                 ))?;
                 if first {
@@ -147,6 +190,12 @@ pub fn tracks(d: &RunData) -> Plot<String> {
                             PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                         });
                     first = false;
+                }
+                for piece in &pieces[1..] {
+                    chart.draw_series(LineSeries::new(
+                        piece.iter().cloned(),
+                        color.stroke_width(width),
+                    ))?;
                 }
             }
         }

@@ -19,9 +19,28 @@ pub use summary::{Metrics, Summary};
 /// Trajectories drawn in the track figure (the first ones of the run).
 pub const TRACK_SAMPLE: u32 = 20;
 
+/// Incomplete and diverged trajectories beyond the first ones added to the
+/// track figure (each kind), so that failures are seen when they occur.
+pub const FAILED_SAMPLE: usize = 5;
+
+/// Ids of failed trajectories to add to the track sample.
+pub fn failed_sample(results: &[crate::model::flight::FlightResult]) -> Vec<u32> {
+    let pick = |s: Status| {
+        results
+            .iter()
+            .filter(move |r| r.id >= TRACK_SAMPLE && Status::of(r) == s)
+            .take(FAILED_SAMPLE)
+            .map(|r| r.id)
+    };
+    pick(Status::Incomplete)
+        .chain(pick(Status::Diverged))
+        .collect()
+}
+
 /// Figures of the report, with their captions, in page order.
 pub const FIGURES: &[(&str, &str)] = &[
-    ("tracks.svg", "Flown tracks of the first trajectories over the planned path and its corridor (equal aspect); incomplete and diverged tracks in orange and red."),
+    ("tracks.svg", "Flown tracks of the first 20 trajectories and of up to 5 incomplete and 5 diverged ones more, over the planned path and its corridor (equal aspect); incomplete and diverged tracks in orange and red, clipped where they leave the view."),
+    ("tracks_overview.svg", "The same tracks, framed to show where the failed ones went."),
     ("energy.svg", "Distribution of the electrical energy of both engines (momentum theory), with the empirical CDF."),
     ("cross_track.svg", "Distribution of the RMS cross-track error, with the empirical CDF."),
     ("tradeoff.svg", "Electrical energy against RMS cross-track error, one point per trajectory: the trade-off the energy weight q sets."),
@@ -34,12 +53,14 @@ pub const FIGURES: &[(&str, &str)] = &[
 
 /// Writes the data files of a finished run into `dir`; `summary.json` last.
 /// `traces` is how many trace files to write (the engine may have traced
-/// more, for the track sample).
+/// more, for the track sample); `extra_tracks` are further traced
+/// trajectories for the track figure.
 pub fn write_run(
     dir: &Path,
     out: &RunOutput,
     summary: &Summary,
     traces: u32,
+    extra_tracks: &[(u32, Vec<crate::model::flight::TraceRow>)],
     scenario_toml: &str,
     step_s: f64,
 ) -> Result<()> {
@@ -51,7 +72,8 @@ pub fn write_run(
     }
     let stride = ((1.0 / step_s).round() as usize).max(1);
     let mut tracks = String::from("id,status,x_m,y_m\n");
-    for (id, rows) in out.traces.iter().filter(|(id, _)| *id < TRACK_SAMPLE) {
+    let sampled = out.traces.iter().filter(|(id, _)| *id < TRACK_SAMPLE);
+    for (id, rows) in sampled.chain(extra_tracks) {
         let status = Status::of(&out.results[*id as usize]).name();
         let last = rows.len().saturating_sub(1);
         for (k, r) in rows
@@ -91,7 +113,14 @@ pub fn render(dir: &Path) -> Result<()> {
     let energy: Vec<f64> = ok.iter().map(|r| r.energy_j).collect();
     let rms: Vec<f64> = ok.iter().map(|r| r.rms_cross_track_m).collect();
     let mut svgs = vec![
-        ("tracks.svg", figure("tracks.svg", figures::tracks(&d))?),
+        (
+            "tracks.svg",
+            figure("tracks.svg", figures::tracks(&d, false))?,
+        ),
+        (
+            "tracks_overview.svg",
+            figure("tracks_overview.svg", figures::tracks(&d, true))?,
+        ),
         (
             "energy.svg",
             figure(

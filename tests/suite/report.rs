@@ -130,8 +130,8 @@ fn figures_and_page_are_well_formed_and_agree_with_the_summary() {
         );
     }
 
-    // The track figure draws one polyline per sampled completed track (plus
-    // its legend entry), in the completed colour.
+    // The track overview draws one polyline per sampled completed track
+    // (plus its legend entry), in the completed colour.
     let tracks = std::fs::read_to_string(out.join("tracks.csv")).unwrap();
     let mut ids: Vec<&str> = tracks
         .lines()
@@ -140,7 +140,7 @@ fn figures_and_page_are_well_formed_and_agree_with_the_summary() {
         .map(|l| l.split(',').next().unwrap())
         .collect();
     ids.dedup();
-    let svg = std::fs::read_to_string(out.join("tracks.svg")).unwrap();
+    let svg = std::fs::read_to_string(out.join("tracks_overview.svg")).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let blue = doc
         .descendants()
