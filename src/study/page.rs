@@ -8,7 +8,7 @@ use crate::report::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 
-use crate::report::figures::{svg, Plot, BLUE, FONT, GREEN, ORANGE, PURPLE, RED_};
+use crate::report::figures::{legend, svg, Plot, BLUE, FONT, GREEN, ORANGE, PURPLE, RED_};
 
 const PALETTE: [RGBColor; 6] = [BLUE, ORANGE, GREEN, RED_, PURPLE, RGBColor(140, 86, 75)];
 
@@ -244,13 +244,7 @@ fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
                 .iter()
                 .map(|p| Circle::new(*p, 9, BLACK.stroke_width(1))),
         )?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         Ok(())
     })
 }
