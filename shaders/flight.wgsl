@@ -13,6 +13,26 @@ fn load_wind(t: TrajState) -> WindState {
     return WindState(t.drift_speed, t.drift_dir, t.turb_u, t.x1, t.x2, t.gust_t, t.gust_amp);
 }
 
+// Stores the motion, the wind processes and the wind at the step boundary:
+// the inverse of load_state and load_wind.
+fn store_motion(t: ptr<function, TrajState>, s: State, ws: WindState, w: vec2<f32>) {
+    (*t).px = s.pos.x;
+    (*t).py = s.pos.y;
+    (*t).heading = s.heading;
+    (*t).vx = s.vel.x;
+    (*t).vy = s.vel.y;
+    (*t).yaw_rate = s.yaw_rate;
+    (*t).drift_speed = ws.drift_speed;
+    (*t).drift_dir = ws.drift_dir;
+    (*t).turb_u = ws.turb_u;
+    (*t).x1 = ws.x1;
+    (*t).x2 = ws.x2;
+    (*t).gust_t = ws.gust_t;
+    (*t).gust_amp = ws.gust_amp;
+    (*t).w0x = w.x;
+    (*t).w0y = w.y;
+}
+
 fn is_finite(x: f32) -> bool {
     // NaN fails the comparison; infinities exceed the largest float.
     return abs(x) <= 3.4028235e38;
@@ -56,21 +76,7 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     let pos = vec2<f32>(first.sx, first.sy);
     let track = path_track(0u, pos);
     var t: TrajState;
-    t.px = pos.x;
-    t.py = pos.y;
-    t.heading = heading;
-    t.vx = 0.0;
-    t.vy = 0.0;
-    t.yaw_rate = 0.0;
-    t.drift_speed = ws.drift_speed;
-    t.drift_dir = ws.drift_dir;
-    t.turb_u = ws.turb_u;
-    t.x1 = ws.x1;
-    t.x2 = ws.x2;
-    t.gust_t = ws.gust_t;
-    t.gust_amp = ws.gust_amp;
-    t.w0x = w0.x;
-    t.w0y = w0.y;
+    store_motion(&t, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), ws, w0);
     t.sail = 0.0;
     t.f1 = 0.0;
     t.f2 = 0.0;
@@ -147,21 +153,7 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     }
     t.seg = track.seg;
     t.cross_track = e;
-    t.px = next.pos.x;
-    t.py = next.pos.y;
-    t.heading = next.heading;
-    t.vx = next.vel.x;
-    t.vy = next.vel.y;
-    t.yaw_rate = next.yaw_rate;
-    t.drift_speed = ws.drift_speed;
-    t.drift_dir = ws.drift_dir;
-    t.turb_u = ws.turb_u;
-    t.x1 = ws.x1;
-    t.x2 = ws.x2;
-    t.gust_t = ws.gust_t;
-    t.gust_amp = ws.gust_amp;
-    t.w0x = w1.x;
-    t.w0y = w1.y;
+    store_motion(&t, next, ws, w1);
     t.p0 = r1.x;
     t.wr0 = r1.y;
     t.flown = k + 1u;
