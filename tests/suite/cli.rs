@@ -166,11 +166,7 @@ fn inconsistent_tables() {
     }
     std::fs::write(dir.path().join("good.csv"), grid(None, None, false)).unwrap();
     let ok = run_in(dir.path(), &["table", "check", "good.csv"]);
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
 }
 
 #[test]
@@ -224,11 +220,7 @@ fn run_writes_the_promised_files() {
     let dir = tempfile::tempdir().unwrap();
     let p = scenario_with(dir.path(), "s.toml", "");
     let ok = run_in(dir.path(), &["run", &p, "--quiet", "--trace", "3"]);
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     let out = dir.path().join("reports/small");
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
@@ -313,11 +305,7 @@ fn wind_and_table_commands() {
             "20",
         ],
     );
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     let w = std::fs::read_to_string(dir.path().join("wind.csv")).unwrap();
     assert!(w.starts_with("t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg"));
     assert_eq!(w.lines().count(), 1 + 3 * 121);

@@ -92,7 +92,8 @@ fn smooth_table(rho: f64) -> skysail::model::aero::Lookup<f64> {
     .lookup_at_density(rho)
 }
 
-fn flight_error(dt: f64, reference: &State<f64>) -> f64 {
+/// The state after 8 s of flight with a fixed control history at step `dt`.
+fn fly_smooth(dt: f64) -> State<f64> {
     let (_, _, body) = reference_body(1.2);
     let table = smooth_table(1.2);
     let c = Controls {
@@ -106,33 +107,21 @@ fn flight_error(dt: f64, reference: &State<f64>) -> f64 {
         vel: V2::new(1.0, 0.0),
         ..Default::default()
     };
-    let steps = (8.0 / dt).round() as usize;
-    for _ in 0..steps {
+    for _ in 0..(8.0 / dt).round() as usize {
         s = rk4_step(&table, &body, &s, &c, w, w, dt).0;
     }
+    s
+}
+
+fn flight_error(dt: f64, reference: &State<f64>) -> f64 {
+    let s = fly_smooth(dt);
     ((s.pos.x - reference.pos.x).powi(2) + (s.pos.y - reference.pos.y).powi(2)).sqrt()
         + (s.heading - reference.heading).abs()
 }
 
 #[test]
 fn rk4_converges_at_fourth_order() {
-    let (_, _, body) = reference_body(1.2);
-    let table = smooth_table(1.2);
-    let c = Controls {
-        sail: 0.1,
-        f1: 30.0,
-        f2: 40.0,
-    };
-    let w = V2::new(4.0, 1.0);
-    let mut reference = State {
-        heading: 0.2,
-        vel: V2::new(1.0, 0.0),
-        ..Default::default()
-    };
-    let dt_ref: f64 = 0.4 / 64.0;
-    for _ in 0..(8.0 / dt_ref).round() as usize {
-        reference = rk4_step(&table, &body, &reference, &c, w, w, dt_ref).0;
-    }
+    let reference = fly_smooth(0.4 / 64.0);
     let errors: Vec<f64> = [0.4, 0.2, 0.1]
         .iter()
         .map(|&dt| flight_error(dt, &reference))

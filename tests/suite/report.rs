@@ -20,11 +20,7 @@ fn run_small(dir: &Path) -> std::path::PathBuf {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     out
 }
 
@@ -167,11 +163,7 @@ fn report_re_renders_the_same_files() {
         std::fs::remove_file(p).unwrap();
     }
     let ok = skysail().arg("report").arg(&out).output().unwrap();
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     for (p, bytes) in before {
         assert_eq!(
             std::fs::read(&p).unwrap(),
@@ -212,11 +204,7 @@ fn table_plot_is_valid_svg() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     let text = std::fs::read_to_string(&out).unwrap();
     roxmltree::Document::parse(&text).unwrap();
     assert!(text.contains("M_P, yaw moment"));

@@ -44,11 +44,7 @@ fn identical_cases_have_exactly_zero_paired_difference() {
         "[[axis]]\nname = \"scale\"\npath = \"aerostat.sails.scale\"\nvalues = [1.0, 1.0]\n",
     );
     let ok = sweep(tmp.path(), &study, "out");
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     let s = json(&tmp.path().join("out/study.json"));
     let second = &s["cases"][1];
     for d in second["vs_baseline"].as_array().unwrap() {
@@ -130,11 +126,7 @@ fn a_case_equals_the_same_scenario_run_alone_and_resume_skips_it() {
         "[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.3]\n",
     );
     let ok = sweep(tmp.path(), &study, "out");
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    crate::assert_success(&ok);
     let case = tmp.path().join("out/cases/c01-q=0.3");
     let alone = skysail()
         .current_dir(tmp.path())
@@ -150,11 +142,7 @@ fn a_case_equals_the_same_scenario_run_alone_and_resume_skips_it() {
         ])
         .output()
         .unwrap();
-    assert!(
-        alone.status.success(),
-        "{}",
-        String::from_utf8_lossy(&alone.stderr)
-    );
+    crate::assert_success(&alone);
     assert_eq!(
         std::fs::read_to_string(case.join("trajectories.csv")).unwrap(),
         std::fs::read_to_string(tmp.path().join("alone/trajectories.csv")).unwrap()
