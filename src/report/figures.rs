@@ -65,6 +65,20 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     (lo - frac * span, hi + frac * span)
 }
 
+/// The range of the finite `values`, widened by `frac` of its width on
+/// each side; (0, 1) when there are none.
+pub fn span(values: impl IntoIterator<Item = f64>, frac: f64) -> (f64, f64) {
+    let v = finite(values);
+    if v.is_empty() {
+        return (0.0, 1.0);
+    }
+    padded(
+        v.iter().cloned().fold(f64::MAX, f64::min),
+        v.iter().cloned().fold(f64::MIN, f64::max),
+        frac,
+    )
+}
+
 fn finite(v: impl IntoIterator<Item = f64>) -> Vec<f64> {
     v.into_iter().filter(|x| x.is_finite()).collect()
 }
@@ -737,11 +751,7 @@ pub fn trace(id: u32, rows: &[crate::model::flight::TraceRow]) -> Plot<String> {
                 .flat_map(|s| rows.iter().map(s.1))
                 .filter(|v| v.is_finite())
                 .collect();
-            let (lo, hi) = padded(
-                vals.iter().cloned().fold(f64::MAX, f64::min),
-                vals.iter().cloned().fold(f64::MIN, f64::max),
-                0.08,
-            );
+            let (lo, hi) = span(vals.iter().cloned(), 0.08);
             let mut chart = ChartBuilder::on(area)
                 .margin(8)
                 .x_label_area_size(35)
@@ -803,11 +813,7 @@ pub fn table(t: &crate::model::aero::AeroTable<f64>) -> Plot<String> {
                     );
                 }
             }
-            let (lo, hi) = padded(
-                vals.iter().cloned().fold(f64::MAX, f64::min),
-                vals.iter().cloned().fold(f64::MIN, f64::max),
-                0.05,
-            );
+            let (lo, hi) = span(vals.iter().cloned(), 0.05);
             let mut chart = ChartBuilder::on(area)
                 .margin(10)
                 .x_label_area_size(40)

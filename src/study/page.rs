@@ -8,20 +8,9 @@ use crate::report::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 
-use crate::report::figures::{legend, svg, Plot, BLUE, FONT, GREEN, ORANGE, PURPLE, RED_};
+use crate::report::figures::{legend, span, svg, Plot, BLUE, FONT, GREEN, ORANGE, PURPLE, RED_};
 
 const PALETTE: [RGBColor; 6] = [BLUE, ORANGE, GREEN, RED_, PURPLE, RGBColor(140, 86, 75)];
-
-fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
-    let lo = v.iter().cloned().fold(f64::MAX, f64::min);
-    let hi = v.iter().cloned().fold(f64::MIN, f64::max);
-    if !(lo.is_finite() && hi.is_finite()) {
-        return (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.08).max(1e-9);
-    (lo - pad, hi + pad)
-}
 
 /// One row of an interval plot: label, value, interval, optional second interval.
 type IntervalRow = (String, f64, [f64; 2], Option<[f64; 2]>);
@@ -35,14 +24,17 @@ fn intervals(
     unit: &str,
     rows: &[IntervalRow],
 ) -> Plot {
-    let (lo, hi) = span(rows.iter().flat_map(|r| {
-        [
-            r.2[0],
-            r.2[1],
-            r.3.map_or(r.1, |u| u[0]),
-            r.3.map_or(r.1, |u| u[1]),
-        ]
-    }));
+    let (lo, hi) = span(
+        rows.iter().flat_map(|r| {
+            [
+                r.2[0],
+                r.2[1],
+                r.3.map_or(r.1, |u| u[0]),
+                r.3.map_or(r.1, |u| u[1]),
+            ]
+        }),
+        0.08,
+    );
     let n = rows.len();
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 16))
@@ -196,7 +188,7 @@ fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
         .collect();
     let x0 = xs.iter().cloned().fold(f64::MAX, f64::min).min(1e9) / 1.3;
     let x1 = (xs.iter().cloned().fold(f64::MIN, f64::max) * 1.3).max(x0 * 10.0);
-    let (y0, y1) = span(all.iter().map(|p| p.1));
+    let (y0, y1) = span(all.iter().map(|p| p.1), 0.08);
     let _ = study;
     svg(1000, 600, |root| {
         let mut chart = ChartBuilder::on(&root)
