@@ -17,8 +17,8 @@ struct Params {
     ng: u32,
     nv: u32,
     mode: u32,
-    pad0: u32,
-    pad1: u32,
+    total_length: f32,
+    window: f32,
     dt: f32,
     corridor: f32,
     switch_distance: f32,
@@ -111,6 +111,8 @@ struct TrajState {
     f2: f32,
     seg: u32,
     cross_track: f32,
+    mseg: u32,
+    path_error: f32,
     p0: f32,
     wr0: f32,
     energy: f32,
@@ -119,14 +121,14 @@ struct TrajState {
     work_c: f32,
     e2: f32,
     e2_c: f32,
+    distance: f32,
+    distance_c: f32,
     corridor_steps: u32,
-    pad1: u32,
     max_e: f32,
     progress: f32,
     fallback: u32,
     flown: u32,
     flags: u32,
-    pad: u32,
 }
 
 struct Segment {
@@ -153,7 +155,10 @@ const HALF_PI: f32 = 1.5707964;
 const INV_TWO_PI: f32 = 0.15915494;
 
 const FLAG_COMPLETED: u32 = 1u;
-const FLAG_DIVERGED: u32 = 2u;
+const FLAG_BLOWN_OFF: u32 = 2u;
+const FLAG_NUMERICAL: u32 = 4u;
+// A trajectory that stopped before its last step (not traced further).
+const FLAG_STOPPED: u32 = 6u;
 
 const MODE_ENGINES: u32 = 0u;
 const MODE_SAIL: u32 = 1u;

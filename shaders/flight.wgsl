@@ -54,7 +54,7 @@ fn write_trace(i: u32, t: TrajState) {
     traces[base + 8u] = t.sail;
     traces[base + 9u] = t.f1;
     traces[base + 10u] = t.f2;
-    traces[base + 11u] = t.cross_track;
+    traces[base + 11u] = t.path_error;
 }
 
 fn rates(s: State, c: Controls, w: vec2<f32>) -> vec2<f32> {
@@ -75,6 +75,7 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     }
     let pos = vec2<f32>(first.sx, first.sy);
     let track = path_track(0u, pos);
+    let near = path_nearest(0u, 0.0, pos);
     var t: TrajState;
     store_motion(&t, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), ws, w0);
     t.sail = 0.0;
@@ -82,6 +83,8 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.f2 = 0.0;
     t.seg = track.seg;
     t.cross_track = track.cross_track;
+    t.mseg = near.mseg;
+    t.path_error = near.error;
     t.p0 = 0.0;
     t.wr0 = 0.0;
     t.energy = 0.0;
@@ -90,14 +93,14 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.work_c = 0.0;
     t.e2 = 0.0;
     t.e2_c = 0.0;
+    t.distance = 0.0;
+    t.distance_c = 0.0;
     t.corridor_steps = 0u;
-    t.pad1 = 0u;
-    t.max_e = abs(track.cross_track);
-    t.progress = track.progress;
+    t.max_e = abs(near.error);
+    t.progress = near.arc;
     t.fallback = 0u;
     t.flown = 0u;
     t.flags = 0u;
-    t.pad = 0u;
     return t;
 }
 
@@ -123,10 +126,14 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     let step = rk4_step(p, s, c, w0, w1, dt);
     var next = step.s;
     next.heading = wrap_pi(next.heading);
-    let finite = is_finite(next.pos.x + next.pos.y + next.heading + next.vel.x + next.vel.y + next.yaw_rate);
+    if (!is_finite(next.pos.x + next.pos.y + next.heading + next.vel.x + next.vel.y + next.yaw_rate)) {
+        t.flags = t.flags | FLAG_NUMERICAL;
+        *st = t;
+        return;
+    }
     let inside = next.pos.x >= P.bound_x0 && next.pos.y >= P.bound_y0 && next.pos.x <= P.bound_x1 && next.pos.y <= P.bound_y1;
-    if (!finite || !inside) {
-        t.flags = t.flags | FLAG_DIVERGED;
+    if (!inside) {
+        t.flags = t.flags | FLAG_BLOWN_OFF;
         *st = t;
         return;
     }
@@ -137,9 +144,15 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     let wk = kahan_add(t.work, t.work_c, half_dt * (t.wr0 + r1.y));
     t.work = wk.x;
     t.work_c = wk.y;
-    let e_prev = t.cross_track;
+    let ds = kahan_add(t.distance, t.distance_c, half_dt * (norm2(s.vel) + norm2(next.vel)));
+    t.distance = ds.x;
+    t.distance_c = ds.y;
     let track = path_track(t.seg, next.pos);
-    let e = track.cross_track;
+    t.seg = track.seg;
+    t.cross_track = track.cross_track;
+    let e_prev = t.path_error;
+    let near = path_nearest(t.mseg, t.progress, next.pos);
+    let e = near.error;
     let sq = kahan_add(t.e2, t.e2_c, half_dt * (e_prev * e_prev + e * e));
     t.e2 = sq.x;
     t.e2_c = sq.y;
@@ -147,17 +160,17 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
         t.corridor_steps = t.corridor_steps + 1u;
     }
     t.max_e = max(t.max_e, abs(e));
-    t.progress = max(t.progress, track.progress);
+    t.progress = max(t.progress, near.arc);
     if (step.mask > 0.0) {
         t.fallback = t.fallback + 1u;
     }
-    t.seg = track.seg;
-    t.cross_track = e;
+    t.mseg = near.mseg;
+    t.path_error = e;
     store_motion(&t, next, ws, w1);
     t.p0 = r1.x;
     t.wr0 = r1.y;
     t.flown = k + 1u;
-    if (track.at_end) {
+    if (path_completed(near)) {
         t.flags = t.flags | FLAG_COMPLETED;
     }
     *st = t;
@@ -183,7 +196,7 @@ fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) g
             break;
         }
         flight_step(p, id, &t, k);
-        if ((t.flags & FLAG_DIVERGED) == 0u) {
+        if ((t.flags & FLAG_STOPPED) == 0u) {
             write_trace(i, t);
         }
     }

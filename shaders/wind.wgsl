@@ -40,7 +40,7 @@ fn wind_step(p: TrajIn, s: WindState, id: u32, k: u32) -> WindState {
     var gust_amp = s.gust_amp;
     if (gust_t >= 0.0) {
         gust_t = gust_t + P.dt;
-        if (gust_t > p.gust_duration) {
+        if (gust_t > p.gust_duration - 0.5 * P.dt) {
             gust_t = -1.0;
         }
     }

@@ -79,6 +79,12 @@ pub enum Command {
         /// Write the data files only, no figures or page.
         #[arg(long)]
         no_report: bool,
+        /// Fly only these trajectory ids (comma-separated), each with its own
+        /// random streams, so it is the same trajectory as in the full run;
+        /// writes a trace of each (CPU engine; default output
+        /// reports/<name>-replay/).
+        #[arg(long, value_delimiter = ',', value_name = "ID[,ID...]")]
+        only: Option<Vec<u32>>,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
     Devices,

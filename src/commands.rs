@@ -43,6 +43,8 @@ pub struct RunArgs {
     pub precision: Precision,
     pub quiet: bool,
     pub no_report: bool,
+    /// Fly only these trajectory ids (replay).
+    pub only: Option<Vec<u32>>,
 }
 
 fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
@@ -77,6 +79,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         traces: args.trace,
     };
     let run = scenario::load(&args.scenario, &overrides)?;
+    if let Some(ids) = &args.only {
+        return replay(args, &run, ids);
+    }
     let dir = args
         .out
         .clone()
@@ -99,6 +104,92 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let summary = execute(engine.as_ref(), &run, &dir, &how)?;
     if !args.quiet {
         print_summary(&summary, &dir)?;
+    }
+    Ok(())
+}
+
+/// `skysail run --only`: flies just the listed trajectories on the CPU
+/// engine (the reference) and writes their traces and a report.
+fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
+    let n = run.plan.trajectories;
+    let mut ids = ids.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    if let Some(bad) = ids.iter().find(|&&id| id >= n) {
+        return Err(Error::Flag {
+            flag: "--only".into(),
+            value: bad.to_string(),
+            valid: format!(
+                "trajectory ids 0 to {} (the run has {n} trajectories)",
+                n - 1
+            ),
+        }
+        .into());
+    }
+    if args.backend == Backend::Gpu || args.filtered_table {
+        return Err(Error::Flag {
+            flag: "--only".into(),
+            value: "with --backend gpu".into(),
+            valid: "replays fly on the CPU engine, the reference; use --backend cpu or auto".into(),
+        }
+        .into());
+    }
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("reports").join(format!("{}-replay", run.name)));
+    if !args.quiet {
+        eprintln!(
+            "replaying {} of {n} trajectories on the CPU engine",
+            ids.len()
+        );
+    }
+    let engine = CpuEngine {
+        threads: args.threads,
+        precision: args.precision,
+        ..Default::default()
+    };
+    let pb = progress_bar(ids.len() as u64, args.quiet);
+    let t0 = Instant::now();
+    let out = engine.run_ids(&run.plan, &ids, &|k| pb.inc(k))?;
+    pb.finish_and_clear();
+    let mut summary = Summary::new(run, &out, t0.elapsed().as_secs_f64());
+    summary.replayed_ids = Some(ids.clone());
+    let traces: Vec<(u32, &[crate::model::flight::TraceRow])> = out
+        .traces
+        .iter()
+        .map(|(id, t)| (*id, t.as_slice()))
+        .collect();
+    write_and_render(run, &dir, &out, &summary, &traces, &traces, args.no_report)?;
+    if !args.quiet {
+        print_summary(&summary, &dir)?;
+    }
+    Ok(())
+}
+
+/// Writes a run's data files and, unless `no_report`, renders its report.
+fn write_and_render(
+    run: &Run,
+    dir: &Path,
+    out: &crate::engine::RunOutput,
+    summary: &Summary,
+    traces: &[(u32, &[crate::model::flight::TraceRow])],
+    tracks: &[(u32, &[crate::model::flight::TraceRow])],
+    no_report: bool,
+) -> Result<()> {
+    let toml = scenario::effective_toml(&run.toml, run.plan.seed, run.plan.trajectories);
+    report::write_run(
+        dir,
+        out,
+        summary,
+        traces,
+        tracks,
+        &toml,
+        run.plan.mission.step_s,
+    )
+    .with_context(|| format!("writing the results of {}", run.name))?;
+    if !no_report {
+        report::render(dir).with_context(|| format!("rendering the report of {}", run.name))?;
     }
     Ok(())
 }
@@ -133,31 +224,45 @@ pub fn execute(engine: &dyn Engine, run: &Run, dir: &Path, how: &Execution) -> R
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = Summary::new(run, &out, wall);
-    // Failed trajectories beyond the traced ones are re-flown on the CPU
-    // (the same model, deterministic) so the track figure shows them.
-    let ctx = crate::model::flight::Context::<f32>::new(&run.plan);
-    let extra: Vec<(u32, Vec<crate::model::flight::TraceRow>)> =
-        report::failed_sample(&out.results)
-            .into_iter()
-            .map(|id| {
-                let mut rows = Vec::new();
-                crate::model::flight::fly(&ctx, id, Some(&mut rows));
-                (id, rows)
-            })
-            .collect();
-    report::write_run(
-        dir,
-        &out,
-        &summary,
-        run.traces,
-        &extra,
-        &run.toml,
-        run.plan.mission.step_s,
-    )
-    .with_context(|| format!("writing the results of {}", run.name))?;
-    if !how.no_report {
-        report::render(dir).with_context(|| format!("rendering the report of {}", run.name))?;
-    }
+    // Failures beyond the traced trajectories and the representative ones
+    // are re-flown on the CPU (the same model, deterministic) for the
+    // figures.
+    let reps = &summary.stats.representatives;
+    let mut wanted: Vec<u32> = report::failed_sample(&out.results);
+    wanted.extend(reps.median_energy.iter().chain(reps.worst_failure.iter()));
+    wanted.retain(|id| *id >= traced);
+    wanted.sort_unstable();
+    wanted.dedup();
+    let extra = if wanted.is_empty() {
+        Vec::new()
+    } else {
+        CpuEngine {
+            threads: how.threads,
+            precision: how.precision,
+            ..Default::default()
+        }
+        .run_ids(&run.plan, &wanted, &|_| {})?
+        .traces
+    };
+    let all: Vec<(u32, &[crate::model::flight::TraceRow])> = out
+        .traces
+        .iter()
+        .chain(extra.iter())
+        .map(|(id, t)| (*id, t.as_slice()))
+        .collect();
+    let is_rep = |id: u32| reps.median_energy == Some(id) || reps.worst_failure == Some(id);
+    let traces: Vec<_> = all
+        .iter()
+        .filter(|(id, _)| *id < run.traces || is_rep(*id))
+        .cloned()
+        .collect();
+    let failed = report::failed_sample(&out.results);
+    let tracks: Vec<_> = all
+        .iter()
+        .filter(|(id, _)| *id < report::TRACK_SAMPLE || failed.contains(id))
+        .cloned()
+        .collect();
+    write_and_render(run, dir, &out, &summary, &traces, &tracks, how.no_report)?;
     Ok(summary)
 }
 
@@ -254,20 +359,47 @@ fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
         s.wall_s,
         s.throughput_traj_steps_per_s
     );
+    let st = &s.stats;
+    let o = &st.outcomes;
     say!(
-        "  completed {} ({:.1} %), diverged {}",
-        s.completed,
-        100.0 * s.completed as f64 / s.trajectories as f64,
-        s.diverged
+        "  success {:.1} % (95 % interval {:.1} .. {:.1} %): completed {}, timed out {}, blown off {}, numerical {}",
+        100.0 * st.success.p,
+        100.0 * st.success.ci95[0],
+        100.0 * st.success.ci95[1],
+        o.completed,
+        o.timed_out,
+        o.blown_off,
+        o.numerical
     );
-    let m = &s.metrics;
+    let w = &st.wind_limit_mps;
+    match (w.p90, w.p90_ci95) {
+        (Some(v), Some(ci)) => say!(
+            "  90 % mission success up to {v:.2} m/s mean wind (95 % interval {:.2} .. {:.2} m/s)",
+            ci[0],
+            ci[1]
+        ),
+        (Some(v), None) => say!("  90 % mission success up to {v:.2} m/s mean wind"),
+        _ => say!(
+            "  90 % mission success: no limit within the sampled winds ({})",
+            w.note.as_deref().unwrap_or("no fit")
+        ),
+    }
+    let m = &st.metrics;
+    let (e, x, c) = (
+        m.get("energy_j"),
+        m.get("rms_cross_track_m"),
+        m.get("time_in_corridor_frac"),
+    );
     say!(
-        "  electrical energy {:.1} kJ (P95 {:.1} kJ), RMS cross-track {:.2} m (P95 {:.2} m), in corridor {:.1} %",
-        m.energy_j.mean / 1e3,
-        m.energy_j.p95 / 1e3,
-        m.rms_cross_track_m.mean,
-        m.rms_cross_track_m.p95,
-        100.0 * m.time_in_corridor_frac.mean
+        "  completed missions (n = {}): energy median {:.1} kJ (95 % interval {:.1} .. {:.1}, P95 {:.1}), RMS cross-track median {:.2} m (P95 {:.2}), in corridor {:.1} %",
+        m.n,
+        e.p50 / 1e3,
+        e.p50_ci95[0] / 1e3,
+        e.p50_ci95[1] / 1e3,
+        e.p95 / 1e3,
+        x.p50,
+        x.p95,
+        100.0 * c.mean
     );
     say!("  wrote {}", dir.display());
     Ok(())
@@ -402,8 +534,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         "filtered_table": filtered_table,
         "dispatches": t.dispatches,
         "longest_dispatch_s": t.longest_dispatch_s,
-        "completed": summary.completed,
-        "diverged": summary.diverged,
+        "outcomes": summary.stats.outcomes,
     });
     if json {
         say!("{report}");
@@ -491,15 +622,17 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         report::write_atomic(&dir.join("case.key"), key.as_bytes())?;
         reused.push(false);
         if !args.quiet {
+            let m = &summary.stats.metrics;
             say!(
-                "[{}/{}] {}: completed {} of {}, energy {:.1} kJ, RMS cross-track {:.2} m ({:.1} s)",
+                "[{}/{}] {}: success {:.1} % ({} of {}), completed missions: energy median {:.1} kJ, RMS cross-track median {:.2} m ({:.1} s)",
                 i + 1,
                 study.cases.len(),
                 case.name,
-                summary.completed,
+                100.0 * summary.stats.success.p,
+                summary.stats.outcomes.completed,
                 summary.trajectories,
-                summary.metrics.energy_j.mean / 1e3,
-                summary.metrics.rms_cross_track_m.mean,
+                m.get("energy_j").p50 / 1e3,
+                m.get("rms_cross_track_m").p50,
                 summary.wall_s
             );
         }

@@ -19,7 +19,9 @@ fn main() {
             quiet,
             filtered_table,
             no_report,
+            only,
         } => commands::run(&commands::RunArgs {
+            only,
             filtered_table,
             no_report,
             backend,

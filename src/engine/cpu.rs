@@ -39,16 +39,16 @@ impl CpuEngine {
     fn fly_all<R: Real>(
         &self,
         plan: &Plan,
-        traces: u32,
+        ids: &[u32],
+        traced: &(dyn Fn(u32) -> bool + Sync),
         progress: &(dyn Fn(u64) + Sync),
     ) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
         let ctx = Context::<R>::new(plan);
         let capacity = plan.steps() as usize + 1;
-        (0..plan.trajectories)
-            .into_par_iter()
+        ids.par_iter()
             .with_min_len(self.chunk.max(1))
-            .map(|id| {
-                let mut trace = (id < traces).then(|| Vec::with_capacity(capacity));
+            .map(|&id| {
+                let mut trace = traced(id).then(|| Vec::with_capacity(capacity));
                 let r = fly(&ctx, id, trace.as_mut());
                 progress(1);
                 (r, trace)
@@ -57,16 +57,25 @@ impl CpuEngine {
     }
 }
 
-impl Engine for CpuEngine {
-    fn backend(&self) -> &'static str {
-        "cpu"
+impl CpuEngine {
+    /// Flies just the trajectories `ids` of `plan` (each with its own random
+    /// streams, so each is the same as in a full run) and traces every one.
+    pub fn run_ids(
+        &self,
+        plan: &Plan,
+        ids: &[u32],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<RunOutput> {
+        self.run_selected(plan, ids, &|_| true, progress)
     }
 
-    fn adapter(&self) -> String {
-        format!("rayon, {} threads", self.thread_count())
-    }
-
-    fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
+    fn run_selected(
+        &self,
+        plan: &Plan,
+        ids: &[u32],
+        traced: &(dyn Fn(u32) -> bool + Sync),
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<RunOutput> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.thread_count())
             .build()
@@ -77,8 +86,8 @@ impl Engine for CpuEngine {
             })?;
         let t0 = std::time::Instant::now();
         let flown = pool.install(|| match self.precision {
-            Precision::F32 => self.fly_all::<f32>(plan, traces, progress),
-            Precision::F64 => self.fly_all::<f64>(plan, traces, progress),
+            Precision::F32 => self.fly_all::<f32>(plan, ids, traced, progress),
+            Precision::F64 => self.fly_all::<f64>(plan, ids, traced, progress),
         });
         let mut results = Vec::with_capacity(flown.len());
         let mut out_traces = Vec::new();
@@ -99,5 +108,20 @@ impl Engine for CpuEngine {
                 ..Default::default()
             },
         })
+    }
+}
+
+impl Engine for CpuEngine {
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn adapter(&self) -> String {
+        format!("rayon, {} threads", self.thread_count())
+    }
+
+    fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
+        let ids: Vec<u32> = (0..plan.trajectories).collect();
+        self.run_selected(plan, &ids, &|id| id < traces, progress)
     }
 }

@@ -9,13 +9,54 @@ use crate::model::aero::Lookup;
 use crate::model::control::{control_update, ControlParams};
 use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
-use crate::model::path::Tracking;
-use crate::model::path::{path_track, PathGeom};
+use crate::model::path::{path_completed, path_nearest, path_track, PathGeom, Tracking};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
 use crate::model::wind::generator::WindState;
 use crate::model::wind::generator::{wind_init, wind_step, wind_vector, WindParams};
 use crate::model::wind::TrajectoryWind;
 use crate::model::Plan;
+
+/// How a trajectory ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Outcome {
+    /// Reached the end of the path inside the corridor.
+    Completed,
+    /// Still flying when the mission time ran out.
+    #[default]
+    TimedOut,
+    /// Left the bounds (the path's box with a margin of its extent, at
+    /// least 1 km): blown away by a wind the design could not hold against.
+    BlownOff,
+    /// The state became non-finite.
+    Numerical,
+}
+
+impl Outcome {
+    /// Every outcome, in the order reports list them.
+    pub const ALL: [Outcome; 4] = [
+        Self::Completed,
+        Self::TimedOut,
+        Self::BlownOff,
+        Self::Numerical,
+    ];
+    /// The name written to `trajectories.csv` and `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Completed => "completed",
+            Self::TimedOut => "timed_out",
+            Self::BlownOff => "blown_off",
+            Self::Numerical => "numerical",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.name() == s)
+    }
+    /// Whether the trajectory was flown until it completed or its time ran
+    /// out (its energy and time are then whole-mission figures).
+    pub fn flown_to_end(self) -> bool {
+        matches!(self, Self::Completed | Self::TimedOut)
+    }
+}
 
 /// Per-trajectory outcome (the row of `trajectories.csv`).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -27,12 +68,19 @@ pub struct FlightResult {
     pub work_j: f64,
     /// The paper's objective int e^2 dt + q int F . v dt, m^2 s.
     pub cost: f64,
+    /// RMS over time of the path-based cross-track error, m.
     pub rms_cross_track_m: f64,
+    /// Largest absolute path-based cross-track error, m.
     pub max_cross_track_m: f64,
+    /// Fraction of steps that ended inside the corridor.
     pub time_in_corridor_frac: f64,
+    /// Furthest arc length reached along the path over its length.
     pub progress_frac: f64,
-    pub completed: bool,
-    pub diverged: bool,
+    pub outcome: Outcome,
+    /// Distance flown over the ground, m.
+    pub distance_flown_m: f64,
+    /// Electrical energy per kilometre flown over the ground, J/km.
+    pub energy_per_km_j: f64,
     pub mean_wind_speed_mps: f64,
     pub mean_wind_from_deg: f64,
     pub table_fallback_frac: f64,
@@ -68,7 +116,7 @@ pub struct Context<'a, R> {
     pub dt: R,
     pub steps: u32,
     pub control_every: u32,
-    /// [min x, min y, max x, max y] beyond which a trajectory is diverged, m.
+    /// [min x, min y, max x, max y] beyond which a trajectory is blown off, m.
     pub bounds: [R; 4],
 }
 
@@ -150,27 +198,34 @@ pub struct Flight<R> {
     /// Wind at the current step boundary.
     pub w0: V2<R>,
     pub c: Controls<R>,
+    /// Guidance segment and the distance to its line, m.
     pub seg: usize,
     pub cross_track: R,
+    /// First segment of the tracking-error window, and the error, m.
+    pub mseg: usize,
+    pub path_error: R,
     /// Electrical power and thrust work rate at the start of the step, W.
     pub p0: R,
     pub wr0: R,
     pub energy: Kahan<R>,
     pub work: Kahan<R>,
     pub e2: Kahan<R>,
+    /// Ground distance, m.
+    pub distance: Kahan<R>,
     /// Steps that ended inside the corridor.
     pub in_corridor: u32,
     pub max_e: R,
+    /// Furthest arc length of the nearest path point, m (monotone).
     pub progress: R,
     pub fallback: u32,
     pub flown: u32,
-    pub completed: bool,
-    pub diverged: bool,
+    /// How the trajectory ended, once it has.
+    pub ended: Option<Outcome>,
 }
 
 impl<R: Real> Flight<R> {
     pub fn done(&self) -> bool {
-        self.completed || self.diverged
+        self.ended.is_some()
     }
 }
 
@@ -214,9 +269,7 @@ impl<R: Real> TrajectoryConsts<R> {
 fn tracking<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> Tracking<R> {
     Tracking {
         cross_track: f.cross_track,
-        progress: f.progress,
         tangent: ctx.path.segments[f.seg].tangent,
-        at_end: false,
     }
 }
 
@@ -239,6 +292,8 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     };
     let mut seg = 0usize;
     let track = path_track(&ctx.path, &mut seg, s.pos);
+    let mut mseg = 0usize;
+    let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos);
     Flight {
         s,
         ws,
@@ -246,18 +301,20 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         c: Controls::default(),
         seg,
         cross_track: track.cross_track,
+        mseg,
+        path_error: near.error,
         p0: R::zero(),
         wr0: R::zero(),
         energy: Kahan::default(),
         work: Kahan::default(),
         e2: Kahan::default(),
+        distance: Kahan::default(),
         in_corridor: 0,
-        max_e: track.cross_track.abs(),
-        progress: track.progress,
+        max_e: near.error.abs(),
+        progress: near.arc,
         fallback: 0,
         flown: 0,
-        completed: false,
-        diverged: false,
+        ended: None,
     }
 }
 
@@ -291,37 +348,40 @@ pub fn flight_step<R: Real>(
     let w1 = wind_vector(&tc.wind, &f.ws);
     let (mut next, mask) = rk4_step(&ctx.table, body, &f.s, &f.c, f.w0, w1, dt);
     next.heading = wrap_pi(next.heading);
+    if !finite(&next) {
+        f.ended = Some(Outcome::Numerical);
+        return;
+    }
     let b = &ctx.bounds;
-    if !finite(&next)
-        || next.pos.x < b[0]
-        || next.pos.y < b[1]
-        || next.pos.x > b[2]
-        || next.pos.y > b[3]
-    {
-        f.diverged = true;
+    if next.pos.x < b[0] || next.pos.y < b[1] || next.pos.x > b[2] || next.pos.y > b[3] {
+        f.ended = Some(Outcome::BlownOff);
         return;
     }
     let (p1, wr1) = rates(&ctx.engines, &next, &f.c, w1);
     f.energy.add(half_dt * (f.p0 + p1));
     f.work.add(half_dt * (f.wr0 + wr1));
-    let e_prev = f.cross_track;
-    let track = path_track(&ctx.path, &mut f.seg, next.pos);
-    let e = track.cross_track;
+    f.distance.add(half_dt * (f.s.vel.norm() + next.vel.norm()));
+    f.cross_track = path_track(&ctx.path, &mut f.seg, next.pos).cross_track;
+    let e_prev = f.path_error;
+    let near = path_nearest(&ctx.path, &mut f.mseg, f.progress, next.pos);
+    let e = near.error;
     f.e2.add(half_dt * (e_prev * e_prev + e * e));
     if e.abs() <= ctx.path.corridor {
         f.in_corridor += 1;
     }
     f.max_e = f.max_e.max(e.abs());
-    f.progress = f.progress.max(track.progress);
+    f.progress = f.progress.max(near.arc);
     if mask > R::zero() {
         f.fallback += 1;
     }
-    f.cross_track = e;
+    f.path_error = e;
     f.s = next;
     f.w0 = w1;
     (f.p0, f.wr0) = (p1, wr1);
     f.flown = k + 1;
-    f.completed = track.at_end;
+    if path_completed(&ctx.path, &near) {
+        f.ended = Some(Outcome::Completed);
+    }
 }
 
 /// The trace row of a trajectory's current state.
@@ -331,7 +391,7 @@ pub fn flight_trace_row<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> TraceRow {
         &f.s,
         f.w0,
         &f.c,
-        f.cross_track,
+        f.path_error,
     )
 }
 
@@ -350,13 +410,13 @@ pub fn flight_result<R: Real>(
             energy_j: f.energy.sum.f64(),
             work_j: f.work.sum.f64(),
             e2: f.e2.sum.f64(),
+            distance_m: f.distance.sum.f64(),
             in_corridor_steps: f.in_corridor,
             max_e: f.max_e.f64(),
             progress_m: f.progress.f64(),
             fallback: f.fallback,
             flown: f.flown,
-            completed: f.completed,
-            diverged: f.diverged,
+            outcome: f.ended.unwrap_or(Outcome::TimedOut),
         },
     )
 }
@@ -368,13 +428,14 @@ pub struct Accumulated {
     pub work_j: f64,
     /// Integral of the squared cross-track error, m^2 s.
     pub e2: f64,
+    /// Ground distance, m.
+    pub distance_m: f64,
     pub in_corridor_steps: u32,
     pub max_e: f64,
     pub progress_m: f64,
     pub fallback: u32,
     pub flown: u32,
-    pub completed: bool,
-    pub diverged: bool,
+    pub outcome: Outcome,
 }
 
 /// Turns accumulators into the reported metrics (in f64, for every backend).
@@ -389,8 +450,13 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         max_cross_track_m: a.max_e,
         time_in_corridor_frac: a.in_corridor_steps as f64 / a.flown.max(1) as f64,
         progress_frac: (a.progress_m / plan.path.length_m()).min(1.0),
-        completed: a.completed,
-        diverged: a.diverged,
+        outcome: a.outcome,
+        distance_flown_m: a.distance_m,
+        energy_per_km_j: if a.distance_m > 0.0 {
+            a.energy_j / (a.distance_m * 1e-3)
+        } else {
+            f64::NAN
+        },
         mean_wind_speed_mps: draws.mean_speed_mps,
         mean_wind_from_deg: draws.from_rad.to_degrees(),
         table_fallback_frac: a.fallback as f64 / a.flown.max(1) as f64,
@@ -413,13 +479,13 @@ pub fn fly<R: Real>(
     }
     for k in 0..ctx.steps {
         flight_step(ctx, &tc, id, &mut f, k);
-        if f.diverged {
+        if matches!(f.ended, Some(Outcome::BlownOff | Outcome::Numerical)) {
             break;
         }
         if let Some(tr) = trace.as_deref_mut() {
             tr.push(flight_trace_row(ctx, &f));
         }
-        if f.completed {
+        if f.done() {
             break;
         }
     }

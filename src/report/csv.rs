@@ -2,25 +2,35 @@
 
 use crate::model::flight::{FlightResult, TraceRow};
 
-/// Columns of `trajectories.csv`.
-pub const TRAJECTORY_COLUMNS: [&str; 16] = [
+/// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
+pub const TRAJECTORY_COLUMNS: [&str; 17] = [
     "id",
+    "outcome",
     "energy_j",
     "work_j",
     "cost",
+    "energy_per_km_j",
     "rms_cross_track_m",
     "max_cross_track_m",
     "time_in_corridor_frac",
     "progress_frac",
-    "completed",
-    "diverged",
+    "distance_flown_m",
+    "flight_time_s",
     "mean_wind_speed_mps",
     "mean_wind_from_deg",
     "table_fallback_frac",
-    "flight_time_s",
     "mass_scale",
     "drag_scale",
 ];
+
+/// A number for a CSV cell: empty when it is not finite (undefined).
+pub fn num(x: f64) -> String {
+    if x.is_finite() {
+        x.to_string()
+    } else {
+        String::new()
+    }
+}
 
 /// Columns of `traces/trace-<id>.csv`.
 pub const TRACE_COLUMNS: [&str; 12] = [
@@ -52,21 +62,22 @@ pub fn trajectories(results: &[FlightResult]) -> String {
             &mut out,
             &[
                 r.id.to_string(),
-                r.energy_j.to_string(),
-                r.work_j.to_string(),
-                r.cost.to_string(),
-                r.rms_cross_track_m.to_string(),
-                r.max_cross_track_m.to_string(),
-                r.time_in_corridor_frac.to_string(),
-                r.progress_frac.to_string(),
-                (r.completed as u8).to_string(),
-                (r.diverged as u8).to_string(),
-                r.mean_wind_speed_mps.to_string(),
-                r.mean_wind_from_deg.to_string(),
-                r.table_fallback_frac.to_string(),
-                r.flight_time_s.to_string(),
-                r.mass_scale.to_string(),
-                r.drag_scale.to_string(),
+                r.outcome.name().to_string(),
+                num(r.energy_j),
+                num(r.work_j),
+                num(r.cost),
+                num(r.energy_per_km_j),
+                num(r.rms_cross_track_m),
+                num(r.max_cross_track_m),
+                num(r.time_in_corridor_frac),
+                num(r.progress_frac),
+                num(r.distance_flown_m),
+                num(r.flight_time_s),
+                num(r.mean_wind_speed_mps),
+                num(r.mean_wind_from_deg),
+                num(r.table_fallback_frac),
+                num(r.mass_scale),
+                num(r.drag_scale),
             ],
         );
     }
@@ -82,17 +93,17 @@ pub fn trace(rows: &[TraceRow]) -> String {
             &mut out,
             &[
                 format!("{:.3}", r.t_s),
-                r.x_m.to_string(),
-                r.y_m.to_string(),
-                r.heading_deg.to_string(),
-                r.vx_mps.to_string(),
-                r.vy_mps.to_string(),
-                r.wind_x_mps.to_string(),
-                r.wind_y_mps.to_string(),
-                r.sail_deg.to_string(),
-                r.f1_n.to_string(),
-                r.f2_n.to_string(),
-                r.cross_track_m.to_string(),
+                num(r.x_m),
+                num(r.y_m),
+                num(r.heading_deg),
+                num(r.vx_mps),
+                num(r.vy_mps),
+                num(r.wind_x_mps),
+                num(r.wind_y_mps),
+                num(r.sail_deg),
+                num(r.f1_n),
+                num(r.f2_n),
+                num(r.cross_track_m),
             ],
         );
     }

@@ -6,41 +6,14 @@
 use super::csv::TRAJECTORY_COLUMNS;
 use super::summary::Summary;
 use crate::error::{Error, Result};
-use crate::model::flight::{FlightResult, TraceRow};
+use crate::model::flight::{FlightResult, Outcome, TraceRow};
 use std::path::{Path, PathBuf};
-
-/// Outcome of a sampled track.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Status {
-    Completed,
-    Incomplete,
-    Diverged,
-}
-
-impl Status {
-    pub fn of(r: &FlightResult) -> Self {
-        if r.diverged {
-            Self::Diverged
-        } else if r.completed {
-            Self::Completed
-        } else {
-            Self::Incomplete
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Completed => "completed",
-            Self::Incomplete => "incomplete",
-            Self::Diverged => "diverged",
-        }
-    }
-}
 
 /// A flown track, decimated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
     pub id: u32,
-    pub status: Status,
+    pub outcome: Outcome,
     pub points_m: Vec<(f64, f64)>,
 }
 
@@ -51,8 +24,8 @@ pub struct RunData {
     pub summary: Summary,
     pub results: Vec<FlightResult>,
     pub tracks: Vec<Track>,
-    /// The first trace, if the run kept one.
-    pub trace: Option<(u32, Vec<TraceRow>)>,
+    /// Traces of the representative trajectories (`summary.representatives`) found.
+    pub traces: Vec<(u32, Vec<TraceRow>)>,
     /// The scenario text as run.
     pub scenario_toml: String,
 }
@@ -68,10 +41,12 @@ fn malformed(path: &Path, message: impl Into<String>) -> Error {
     }
 }
 
-/// Parses a CSV file with a header into rows of named numbers.
-fn numeric_csv(path: &Path, required: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let text = read(path)?;
-    let mut reader = ::csv::ReaderBuilder::new().from_reader(text.as_bytes());
+/// Parses a CSV file with a header into rows of named cells: numbers
+/// (an empty cell is NaN, an undefined value) and, for the columns named in
+/// `text`, strings.
+fn table_csv(path: &Path, required: &[&str], text: &[&str]) -> Result<Vec<Vec<Cell>>> {
+    let body = read(path)?;
+    let mut reader = ::csv::ReaderBuilder::new().from_reader(body.as_bytes());
     let headers = reader
         .headers()
         .map_err(|e| malformed(path, format!("cannot read the header: {e}")))?
@@ -92,49 +67,87 @@ fn numeric_csv(path: &Path, required: &[&str]) -> Result<Vec<Vec<f64>>> {
         let mut row = Vec::with_capacity(index.len());
         for (k, &i) in index.iter().enumerate() {
             let s = rec.get(i).unwrap_or("");
-            row.push(s.parse::<f64>().map_err(|_| {
-                malformed(
-                    path,
-                    format!("line {line}: {} = `{s}` is not a number", required[k]),
-                )
-            })?);
+            row.push(if text.contains(&required[k]) {
+                Cell::Text(s.to_string())
+            } else if s.is_empty() {
+                Cell::Number(f64::NAN)
+            } else {
+                Cell::Number(s.parse::<f64>().map_err(|_| {
+                    malformed(
+                        path,
+                        format!("line {line}: {} = `{s}` is not a number", required[k]),
+                    )
+                })?)
+            });
         }
         rows.push(row);
     }
     Ok(rows)
 }
 
+/// One cell of an output CSV.
+enum Cell {
+    Number(f64),
+    Text(String),
+}
+
+impl Cell {
+    fn x(&self) -> f64 {
+        match self {
+            Cell::Number(x) => *x,
+            Cell::Text(_) => f64::NAN,
+        }
+    }
+}
+
 /// Reads `trajectories.csv`.
 pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
-    let rows = numeric_csv(path, &TRAJECTORY_COLUMNS)?;
-    Ok(rows
-        .into_iter()
-        .map(|v| FlightResult {
-            id: v[0] as u32,
-            energy_j: v[1],
-            work_j: v[2],
-            cost: v[3],
-            rms_cross_track_m: v[4],
-            max_cross_track_m: v[5],
-            time_in_corridor_frac: v[6],
-            progress_frac: v[7],
-            completed: v[8] != 0.0,
-            diverged: v[9] != 0.0,
-            mean_wind_speed_mps: v[10],
-            mean_wind_from_deg: v[11],
-            table_fallback_frac: v[12],
-            flight_time_s: v[13],
-            mass_scale: v[14],
-            drag_scale: v[15],
+    let rows = table_csv(path, &TRAJECTORY_COLUMNS, &["outcome"])?;
+    rows.into_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let outcome = match &v[1] {
+                Cell::Text(s) => Outcome::parse(s),
+                Cell::Number(_) => None,
+            }
+            .ok_or_else(|| {
+                malformed(
+                    path,
+                    format!(
+                        "row {}: outcome must be one of completed, timed_out, blown_off, numerical",
+                        i + 1
+                    ),
+                )
+            })?;
+            Ok(FlightResult {
+                id: v[0].x() as u32,
+                outcome,
+                energy_j: v[2].x(),
+                work_j: v[3].x(),
+                cost: v[4].x(),
+                energy_per_km_j: v[5].x(),
+                rms_cross_track_m: v[6].x(),
+                max_cross_track_m: v[7].x(),
+                time_in_corridor_frac: v[8].x(),
+                progress_frac: v[9].x(),
+                distance_flown_m: v[10].x(),
+                flight_time_s: v[11].x(),
+                mean_wind_speed_mps: v[12].x(),
+                mean_wind_from_deg: v[13].x(),
+                table_fallback_frac: v[14].x(),
+                mass_scale: v[15].x(),
+                drag_scale: v[16].x(),
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// Reads a trace file.
 pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
-    let rows = numeric_csv(path, &super::csv::TRACE_COLUMNS)?;
+    let rows = table_csv(path, &super::csv::TRACE_COLUMNS, &[])?;
     Ok(rows
         .into_iter()
+        .map(|v| v.iter().map(Cell::x).collect::<Vec<f64>>())
         .map(|v| TraceRow {
             t_s: v[0],
             x_m: v[1],
@@ -152,7 +165,7 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
         .collect())
 }
 
-/// Reads `tracks.csv` (id, status, x_m, y_m).
+/// Reads `tracks.csv` (id, outcome, x_m, y_m).
 pub fn read_tracks(path: &Path) -> Result<Vec<Track>> {
     let text = read(path)?;
     let mut reader = ::csv::ReaderBuilder::new().from_reader(text.as_bytes());
@@ -160,21 +173,16 @@ pub fn read_tracks(path: &Path) -> Result<Vec<Track>> {
     for rec in reader.records() {
         let rec = rec.map_err(|e| malformed(path, format!("malformed CSV: {e}")))?;
         let line = rec.position().map_or(0, |p| p.line());
-        let bad = || malformed(path, format!("line {line}: expected id,status,x_m,y_m"));
+        let bad = || malformed(path, format!("line {line}: expected id,outcome,x_m,y_m"));
         let id: u32 = rec.get(0).and_then(|s| s.parse().ok()).ok_or_else(bad)?;
-        let status = match rec.get(1) {
-            Some("completed") => Status::Completed,
-            Some("incomplete") => Status::Incomplete,
-            Some("diverged") => Status::Diverged,
-            _ => return Err(bad()),
-        };
+        let outcome = rec.get(1).and_then(Outcome::parse).ok_or_else(bad)?;
         let x: f64 = rec.get(2).and_then(|s| s.parse().ok()).ok_or_else(bad)?;
         let y: f64 = rec.get(3).and_then(|s| s.parse().ok()).ok_or_else(bad)?;
         match tracks.last_mut() {
             Some(t) if t.id == id => t.points_m.push((x, y)),
             _ => tracks.push(Track {
                 id,
-                status,
+                outcome,
                 points_m: vec![(x, y)],
             }),
         }
@@ -200,19 +208,31 @@ impl RunData {
             ));
         }
         let tracks = read_tracks(&dir.join("tracks.csv"))?;
-        let trace_path = dir.join("traces").join("trace-0.csv");
-        let trace = if trace_path.exists() {
-            Some((0, read_trace(&trace_path)?))
-        } else {
-            None
-        };
+        let mut traces = Vec::new();
+        let r = &summary.stats.representatives;
+        for id in r.median_energy.iter().chain(r.worst_failure.iter()) {
+            let path = dir.join("traces").join(format!("trace-{id}.csv"));
+            if path.exists() {
+                traces.push((*id, read_trace(&path)?));
+            }
+        }
         Ok(Self {
             dir: dir.to_path_buf(),
             summary,
             results,
             tracks,
-            trace,
+            traces,
             scenario_toml: read(&dir.join("scenario.toml"))?,
         })
+    }
+}
+
+impl RunData {
+    /// The trajectories that completed the mission.
+    pub fn completed(&self) -> Vec<&FlightResult> {
+        self.results
+            .iter()
+            .filter(|r| r.outcome == Outcome::Completed)
+            .collect()
     }
 }

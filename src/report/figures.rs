@@ -1,10 +1,11 @@
 //! SVG figures of a run (plotters' SVG backend: text as SVG text, no fonts
 //! or system libraries needed). Each function returns one complete SVG.
 
-use super::data::{RunData, Status};
+use super::data::RunData;
 use super::summary::SpeedDistribution;
-use crate::model::flight::FlightResult;
-use crate::stats::Metric;
+use crate::model::flight::{FlightResult, Outcome};
+use crate::stats::binomial::wilson;
+use crate::stats::{percentile, Metric};
 use plotters::prelude::*;
 
 /// Result of drawing: plotters' errors boxed.
@@ -18,7 +19,57 @@ pub const ORANGE: RGBColor = RGBColor(230, 120, 20);
 pub const GREEN: RGBColor = RGBColor(44, 160, 44);
 pub const RED_: RGBColor = RGBColor(214, 39, 40);
 pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
-const GREY: RGBColor = RGBColor(120, 120, 120);
+pub const GREY: RGBColor = RGBColor(120, 120, 120);
+
+/// Points kept of a curve with one point per trajectory, so that no figure
+/// grows with the trajectory count.
+const CURVE_POINTS: usize = 600;
+
+/// The colour of each outcome, in every figure.
+pub fn outcome_color(o: Outcome) -> RGBColor {
+    match o {
+        Outcome::Completed => BLUE,
+        Outcome::TimedOut => ORANGE,
+        Outcome::BlownOff => RED_,
+        Outcome::Numerical => PURPLE,
+    }
+}
+
+/// Readable name of an outcome for legends.
+pub fn outcome_label(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Completed => "completed",
+        Outcome::TimedOut => "timed out",
+        Outcome::BlownOff => "blown off",
+        Outcome::Numerical => "numerical failure",
+    }
+}
+
+/// A tick label: three significant digits at most, no trailing zeros.
+pub fn tick(x: f64) -> String {
+    if !x.is_finite() {
+        return String::new();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if !(1e-3..1e6).contains(&a) {
+        return format!("{x:.0e}");
+    }
+    let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+    let t = format!("{x:.decimals$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
+/// Labels for a log axis: every decade, as plain numbers.
+fn log_label(x: &f64) -> String {
+    tick(*x)
+}
 
 /// Draws the series legend of `chart` in the house style.
 pub fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
@@ -56,7 +107,8 @@ pub fn svg(
 }
 
 fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+    // An empty fold leaves lo = MAX > hi = MIN: no data, a unit range.
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo <= hi {
         (lo, hi)
     } else {
         (0.0, 1.0)
@@ -83,8 +135,59 @@ fn finite(v: impl IntoIterator<Item = f64>) -> Vec<f64> {
     v.into_iter().filter(|x| x.is_finite()).collect()
 }
 
-fn ok_results(d: &RunData) -> Vec<&FlightResult> {
-    d.results.iter().filter(|r| !r.diverged).collect()
+/// Wind-speed bins over the sampled mean speeds: 0.5 m/s wide, widened so
+/// that there are at most 30; (lo, hi) edges, m/s.
+pub fn wind_bins(results: &[FlightResult]) -> Vec<(f64, f64)> {
+    let u = finite(results.iter().map(|r| r.mean_wind_speed_mps));
+    if u.is_empty() {
+        return Vec::new();
+    }
+    let lo = u.iter().cloned().fold(f64::MAX, f64::min);
+    let hi = u.iter().cloned().fold(f64::MIN, f64::max);
+    let mut width = 0.5;
+    while (hi - lo) / width > 30.0 {
+        width *= 2.0;
+    }
+    let start = (lo / width).floor() * width;
+    let n = (((hi - start) / width).floor() as usize + 1).max(1);
+    (0..n)
+        .map(|i| (start + i as f64 * width, start + (i + 1) as f64 * width))
+        .collect()
+}
+
+fn bin_of(bins: &[(f64, f64)], u: f64) -> Option<usize> {
+    let w = bins.first()?.1 - bins.first()?.0;
+    let i = ((u - bins[0].0) / w).floor();
+    (i >= 0.0 && (i as usize) < bins.len()).then_some(i as usize)
+}
+
+/// The wind's direction relative to the first leg of the path, deg in
+/// (-180, 180]: 0 = from straight ahead (headwind), 90 = from the left.
+pub fn relative_wind_deg(path: &[[f64; 2]], from_deg: f64) -> f64 {
+    let leg = match path {
+        [a, b, ..] => (b[1] - a[1]).atan2(b[0] - a[0]).to_degrees(),
+        _ => 0.0,
+    };
+    // The from-vector's angle counter-clockwise from east is 90 - from.
+    let rel = (90.0 - from_deg - leg).rem_euclid(360.0);
+    if rel > 180.0 {
+        rel - 360.0
+    } else {
+        rel
+    }
+}
+
+/// A sample drawn as at most `CURVE_POINTS` evenly spaced points.
+fn thin<T: Copy>(v: &[T]) -> Vec<T> {
+    if v.is_empty() {
+        return Vec::new();
+    }
+    let stride = v.len().div_ceil(CURVE_POINTS).max(1);
+    let mut out: Vec<T> = v.iter().step_by(stride).cloned().collect();
+    if let (Some(l), true) = (v.last(), (v.len() - 1) % stride != 0) {
+        out.push(*l);
+    }
+    out
 }
 
 /// Flown tracks over the planned path and its corridor, equal aspect.
@@ -144,7 +247,7 @@ pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
     y0 = cy - 0.5 * scale * plot_h;
     y1 = cy + 0.5 * scale * plot_h;
     let height = plot_h as u32 + 120;
-    let counts = |s: Status| d.tracks.iter().filter(|t| t.status == s).count();
+    let counts = |o: Outcome| d.tracks.iter().filter(|t| t.outcome == o).count();
     svg(W, height, |root| {
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -191,13 +294,13 @@ pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
             .legend(|(x, y)| {
                 Rectangle::new([(x, y - 5), (x + 20, y + 5)], GREEN.mix(0.3).filled())
             });
-        for (status, color, width) in [
-            (Status::Completed, BLUE.mix(0.55), 1),
-            (Status::Incomplete, ORANGE.mix(0.9), 2),
-            (Status::Diverged, RED_.mix(0.9), 2),
-        ] {
+        for outcome in Outcome::ALL {
+            let (color, width) = match outcome {
+                Outcome::Completed => (outcome_color(outcome).mix(0.55), 1),
+                _ => (outcome_color(outcome).mix(0.9), 2),
+            };
             let mut first = true;
-            for t in d.tracks.iter().filter(|t| t.status == status) {
+            for t in d.tracks.iter().filter(|t| t.outcome == outcome) {
                 // Pieces inside the view: a track that leaves it is broken
                 // there rather than drawn along the frame.
                 let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
@@ -218,7 +321,7 @@ pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
                     color.stroke_width(width),
                 ))?;
                 if first {
-                    s.label(format!("{} ({})", status.name(), counts(status)))
+                    s.label(format!("{} ({})", outcome_label(outcome), counts(outcome)))
                         .legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                         });
@@ -254,117 +357,198 @@ pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
     })
 }
 
-/// Histogram with the empirical CDF and mean, P50, P95, P99 marked.
+/// Positive finite values, sorted.
+fn positive_sorted(values: &[f64], scale: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = finite(values.iter().map(|x| x * scale))
+        .into_iter()
+        .filter(|x| *x > 0.0)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// A log range around `v` (sorted, positive): whole decades when the data
+/// span one or more, so that every decade is labelled.
+fn log_range(v: &[f64]) -> (f64, f64) {
+    match (v.first(), v.last()) {
+        (Some(&lo), Some(&hi)) if lo > 0.0 => {
+            let (a, b) = (lo.log10().floor(), hi.log10().ceil());
+            let b = if b <= a { a + 1.0 } else { b };
+            if b - a >= 2.0 {
+                (10f64.powf(a), 10f64.powf(b))
+            } else {
+                (lo / 1.5, hi * 1.5)
+            }
+        }
+        _ => (0.1, 10.0),
+    }
+}
+
+/// Distributions of heavy-tailed quantities: a histogram on a log axis with
+/// P50, P95 and P99 marked (left) and the exceedance probability
+/// P(X > x) on log-log axes (right), one curve per sample.
 pub fn distribution(
-    values: &[f64],
-    metric: &Metric,
+    sets: &[(&[f64], &Metric, &str)],
     scale: f64,
     title: &str,
     unit: &str,
 ) -> Plot<String> {
-    let v: Vec<f64> = finite(values.iter().map(|x| x * scale));
-    let mut sorted = v.clone();
-    sorted.sort_by(f64::total_cmp);
-    let (lo, hi) = padded(
-        *sorted.first().unwrap_or(&0.0),
-        *sorted.last().unwrap_or(&1.0),
-        0.03,
-    );
-    let bins = 30usize;
-    let width = (hi - lo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for x in &v {
-        counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
-    }
-    let top = *counts.iter().max().unwrap_or(&1) as f64 * 1.12 + 1.0;
+    let sorted: Vec<Vec<f64>> = sets.iter().map(|s| positive_sorted(s.0, scale)).collect();
+    let all: Vec<f64> = {
+        let mut a: Vec<f64> = sorted.iter().flatten().cloned().collect();
+        a.sort_by(f64::total_cmp);
+        a
+    };
+    let (lo, hi) = log_range(&all);
+    let n_max = sorted.iter().map(|v| v.len()).max().unwrap_or(0);
+    let colors = [BLUE, ORANGE, GREEN];
     svg(W, 520, |root| {
-        let mut chart = ChartBuilder::on(&root)
-            .caption(format!("{title}: {} trajectories", v.len()), (FONT, 20))
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(65)
-            .right_y_label_area_size(60)
-            .build_cartesian_2d(lo..hi, 0.0..top)?
-            .set_secondary_coord(lo..hi, 0.0..1.0);
-        chart
-            .configure_mesh()
-            .x_desc(format!("{title} ({unit})"))
-            .y_desc("trajectories per bin")
-            .draw()?;
-        chart
-            .configure_secondary_axes()
-            .y_desc("empirical CDF")
-            .draw()?;
-        chart
-            .draw_series(counts.iter().enumerate().map(|(i, &c)| {
-                let x = lo + i as f64 * width;
-                Rectangle::new([(x, 0.0), (x + width, c as f64)], BLUE.mix(0.45).filled())
-            }))?
-            .label("histogram")
-            .legend(|(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLUE.mix(0.45).filled())
-            });
-        let n = sorted.len().max(1) as f64;
-        chart
-            .draw_secondary_series(LineSeries::new(
-                sorted
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &x)| (x, (i + 1) as f64 / n)),
-                BLACK.stroke_width(2),
-            ))?
-            .label("empirical CDF")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        for (name, value, color) in [
-            ("mean", metric.mean * scale, GREEN),
-            ("P50", metric.p50 * scale, PURPLE),
-            ("P95", metric.p95 * scale, ORANGE),
-            ("P99", metric.p99 * scale, RED_),
-        ] {
-            if value.is_finite() {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(value, 0.0), (value, top)],
-                        8,
-                        4,
-                        color.stroke_width(2),
-                    ))?
-                    .label(format!("{name} {} {unit}", super::html::number(value)))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
+        let root = root.titled(&format!("{title}: {n_max} trajectories"), (FONT, 20))?;
+        let (left, right) = root.split_horizontally(W / 2);
+        // Histogram over 30 log-spaced bins of the first sample.
+        let bins = 30usize;
+        let (la, lb) = (lo.log10(), hi.log10());
+        let edge = |i: usize| 10f64.powf(la + (lb - la) * i as f64 / bins as f64);
+        let mut counts = vec![vec![0usize; bins]; sorted.len()];
+        for (k, v) in sorted.iter().enumerate() {
+            for x in v {
+                let i = (((x.log10() - la) / (lb - la)) * bins as f64) as usize;
+                counts[k][i.min(bins - 1)] += 1;
             }
         }
-        legend(&mut chart, SeriesLabelPosition::MiddleRight, 14)?;
+        let top = counts.iter().flatten().cloned().max().unwrap_or(1) as f64 * 1.25 + 1.0;
+        let mut chart = ChartBuilder::on(&left)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(65)
+            .build_cartesian_2d((lo..hi).log_scale(), 0.0..top)?;
+        chart
+            .configure_mesh()
+            .x_label_formatter(&log_label)
+            .x_desc(format!("{unit}, log scale"))
+            .y_desc("trajectories per bin")
+            .draw()?;
+        for (k, (set, c)) in sets.iter().zip(&counts).enumerate() {
+            let color = colors[k % colors.len()];
+            chart
+                .draw_series(c.iter().enumerate().filter(|(_, &n)| n > 0).map(|(i, &n)| {
+                    Rectangle::new(
+                        [(edge(i), 0.0), (edge(i + 1), n as f64)],
+                        color.mix(0.35).filled(),
+                    )
+                }))?
+                .label(format!("{} ({})", set.2, sorted[k].len()))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.45).filled())
+                });
+            for (name, value, dash) in [
+                ("P50", set.1.p50 * scale, 2u32),
+                ("P95", set.1.p95 * scale, 6),
+                ("P99", set.1.p99 * scale, 10),
+            ] {
+                if value.is_finite() && value > 0.0 {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            vec![(value, 0.0), (value, top)],
+                            dash,
+                            4,
+                            color.stroke_width(2),
+                        ))?
+                        .label(format!(
+                            "{} {name} {} {unit}",
+                            set.2,
+                            super::html::number(value)
+                        ))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        });
+                }
+            }
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
+        // Exceedance: P(X > x) from 1 down to 1/n.
+        let p_lo = 1.0 / (n_max.max(10) as f64) / 2.0;
+        let mut chart = ChartBuilder::on(&right)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(65)
+            .build_cartesian_2d((lo..hi).log_scale(), (p_lo..1.2).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_label_formatter(&log_label)
+            .y_label_formatter(&log_label)
+            .x_desc(format!("{unit}, log scale"))
+            .y_desc("probability of exceeding, log scale")
+            .draw()?;
+        for (k, v) in sorted.iter().enumerate() {
+            let color = colors[k % colors.len()];
+            let n = v.len() as f64;
+            let pts: Vec<(f64, f64)> = v
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| (x, (n - i as f64) / n))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?
+                .label(format!("{} ({})", sets[k].2, v.len()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::LowerLeft, 12)?;
         Ok(())
     })
 }
 
-/// Electrical energy against RMS cross-track error, one point per trajectory.
+/// A sequential colour scale from light to dark blue, t in [0, 1].
+pub fn density_color(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    RGBColor(
+        (240.0 - 232.0 * t) as u8,
+        (244.0 - 196.0 * t) as u8,
+        (250.0 - 143.0 * t) as u8,
+    )
+}
+
+/// Electrical energy against RMS cross-track error of completed missions,
+/// as counts in log-spaced cells (a scatter would grow with the run).
 pub fn tradeoff(d: &RunData) -> Plot<String> {
-    let ok = ok_results(d);
-    // Log axes: a few strong-wind trajectories sit orders of magnitude away.
-    let xs = finite(ok.iter().map(|r| r.rms_cross_track_m).filter(|x| *x > 0.0));
-    let ys = finite(ok.iter().map(|r| r.energy_j / 1e3).filter(|y| *y > 0.0));
-    let range = |v: &[f64]| {
-        let lo = v.iter().cloned().fold(f64::MAX, f64::min);
-        let hi = v.iter().cloned().fold(f64::MIN, f64::max);
-        if lo.is_finite() && hi.is_finite() && lo < hi {
-            (lo / 1.2, hi * 1.2)
-        } else {
-            (0.1, 10.0)
-        }
+    let pts: Vec<(f64, f64)> = d
+        .completed()
+        .iter()
+        .map(|r| (r.rms_cross_track_m, r.energy_j / 1e3))
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
+        .collect();
+    let sorted = |f: fn(&(f64, f64)) -> f64| {
+        let mut v: Vec<f64> = pts.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v
     };
-    let (x0, x1) = range(&xs);
-    let (y0, y1) = range(&ys);
+    let (x0, x1) = log_range(&sorted(|p| p.0));
+    let (y0, y1) = log_range(&sorted(|p| p.1));
+    let (nx, ny) = (48usize, 32usize);
+    let cell = |v: f64, a: f64, b: f64, n: usize| {
+        (((v.log10() - a.log10()) / (b.log10() - a.log10()) * n as f64) as usize).min(n - 1)
+    };
+    let mut grid = vec![vec![0usize; ny]; nx];
+    for p in &pts {
+        grid[cell(p.0, x0, x1, nx)][cell(p.1, y0, y1, ny)] += 1;
+    }
+    let peak = grid.iter().flatten().cloned().max().unwrap_or(1).max(1) as f64;
+    let edge = |a: f64, b: f64, n: usize, i: usize| {
+        10f64.powf(a.log10() + (b.log10() - a.log10()) * i as f64 / n as f64)
+    };
     svg(W, 560, |root| {
-        let mut chart = ChartBuilder::on(&root)
+        let (plot, bar) = root.split_horizontally(W - 110);
+        let mut chart = ChartBuilder::on(&plot)
             .caption(
                 format!(
-                    "Energy against tracking error (control mode {}, q = {} m^2/W)",
-                    d.summary.control_mode, d.summary.q
+                    "Energy against tracking error, {} completed missions (mode {}, q = {} m^2/W)",
+                    pts.len(),
+                    d.summary.control_mode,
+                    d.summary.q
                 ),
-                (FONT, 20),
+                (FONT, 18),
             )
             .margin(15)
             .x_label_area_size(45)
@@ -373,29 +557,61 @@ pub fn tradeoff(d: &RunData) -> Plot<String> {
         chart
             .configure_mesh()
             .light_line_style(WHITE.mix(0.0))
+            .x_label_formatter(&log_label)
+            .y_label_formatter(&log_label)
             .x_desc("RMS cross-track error (m, log scale)")
             .y_desc("electrical energy (kJ, log scale)")
             .draw()?;
-        for (completed, color, label) in [(true, BLUE, "completed"), (false, ORANGE, "incomplete")]
-        {
-            let pts: Vec<(f64, f64)> = ok
-                .iter()
-                .filter(|r| r.completed == completed)
-                .map(|r| (r.rms_cross_track_m, r.energy_j / 1e3))
-                .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
-                .collect();
-            let n = pts.len();
-            chart
-                .draw_series(
-                    pts.into_iter()
-                        .map(|p| Circle::new(p, 3, color.mix(0.6).filled())),
-                )?
-                .label(format!("{label} ({n})"))
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+        for (i, col) in grid.iter().enumerate() {
+            for (j, &c) in col.iter().enumerate() {
+                if c == 0 {
+                    continue;
+                }
+                let t = (c as f64).ln_1p() / peak.ln_1p();
+                chart.draw_series([Rectangle::new(
+                    [
+                        (edge(x0, x1, nx, i), edge(y0, y1, ny, j)),
+                        (edge(x0, x1, nx, i + 1), edge(y0, y1, ny, j + 1)),
+                    ],
+                    density_color(0.15 + 0.85 * t).filled(),
+                )])?;
+            }
         }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)?;
+        colour_bar(&bar, peak, "per cell")?;
         Ok(())
     })
+}
+
+/// A vertical colour bar for counts from 1 to `peak` on the log scale the
+/// density figures use.
+fn colour_bar(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    peak: f64,
+    label: &str,
+) -> Plot {
+    let scale = peak.ln_1p();
+    let mut chart = ChartBuilder::on(area)
+        .caption(label, (FONT, 12))
+        .margin_top(50)
+        .margin_bottom(60)
+        .margin_right(40)
+        .y_label_area_size(40)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(6)
+        .y_label_formatter(&|p: &f64| tick(((p * scale).exp() - 1.0).round()))
+        .draw()?;
+    chart.draw_series((0..50).map(|k| {
+        let (a, b) = (k as f64 / 50.0, (k + 1) as f64 / 50.0);
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            density_color(0.15 + 0.85 * b).filled(),
+        )
+    }))?;
+    Ok(())
 }
 
 fn fraction_histogram(
@@ -411,7 +627,10 @@ fn fraction_histogram(
     }
     let top = *counts.iter().max().unwrap_or(&1) as f64 * 1.1 + 1.0;
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 17))
+        .caption(
+            format!("{title} ({} trajectories)", values.len()),
+            (FONT, 17),
+        )
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -431,26 +650,382 @@ fn fraction_histogram(
     Ok(())
 }
 
-/// Time within the corridor and path completion.
+/// Time within the corridor (completed missions) and progress (every trajectory).
 pub fn corridor(d: &RunData) -> Plot<String> {
-    let ok = ok_results(d);
-    let s = &d.summary;
+    let o = &d.summary.stats.outcomes;
     svg(W, 480, |root| {
         let root = root.titled(
             &format!(
-                "Corridor and completion: {} completed, {} incomplete, {} diverged of {}",
-                s.completed,
-                s.trajectories as usize - s.completed - s.diverged,
-                s.diverged,
-                s.trajectories
+                "Corridor and progress: {} completed, {} timed out, {} blown off, {} numerical of {}",
+                o.completed, o.timed_out, o.blown_off, o.numerical, d.summary.trajectories
             ),
-            (FONT, 20),
+            (FONT, 18),
         )?;
         let (left, right) = root.split_horizontally(W / 2);
-        let corridor: Vec<f64> = ok.iter().map(|r| r.time_in_corridor_frac).collect();
-        let progress: Vec<f64> = ok.iter().map(|r| r.progress_frac).collect();
-        fraction_histogram(&left, &corridor, "time inside the corridor", GREEN)?;
-        fraction_histogram(&right, &progress, "progress along the path", BLUE)?;
+        let corridor: Vec<f64> = d
+            .completed()
+            .iter()
+            .map(|r| r.time_in_corridor_frac)
+            .collect();
+        let progress: Vec<f64> = d.results.iter().map(|r| r.progress_frac).collect();
+        fraction_histogram(
+            &left,
+            &corridor,
+            "time inside the corridor, completed",
+            GREEN,
+        )?;
+        fraction_histogram(&right, &progress, "progress along the path, all", BLUE)?;
+        Ok(())
+    })
+}
+
+/// Success with its Wilson interval per bin: (x, p, lo, hi, n).
+type Rate = (f64, f64, f64, f64, usize);
+
+fn rates(groups: &[(f64, usize, usize)]) -> Vec<Rate> {
+    groups
+        .iter()
+        .filter(|g| g.2 > 0)
+        .map(|&(x, k, n)| {
+            let ci = wilson(k, n);
+            (x, k as f64 / n as f64, ci[0], ci[1], n)
+        })
+        .collect()
+}
+
+fn draw_rates<CT>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, CT>,
+    r: &[Rate],
+    half_width: f64,
+) -> Plot
+where
+    CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
+{
+    chart
+        .draw_series(
+            r.iter()
+                .map(|p| PathElement::new(vec![(p.0, p.2), (p.0, p.3)], BLACK.stroke_width(2))),
+        )?
+        .label("95 % Wilson interval")
+        .legend(|(x, y)| {
+            PathElement::new(
+                vec![(x + 10, y - 6), (x + 10, y + 6)],
+                BLACK.stroke_width(2),
+            )
+        });
+    chart.draw_series(r.iter().flat_map(|p| {
+        [p.2, p.3].map(|y| {
+            PathElement::new(
+                vec![(p.0 - half_width, y), (p.0 + half_width, y)],
+                BLACK.stroke_width(1),
+            )
+        })
+    }))?;
+    chart
+        .draw_series(r.iter().map(|p| Circle::new((p.0, p.1), 4, BLUE.filled())))?
+        .label("success per bin")
+        .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE.filled()));
+    Ok(())
+}
+
+/// Success probability against mean wind speed (bins, Wilson intervals,
+/// logistic fit, 90 % and 50 % speeds) and against relative wind direction.
+pub fn envelope(d: &RunData) -> Plot<String> {
+    let bins = wind_bins(&d.results);
+    let mut by_speed = vec![(0.0, 0usize, 0usize); bins.len()];
+    for (i, b) in bins.iter().enumerate() {
+        by_speed[i].0 = 0.5 * (b.0 + b.1);
+    }
+    let mut by_dir: Vec<(f64, usize, usize)> =
+        (0..12).map(|i| (-165.0 + 30.0 * i as f64, 0, 0)).collect();
+    for r in &d.results {
+        let ok = (r.outcome == Outcome::Completed) as usize;
+        if let Some(i) = bin_of(&bins, r.mean_wind_speed_mps) {
+            by_speed[i].1 += ok;
+            by_speed[i].2 += 1;
+        }
+        let rel = relative_wind_deg(&d.summary.path_m, r.mean_wind_from_deg);
+        let j = (((rel + 180.0) / 30.0) as usize).min(11);
+        by_dir[j].1 += ok;
+        by_dir[j].2 += 1;
+    }
+    let w = &d.summary.stats.wind_limit_mps;
+    let (u0, u1) = match (bins.first(), bins.last()) {
+        (Some(a), Some(b)) => (a.0, b.1),
+        _ => (0.0, 1.0),
+    };
+    svg(W, 520, |root| {
+        let head = match (w.p90, w.p50) {
+            (Some(a), Some(b)) => {
+                format!("90 % success up to {a:.2} m/s, 50 % at {b:.2} m/s mean wind")
+            }
+            (Some(a), None) => format!("90 % success up to {a:.2} m/s mean wind"),
+            _ => w.note.clone().unwrap_or_default(),
+        };
+        let root = root.titled(
+            &format!(
+                "Operating envelope, {} trajectories: {head}",
+                d.results.len()
+            ),
+            (FONT, 17),
+        )?;
+        let (left, right) = root.split_horizontally(W * 3 / 5);
+        let mut chart = ChartBuilder::on(&left)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(u0..u1, 0.0..1.05)?;
+        chart
+            .configure_mesh()
+            .x_desc("trajectory's mean wind speed (m/s)")
+            .y_desc("mission success probability")
+            .draw()?;
+        let half = 0.15 * (bins.first().map_or(1.0, |b| b.1 - b.0));
+        draw_rates(&mut chart, &rates(&by_speed), half)?;
+        if let Some(f) = w.fit {
+            chart
+                .draw_series(LineSeries::new(
+                    (0..=200).map(|i| {
+                        let u = u0 + (u1 - u0) * i as f64 / 200.0;
+                        (u, f.p(u))
+                    }),
+                    RED_.stroke_width(2),
+                ))?
+                .label("logistic fit")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2)));
+        }
+        for (name, value, ci, color) in [
+            ("90 %", w.p90, w.p90_ci95, GREEN),
+            ("50 %", w.p50, w.p50_ci95, PURPLE),
+        ] {
+            let Some(v) = value else { continue };
+            if let Some(ci) = ci {
+                chart.draw_series([Rectangle::new(
+                    [(ci[0], 0.0), (ci[1], 1.05)],
+                    color.mix(0.12).filled(),
+                )])?;
+            }
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(v, 0.0), (v, 1.05)],
+                    6,
+                    4,
+                    color.stroke_width(2),
+                ))?
+                .label(format!(
+                    "{name} success at {v:.2} m/s (band: 95 % interval)"
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::LowerLeft, 12)?;
+        let mut chart = ChartBuilder::on(&right)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-180.0..180.0, 0.0..1.05)?;
+        chart
+            .configure_mesh()
+            .x_labels(9)
+            .x_desc("wind from, relative to the first leg (deg; 0 ahead, 90 left)")
+            .y_desc("mission success probability")
+            .draw()?;
+        draw_rates(&mut chart, &rates(&by_dir), 4.0)?;
+        Ok(())
+    })
+}
+
+/// Outcome by wind-speed bin (stacked fractions) and the progress at which
+/// failed trajectories ended (stacked counts).
+pub fn outcomes(d: &RunData) -> Plot<String> {
+    let bins = wind_bins(&d.results);
+    let mut counts = vec![[0usize; 4]; bins.len()];
+    let mut progress = vec![[0usize; 4]; 20];
+    for r in &d.results {
+        let k = Outcome::ALL
+            .iter()
+            .position(|o| *o == r.outcome)
+            .unwrap_or(1);
+        if let Some(i) = bin_of(&bins, r.mean_wind_speed_mps) {
+            counts[i][k] += 1;
+        }
+        if r.outcome != Outcome::Completed {
+            let j = ((r.progress_frac.clamp(0.0, 1.0) * 20.0) as usize).min(19);
+            progress[j][k] += 1;
+        }
+    }
+    let o = &d.summary.stats.outcomes;
+    let failed = o.timed_out + o.blown_off + o.numerical;
+    let (u0, u1) = match (bins.first(), bins.last()) {
+        (Some(a), Some(b)) => (a.0, b.1),
+        _ => (0.0, 1.0),
+    };
+    svg(W, 520, |root| {
+        let root = root.titled(
+            &format!(
+                "Failure breakdown: {failed} of {} trajectories failed ({} timed out, {} blown off, {} numerical)",
+                d.results.len(),
+                o.timed_out,
+                o.blown_off,
+                o.numerical
+            ),
+            (FONT, 17),
+        )?;
+        let (left, right) = root.split_horizontally(W / 2);
+        let mut chart = ChartBuilder::on(&left)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(u0..u1, 0.0..1.3)?;
+        chart
+            .configure_mesh()
+            .y_labels(7)
+            .y_label_formatter(&|y| {
+                if *y <= 1.0 + 1e-9 {
+                    format!("{y:.1}")
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc("trajectory's mean wind speed (m/s)")
+            .y_desc("fraction of the bin's trajectories")
+            .draw()?;
+        for (k, outcome) in Outcome::ALL.iter().enumerate() {
+            let color = outcome_color(*outcome);
+            let series = chart.draw_series(bins.iter().zip(&counts).filter_map(|(b, c)| {
+                let n: usize = c.iter().sum();
+                if n == 0 || c[k] == 0 {
+                    return None;
+                }
+                let below: usize = c[..k].iter().sum();
+                let (y0, y1) = (below as f64 / n as f64, (below + c[k]) as f64 / n as f64);
+                Some(Rectangle::new(
+                    [(b.0, y0), (b.1, y1)],
+                    color.mix(0.7).filled(),
+                ))
+            }))?;
+            series
+                .label(format!("{} ({})", outcome_label(*outcome), o.get(*outcome)))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.7).filled())
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
+        let top = progress
+            .iter()
+            .map(|c| c.iter().sum::<usize>())
+            .max()
+            .unwrap_or(0)
+            .max(1) as f64
+            * 1.35;
+        let mut chart = ChartBuilder::on(&right)
+            .caption("where the failed trajectories ended", (FONT, 15))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..100.0, 0.0..top)?;
+        chart
+            .configure_mesh()
+            .x_desc("progress along the path at the end (percent)")
+            .y_desc("failed trajectories")
+            .draw()?;
+        for (k, outcome) in Outcome::ALL.iter().enumerate().skip(1) {
+            let color = outcome_color(*outcome);
+            chart
+                .draw_series(progress.iter().enumerate().filter(|(_, c)| c[k] > 0).map(
+                    |(j, c)| {
+                        let below: usize = c[1..k].iter().sum();
+                        Rectangle::new(
+                            [
+                                (j as f64 * 5.0, below as f64),
+                                ((j + 1) as f64 * 5.0, (below + c[k]) as f64),
+                            ],
+                            color.mix(0.7).filled(),
+                        )
+                    },
+                ))?
+                .label(format!("{} ({})", outcome_label(*outcome), o.get(*outcome)))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.7).filled())
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)?;
+        Ok(())
+    })
+}
+
+/// Energy of completed missions against mean wind speed: median and P10-P90 per bin.
+pub fn energy_wind(d: &RunData) -> Plot<String> {
+    let bins = wind_bins(&d.results);
+    let mut groups: Vec<Vec<f64>> = vec![Vec::new(); bins.len()];
+    let completed = d.completed();
+    for r in &completed {
+        if let (Some(i), true) = (bin_of(&bins, r.mean_wind_speed_mps), r.energy_j.is_finite()) {
+            groups[i].push(r.energy_j / 1e3);
+        }
+    }
+    // (centre, P10, P50, P90, n) of bins with at least 5 missions.
+    let rows: Vec<(f64, f64, f64, f64, usize)> = bins
+        .iter()
+        .zip(groups.iter_mut())
+        .filter(|(_, g)| g.len() >= 5)
+        .map(|(b, g)| {
+            g.sort_by(f64::total_cmp);
+            (
+                0.5 * (b.0 + b.1),
+                percentile(g, 10.0),
+                percentile(g, 50.0),
+                percentile(g, 90.0),
+                g.len(),
+            )
+        })
+        .collect();
+    let (u0, u1) = match (bins.first(), bins.last()) {
+        (Some(a), Some(b)) => (a.0, b.1),
+        _ => (0.0, 1.0),
+    };
+    let top = rows.iter().map(|r| r.3).fold(1.0, f64::max) * 1.15;
+    svg(W, 480, |root| {
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "Electrical energy against mean wind speed, {} completed missions (bins of 5 or more)",
+                    completed.len()
+                ),
+                (FONT, 18),
+            )
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(u0..u1, 0.0..top)?;
+        chart
+            .configure_mesh()
+            .x_desc("trajectory's mean wind speed (m/s)")
+            .y_desc("electrical energy (kJ)")
+            .draw()?;
+        if !rows.is_empty() {
+            let mut band: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.3)).collect();
+            band.extend(rows.iter().rev().map(|r| (r.0, r.1)));
+            chart
+                .draw_series([Polygon::new(band, BLUE.mix(0.2).filled())])?
+                .label("P10 to P90")
+                .legend(|(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLUE.mix(0.3).filled())
+                });
+            chart
+                .draw_series(LineSeries::new(
+                    rows.iter().map(|r| (r.0, r.2)),
+                    BLUE.stroke_width(2),
+                ))?
+                .label("median")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+            chart.draw_series(
+                rows.iter()
+                    .map(|r| Circle::new((r.0, r.2), 3, BLUE.filled())),
+            )?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         Ok(())
     })
 }
@@ -662,13 +1237,13 @@ fn convergence_panel(
 ) -> Plot {
     let r = running(values);
     let skip = (r.len() / 50).max(2).min(r.len().saturating_sub(1));
-    let shown = &r[skip.min(r.len())..];
+    let shown = thin(&r[skip.min(r.len())..]);
     let lo = shown.iter().map(|p| p.1 - p.2).fold(f64::MAX, f64::min);
     let hi = shown.iter().map(|p| p.1 + p.2).fold(f64::MIN, f64::max);
     let (lo, hi) = padded(lo, hi, 0.08);
     let nmax = r.len().max(2) as f64;
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 17))
+        .caption(format!("{title} ({} completed)", values.len()), (FONT, 16))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(75)
@@ -697,9 +1272,9 @@ fn convergence_panel(
     Ok(())
 }
 
-/// Running mean of energy and RMS error with the 95 % interval.
+/// Running mean of energy and RMS error of completed missions with the 95 % interval.
 pub fn convergence(d: &RunData) -> Plot<String> {
-    let ok = ok_results(d);
+    let ok = d.completed();
     let energy: Vec<f64> = ok.iter().map(|r| r.energy_j / 1e3).collect();
     let rms: Vec<f64> = ok.iter().map(|r| r.rms_cross_track_m).collect();
     svg(W, 500, |root| {
@@ -712,13 +1287,13 @@ pub fn convergence(d: &RunData) -> Plot<String> {
 }
 
 /// One trace: cross-track error, sail angle, engine thrusts and wind against time.
-pub fn trace(id: u32, rows: &[crate::model::flight::TraceRow]) -> Plot<String> {
+pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Plot<String> {
     let t1 = rows.last().map_or(1.0, |r| r.t_s).max(1e-3);
     type Get = fn(&crate::model::flight::TraceRow) -> f64;
     type Panel<'a> = (&'a str, &'a str, Vec<(&'a str, Get, RGBColor)>);
     let panels: [Panel; 4] = [
         (
-            "cross-track error",
+            "cross-track error to the path",
             "m",
             vec![("cross-track", |r| r.cross_track_m, BLUE)],
         ),
@@ -743,7 +1318,7 @@ pub fn trace(id: u32, rows: &[crate::model::flight::TraceRow]) -> Plot<String> {
     ];
     let stride = (rows.len() / 2000).max(1);
     svg(W, 900, |root| {
-        let root = root.titled(&format!("Trace of trajectory {id}"), (FONT, 20))?;
+        let root = root.titled(&format!("Trajectory {id}, {role}"), (FONT, 20))?;
         let areas = root.split_evenly((4, 1));
         for (area, (title, unit, series)) in areas.iter().zip(panels.iter()) {
             let vals: Vec<f64> = series

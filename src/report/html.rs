@@ -6,8 +6,8 @@
 //! the metric table carries its exact value in `data-value`.
 
 use super::data::RunData;
+use super::summary::{MetricSet, Summary};
 use super::FIGURES;
-use crate::stats::Metric;
 
 /// Escapes text for HTML.
 pub fn escape(s: &str) -> String {
@@ -39,47 +39,81 @@ fn cell(id: &str, x: f64) -> String {
     format!("<td id=\"{id}\" data-value=\"{x:e}\">{}</td>", number(x))
 }
 
-/// Rows of the metric table: (summary key, label with unit).
-pub const METRIC_LABELS: [(&str, &str); 11] = [
-    ("energy_j", "electrical energy (J)"),
-    ("work_j", "work, paper's F.v term (J)"),
-    ("cost", "objective J (m^2 s)"),
-    ("rms_cross_track_m", "RMS cross-track error (m)"),
-    ("max_cross_track_m", "max cross-track error (m)"),
-    ("time_in_corridor_frac", "time in corridor (fraction)"),
-    ("progress_frac", "progress (fraction)"),
-    ("completed", "completed (fraction)"),
-    ("mean_wind_speed_mps", "mean wind speed (m/s)"),
-    (
-        "mean_wind_from_deg",
-        "mean wind from (deg, linear statistics)",
-    ),
-    ("table_fallback_frac", "table fallback (fraction of steps)"),
-];
-
-fn metric_row(key: &str, label: &str, m: &Metric) -> String {
-    let id = |f: &str| format!("m-{key}-{f}");
+fn interval(id: &str, ci: [f64; 2]) -> String {
     format!(
-        "<tr><th scope=\"row\">{}</th>{}<td id=\"{}\" data-lo=\"{:e}\" data-hi=\"{:e}\">{} .. {}</td>{}{}{}{}{}</tr>\n",
-        escape(label),
-        cell(&id("mean"), m.mean),
-        id("ci95"),
-        m.ci95[0],
-        m.ci95[1],
-        number(m.ci95[0]),
-        number(m.ci95[1]),
-        cell(&id("p50"), m.p50),
-        cell(&id("p95"), m.p95),
-        cell(&id("p99"), m.p99),
-        cell(&id("min"), m.min),
-        cell(&id("max"), m.max),
+        "<td id=\"{id}\" data-lo=\"{:e}\" data-hi=\"{:e}\">{} .. {}</td>",
+        ci[0],
+        ci[1],
+        number(ci[0]),
+        number(ci[1])
+    )
+}
+
+/// Label with unit of every metric `summary.json` summarises (`docs/outputs.md`).
+pub fn metric_label(key: &str) -> &'static str {
+    match key {
+        "energy_j" => "electrical energy (J)",
+        "work_j" => "work, paper's F.v term (J)",
+        "cost" => "objective J (m^2 s)",
+        "energy_per_km_j" => "energy per km flown (J/km)",
+        "rms_cross_track_m" => "RMS cross-track error (m)",
+        "max_cross_track_m" => "max cross-track error (m)",
+        "time_in_corridor_frac" => "time in corridor (fraction)",
+        "flight_time_s" => "flight time (s)",
+        "distance_flown_m" => "distance flown (m)",
+        "progress_frac" => "progress along the path (fraction)",
+        "mean_wind_speed_mps" => "mean wind speed (m/s)",
+        "table_fallback_frac" => "table fallback (fraction of steps)",
+        _ => "",
+    }
+}
+
+fn metric_table(prefix: &str, set: &MetricSet) -> String {
+    let mut h = String::from("<table>\n<thead><tr><th>metric</th><th>n</th><th>mean</th><th>95 % interval of the mean</th><th>median</th><th>95 % interval of the median</th><th>P90</th><th>P95</th><th>P99</th><th>min</th><th>max</th></tr></thead>\n<tbody>\n");
+    for nm in &set.metrics {
+        let (key, m) = (nm.name.as_str(), &nm.stats);
+        let id = |f: &str| format!("{prefix}-{key}-{f}");
+        h += &format!(
+            "<tr><th scope=\"row\">{}</th><td>{}</td>{}{}{}{}{}{}{}{}{}</tr>\n",
+            escape(metric_label(key)),
+            m.n,
+            cell(&id("mean"), m.mean),
+            interval(&id("mean_ci95"), m.mean_ci95),
+            cell(&id("p50"), m.p50),
+            interval(&id("p50_ci95"), m.p50_ci95),
+            cell(&id("p90"), m.p90),
+            cell(&id("p95"), m.p95),
+            cell(&id("p99"), m.p99),
+            cell(&id("min"), m.min),
+            cell(&id("max"), m.max),
+        );
+    }
+    h + "</tbody>\n</table>\n"
+}
+
+/// The command that replays trajectories `ids` of the run on its own.
+pub fn replay_command(s: &Summary, ids: &[u32]) -> String {
+    let list: Vec<String> = ids.iter().map(|i| i.to_string()).collect();
+    format!(
+        "skysail run scenario.toml --only {} --backend cpu --precision {} --out replay",
+        list.join(","),
+        s.precision
+    )
+}
+
+fn figure(file: &str, caption: &str) -> String {
+    format!(
+        "<figure><img src=\"{file}\" alt=\"{}\"/><figcaption>{}</figcaption></figure>\n",
+        escape(caption),
+        escape(caption)
     )
 }
 
 /// The page for a loaded run.
 pub fn page(d: &RunData) -> String {
     let s = &d.summary;
-    let incomplete = s.trajectories as usize - s.completed - s.diverged;
+    let st = &s.stats;
+    let o = &st.outcomes;
     let mut h = String::new();
     h += "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n";
     h += &format!("<title>skysail: {}</title>\n", escape(&s.scenario));
@@ -87,47 +121,111 @@ pub fn page(d: &RunData) -> String {
           table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\n\
           th[scope=row]{text-align:left}thead th{background:#eef}thead th:first-child{text-align:left}\n\
           figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{color:#555;font-size:0.95em}\n\
-          pre{background:#f6f6f6;padding:1em;overflow-x:auto;font-size:0.85em}.counts td{text-align:left}\n</style>\n</head>\n<body>\n";
+          pre,code.cmd{background:#f6f6f6;padding:0.2em 0.4em;font-size:0.85em}pre{padding:1em;overflow-x:auto}\n\
+          .counts td{text-align:left}.headline{font-size:1.15em}.warn{color:#a30}\n</style>\n</head>\n<body>\n";
     h += &format!(
         "<h1>{}</h1>\n<p id=\"description\">{}</p>\n",
         escape(&s.scenario),
         escape(&s.description)
     );
-    h += "<h2>Outcome</h2>\n<table class=\"counts\">\n";
-    for (id, label, n) in [
-        (
-            "count-trajectories",
-            "trajectories",
-            s.trajectories as usize,
+    let n = s.trajectories as usize;
+    h += &format!(
+        "<p class=\"headline\" id=\"success\" data-value=\"{:e}\" data-lo=\"{:e}\" data-hi=\"{:e}\">Mission success: {} of {} trajectories completed the path, {} % (95 % Wilson interval {} .. {} %).</p>\n",
+        st.success.p,
+        st.success.ci95[0],
+        st.success.ci95[1],
+        o.completed,
+        n,
+        number(100.0 * st.success.p),
+        number(100.0 * st.success.ci95[0]),
+        number(100.0 * st.success.ci95[1]),
+    );
+    let w = &st.wind_limit_mps;
+    let limit = match (w.p90, w.p90_ci95) {
+        (Some(v), Some(ci)) => format!(
+            "90 % mission success up to {} m/s mean wind (95 % interval {} .. {} m/s)",
+            number(v),
+            number(ci[0]),
+            number(ci[1])
         ),
-        ("count-completed", "completed the path", s.completed),
+        (Some(v), None) => format!("90 % mission success up to {} m/s mean wind", number(v)),
+        _ => "90 % mission success: no limit within the sampled winds".into(),
+    };
+    let half = match w.p50 {
+        Some(v) => format!("; 50 % at {} m/s", number(v)),
+        None => String::new(),
+    };
+    let note = w
+        .note
+        .as_ref()
+        .map(|t| format!(" ({})", escape(t)))
+        .unwrap_or_default();
+    h += &format!(
+        "<p class=\"headline\" id=\"wind-limit\">{}{}{}.</p>\n",
+        escape(&limit),
+        escape(&half),
+        note
+    );
+    if o.completed == 0 {
+        h += "<p class=\"warn\" id=\"nothing-completed\">No trajectory completed the mission: the metrics over completed missions are empty; see the outcomes, the failure breakdown and the worst failure below.</p>\n";
+    }
+    h += "<h2>Outcomes</h2>\n<table class=\"counts\">\n";
+    for (id, label, count) in [
+        ("count-trajectories", "trajectories flown", n),
+        ("count-completed", "completed the path", o.completed),
         (
-            "count-incomplete",
-            "incomplete at the end of the mission",
-            incomplete,
+            "count-timed_out",
+            "timed out (mission time ran out)",
+            o.timed_out,
         ),
         (
-            "count-diverged",
-            "diverged (excluded from the statistics)",
-            s.diverged,
+            "count-blown_off",
+            "blown off (left the bounds)",
+            o.blown_off,
+        ),
+        (
+            "count-numerical",
+            "numerical (non-finite state)",
+            o.numerical,
         ),
     ] {
-        h += &format!("<tr><th scope=\"row\">{label}</th><td id=\"{id}\">{n}</td></tr>\n");
+        h += &format!("<tr><th scope=\"row\">{label}</th><td id=\"{id}\">{count}</td></tr>\n");
     }
-    h += "</table>\n<h2>Metrics</h2>\n<table>\n<thead><tr><th>metric</th><th>mean</th><th>95 % interval of the mean</th><th>P50</th><th>P95</th><th>P99</th><th>min</th><th>max</th></tr></thead>\n<tbody>\n";
-    for ((key, m), (_, label)) in s.metrics.named().iter().zip(METRIC_LABELS.iter()) {
-        h += &metric_row(key, label, m);
-    }
-    h += "</tbody>\n</table>\n<h2>Figures</h2>\n";
+    h += "</table>\n";
+    h += &format!(
+        "<h2>Metrics over completed missions (n = {})</h2>\n<p>The headline: every tracking and energy figure of the {} trajectories that completed the path. Intervals are 95 % percentile-bootstrap intervals (2,000 resamples, seeded from the run).</p>\n",
+        st.metrics.n, st.metrics.n
+    );
+    h += &metric_table("m", &st.metrics);
+    h += &format!(
+        "<h2>Energy and time over every trajectory flown to its end (n = {})</h2>\n<p>Completed and timed-out trajectories together: what a mission costs whatever its outcome. Blown-off and numerical failures ended early and are left out.</p>\n",
+        st.metrics_flown.n
+    );
+    h += &metric_table("f", &st.metrics_flown);
+    h += "<h2>Figures</h2>\n";
     for (file, caption) in FIGURES {
-        if *file == "trace.svg" && d.trace.is_none() {
-            continue;
-        }
+        h += &figure(file, caption);
+    }
+    h += "<h2>Representative trajectories</h2>\n";
+    let reps = super::representative_traces(s);
+    if reps.is_empty() {
+        h += "<p>No trajectory to show.</p>\n";
+    }
+    for (file, role, id) in &reps {
         h += &format!(
-            "<figure><img src=\"{file}\" alt=\"{}\"/><figcaption>{}</figcaption></figure>\n",
-            escape(caption),
-            escape(caption)
+            "<p id=\"replay-{id}\">Trajectory {id}, {}. Replay it on its own: <code class=\"cmd\">{}</code></p>\n",
+            escape(role),
+            escape(&replay_command(s, &[*id]))
         );
+        if d.traces.iter().any(|t| t.0 == *id) {
+            h += &figure(
+                file,
+                &format!("Trajectory {id}, {role}: path-based cross-track error, sail angle, engine thrusts and wind speed against time."),
+            );
+        }
+    }
+    if s.backend != "cpu" && !reps.is_empty() {
+        h += "<p>These traces are flown again on the CPU engine, the reference; the GPU engine agrees with it to f32 noise for most trajectories (docs/performance.md).</p>\n";
     }
     h += "<h2>Provenance</h2>\n<table class=\"counts\">\n";
     let rows: Vec<(&str, String)> = vec![
@@ -168,7 +266,7 @@ pub fn page(d: &RunData) -> String {
             escape(&v)
         );
     }
-    h += "</table>\n<h2>Scenario as run</h2>\n";
+    h += "</table>\n<h2>Scenario as run</h2>\n<p>With the seed and trajectory count of this run: <code class=\"cmd\">skysail run scenario.toml</code> reproduces it.</p>\n";
     h += &format!("<pre id=\"scenario\">{}</pre>\n", escape(&d.scenario_toml));
     h += "</body>\n</html>\n";
     h

@@ -11,81 +11,111 @@ pub mod summary;
 
 use crate::engine::RunOutput;
 use crate::error::{Error, Result};
-use data::{RunData, Status};
+use crate::model::flight::{FlightResult, Outcome, TraceRow};
+use data::RunData;
 pub use files::write_atomic;
 use std::path::Path;
-pub use summary::{Metrics, Summary};
+pub use summary::{Statistics, Summary};
 
 /// Trajectories drawn in the track figure (the first ones of the run).
 pub const TRACK_SAMPLE: u32 = 20;
 
-/// Incomplete and diverged trajectories beyond the first ones added to the
-/// track figure (each kind), so that failures are seen when they occur.
+/// Failures of each kind beyond the first trajectories added to the track
+/// figure, so that failures are seen when they occur.
 pub const FAILED_SAMPLE: usize = 5;
 
 /// Ids of failed trajectories to add to the track sample.
-pub fn failed_sample(results: &[crate::model::flight::FlightResult]) -> Vec<u32> {
-    let pick = |s: Status| {
+pub fn failed_sample(results: &[FlightResult]) -> Vec<u32> {
+    let first = results.first().map_or(0, |r| r.id);
+    let pick = |o: Outcome| {
         results
             .iter()
-            .filter(move |r| r.id >= TRACK_SAMPLE && Status::of(r) == s)
+            .filter(move |r| r.id >= first + TRACK_SAMPLE && r.outcome == o)
             .take(FAILED_SAMPLE)
             .map(|r| r.id)
     };
-    pick(Status::Incomplete)
-        .chain(pick(Status::Diverged))
+    pick(Outcome::TimedOut)
+        .chain(pick(Outcome::BlownOff))
+        .chain(pick(Outcome::Numerical))
         .collect()
 }
 
-/// Figures of the report, with their captions, in page order.
+/// Figures of the report, with their captions, in page order. The trace
+/// figures follow them, one per representative trajectory the run has.
 pub const FIGURES: &[(&str, &str)] = &[
-    ("tracks.svg", "Flown tracks of the first 20 trajectories and of up to 5 incomplete and 5 diverged ones more, over the planned path and its corridor (equal aspect); incomplete and diverged tracks in orange and red, clipped where they leave the view."),
+    ("tracks.svg", "Flown tracks of the first 20 trajectories and of up to 5 failures of each kind more, over the planned path and its corridor (equal aspect); failed tracks in orange (timed out) and red (blown off, numerical), clipped where they leave the view."),
     ("tracks_overview.svg", "The same tracks, framed to show where the failed ones went."),
-    ("energy.svg", "Distribution of the electrical energy of both engines (momentum theory), with the empirical CDF."),
-    ("cross_track.svg", "Distribution of the RMS cross-track error, with the empirical CDF."),
-    ("tradeoff.svg", "Electrical energy against RMS cross-track error, one point per trajectory: the trade-off the energy weight q sets."),
-    ("corridor.svg", "Time inside the corridor and progress along the path."),
-    ("wind_rose.svg", "Wind rose of the per-trajectory mean wind (direction it blows from, speed bins)."),
-    ("wind_speed.svg", "Per-trajectory mean wind speed against the climate's distribution."),
-    ("convergence.svg", "Running means of energy and RMS cross-track error with their 95 % intervals: whether the number of trajectories was enough."),
-    ("trace.svg", "The first trajectory against time: cross-track error, sail angle, engine thrusts and wind speed."),
+    ("envelope.svg", "Operating envelope: mission success against the trajectory's mean wind speed (bins with 95 % Wilson intervals, the logistic fit, and the speeds of 90 % and 50 % success) and against the wind direction relative to the first leg of the path."),
+    ("outcomes.svg", "Failure breakdown: outcome of every trajectory by mean wind speed, and how far along the path the failed ones got."),
+    ("energy_wind.svg", "Electrical energy of completed missions against mean wind speed: median per bin with the P10-P90 band."),
+    ("energy.svg", "Electrical energy of completed missions: distribution on a log axis and exceedance probability (CCDF), log-log."),
+    ("cross_track.svg", "Path-based tracking error of completed missions: RMS and maximum cross-track error, exceedance probability (CCDF), log-log."),
+    ("tradeoff.svg", "Electrical energy against RMS cross-track error of completed missions, as binned density on log axes: the trade-off the energy weight q sets."),
+    ("corridor.svg", "Time inside the corridor (completed missions) and progress along the path (every trajectory)."),
+    ("wind_rose.svg", "Wind rose of the per-trajectory mean wind (direction it blows from, speed bins), every trajectory."),
+    ("wind_speed.svg", "Per-trajectory mean wind speed against the climate's distribution, every trajectory."),
+    ("convergence.svg", "Running means of energy and RMS cross-track error of completed missions with their 95 % intervals: whether the number of trajectories was enough."),
 ];
 
+/// A traced trajectory the page shows, with its role.
+pub fn representative_traces(s: &Summary) -> Vec<(&'static str, &'static str, u32)> {
+    let r = &s.stats.representatives;
+    let mut v = Vec::new();
+    if let Some(id) = r.median_energy {
+        v.push((
+            "trace_median.svg",
+            "the completed mission of median energy",
+            id,
+        ));
+    }
+    if let Some(id) = r.worst_failure {
+        v.push((
+            "trace_worst.svg",
+            "the worst failure (least progress along the path)",
+            id,
+        ));
+    }
+    v
+}
+
 /// Writes the data files of a finished run into `dir`; `summary.json` last.
-/// `traces` is how many trace files to write (the engine may have traced
-/// more, for the track sample); `extra_tracks` are further traced
-/// trajectories for the track figure.
+/// `traces` lists the trajectories to write a trace file for; `tracks` the
+/// traced trajectories of the track figure. `step_s` sets the decimation of
+/// the tracks (one point per second).
 pub fn write_run(
     dir: &Path,
     out: &RunOutput,
     summary: &Summary,
-    traces: u32,
-    extra_tracks: &[(u32, Vec<crate::model::flight::TraceRow>)],
+    traces: &[(u32, &[TraceRow])],
+    tracks: &[(u32, &[TraceRow])],
     scenario_toml: &str,
     step_s: f64,
 ) -> Result<()> {
-    for (id, rows) in out.traces.iter().filter(|(id, _)| *id < traces) {
+    for (id, rows) in traces {
         write_atomic(
             &dir.join("traces").join(format!("trace-{id}.csv")),
             csv::trace(rows).as_bytes(),
         )?;
     }
     let stride = ((1.0 / step_s).round() as usize).max(1);
-    let mut tracks = String::from("id,status,x_m,y_m\n");
-    let sampled = out.traces.iter().filter(|(id, _)| *id < TRACK_SAMPLE);
-    for (id, rows) in sampled.chain(extra_tracks) {
-        let status = Status::of(&out.results[*id as usize]).name();
+    let mut text = String::from("id,outcome,x_m,y_m\n");
+    for (id, rows) in tracks {
+        let outcome = out
+            .results
+            .iter()
+            .find(|r| r.id == *id)
+            .map_or(Outcome::TimedOut, |r| r.outcome)
+            .name();
         let last = rows.len().saturating_sub(1);
-        for (k, r) in rows
+        for (_, r) in rows
             .iter()
             .enumerate()
             .filter(|(k, _)| k % stride == 0 || *k == last)
         {
-            let _ = k;
-            tracks += &format!("{id},{status},{},{}\n", r.x_m, r.y_m);
+            text += &format!("{id},{outcome},{},{}\n", r.x_m, r.y_m);
         }
     }
-    write_atomic(&dir.join("tracks.csv"), tracks.as_bytes())?;
+    write_atomic(&dir.join("tracks.csv"), text.as_bytes())?;
     write_atomic(&dir.join("scenario.toml"), scenario_toml.as_bytes())?;
     write_atomic(
         &dir.join("trajectories.csv"),
@@ -95,10 +125,9 @@ pub fn write_run(
     write_atomic(&dir.join("summary.json"), json.as_bytes())
 }
 
-fn figure(
-    name: &str,
-    r: std::result::Result<String, Box<dyn std::error::Error>>,
-) -> Result<String> {
+use figures::Plot;
+
+fn figure(name: &str, r: Plot<String>) -> Result<String> {
     r.map_err(|e| Error::Report {
         message: format!("rendering {name} failed: {e}"),
     })
@@ -107,66 +136,52 @@ fn figure(
 /// Renders the figures and `index.html` of the run in `dir` from its files.
 pub fn render(dir: &Path) -> Result<()> {
     let d = RunData::load(dir)?;
-    let ok: Vec<&crate::model::flight::FlightResult> =
-        d.results.iter().filter(|r| !r.diverged).collect();
-    let m = &d.summary.metrics;
-    let energy: Vec<f64> = ok.iter().map(|r| r.energy_j).collect();
-    let rms: Vec<f64> = ok.iter().map(|r| r.rms_cross_track_m).collect();
-    let mut svgs = vec![
+    let completed = d.completed();
+    let energy: Vec<f64> = completed.iter().map(|r| r.energy_j).collect();
+    let rms: Vec<f64> = completed.iter().map(|r| r.rms_cross_track_m).collect();
+    let max: Vec<f64> = completed.iter().map(|r| r.max_cross_track_m).collect();
+    let m = &d.summary.stats.metrics;
+    let mut svgs: Vec<(String, Plot<String>)> = vec![
+        ("tracks.svg".into(), figures::tracks(&d, false)),
+        ("tracks_overview.svg".into(), figures::tracks(&d, true)),
+        ("envelope.svg".into(), figures::envelope(&d)),
+        ("outcomes.svg".into(), figures::outcomes(&d)),
+        ("energy_wind.svg".into(), figures::energy_wind(&d)),
         (
-            "tracks.svg",
-            figure("tracks.svg", figures::tracks(&d, false))?,
+            "energy.svg".into(),
+            figures::distribution(
+                &[(&energy, m.get("energy_j"), "electrical energy")],
+                1e-3,
+                "Electrical energy of completed missions",
+                "kJ",
+            ),
         ),
         (
-            "tracks_overview.svg",
-            figure("tracks_overview.svg", figures::tracks(&d, true))?,
+            "cross_track.svg".into(),
+            figures::distribution(
+                &[
+                    (&rms, m.get("rms_cross_track_m"), "RMS cross-track error"),
+                    (&max, m.get("max_cross_track_m"), "max cross-track error"),
+                ],
+                1.0,
+                "Tracking error of completed missions",
+                "m",
+            ),
         ),
-        (
-            "energy.svg",
-            figure(
-                "energy.svg",
-                figures::distribution(&energy, &m.energy_j, 1e-3, "Electrical energy", "kJ"),
-            )?,
-        ),
-        (
-            "cross_track.svg",
-            figure(
-                "cross_track.svg",
-                figures::distribution(
-                    &rms,
-                    &m.rms_cross_track_m,
-                    1.0,
-                    "RMS cross-track error",
-                    "m",
-                ),
-            )?,
-        ),
-        (
-            "tradeoff.svg",
-            figure("tradeoff.svg", figures::tradeoff(&d))?,
-        ),
-        (
-            "corridor.svg",
-            figure("corridor.svg", figures::corridor(&d))?,
-        ),
-        (
-            "wind_rose.svg",
-            figure("wind_rose.svg", figures::wind_rose(&d))?,
-        ),
-        (
-            "wind_speed.svg",
-            figure("wind_speed.svg", figures::wind_speed(&d))?,
-        ),
-        (
-            "convergence.svg",
-            figure("convergence.svg", figures::convergence(&d))?,
-        ),
+        ("tradeoff.svg".into(), figures::tradeoff(&d)),
+        ("corridor.svg".into(), figures::corridor(&d)),
+        ("wind_rose.svg".into(), figures::wind_rose(&d)),
+        ("wind_speed.svg".into(), figures::wind_speed(&d)),
+        ("convergence.svg".into(), figures::convergence(&d)),
     ];
-    if let Some((id, rows)) = &d.trace {
-        svgs.push(("trace.svg", figure("trace.svg", figures::trace(*id, rows))?));
+    for (file, role, id) in representative_traces(&d.summary) {
+        if let Some((_, rows)) = d.traces.iter().find(|t| t.0 == id) {
+            svgs.push((file.into(), figures::trace(id, role, rows)));
+        }
     }
-    for (name, svg) in &svgs {
-        write_atomic(&dir.join(name), svg.as_bytes())?;
+    for (name, svg) in svgs {
+        let svg = figure(&name, svg)?;
+        write_atomic(&dir.join(&name), svg.as_bytes())?;
     }
     write_atomic(&dir.join("index.html"), html::page(&d).as_bytes())
 }

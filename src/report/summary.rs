@@ -1,61 +1,246 @@
 //! `summary.json`: what was run, how fast, and the statistics of every metric.
 
 use crate::engine::RunOutput;
-use crate::model::flight::FlightResult;
+use crate::model::flight::{FlightResult, Outcome};
 use crate::scenario::Run;
-use crate::stats::Metric;
+use crate::stats::binomial::Proportion;
+use crate::stats::logistic::{self, WindLimit};
+use crate::stats::{bootstrap, Metric};
 use serde::{Deserialize, Serialize};
 
-/// Statistics of each metric column of `trajectories.csv` (non-diverged trajectories).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Metrics {
-    pub energy_j: Metric,
-    pub work_j: Metric,
-    pub cost: Metric,
-    pub rms_cross_track_m: Metric,
-    pub max_cross_track_m: Metric,
-    pub time_in_corridor_frac: Metric,
-    pub progress_frac: Metric,
-    pub completed: Metric,
-    pub mean_wind_speed_mps: Metric,
-    pub mean_wind_from_deg: Metric,
-    pub table_fallback_frac: Metric,
+/// A per-trajectory metric: its `trajectories.csv` column and its getter.
+pub type Column = (&'static str, fn(&FlightResult) -> f64);
+
+/// Metrics summarised over completed missions, in column order.
+pub const COMPLETED_METRICS: [Column; 11] = [
+    ("energy_j", |r| r.energy_j),
+    ("work_j", |r| r.work_j),
+    ("cost", |r| r.cost),
+    ("energy_per_km_j", |r| r.energy_per_km_j),
+    ("rms_cross_track_m", |r| r.rms_cross_track_m),
+    ("max_cross_track_m", |r| r.max_cross_track_m),
+    ("time_in_corridor_frac", |r| r.time_in_corridor_frac),
+    ("flight_time_s", |r| r.flight_time_s),
+    ("distance_flown_m", |r| r.distance_flown_m),
+    ("mean_wind_speed_mps", |r| r.mean_wind_speed_mps),
+    ("table_fallback_frac", |r| r.table_fallback_frac),
+];
+
+/// Metrics summarised over every trajectory flown to its end (completed or
+/// timed out): the whole-mission energy and time whatever the outcome.
+pub const FLOWN_METRICS: [Column; 5] = [
+    ("energy_j", |r| r.energy_j),
+    ("energy_per_km_j", |r| r.energy_per_km_j),
+    ("flight_time_s", |r| r.flight_time_s),
+    ("distance_flown_m", |r| r.distance_flown_m),
+    ("progress_frac", |r| r.progress_frac),
+];
+
+/// Statistics of a set of metrics over one set of trajectories. In JSON an
+/// object: `over`, `n`, then one key per metric (its `trajectories.csv`
+/// column) in column order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MetricSet {
+    /// Which trajectories: `completed` or `flown_to_end`.
+    pub over: String,
+    /// How many trajectories are in the set.
+    pub n: usize,
+    /// Metric name -> statistics, in column order.
+    pub metrics: Vec<NamedMetric>,
 }
 
-impl Metrics {
-    pub fn of(results: &[FlightResult]) -> Self {
-        let ok: Vec<&FlightResult> = results.iter().filter(|r| !r.diverged).collect();
-        let m = |f: fn(&FlightResult) -> f64| Metric::of(ok.iter().map(|r| f(r)));
+/// One metric of a set.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NamedMetric {
+    pub name: String,
+    pub stats: Metric,
+}
+
+impl Serialize for MetricSet {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(2 + self.metrics.len()))?;
+        m.serialize_entry("over", &self.over)?;
+        m.serialize_entry("n", &self.n)?;
+        for nm in &self.metrics {
+            m.serialize_entry(&nm.name, &nm.stats)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for MetricSet {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut map = serde_json::Map::<String, serde_json::Value>::deserialize(d)?;
+        let take = |map: &mut serde_json::Map<String, serde_json::Value>, k: &str| {
+            map.remove(k)
+                .ok_or_else(|| D::Error::custom(format!("missing field `{k}`")))
+        };
+        let over: String =
+            serde_json::from_value(take(&mut map, "over")?).map_err(D::Error::custom)?;
+        let n: usize = serde_json::from_value(take(&mut map, "n")?).map_err(D::Error::custom)?;
+        let order = |k: &str| {
+            super::csv::TRAJECTORY_COLUMNS
+                .iter()
+                .position(|c| *c == k)
+                .unwrap_or(usize::MAX)
+        };
+        let mut metrics = map
+            .into_iter()
+            .map(|(name, v)| {
+                let stats: Metric = serde_json::from_value(v)
+                    .map_err(|e| D::Error::custom(format!("metric `{name}`: {e}")))?;
+                Ok(NamedMetric { name, stats })
+            })
+            .collect::<Result<Vec<_>, D::Error>>()?;
+        metrics.sort_by_key(|m| order(&m.name));
+        Ok(Self { over, n, metrics })
+    }
+}
+
+impl MetricSet {
+    /// Summarises `columns` over `rows`; the means share their bootstrap resamples.
+    pub fn of(over: &str, rows: &[&FlightResult], columns: &[Column], seed: u64) -> Self {
+        let values: Vec<Vec<f64>> = columns
+            .iter()
+            .map(|(_, f)| rows.iter().map(|r| f(r)).collect())
+            .collect();
+        let slices: Vec<&[f64]> = values.iter().map(|v| v.as_slice()).collect();
+        let means = bootstrap::mean_ci95(&slices, seed);
         Self {
-            energy_j: m(|r| r.energy_j),
-            work_j: m(|r| r.work_j),
-            cost: m(|r| r.cost),
-            rms_cross_track_m: m(|r| r.rms_cross_track_m),
-            max_cross_track_m: m(|r| r.max_cross_track_m),
-            time_in_corridor_frac: m(|r| r.time_in_corridor_frac),
-            progress_frac: m(|r| r.progress_frac),
-            completed: m(|r| r.completed as u8 as f64),
-            mean_wind_speed_mps: m(|r| r.mean_wind_speed_mps),
-            mean_wind_from_deg: m(|r| r.mean_wind_from_deg),
-            table_fallback_frac: m(|r| r.table_fallback_frac),
+            over: over.to_string(),
+            n: rows.len(),
+            metrics: columns
+                .iter()
+                .zip(values.iter().zip(means))
+                .enumerate()
+                .map(|(i, ((name, _), (v, ci)))| NamedMetric {
+                    name: name.to_string(),
+                    stats: Metric::with_mean_ci(v, ci, seed.wrapping_add(1 + i as u64)),
+                })
+                .collect(),
         }
     }
 
-    /// (name, metric) pairs in column order.
-    pub fn named(&self) -> [(&'static str, &Metric); 11] {
-        [
-            ("energy_j", &self.energy_j),
-            ("work_j", &self.work_j),
-            ("cost", &self.cost),
-            ("rms_cross_track_m", &self.rms_cross_track_m),
-            ("max_cross_track_m", &self.max_cross_track_m),
-            ("time_in_corridor_frac", &self.time_in_corridor_frac),
-            ("progress_frac", &self.progress_frac),
-            ("completed", &self.completed),
-            ("mean_wind_speed_mps", &self.mean_wind_speed_mps),
-            ("mean_wind_from_deg", &self.mean_wind_from_deg),
-            ("table_fallback_frac", &self.table_fallback_frac),
-        ]
+    /// The statistics of metric `name`; an empty metric if the set has none.
+    pub fn get(&self, name: &str) -> &Metric {
+        static EMPTY: std::sync::OnceLock<Metric> = std::sync::OnceLock::new();
+        self.metrics
+            .iter()
+            .find(|m| m.name == name)
+            .map(|m| &m.stats)
+            .unwrap_or_else(|| EMPTY.get_or_init(Metric::empty))
+    }
+}
+
+/// Trajectories per outcome.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outcomes {
+    pub completed: usize,
+    pub timed_out: usize,
+    pub blown_off: usize,
+    pub numerical: usize,
+}
+
+impl Outcomes {
+    pub fn of(results: &[FlightResult]) -> Self {
+        let count = |o: Outcome| results.iter().filter(|r| r.outcome == o).count();
+        Self {
+            completed: count(Outcome::Completed),
+            timed_out: count(Outcome::TimedOut),
+            blown_off: count(Outcome::BlownOff),
+            numerical: count(Outcome::Numerical),
+        }
+    }
+    pub fn get(&self, o: Outcome) -> usize {
+        match o {
+            Outcome::Completed => self.completed,
+            Outcome::TimedOut => self.timed_out,
+            Outcome::BlownOff => self.blown_off,
+            Outcome::Numerical => self.numerical,
+        }
+    }
+    pub fn total(&self) -> usize {
+        self.completed + self.timed_out + self.blown_off + self.numerical
+    }
+}
+
+/// Trajectories the report shows step by step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Representatives {
+    /// The completed trajectory of median energy.
+    pub median_energy: Option<u32>,
+    /// The failure that made the least progress along the path (ties: the
+    /// one that spent the most energy).
+    pub worst_failure: Option<u32>,
+}
+
+impl Representatives {
+    pub fn of(results: &[FlightResult]) -> Self {
+        let mut done: Vec<&FlightResult> = results
+            .iter()
+            .filter(|r| r.outcome == Outcome::Completed)
+            .collect();
+        done.sort_by(|a, b| a.energy_j.total_cmp(&b.energy_j).then(a.id.cmp(&b.id)));
+        let worst = results
+            .iter()
+            .filter(|r| r.outcome != Outcome::Completed)
+            .min_by(|a, b| {
+                a.progress_frac
+                    .total_cmp(&b.progress_frac)
+                    .then(b.energy_j.total_cmp(&a.energy_j))
+                    .then(a.id.cmp(&b.id))
+            });
+        Self {
+            median_energy: done.get((done.len().max(1) - 1) / 2).map(|r| r.id),
+            worst_failure: worst.map(|r| r.id),
+        }
+    }
+}
+
+/// Everything `summary.json` says about the outcomes and metrics of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Statistics {
+    pub outcomes: Outcomes,
+    /// Fraction of trajectories that completed the mission, Wilson interval.
+    pub success: Proportion,
+    /// The headline: every metric over completed missions.
+    pub metrics: MetricSet,
+    /// Energy, time and distance over every trajectory flown to its end.
+    pub metrics_flown: MetricSet,
+    /// Mean wind speed at 90 % and 50 % success.
+    pub wind_limit_mps: WindLimit,
+    pub representatives: Representatives,
+}
+
+impl Statistics {
+    /// The statistics of `results`; resampling is seeded from `seed`.
+    pub fn of(results: &[FlightResult], seed: u64) -> Self {
+        let outcomes = Outcomes::of(results);
+        let completed: Vec<&FlightResult> = results
+            .iter()
+            .filter(|r| r.outcome == Outcome::Completed)
+            .collect();
+        let flown: Vec<&FlightResult> = results
+            .iter()
+            .filter(|r| r.outcome.flown_to_end())
+            .collect();
+        let u: Vec<f64> = results.iter().map(|r| r.mean_wind_speed_mps).collect();
+        let ok: Vec<bool> = results
+            .iter()
+            .map(|r| r.outcome == Outcome::Completed)
+            .collect();
+        // Distinct streams per set, all from the run's seed.
+        let seed = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        Self {
+            outcomes,
+            success: Proportion::new(outcomes.completed, results.len()),
+            metrics: MetricSet::of("completed", &completed, &COMPLETED_METRICS, seed ^ 1),
+            metrics_flown: MetricSet::of("flown_to_end", &flown, &FLOWN_METRICS, seed ^ 2),
+            wind_limit_mps: logistic::wind_limit(&u, &ok, seed ^ 3),
+            representatives: Representatives::of(results),
+        }
     }
 }
 
@@ -89,8 +274,6 @@ pub struct Summary {
     pub q: f64,
     pub table_source: String,
     pub table_filled_cell_frac: f64,
-    pub completed: usize,
-    pub diverged: usize,
     /// Planned path (waypoints, m) and corridor half-width (m), for the figures.
     pub path_m: Vec<[f64; 2]>,
     pub corridor_half_width_m: f64,
@@ -98,7 +281,11 @@ pub struct Summary {
     /// The command that produced the run, and the skysail commit when known.
     pub command_line: String,
     pub git_commit: Option<String>,
-    pub metrics: Metrics,
+    /// The trajectory ids flown, when the run replayed some (`--only`).
+    #[serde(default)]
+    pub replayed_ids: Option<Vec<u32>>,
+    #[serde(flatten)]
+    pub stats: Statistics,
 }
 
 impl Summary {
@@ -120,7 +307,7 @@ impl Summary {
             backend: out.backend.clone(),
             adapter: out.adapter.clone(),
             precision: out.precision.name().to_string(),
-            trajectories: plan.trajectories,
+            trajectories: out.results.len() as u32,
             seed: plan.seed,
             steps_per_trajectory: plan.steps(),
             step_s: plan.mission.step_s,
@@ -132,8 +319,6 @@ impl Summary {
             q: plan.gains.q,
             table_source: source,
             table_filled_cell_frac: plan.table.filled_fraction(),
-            completed: out.results.iter().filter(|r| r.completed).count(),
-            diverged: out.results.iter().filter(|r| r.diverged).count(),
             path_m: plan.path.waypoints.clone(),
             corridor_half_width_m: plan.path.corridor_half_width_m,
             wind_speed: match plan.climate.speed {
@@ -148,7 +333,8 @@ impl Summary {
             git_commit: option_env!("SKYSAIL_GIT_COMMIT")
                 .filter(|c| !c.is_empty())
                 .map(String::from),
-            metrics: Metrics::of(&out.results),
+            replayed_ids: None,
+            stats: Statistics::of(&out.results, plan.seed),
         }
     }
 }

@@ -496,6 +496,21 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
             duration_s: c.positive("wind.gusts.duration_s", g.duration_s, 600.0, "s")?,
         }),
     };
+    if let Some(g) = &gusts {
+        // Gusts do not overlap, so at rate * duration >= 1 they would have
+        // to follow each other without a gap to arrive at the rate asked.
+        if g.rate_per_s * g.duration_s >= 1.0 {
+            return Err(c.fail(
+                "wind.gusts.rate_per_hour",
+                g.rate_per_s * 3600.0,
+                format!(
+                    "must be below 3600 / duration_s = {:.1} per hour: gusts of {} s do not overlap",
+                    3600.0 / g.duration_s,
+                    g.duration_s
+                ),
+            ));
+        }
+    }
     Ok(Climate {
         speed,
         direction,

@@ -144,3 +144,24 @@ pub fn from_str(text: &str, file: &str, base: &Path, overrides: &Overrides) -> R
     let parsed = parse(text, file)?;
     from_file(parsed, file, base, None, text.to_string(), None, overrides)
 }
+
+/// The scenario text with the seed and trajectory count a run actually used
+/// (command-line overrides included), comments and layout kept, so that
+/// running the written file reproduces the run.
+pub fn effective_toml(text: &str, seed: u64, trajectories: u32) -> String {
+    let Ok(mut doc) = text.parse::<toml_edit::DocumentMut>() else {
+        return text.to_string();
+    };
+    if !doc.contains_key("monte_carlo") {
+        doc["monte_carlo"] = toml_edit::table();
+    }
+    let mc = &mut doc["monte_carlo"];
+    // toml integers are i64; larger seeds are written as the scenario
+    // file accepts them (it reads u64), so keep the text when one is out of range.
+    let Ok(seed) = i64::try_from(seed) else {
+        return text.to_string();
+    };
+    mc["seed"] = toml_edit::value(seed);
+    mc["trajectories"] = toml_edit::value(trajectories as i64);
+    doc.to_string()
+}

@@ -1,37 +1,49 @@
 //! Comparison of a study's cases: each case's own statistics and the paired
-//! differences against the baseline.
+//! differences against the baseline, always on the same basis.
 //!
-//! Every case uses the same seed, so trajectory i sees the same wind history
-//! in every case of the same climate (common random numbers). The
-//! difference d_i = x_i(case) - x_i(baseline) then removes the shared
-//! variation, and its 95 % interval, mean(d) +- 1.96 sd(d) / sqrt(n), is far
-//! tighter than the unpaired 1.96 sqrt(s_a^2 / n_a + s_b^2 / n_b), reported
-//! beside it. Pairs where either trajectory diverged are left out.
+//! Every case uses the same seed, so trajectory i sees the same random
+//! numbers in every case (common random numbers). Tracking and energy are
+//! compared over the pairs in which both trajectories completed the mission
+//! (the basis of every case's headline metrics); success over every pair.
+//! The difference d_i = x_i(case) - x_i(baseline) removes the shared
+//! variation: its 95 % interval (percentile bootstrap of the mean of d) is
+//! far tighter than the unpaired normal interval
+//! 1.96 sqrt(s_a^2 / n_a + s_b^2 / n_b), reported beside it.
 
-use crate::model::flight::FlightResult;
+use crate::model::flight::{FlightResult, Outcome};
+use crate::report::summary::Outcomes;
 use crate::report::Summary;
+use crate::stats::binomial::Proportion;
+use crate::stats::bootstrap;
+use crate::stats::logistic::WindLimit;
+use crate::stats::nullable;
 use crate::stats::Metric;
 use serde::{Deserialize, Serialize};
 
 /// A per-trajectory metric.
 pub type MetricOf = fn(&FlightResult) -> f64;
 
-/// Metrics compared across cases: (name, getter).
+/// Metrics compared across cases over pairs of completed missions: (name, getter).
 pub const COMPARED: [(&str, MetricOf); 4] = [
     ("energy_j", |r| r.energy_j),
     ("rms_cross_track_m", |r| r.rms_cross_track_m),
+    ("max_cross_track_m", |r| r.max_cross_track_m),
     ("time_in_corridor_frac", |r| r.time_in_corridor_frac),
-    ("completed", |r| r.completed as u8 as f64),
 ];
 
 /// A difference against the baseline.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Difference {
     pub metric: String,
-    /// Pairs used (neither trajectory diverged).
+    /// Which pairs: `both_completed` or `all`.
+    pub over: String,
+    /// Pairs used.
     pub pairs: usize,
+    #[serde(with = "nullable")]
     pub mean: f64,
+    #[serde(with = "nullable::pair")]
     pub paired_ci95: [f64; 2],
+    #[serde(with = "nullable::pair")]
     pub unpaired_ci95: [f64; 2],
 }
 
@@ -42,15 +54,33 @@ pub struct CaseSummary {
     /// Axis name -> level.
     pub levels: Vec<(String, String)>,
     pub trajectories: u32,
-    pub completed: usize,
-    pub diverged: usize,
-    pub completion_frac: f64,
+    pub outcomes: Outcomes,
+    pub success: Proportion,
+    /// Whether the case's success reaches the study's threshold.
+    pub above_threshold: bool,
+    pub wind_limit_mps: WindLimit,
+    /// Over the case's completed missions.
     pub energy_j: Metric,
     pub rms_cross_track_m: Metric,
+    pub max_cross_track_m: Metric,
     pub time_in_corridor_frac: Metric,
+    /// Over every trajectory flown to its end.
+    pub energy_flown_j: Metric,
     pub vs_baseline: Vec<Difference>,
     /// Whether the case was taken from an earlier run of the study.
     pub reused: bool,
+}
+
+/// Where and how a study was run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    pub skysail_version: String,
+    pub git_commit: Option<String>,
+    pub command_line: String,
+    /// Backends and adapters the cases ran on.
+    pub engines: Vec<String>,
+    pub seed: u64,
+    pub trajectories_per_case: u32,
 }
 
 /// `study.json`.
@@ -60,6 +90,8 @@ pub struct StudySummary {
     pub description: String,
     pub baseline: String,
     pub axes: Vec<String>,
+    pub success_threshold: f64,
+    pub provenance: Provenance,
     pub cases: Vec<CaseSummary>,
 }
 
@@ -77,32 +109,68 @@ fn moments(v: &[f64]) -> (f64, f64, usize) {
     (mean, var, n)
 }
 
-/// The paired difference of `metric` between `case` and `base`, trajectory by trajectory.
+/// The paired difference of `metric` between `case` and `base`, trajectory
+/// by trajectory, over the pairs that `keep` accepts; `seed` drives the bootstrap.
 pub fn difference(
     name: &str,
-    metric: fn(&FlightResult) -> f64,
+    over: &str,
+    metric: MetricOf,
+    keep: fn(&FlightResult) -> bool,
     case: &[FlightResult],
     base: &[FlightResult],
+    seed: u64,
 ) -> Difference {
-    let d: Vec<f64> = case
+    let pairs: Vec<(&FlightResult, &FlightResult)> = case
         .iter()
         .zip(base)
-        .filter(|(c, b)| !c.diverged && !b.diverged)
-        .map(|(c, b)| metric(c) - metric(b))
+        .filter(|(c, b)| c.id == b.id && keep(c) && keep(b))
         .collect();
-    let (mean, var, n) = moments(&d);
-    let half = 1.96 * (var / n.max(1) as f64).sqrt();
-    let a: Vec<f64> = case.iter().filter(|r| !r.diverged).map(metric).collect();
-    let b: Vec<f64> = base.iter().filter(|r| !r.diverged).map(metric).collect();
+    let d: Vec<f64> = pairs.iter().map(|(c, b)| metric(c) - metric(b)).collect();
+    let (mean, _, n) = moments(&d);
+    let paired = bootstrap::mean_ci95(&[&d], seed)[0];
+    let a: Vec<f64> = case.iter().filter(|r| keep(r)).map(metric).collect();
+    let b: Vec<f64> = base.iter().filter(|r| keep(r)).map(metric).collect();
     let ((ma, va, na), (mb, vb, nb)) = (moments(&a), moments(&b));
     let unpaired = 1.96 * (va / na.max(1) as f64 + vb / nb.max(1) as f64).sqrt();
     Difference {
         metric: name.to_string(),
+        over: over.to_string(),
         pairs: n,
         mean,
-        paired_ci95: [mean - half, mean + half],
+        paired_ci95: paired,
         unpaired_ci95: [ma - mb - unpaired, ma - mb + unpaired],
     }
+}
+
+/// Every comparison of a case against the baseline: the tracking and energy
+/// metrics over pairs of completed missions, success over every pair.
+pub fn differences(case: &[FlightResult], base: &[FlightResult], seed: u64) -> Vec<Difference> {
+    let completed: fn(&FlightResult) -> bool = |r| r.outcome == Outcome::Completed;
+    let mut v: Vec<Difference> = COMPARED
+        .iter()
+        .enumerate()
+        .map(|(i, (n, f))| {
+            difference(
+                n,
+                "both_completed",
+                *f,
+                completed,
+                case,
+                base,
+                seed + i as u64,
+            )
+        })
+        .collect();
+    v.push(difference(
+        "success",
+        "all",
+        |r| (r.outcome == Outcome::Completed) as u8 as f64,
+        |_| true,
+        case,
+        base,
+        seed + 99,
+    ));
+    v
 }
 
 /// The summary of one case against the baseline's results.
@@ -112,63 +180,133 @@ pub fn case_summary(
     s: &Summary,
     results: &[FlightResult],
     base: &[FlightResult],
+    threshold: f64,
     reused: bool,
 ) -> CaseSummary {
+    let st = &s.stats;
     CaseSummary {
         name: name.to_string(),
         levels: levels.to_vec(),
         trajectories: s.trajectories,
-        completed: s.completed,
-        diverged: s.diverged,
-        completion_frac: s.completed as f64 / s.trajectories.max(1) as f64,
-        energy_j: s.metrics.energy_j.clone(),
-        rms_cross_track_m: s.metrics.rms_cross_track_m.clone(),
-        time_in_corridor_frac: s.metrics.time_in_corridor_frac.clone(),
-        vs_baseline: COMPARED
-            .iter()
-            .map(|(n, f)| difference(n, *f, results, base))
-            .collect(),
+        outcomes: st.outcomes,
+        success: st.success,
+        above_threshold: st.success.p >= threshold,
+        wind_limit_mps: st.wind_limit_mps.clone(),
+        energy_j: st.metrics.get("energy_j").clone(),
+        rms_cross_track_m: st.metrics.get("rms_cross_track_m").clone(),
+        max_cross_track_m: st.metrics.get("max_cross_track_m").clone(),
+        time_in_corridor_frac: st.metrics.get("time_in_corridor_frac").clone(),
+        energy_flown_j: st.metrics_flown.get("energy_j").clone(),
+        vs_baseline: differences(results, base, s.seed),
         reused,
     }
 }
 
-/// `cases.csv`: one row per case.
+fn opt(x: Option<f64>) -> String {
+    x.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// `cases.csv`: one row per case (empty cells: undefined).
 pub fn cases_csv(s: &StudySummary) -> String {
+    use crate::report::csv::num;
     let mut out = String::new();
     let mut header: Vec<String> = vec!["case".into()];
     header.extend(s.axes.iter().cloned());
-    header.extend(["trajectories", "completed", "diverged", "completion_frac"].map(String::from));
-    for m in ["energy_j", "rms_cross_track_m", "time_in_corridor_frac"] {
-        for f in ["mean", "ci95_lo", "ci95_hi", "p50", "p95", "p99"] {
+    header.extend(
+        [
+            "trajectories",
+            "completed",
+            "timed_out",
+            "blown_off",
+            "numerical",
+            "success_p",
+            "success_ci95_lo",
+            "success_ci95_hi",
+            "above_threshold",
+            "wind_limit_p90_mps",
+            "wind_limit_p90_ci95_lo",
+            "wind_limit_p90_ci95_hi",
+            "wind_limit_p50_mps",
+        ]
+        .map(String::from),
+    );
+    for m in [
+        "energy_j",
+        "rms_cross_track_m",
+        "max_cross_track_m",
+        "time_in_corridor_frac",
+    ] {
+        for f in [
+            "n",
+            "mean",
+            "mean_ci95_lo",
+            "mean_ci95_hi",
+            "p50",
+            "p50_ci95_lo",
+            "p50_ci95_hi",
+            "p95",
+        ] {
             header.push(format!("{m}_{f}"));
         }
     }
-    for (m, _) in COMPARED {
-        for f in [
-            "diff",
-            "paired_lo",
-            "paired_hi",
-            "unpaired_lo",
-            "unpaired_hi",
-        ] {
-            header.push(format!("{m}_{f}"));
+    if let Some(c) = s.cases.first() {
+        for d in &c.vs_baseline {
+            for f in [
+                "pairs",
+                "diff",
+                "paired_lo",
+                "paired_hi",
+                "unpaired_lo",
+                "unpaired_hi",
+            ] {
+                header.push(format!("{}_{f}", d.metric));
+            }
         }
     }
     out += &header.join(",");
     out.push('\n');
     for c in &s.cases {
+        let w = &c.wind_limit_mps;
         let mut row: Vec<String> = vec![c.name.clone()];
         row.extend(c.levels.iter().map(|l| l.1.clone()));
+        let o = &c.outcomes;
         row.extend([
             c.trajectories.to_string(),
-            c.completed.to_string(),
-            c.diverged.to_string(),
-            c.completion_frac.to_string(),
+            o.completed.to_string(),
+            o.timed_out.to_string(),
+            o.blown_off.to_string(),
+            o.numerical.to_string(),
+            num(c.success.p),
+            num(c.success.ci95[0]),
+            num(c.success.ci95[1]),
+            (c.above_threshold as u8).to_string(),
+            opt(w.p90),
+            opt(w.p90_ci95.map(|x| x[0])),
+            opt(w.p90_ci95.map(|x| x[1])),
+            opt(w.p50),
         ]);
-        for m in [&c.energy_j, &c.rms_cross_track_m, &c.time_in_corridor_frac] {
-            row.extend([m.mean, m.ci95[0], m.ci95[1], m.p50, m.p95, m.p99].map(|x| x.to_string()));
+        for m in [
+            &c.energy_j,
+            &c.rms_cross_track_m,
+            &c.max_cross_track_m,
+            &c.time_in_corridor_frac,
+        ] {
+            row.push(m.n.to_string());
+            row.extend(
+                [
+                    m.mean,
+                    m.mean_ci95[0],
+                    m.mean_ci95[1],
+                    m.p50,
+                    m.p50_ci95[0],
+                    m.p50_ci95[1],
+                    m.p95,
+                ]
+                .map(num),
+            );
         }
         for d in &c.vs_baseline {
+            row.push(d.pairs.to_string());
             row.extend(
                 [
                     d.mean,
@@ -177,7 +315,7 @@ pub fn cases_csv(s: &StudySummary) -> String {
                     d.unpaired_ci95[0],
                     d.unpaired_ci95[1],
                 ]
-                .map(|x| x.to_string()),
+                .map(num),
             );
         }
         out += &row.join(",");

@@ -30,6 +30,9 @@ pub struct StudyFile {
     pub cases: Vec<toml::Table>,
     /// The baseline case, as axis name -> value; default the first case.
     pub baseline: Option<toml::Table>,
+    /// Success probability a case needs to enter the energy / tracking
+    /// trade-off (default 0.9).
+    pub success_threshold: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -80,6 +83,8 @@ pub struct Study {
     pub cases: Vec<Case>,
     /// Index of the baseline case.
     pub baseline: usize,
+    /// Success probability a case needs to enter the trade-off.
+    pub success_threshold: f64,
 }
 
 fn err(file: &str, field: &str, value: impl std::fmt::Display, valid: &str) -> Error {
@@ -138,7 +143,7 @@ fn merge(into: &mut toml::Table, from: &toml::Table) {
     }
 }
 
-fn folder(s: &str) -> String {
+pub fn folder(s: &str) -> String {
     s.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "._=-".contains(c) {
@@ -288,6 +293,15 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
         }
     };
 
+    let success_threshold = s.success_threshold.unwrap_or(0.9);
+    if !(0.0..=1.0).contains(&success_threshold) {
+        return Err(err(
+            &file,
+            "success_threshold",
+            success_threshold,
+            "must be a probability from 0 to 1",
+        ));
+    }
     let overrides = Overrides {
         trajectories: trajectories.or(s.trajectories),
         seed: s.seed,
@@ -298,6 +312,11 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
         .and_then(|v| v.as_str())
         .unwrap_or("case")
         .to_string();
+    let study_name = s.name.clone().unwrap_or_else(|| {
+        path.file_stem()
+            .map(|x| x.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "study".into())
+    });
     let mut cases = Vec::with_capacity(combos.len());
     for (ci, combo) in combos.iter().enumerate() {
         let mut t = base.clone();
@@ -317,6 +336,22 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
         t.insert(
             "name".into(),
             toml::Value::String(format!("{base_name}-{name}")),
+        );
+        // The case's page describes its own settings.
+        let settings = labels
+            .iter()
+            .map(|(a, l)| format!("{a} = {l}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let base_description = base
+            .get("description")
+            .and_then(|v| v.as_str())
+            .unwrap_or("");
+        t.insert(
+            "description".into(),
+            toml::Value::String(format!(
+                "Case {name} of study {study_name}: {settings}. Base scenario: {base_description}"
+            )),
         );
         // The size and seed go into the case's own scenario text, so that
         // `scenario.toml` in its folder reproduces it alone.
@@ -355,15 +390,12 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
         });
     }
     Ok(Study {
-        name: s.name.clone().unwrap_or_else(|| {
-            path.file_stem()
-                .map(|x| x.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "study".into())
-        }),
+        name: study_name,
         description: s.description,
         file: path.to_path_buf(),
         axes,
         cases,
         baseline,
+        success_threshold,
     })
 }

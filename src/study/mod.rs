@@ -11,7 +11,7 @@ pub mod page;
 
 use crate::error::{Error, Result};
 use crate::report::{self, Summary};
-use compare::{case_summary, CaseSummary, StudySummary};
+use compare::{case_summary, CaseSummary, Provenance, StudySummary};
 pub use file::{load, Case, Study};
 use std::path::Path;
 
@@ -60,24 +60,45 @@ pub fn compare(study: &Study, out: &Path, reused: &[bool]) -> Result<StudySummar
     let base_results =
         report::data::read_results(&dir(&study.cases[study.baseline]).join("trajectories.csv"))?;
     let mut cases: Vec<CaseSummary> = Vec::with_capacity(study.cases.len());
+    let mut engines: Vec<String> = Vec::new();
     for (i, c) in study.cases.iter().enumerate() {
         let d = dir(c);
         let summary = read_summary(&d)?;
         let results = report::data::read_results(&d.join("trajectories.csv"))?;
+        let engine = format!(
+            "{} ({}, {})",
+            summary.backend, summary.adapter, summary.precision
+        );
+        if !engines.contains(&engine) {
+            engines.push(engine);
+        }
         cases.push(case_summary(
             &c.name,
             &c.labels,
             &summary,
             &results,
             &base_results,
+            study.success_threshold,
             reused[i],
         ));
     }
+    let plan = &study.cases[study.baseline].run.plan;
     let s = StudySummary {
         study: study.name.clone(),
         description: study.description.clone(),
         baseline: study.cases[study.baseline].name.clone(),
         axes: study.axes.iter().map(|a| a.name.clone()).collect(),
+        success_threshold: study.success_threshold,
+        provenance: Provenance {
+            skysail_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_commit: option_env!("SKYSAIL_GIT_COMMIT")
+                .filter(|c| !c.is_empty())
+                .map(String::from),
+            command_line: std::env::args().collect::<Vec<_>>().join(" "),
+            engines,
+            seed: plan.seed,
+            trajectories_per_case: plan.trajectories,
+        },
         cases,
     };
     report::write_atomic(&out.join("cases.csv"), compare::cases_csv(&s).as_bytes())?;

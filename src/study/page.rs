@@ -1,6 +1,6 @@
 //! The comparison page of a study and its figures.
 
-use super::compare::StudySummary;
+use super::compare::{CaseSummary, StudySummary};
 use super::Study;
 use crate::error::{Error, Result};
 use crate::report::html::{escape, number};
@@ -8,14 +8,15 @@ use crate::report::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 
-use crate::report::figures::{legend, span, svg, Plot, BLUE, FONT, GREEN, ORANGE, PURPLE, RED_};
+use crate::report::figures::{
+    density_color, legend, span, svg, Plot, BLUE, FONT, GREEN, GREY, ORANGE, PURPLE, RED_,
+};
 
 const PALETTE: [RGBColor; 6] = [BLUE, ORANGE, GREEN, RED_, PURPLE, RGBColor(140, 86, 75)];
 
-/// One row of an interval plot: label, value, interval, optional second interval.
-type IntervalRow = (String, f64, [f64; 2], Option<[f64; 2]>);
-/// Points of one line of the trade-off plot: (RMS m, energy kJ, q).
-type Group = (String, Vec<(f64, f64, f64)>);
+/// One row of an interval plot: label, value, interval, optional second
+/// interval, and whether the row is greyed (below the success threshold).
+type IntervalRow = (String, f64, [f64; 2], Option<[f64; 2]>, bool);
 
 /// One row per case: a value with its interval(s).
 fn intervals(
@@ -27,6 +28,7 @@ fn intervals(
     let (lo, hi) = span(
         rows.iter().flat_map(|r| {
             [
+                r.1,
                 r.2[0],
                 r.2[1],
                 r.3.map_or(r.1, |u| u[0]),
@@ -37,10 +39,10 @@ fn intervals(
     );
     let n = rows.len();
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 16))
+        .caption(title, (FONT, 15))
         .margin(10)
         .x_label_area_size(40)
-        .y_label_area_size(190)
+        .y_label_area_size(150)
         .build_cartesian_2d(lo..hi, -0.5..n as f64 - 0.5)?;
     let names: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
     chart
@@ -55,21 +57,27 @@ fn intervals(
                 String::new()
             }
         })
+        .x_labels(5)
         .x_desc(unit)
         .draw()?;
     for (i, r) in rows.iter().enumerate() {
         let y = (n - 1 - i) as f64;
+        let color = if r.4 { GREY } else { BLUE };
         if let Some(u) = r.3 {
             chart.draw_series(LineSeries::new(
                 [(u[0], y - 0.18), (u[1], y - 0.18)],
                 ORANGE.stroke_width(2),
             ))?;
         }
-        chart.draw_series(LineSeries::new(
-            [(r.2[0], y), (r.2[1], y)],
-            BLUE.stroke_width(3),
-        ))?;
-        chart.draw_series([Circle::new((r.1, y), 4, BLUE.filled())])?;
+        if r.2[0].is_finite() && r.2[1].is_finite() {
+            chart.draw_series(LineSeries::new(
+                [(r.2[0], y), (r.2[1], y)],
+                color.stroke_width(3),
+            ))?;
+        }
+        if r.1.is_finite() {
+            chart.draw_series([Circle::new((r.1, y), 4, color.filled())])?;
+        }
     }
     if rows.iter().any(|r| r.3.is_some()) {
         chart.draw_series(LineSeries::new(
@@ -82,74 +90,137 @@ fn intervals(
 
 fn per_case(s: &StudySummary) -> Plot<String> {
     let h = 120 + 28 * s.cases.len() as u32;
-    svg(1000, h.max(320), |root| {
-        let root = root.titled("Each case: mean with its 95 % interval", (FONT, 20))?;
-        let (l, r) = root.split_horizontally(500);
-        let e: Vec<_> = s
+    let below = |c: &CaseSummary| !c.above_threshold;
+    svg(1200, h.max(320), |root| {
+        let root = root.titled(
+            &format!(
+                "Each case: success (Wilson interval), wind limit, and medians of completed missions (bootstrap intervals); grey: success below {:.0} %",
+                100.0 * s.success_threshold
+            ),
+            (FONT, 16),
+        )?;
+        let areas = root.split_evenly((1, 4));
+        let success: Vec<IntervalRow> = s
             .cases
             .iter()
             .map(|c| {
                 (
                     c.name.clone(),
-                    c.energy_j.mean / 1e3,
-                    [c.energy_j.ci95[0] / 1e3, c.energy_j.ci95[1] / 1e3],
+                    100.0 * c.success.p,
+                    c.success.ci95.map(|x| 100.0 * x),
                     None,
+                    below(c),
                 )
             })
             .collect();
-        let x: Vec<_> = s
+        let limit: Vec<IntervalRow> = s
+            .cases
+            .iter()
+            .map(|c| {
+                let w = &c.wind_limit_mps;
+                (
+                    c.name.clone(),
+                    w.p90.unwrap_or(f64::NAN),
+                    w.p90_ci95.unwrap_or([f64::NAN; 2]),
+                    None,
+                    below(c),
+                )
+            })
+            .collect();
+        let e: Vec<IntervalRow> = s
             .cases
             .iter()
             .map(|c| {
                 (
                     c.name.clone(),
-                    c.rms_cross_track_m.mean,
-                    c.rms_cross_track_m.ci95,
+                    c.energy_j.p50 / 1e3,
+                    c.energy_j.p50_ci95.map(|x| x / 1e3),
                     None,
+                    below(c),
                 )
             })
             .collect();
-        intervals(&l, "electrical energy", "kJ", &e)?;
-        intervals(&r, "RMS cross-track error", "m", &x)?;
+        let x: Vec<IntervalRow> = s
+            .cases
+            .iter()
+            .map(|c| {
+                (
+                    c.name.clone(),
+                    c.rms_cross_track_m.p50,
+                    c.rms_cross_track_m.p50_ci95,
+                    None,
+                    below(c),
+                )
+            })
+            .collect();
+        intervals(&areas[0], "mission success", "percent", &success)?;
+        intervals(
+            &areas[1],
+            "wind speed at 90 % success",
+            "m/s (none: outside the winds)",
+            &limit,
+        )?;
+        intervals(&areas[2], "median electrical energy", "kJ", &e)?;
+        intervals(&areas[3], "median RMS cross-track error", "m", &x)?;
         Ok(())
     })
 }
 
 fn paired(s: &StudySummary) -> Plot<String> {
     let h = 140 + 28 * s.cases.len() as u32;
-    svg(1000, h.max(320), |root| {
+    svg(1200, h.max(320), |root| {
         let root = root.titled(
             &format!(
-                "Against the baseline {}: paired 95 % interval (blue), unpaired (orange)",
+                "Against the baseline {}: paired 95 % interval (blue), unpaired (orange); energy and tracking over pairs that both completed",
                 s.baseline
             ),
-            (FONT, 18),
+            (FONT, 16),
         )?;
-        let (l, r) = root.split_horizontally(500);
-        let pick = |m: usize, k: f64| -> Vec<IntervalRow> {
+        let areas = root.split_evenly((1, 3));
+        let pick = |metric: &str, k: f64| -> Vec<IntervalRow> {
             s.cases
                 .iter()
                 .map(|c| {
-                    let d = &c.vs_baseline[m];
+                    let d = c.vs_baseline.iter().find(|d| d.metric == metric);
+                    let d = d.cloned().unwrap_or_default();
                     (
-                        c.name.clone(),
+                        format!("{} ({} pairs)", c.name, d.pairs),
                         d.mean * k,
                         [d.paired_ci95[0] * k, d.paired_ci95[1] * k],
                         Some([d.unpaired_ci95[0] * k, d.unpaired_ci95[1] * k]),
+                        !c.above_threshold,
                     )
                 })
                 .collect()
         };
-        intervals(&l, "energy difference", "kJ", &pick(0, 1e-3))?;
-        intervals(&r, "RMS cross-track difference", "m", &pick(1, 1.0))?;
+        intervals(
+            &areas[0],
+            "success difference",
+            "percentage points",
+            &pick("success", 100.0),
+        )?;
+        intervals(
+            &areas[1],
+            "energy difference",
+            "kJ",
+            &pick("energy_j", 1e-3),
+        )?;
+        intervals(
+            &areas[2],
+            "RMS cross-track difference",
+            "m",
+            &pick("rms_cross_track_m", 1.0),
+        )?;
         Ok(())
     })
 }
 
-/// Energy against tracking error of the case means, one line per group of
-/// the other axes, ordered along the q axis; non-dominated cases ringed.
-fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
-    let key = |c: &super::compare::CaseSummary| {
+/// Median energy against median tracking error of the cases, one line per
+/// group of the other axes, ordered along the q axis. Only cases whose
+/// success reaches the threshold take part; the others are drawn grey and
+/// labelled, and only the qualifying ones can be ringed as non-dominated.
+fn pareto(s: &StudySummary, q_axis: usize) -> Plot<String> {
+    let key = |c: &CaseSummary| {
         c.levels
             .iter()
             .enumerate()
@@ -158,43 +229,52 @@ fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let mut groups: Vec<Group> = Vec::new();
+    // (RMS m, energy kJ, q, qualifies)
+    type Point = (f64, f64, f64, bool);
+    let point = |c: &CaseSummary| {
+        (
+            c.rms_cross_track_m.p50,
+            c.energy_j.p50 / 1e3,
+            c.levels[q_axis].1.parse::<f64>().unwrap_or(f64::NAN),
+            c.above_threshold,
+        )
+    };
+    let mut groups: Vec<(String, Vec<Point>)> = Vec::new();
     for c in &s.cases {
-        let q: f64 = c.levels[q_axis].1.parse().unwrap_or(f64::NAN);
-        let p = (c.rms_cross_track_m.mean, c.energy_j.mean / 1e3, q);
+        let p = point(c);
+        if !(p.0 > 0.0 && p.1.is_finite()) {
+            continue;
+        }
         match groups.iter_mut().find(|g| g.0 == key(c)) {
             Some(g) => g.1.push(p),
             None => groups.push((key(c), vec![p])),
         }
     }
-    let all: Vec<(f64, f64)> = groups
-        .iter()
-        .flat_map(|g| g.1.iter().map(|p| (p.0, p.1)))
-        .collect();
-    let front: Vec<(f64, f64)> = all
+    let all: Vec<Point> = groups.iter().flat_map(|g| g.1.clone()).collect();
+    let eligible: Vec<(f64, f64)> = all.iter().filter(|p| p.3).map(|p| (p.0, p.1)).collect();
+    let front: Vec<(f64, f64)> = eligible
         .iter()
         .filter(|a| {
-            !all.iter()
+            !eligible
+                .iter()
                 .any(|b| b.0 <= a.0 && b.1 <= a.1 && (b.0 < a.0 || b.1 < a.1))
         })
         .cloned()
         .collect();
-    // Log scale in tracking error: sail-only cases can drift orders of
-    // magnitude further than powered ones.
-    let xs: Vec<f64> = all
-        .iter()
-        .map(|p| p.0)
-        .filter(|x| *x > 0.0 && x.is_finite())
-        .collect();
+    let xs: Vec<f64> = all.iter().map(|p| p.0).collect();
     let x0 = xs.iter().cloned().fold(f64::MAX, f64::min).min(1e9) / 1.3;
     let x1 = (xs.iter().cloned().fold(f64::MIN, f64::max) * 1.3).max(x0 * 10.0);
-    let (y0, y1) = span(all.iter().map(|p| p.1), 0.08);
-    let _ = study;
+    let (y0, y1) = span(all.iter().map(|p| p.1), 0.1);
+    let excluded = all.iter().filter(|p| !p.3).count();
     svg(1000, 600, |root| {
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                "Energy / tracking-error trade-off across q (case means; ringed: Pareto front)",
-                (FONT, 18),
+                format!(
+                    "Trade-off across q: medians of completed missions; ringed: non-dominated among cases with success >= {:.0} % ({} greyed below it)",
+                    100.0 * s.success_threshold,
+                    excluded
+                ),
+                (FONT, 15),
             )
             .margin(15)
             .x_label_area_size(45)
@@ -203,17 +283,16 @@ fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
         chart
             .configure_mesh()
             .light_line_style(WHITE.mix(0.0))
-            .x_desc("mean RMS cross-track error (m, log scale)")
-            .y_desc("mean electrical energy (kJ)")
+            .x_label_formatter(&|x| number(*x))
+            .x_desc("median RMS cross-track error of completed missions (m, log scale)")
+            .y_desc("median electrical energy (kJ)")
             .draw()?;
         for (i, (name, pts)) in groups.iter_mut().enumerate() {
             pts.sort_by(|a, b| a.2.total_cmp(&b.2));
             let color = PALETTE[i % PALETTE.len()];
+            let ok: Vec<(f64, f64)> = pts.iter().filter(|p| p.3).map(|p| (p.0, p.1)).collect();
             chart
-                .draw_series(LineSeries::new(
-                    pts.iter().map(|p| (p.0, p.1)),
-                    color.stroke_width(2),
-                ))?
+                .draw_series(LineSeries::new(ok.clone(), color.stroke_width(2)))?
                 .label(if name.is_empty() {
                     "cases".to_string()
                 } else {
@@ -222,26 +301,147 @@ fn pareto(study: &Study, s: &StudySummary, q_axis: usize) -> Plot<String> {
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
+            chart.draw_series(ok.iter().map(|p| Circle::new(*p, 4, color.filled())))?;
             chart.draw_series(
                 pts.iter()
-                    .map(|p| Circle::new((p.0, p.1), 4, color.filled())),
+                    .filter(|p| !p.3)
+                    .map(|p| Circle::new((p.0, p.1), 4, GREY.mix(0.6).filled())),
             )?;
-            chart.draw_series(
-                pts.iter()
-                    .map(|p| Text::new(format!("q={}", p.2), (p.0, p.1), (FONT, 12))),
-            )?;
+            chart.draw_series(pts.iter().map(|p| {
+                let text = if p.3 {
+                    format!("q={}", p.2)
+                } else {
+                    format!("q={} (success below threshold)", p.2)
+                };
+                Text::new(
+                    text,
+                    (p.0, p.1),
+                    (FONT, 11)
+                        .into_font()
+                        .color(if p.3 { &BLACK } else { &GREY }),
+                )
+            }))?;
         }
         chart.draw_series(
             front
                 .iter()
                 .map(|p| Circle::new(*p, 9, BLACK.stroke_width(1))),
         )?;
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
         Ok(())
     })
 }
 
-/// Heat maps over the first two axes: completion rate and mean energy.
+/// For a numeric axis: success, wind limit and median energy against the
+/// axis value, one line per group of the other axes, with intervals.
+fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
+    let name = &study.axes[axis].name;
+    let key = |c: &CaseSummary| {
+        c.levels
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != axis)
+            .map(|(_, l)| format!("{}={}", l.0, l.1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut groups: Vec<(String, Vec<&CaseSummary>)> = Vec::new();
+    for c in &s.cases {
+        match groups.iter_mut().find(|g| g.0 == key(c)) {
+            Some(g) => g.1.push(c),
+            None => groups.push((key(c), vec![c])),
+        }
+    }
+    let x_of = |c: &CaseSummary| c.levels[axis].1.parse::<f64>().unwrap_or(f64::NAN);
+    let (x0, x1) = span(s.cases.iter().map(x_of), 0.05);
+    type Get = fn(&CaseSummary) -> (f64, [f64; 2]);
+    let panels: [(&str, &str, Get); 3] = [
+        ("mission success", "percent", |c| {
+            (100.0 * c.success.p, c.success.ci95.map(|x| 100.0 * x))
+        }),
+        ("wind speed at 90 % success", "m/s", |c| {
+            let w = &c.wind_limit_mps;
+            (
+                w.p90.unwrap_or(f64::NAN),
+                w.p90_ci95.unwrap_or([f64::NAN; 2]),
+            )
+        }),
+        ("median energy, completed", "kJ", |c| {
+            (c.energy_j.p50 / 1e3, c.energy_j.p50_ci95.map(|x| x / 1e3))
+        }),
+    ];
+    svg(1200, 460, |root| {
+        let root = root.titled(
+            &format!("Against {name} (bars: 95 % intervals)"),
+            (FONT, 18),
+        )?;
+        let areas = root.split_evenly((1, 3));
+        for (area, (title, unit, get)) in areas.iter().zip(panels) {
+            let (lo, hi) = span(
+                s.cases.iter().flat_map(|c| {
+                    let (v, ci) = get(c);
+                    [v, ci[0], ci[1]]
+                }),
+                0.1,
+            );
+            let mut chart = ChartBuilder::on(area)
+                .caption(title, (FONT, 15))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, lo..hi)?;
+            chart
+                .configure_mesh()
+                .x_desc(name.as_str())
+                .y_desc(unit)
+                .draw()?;
+            for (i, (gname, cases)) in groups.iter().enumerate() {
+                let color = PALETTE[i % PALETTE.len()];
+                let mut pts: Vec<(f64, f64, [f64; 2])> = cases
+                    .iter()
+                    .map(|c| {
+                        let (v, ci) = get(c);
+                        (x_of(c), v, ci)
+                    })
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(
+                        pts.iter().map(|p| (p.0, p.1)),
+                        color.stroke_width(2),
+                    ))?
+                    .label(if gname.is_empty() {
+                        "cases".to_string()
+                    } else {
+                        gname.clone()
+                    })
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                chart.draw_series(
+                    pts.iter()
+                        .filter(|p| p.2[0].is_finite() && p.2[1].is_finite())
+                        .map(|p| {
+                            PathElement::new(
+                                vec![(p.0, p.2[0]), (p.0, p.2[1])],
+                                color.stroke_width(1),
+                            )
+                        }),
+                )?;
+                chart.draw_series(
+                    pts.iter()
+                        .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
+                )?;
+            }
+            legend(&mut chart, SeriesLabelPosition::UpperRight, 11)?;
+        }
+        Ok(())
+    })
+}
+
+/// Heat maps over the first two axes: success, wind limit and median
+/// energy, each cell with its value and interval, each map with a colour bar.
 fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
     let (ra, ca) = (&study.axes[0], &study.axes[1]);
     let (nr, nc) = (ra.levels.len(), ca.levels.len());
@@ -250,27 +450,42 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
             .iter()
             .find(|x| x.levels[0].1 == ra.levels[r].0 && x.levels[1].1 == ca.levels[c].0)
     };
-    svg(1000, 120 + 60 * nr as u32 + 60, |root| {
+    type Get = fn(&CaseSummary) -> (f64, [f64; 2]);
+    let maps: [(&str, Get, &str, f64); 3] = [
+        (
+            "mission success (%)",
+            |c| (100.0 * c.success.p, c.success.ci95.map(|x| 100.0 * x)),
+            "%",
+            1.0,
+        ),
+        (
+            "wind speed at 90 % success (m/s)",
+            |c| {
+                let w = &c.wind_limit_mps;
+                (
+                    w.p90.unwrap_or(f64::NAN),
+                    w.p90_ci95.unwrap_or([f64::NAN; 2]),
+                )
+            },
+            "m/s",
+            1.0,
+        ),
+        (
+            "median energy, completed (kJ)",
+            |c| (c.energy_j.p50, c.energy_j.p50_ci95),
+            "kJ",
+            1e-3,
+        ),
+    ];
+    let height = 140 + 70 * nr as u32;
+    svg(1200, height.max(360), |root| {
         let root = root.titled(&format!("{} by {}", ra.name, ca.name), (FONT, 20))?;
-        let (l, r) = root.split_horizontally(500);
-        for (area, title, get, fmt) in [
-            (
-                &l,
-                "completion rate",
-                (|c: &super::compare::CaseSummary| c.completion_frac)
-                    as fn(&super::compare::CaseSummary) -> f64,
-                (|v: f64| format!("{:.1} %", 100.0 * v)) as fn(f64) -> String,
-            ),
-            (
-                &r,
-                "mean electrical energy",
-                |c| c.energy_j.mean / 1e3,
-                |v| format!("{} kJ", number(v)),
-            ),
-        ] {
+        let areas = root.split_evenly((1, 3));
+        for (area, (title, get, unit, k)) in areas.iter().zip(maps) {
+            let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 - 70);
             let vals: Vec<f64> = (0..nr)
                 .flat_map(|i| (0..nc).map(move |j| (i, j)))
-                .filter_map(|(i, j)| cell(i, j).map(get))
+                .filter_map(|(i, j)| cell(i, j).map(|c| get(c).0 * k))
                 .filter(|v| v.is_finite())
                 .collect();
             let lo = vals.iter().cloned().fold(f64::MAX, f64::min);
@@ -279,11 +494,11 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
                 .cloned()
                 .fold(f64::MIN, f64::max)
                 .max(lo + 1e-12);
-            let mut chart = ChartBuilder::on(area)
-                .caption(title, (FONT, 16))
-                .margin(10)
+            let mut chart = ChartBuilder::on(&plot)
+                .caption(title, (FONT, 14))
+                .margin(8)
                 .x_label_area_size(40)
-                .y_label_area_size(110)
+                .y_label_area_size(90)
                 .build_cartesian_2d(0.0..nc as f64, 0.0..nr as f64)?;
             let cols: Vec<String> = ca.levels.iter().map(|l| l.0.clone()).collect();
             let rows: Vec<String> = ra.levels.iter().map(|l| l.0.clone()).collect();
@@ -314,21 +529,64 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
             for i in 0..nr {
                 for j in 0..nc {
                     let Some(c) = cell(i, j) else { continue };
-                    let v = get(c);
-                    let t = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
-                    let color = RGBColor(
-                        (250.0 - 200.0 * t) as u8,
-                        (250.0 - 130.0 * t) as u8,
-                        (255.0 - 75.0 * t) as u8,
-                    );
+                    let (v, ci) = get(c);
+                    let (v, ci) = (v * k, ci.map(|x| x * k));
                     let (x, y) = (j as f64, i as f64);
+                    let fill = if v.is_finite() {
+                        density_color(0.1 + 0.8 * ((v - lo) / (hi - lo)).clamp(0.0, 1.0))
+                    } else {
+                        RGBColor(235, 235, 235)
+                    };
                     chart.draw_series([Rectangle::new(
                         [(x, y), (x + 1.0, y + 1.0)],
-                        color.filled(),
+                        fill.filled(),
                     )])?;
-                    chart.draw_series([Text::new(fmt(v), (x + 0.3, y + 0.55), (FONT, 14))])?;
+                    let ink = if v.is_finite() && (v - lo) / (hi - lo) > 0.6 {
+                        WHITE
+                    } else {
+                        BLACK
+                    };
+                    let text = if v.is_finite() {
+                        format!("{} {unit}", number(v))
+                    } else {
+                        "none".into()
+                    };
+                    chart.draw_series([Text::new(
+                        text,
+                        (x + 0.08, y + 0.62),
+                        (FONT, 13).into_font().color(&ink),
+                    )])?;
+                    if ci[0].is_finite() && ci[1].is_finite() {
+                        chart.draw_series([Text::new(
+                            format!("[{} .. {}]", number(ci[0]), number(ci[1])),
+                            (x + 0.08, y + 0.32),
+                            (FONT, 11).into_font().color(&ink),
+                        )])?;
+                    }
                 }
             }
+            let mut bar_chart = ChartBuilder::on(&bar)
+                .margin_top(40)
+                .margin_bottom(45)
+                .y_label_area_size(45)
+                .build_cartesian_2d(0.0..1.0, lo..hi)?;
+            bar_chart
+                .configure_mesh()
+                .disable_mesh()
+                .disable_x_axis()
+                .y_labels(5)
+                .y_label_formatter(&|v| number(*v))
+                .draw()?;
+            bar_chart.draw_series((0..40).map(|q| {
+                let (a, b) = (
+                    lo + (hi - lo) * q as f64 / 40.0,
+                    lo + (hi - lo) * (q + 1) as f64 / 40.0,
+                );
+                Rectangle::new(
+                    [(0.0, a), (1.0, b)],
+                    density_color(0.1 + 0.8 * (q as f64 + 0.5) / 40.0).filled(),
+                )
+            }))?;
         }
         Ok(())
     })
@@ -339,23 +597,37 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
     let fail = |name: &str, e: Box<dyn std::error::Error>| Error::Report {
         message: format!("rendering {name} failed: {e}"),
     };
-    let mut figures: Vec<(&str, String, String)> = vec![
-        ("cases.svg", per_case(s).map_err(|e| fail("cases.svg", e))?, "Each case's mean energy and RMS cross-track error with 95 % intervals.".into()),
-        ("paired.svg", paired(s).map_err(|e| fail("paired.svg", e))?, format!("Differences against the baseline case {}: paired intervals (common random numbers) against unpaired ones.", s.baseline)),
+    let mut figures: Vec<(String, String, String)> = vec![
+        ("cases.svg".into(), per_case(s).map_err(|e| fail("cases.svg", e))?, "Each case's success probability, wind speed at 90 % success, and median energy and tracking error of its completed missions, with 95 % intervals; cases below the success threshold in grey.".into()),
+        ("paired.svg".into(), paired(s).map_err(|e| fail("paired.svg", e))?, format!("Differences against the baseline case {}: paired intervals (common random numbers) against unpaired ones; success over all pairs, energy and tracking over pairs in which both trajectories completed.", s.baseline)),
     ];
     if let Some(q) = study.axes.iter().position(|a| a.path == "control.q") {
         figures.push((
-            "pareto.svg",
-            pareto(study, s, q).map_err(|e| fail("pareto.svg", e))?,
-            "Energy against tracking error across q, one line per value of the other axes.".into(),
+            "pareto.svg".into(),
+            pareto(s, q).map_err(|e| fail("pareto.svg", e))?,
+            format!("Median energy against median tracking error across q, one line per value of the other axes; only cases with success of at least {:.0} % are joined and can be ringed as non-dominated.", 100.0 * s.success_threshold),
         ));
+    }
+    for (i, a) in study.axes.iter().enumerate() {
+        let numeric = a
+            .levels
+            .iter()
+            .all(|l| l.1.as_float().is_some() || l.1.as_integer().is_some());
+        if numeric && a.levels.len() >= 2 {
+            let file = format!("axis-{}.svg", crate::study::file::folder(&a.name));
+            figures.push((
+                file.clone(),
+                along_axis(study, s, i).map_err(|e| fail(&file, e))?,
+                format!("Success, wind speed at 90 % success and median energy against {}, with 95 % intervals.", a.name),
+            ));
+        }
     }
     if study.axes.len() >= 2 {
         figures.push((
-            "heatmap.svg",
+            "heatmap.svg".into(),
             heatmap(study, s).map_err(|e| fail("heatmap.svg", e))?,
             format!(
-                "Completion rate and mean energy by {} and {}.",
+                "Success, wind speed at 90 % success and median energy by {} and {}, each cell with its 95 % interval.",
                 study.axes[0].name, study.axes[1].name
             ),
         ));
@@ -365,37 +637,62 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
     }
     let mut h = String::from("<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n");
     h += &format!("<title>skysail study: {}</title>\n", escape(&s.study));
-    h += "<style>body{font-family:sans-serif;max-width:1050px;margin:2em auto;padding:0 1em;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:right}th{background:#eef}td.l{text-align:left}figure img{max-width:100%;border:1px solid #ddd}figcaption{color:#555}</style>\n</head>\n<body>\n";
-    h += &format!("<h1>Study: {}</h1>\n<p>{}</p>\n<p>Baseline case: <a href=\"cases/{b}/index.html\">{b}</a>. Every case uses the same seed (common random numbers).</p>\n", escape(&s.study), escape(&s.description), b = escape(&s.baseline));
-    h += "<table>\n<thead><tr><th>case</th>";
+    h += "<style>body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:right}th{background:#eef}td.l,th.l{text-align:left}tr.below td{color:#888}figure img{max-width:100%;border:1px solid #ddd}figcaption{color:#555}</style>\n</head>\n<body>\n";
+    h += &format!("<h1>Study: {}</h1>\n<p>{}</p>\n<p>Baseline case: <a href=\"cases/{b}/index.html\">{b}</a>. Every case uses the same seed (common random numbers). Energy and tracking are summarised over each case's completed missions and compared over pairs in which both trajectories completed; cases whose success is below {:.0} % are greyed and kept out of the trade-off.</p>\n", escape(&s.study), escape(&s.description), 100.0 * s.success_threshold, b = escape(&s.baseline));
+    h += "<table>\n<thead><tr><th class=\"l\">case</th>";
     for a in &s.axes {
         h += &format!("<th>{}</th>", escape(a));
     }
-    h += "<th>completed</th><th>energy mean (kJ)</th><th>energy 95 % CI</th><th>RMS mean (m)</th><th>RMS 95 % CI</th><th>energy vs baseline (kJ, paired CI)</th><th>RMS vs baseline (m, paired CI)</th></tr></thead>\n<tbody>\n";
+    h += "<th>success (95 % CI)</th><th>90 % success up to (m/s)</th><th>completed</th><th>median energy (kJ, 95 % CI)</th><th>median RMS (m, 95 % CI)</th><th>success vs baseline (points, paired CI)</th><th>energy vs baseline (kJ, paired CI)</th><th>RMS vs baseline (m, paired CI)</th></tr></thead>\n<tbody>\n";
+    let diff = |c: &CaseSummary, m: &str, k: f64| {
+        c.vs_baseline
+            .iter()
+            .find(|d| d.metric == m)
+            .map(|d| {
+                format!(
+                    "{} [{} .. {}] ({} pairs)",
+                    number(d.mean * k),
+                    number(d.paired_ci95[0] * k),
+                    number(d.paired_ci95[1] * k),
+                    d.pairs
+                )
+            })
+            .unwrap_or_default()
+    };
     for c in &s.cases {
         h += &format!(
-            "<tr><td class=\"l\"><a href=\"cases/{n}/index.html\">{n}</a></td>",
+            "<tr class=\"{}\" id=\"case-{n}\"><td class=\"l\"><a href=\"cases/{n}/index.html\">{n}</a></td>",
+            if c.above_threshold { "ok" } else { "below" },
             n = escape(&c.name)
         );
         for l in &c.levels {
             h += &format!("<td>{}</td>", escape(&l.1));
         }
-        let (de, dx) = (&c.vs_baseline[0], &c.vs_baseline[1]);
+        let w = &c.wind_limit_mps;
+        let limit = match (w.p90, w.p90_ci95) {
+            (Some(v), Some(ci)) => {
+                format!("{} [{} .. {}]", number(v), number(ci[0]), number(ci[1]))
+            }
+            (Some(v), None) => number(v),
+            _ => "none in the sampled winds".into(),
+        };
         h += &format!(
-            "<td>{:.1} %</td><td>{}</td><td>{} .. {}</td><td>{}</td><td>{} .. {}</td><td>{} [{} .. {}]</td><td>{} [{} .. {}]</td></tr>\n",
-            100.0 * c.completion_frac,
-            number(c.energy_j.mean / 1e3),
-            number(c.energy_j.ci95[0] / 1e3),
-            number(c.energy_j.ci95[1] / 1e3),
-            number(c.rms_cross_track_m.mean),
-            number(c.rms_cross_track_m.ci95[0]),
-            number(c.rms_cross_track_m.ci95[1]),
-            number(de.mean / 1e3),
-            number(de.paired_ci95[0] / 1e3),
-            number(de.paired_ci95[1] / 1e3),
-            number(dx.mean),
-            number(dx.paired_ci95[0]),
-            number(dx.paired_ci95[1]),
+            "<td>{} % [{} .. {}]</td><td>{}</td><td>{} of {}</td><td>{} [{} .. {}]</td><td>{} [{} .. {}]</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            number(100.0 * c.success.p),
+            number(100.0 * c.success.ci95[0]),
+            number(100.0 * c.success.ci95[1]),
+            escape(&limit),
+            c.outcomes.completed,
+            c.trajectories,
+            number(c.energy_j.p50 / 1e3),
+            number(c.energy_j.p50_ci95[0] / 1e3),
+            number(c.energy_j.p50_ci95[1] / 1e3),
+            number(c.rms_cross_track_m.p50),
+            number(c.rms_cross_track_m.p50_ci95[0]),
+            number(c.rms_cross_track_m.p50_ci95[1]),
+            escape(&diff(c, "success", 100.0)),
+            escape(&diff(c, "energy_j", 1e-3)),
+            escape(&diff(c, "rms_cross_track_m", 1.0)),
         );
     }
     h += "</tbody>\n</table>\n<p>Data: <a href=\"cases.csv\">cases.csv</a>, <a href=\"study.json\">study.json</a>.</p>\n";
@@ -405,6 +702,26 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
             c = escape(caption)
         );
     }
-    h += "</body>\n</html>\n";
+    let p = &s.provenance;
+    h += "<h2>Provenance</h2>\n<table>\n";
+    for (k, v) in [
+        ("skysail version", p.skysail_version.clone()),
+        (
+            "git commit",
+            p.git_commit.clone().unwrap_or_else(|| "unknown".into()),
+        ),
+        ("engines", p.engines.join("; ")),
+        ("seed", p.seed.to_string()),
+        ("trajectories per case", p.trajectories_per_case.to_string()),
+        ("cases", s.cases.len().to_string()),
+        ("study file", study.file.display().to_string()),
+        ("command line", p.command_line.clone()),
+    ] {
+        h += &format!(
+            "<tr><th class=\"l\">{k}</th><td class=\"l\">{}</td></tr>\n",
+            escape(&v)
+        );
+    }
+    h += "</table>\n</body>\n</html>\n";
     write_atomic(&out.join("index.html"), h.as_bytes())
 }

@@ -235,16 +235,54 @@ fn run_writes_the_promised_files() {
         "wall_s",
         "throughput_traj_steps_per_s",
         "air_density_kg_m3",
-        "completed",
-        "diverged",
+        "outcomes",
+        "success",
+        "metrics",
+        "metrics_flown",
+        "wind_limit_mps",
+        "representatives",
     ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
+    for o in ["completed", "timed_out", "blown_off", "numerical"] {
+        assert!(summary["outcomes"][o].is_u64(), "outcomes lacks {o}");
+    }
+    let total: u64 = ["completed", "timed_out", "blown_off", "numerical"]
+        .iter()
+        .map(|o| summary["outcomes"][o].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 64);
+    let success = summary["success"]["p"].as_f64().unwrap();
+    let ci = &summary["success"]["ci95"];
+    assert!(ci[0].as_f64().unwrap() <= success && success <= ci[1].as_f64().unwrap());
+    assert_eq!(summary["metrics"]["over"], "completed");
+    assert_eq!(summary["metrics_flown"]["over"], "flown_to_end");
+    assert_eq!(
+        summary["metrics"]["n"].as_u64(),
+        summary["outcomes"]["completed"].as_u64()
+    );
     let energy = &summary["metrics"]["energy_j"];
     for key in [
-        "mean", "std", "ci95", "p05", "p50", "p95", "p99", "min", "max",
+        "n",
+        "mean",
+        "mean_ci95",
+        "std",
+        "p05",
+        "p50",
+        "p50_ci95",
+        "p90",
+        "p95",
+        "p99",
+        "min",
+        "max",
     ] {
         assert!(energy.get(key).is_some(), "metric lacks {key}");
+    }
+    for key in ["p90", "p90_ci95", "p50", "p50_ci95"] {
+        assert!(
+            summary["wind_limit_mps"].get(key).is_some(),
+            "wind_limit_mps lacks {key}"
+        );
     }
     assert_eq!(summary["trajectories"], 64);
     let csv = std::fs::read_to_string(out.join("trajectories.csv")).unwrap();
@@ -258,8 +296,9 @@ fn run_writes_the_promised_files() {
         "max_cross_track_m",
         "time_in_corridor_frac",
         "progress_frac",
-        "completed",
-        "diverged",
+        "outcome",
+        "distance_flown_m",
+        "energy_per_km_j",
         "mean_wind_speed_mps",
         "mean_wind_from_deg",
         "table_fallback_frac",

@@ -7,7 +7,7 @@
 use skysail::engine::cpu::CpuEngine;
 use skysail::engine::gpu::{GpuEngine, Want, SHADER};
 use skysail::engine::{Engine, Precision, RunOutput};
-use skysail::model::flight::FlightResult;
+use skysail::model::flight::{FlightResult, Outcome};
 use skysail::model::wind::philox;
 use skysail::scenario::{self, Overrides, Run};
 
@@ -82,7 +82,11 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 fn mean(r: &[FlightResult], f: fn(&FlightResult) -> f64) -> f64 {
-    let ok: Vec<f64> = r.iter().filter(|x| !x.diverged).map(f).collect();
+    let ok: Vec<f64> = r
+        .iter()
+        .filter(|x| x.outcome.flown_to_end())
+        .map(f)
+        .collect();
     ok.iter().sum::<f64>() / ok.len() as f64
 }
 
@@ -113,7 +117,7 @@ fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
             .results
             .iter()
             .zip(&gpu.results)
-            .filter(|(a, b)| !a.diverged && !b.diverged)
+            .filter(|(a, b)| a.outcome.flown_to_end() && b.outcome.flown_to_end())
             .map(|(a, b)| rel(f(b), f(a)))
             .collect();
         let (p50, p90) = (quantile(d.clone(), 0.5), quantile(d, 0.9));
@@ -134,7 +138,12 @@ fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
             "{name} {metric}: means {mg} (GPU) vs {mc} (CPU)"
         );
     }
-    let completed = |o: &RunOutput| o.results.iter().filter(|r| r.completed).count() as i64;
+    let completed = |o: &RunOutput| {
+        o.results
+            .iter()
+            .filter(|r| r.outcome == Outcome::Completed)
+            .count() as i64
+    };
     assert!((completed(cpu) - completed(gpu)).abs() <= 1 + cpu.results.len() as i64 / 50);
     // Traces: the same rows as the CPU's for the first trajectories.
     for ((ic, tc), (ig, tg)) in cpu.traces.iter().zip(&gpu.traces) {

@@ -1,5 +1,6 @@
 //! The integration suite: one test binary, one module per concern.
 
+mod answers;
 mod cli;
 mod determinism;
 mod gpu;

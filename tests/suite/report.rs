@@ -52,7 +52,10 @@ fn figures_and_page_are_well_formed_and_agree_with_the_summary() {
         "wind_rose.svg",
         "wind_speed.svg",
         "convergence.svg",
-        "trace.svg",
+        "envelope.svg",
+        "outcomes.svg",
+        "energy_wind.svg",
+        "trace_median.svg",
     ] {
         assert!(
             names.iter().any(|n| n == want),
@@ -89,32 +92,46 @@ fn figures_and_page_are_well_formed_and_agree_with_the_summary() {
     };
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    for (key, metric) in summary["metrics"].as_object().unwrap() {
-        for field in ["mean", "p50", "p95", "p99", "min", "max"] {
-            let cell = by_id(&format!("m-{key}-{field}"));
-            let shown: f64 = cell.attribute("data-value").unwrap().parse().unwrap();
-            assert_eq!(shown, metric[field].as_f64().unwrap(), "{key}.{field}");
+    for (set, prefix) in [("metrics", "m"), ("metrics_flown", "f")] {
+        for (key, metric) in summary[set].as_object().unwrap() {
+            if key == "over" || key == "n" {
+                continue;
+            }
+            for field in ["mean", "p50", "p90", "p95", "p99", "min", "max"] {
+                let cell = by_id(&format!("{prefix}-{key}-{field}"));
+                let shown: f64 = cell.attribute("data-value").unwrap().parse().unwrap();
+                assert_eq!(shown, metric[field].as_f64().unwrap(), "{key}.{field}");
+            }
+            for field in ["mean_ci95", "p50_ci95"] {
+                let ci = by_id(&format!("{prefix}-{key}-{field}"));
+                for (k, attr) in ["data-lo", "data-hi"].iter().enumerate() {
+                    assert_eq!(
+                        ci.attribute(*attr).unwrap().parse::<f64>().unwrap(),
+                        metric[field][k].as_f64().unwrap(),
+                        "{set}.{key}.{field}"
+                    );
+                }
+            }
         }
-        let ci = by_id(&format!("m-{key}-ci95"));
+    }
+    for o in ["completed", "timed_out", "blown_off", "numerical"] {
         assert_eq!(
-            ci.attribute("data-lo").unwrap().parse::<f64>().unwrap(),
-            metric["ci95"][0].as_f64().unwrap()
-        );
-        assert_eq!(
-            ci.attribute("data-hi").unwrap().parse::<f64>().unwrap(),
-            metric["ci95"][1].as_f64().unwrap()
+            by_id(&format!("count-{o}"))
+                .text()
+                .unwrap()
+                .parse::<u64>()
+                .unwrap(),
+            summary["outcomes"][o].as_u64().unwrap()
         );
     }
-    for (id, key) in [
-        ("count-completed", "completed"),
-        ("count-diverged", "diverged"),
-        ("count-trajectories", "trajectories"),
-    ] {
-        assert_eq!(
-            by_id(id).text().unwrap().parse::<u64>().unwrap(),
-            summary[key].as_u64().unwrap()
-        );
-    }
+    assert_eq!(
+        by_id("count-trajectories")
+            .text()
+            .unwrap()
+            .parse::<u64>()
+            .unwrap(),
+        summary["trajectories"].as_u64().unwrap()
+    );
     assert!(by_id("scenario")
         .text()
         .unwrap()
@@ -145,7 +162,7 @@ fn figures_and_page_are_well_formed_and_agree_with_the_summary() {
     assert!(!ids.is_empty());
     assert_eq!(blue, ids.len() + 1, "completed tracks drawn");
     let energy = std::fs::read_to_string(out.join("energy.svg")).unwrap();
-    for marker in ["mean", "P50", "P95", "P99", "empirical CDF"] {
+    for marker in ["P50", "P95", "P99", "probability of exceeding"] {
         assert!(energy.contains(marker), "energy.svg lacks {marker}");
     }
 }

@@ -143,3 +143,49 @@ fn von_mises_directions_concentrate_around_the_mean() {
     assert!((r - 0.8635).abs() < 0.01, "mean resultant {r}");
     assert!((s / n as f64).abs() < 0.01);
 }
+
+/// Gust starts per hour over `n` trajectories of `hours` each, in f32 as the engines fly.
+fn gust_rate_per_hour(rate_per_hour: f64, duration_s: f64, dt: f64, n: u32, hours: f64) -> f64 {
+    let mut climate = turbulent_climate(50.0);
+    climate.turbulence = None;
+    climate.gusts = Some(skysail::model::wind::Gusts {
+        rate_per_s: rate_per_hour / 3600.0,
+        amplitude_mps: 2.0,
+        duration_s,
+    });
+    let key = key_for_seed(5);
+    let steps = (hours * 3600.0 / dt) as u32;
+    let mut starts = 0u64;
+    for id in 0..n {
+        let tw = climate.trajectory(key, id, dt, 100.0, &Uncertainty::default());
+        let p = WindParams::<f32>::new(&tw, dt);
+        let mut s = wind_init(&p, key, id);
+        for k in 1..=steps {
+            s = wind_step(&p, &s, key, id, k);
+            if s.gust_t == 0.0 {
+                starts += 1;
+            }
+        }
+    }
+    starts as f64 / (n as f64 * hours)
+}
+
+#[test]
+fn gusts_arrive_at_the_documented_rate() {
+    // 360/h with 8 s gusts is the case where starting only between gusts
+    // gave 198/h. 20 trajectories of 200 / rate hours: 4,000 starts
+    // expected; the count's standard deviation is below the Poisson
+    // sqrt(4000) = 63 (1.6 %), so 5 % is over 3 sigma.
+    for (rate, duration, dt) in [
+        (360.0, 8.0, 0.05),
+        (360.0, 8.0, 0.1),
+        (60.0, 5.0, 0.05),
+        (900.0, 3.0, 0.1),
+    ] {
+        let got = gust_rate_per_hour(rate, duration, dt, 20, 200.0 / rate);
+        assert!(
+            (got / rate - 1.0).abs() < 0.05,
+            "rate {rate}/h, {duration} s gusts, dt {dt}: {got:.1}/h"
+        );
+    }
+}

@@ -3,7 +3,7 @@
 //! the Rust and WGSL layouts agree by construction; sizes are asserted.
 
 use crate::model::control::Mode;
-use crate::model::flight::{Accumulated, Context, TrajectoryConsts};
+use crate::model::flight::{Accumulated, Context, Outcome, TrajectoryConsts};
 use bytemuck::{Pod, Zeroable};
 
 /// Uniform parameters of one dispatch.
@@ -24,8 +24,10 @@ pub struct Params {
     pub ng: u32,
     pub nv: u32,
     pub mode: u32,
-    pub pad0: u32,
-    pub pad1: u32,
+    /// Length of the path, m.
+    pub total_length: f32,
+    /// Half-width of the tracking-error window, m.
+    pub window: f32,
     pub dt: f32,
     pub corridor: f32,
     pub switch_distance: f32,
@@ -83,24 +85,26 @@ pub struct TrajState {
     pub controls: [f32; 3],
     pub seg: u32,
     pub cross_track: f32,
+    pub mseg: u32,
+    pub path_error: f32,
     pub p0: f32,
     pub wr0: f32,
     pub energy: [f32; 2],
     pub work: [f32; 2],
     pub e2: [f32; 2],
+    pub distance: [f32; 2],
     pub corridor_steps: u32,
-    pub pad1: u32,
     pub max_e: f32,
     pub progress: f32,
     pub fallback: u32,
     pub flown: u32,
     pub flags: u32,
-    pub pad: u32,
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 144);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 152);
 
 pub const FLAG_COMPLETED: u32 = 1;
-pub const FLAG_DIVERGED: u32 = 2;
+pub const FLAG_BLOWN_OFF: u32 = 2;
+pub const FLAG_NUMERICAL: u32 = 4;
 
 /// One path segment.
 #[repr(C)]
@@ -151,6 +155,8 @@ impl Params {
             dt: ctx.dt,
             corridor: ctx.path.corridor,
             switch_distance: ctx.path.switch_distance,
+            window: ctx.path.window,
+            total_length: ctx.path.total_length,
             bound_x0: ctx.bounds[0],
             bound_y0: ctx.bounds[1],
             bound_x1: ctx.bounds[2],
@@ -237,13 +243,21 @@ impl TrajState {
             energy_j: self.energy[0] as f64,
             work_j: self.work[0] as f64,
             e2: self.e2[0] as f64,
+            distance_m: self.distance[0] as f64,
             in_corridor_steps: self.corridor_steps,
             max_e: self.max_e as f64,
             progress_m: self.progress as f64,
             fallback: self.fallback,
             flown: self.flown,
-            completed: self.flags & FLAG_COMPLETED != 0,
-            diverged: self.flags & FLAG_DIVERGED != 0,
+            outcome: if self.flags & FLAG_NUMERICAL != 0 {
+                Outcome::Numerical
+            } else if self.flags & FLAG_BLOWN_OFF != 0 {
+                Outcome::BlownOff
+            } else if self.flags & FLAG_COMPLETED != 0 {
+                Outcome::Completed
+            } else {
+                Outcome::TimedOut
+            },
         }
     }
 }

@@ -71,7 +71,7 @@ pub struct Turbulence {
 /// Discrete 1-cosine gusts along the mean wind.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gusts {
-    /// Mean arrival rate, 1/s (Poisson).
+    /// Mean arrival rate, 1/s (gusts do not overlap; `gust_start_probability`).
     pub rate_per_s: f64,
     /// Nominal peak amplitude, m/s; each gust draws 0.5..1.5 times this.
     pub amplitude_mps: f64,
@@ -298,7 +298,7 @@ impl Climate {
             w.turb_v_gain = 0.5 * sigma;
         }
         if let Some(g) = &self.gusts {
-            w.gust_p = 1.0 - (-g.rate_per_s * dt).exp();
+            w.gust_p = gust_start_probability(g.rate_per_s, g.duration_s, dt);
             w.gust_amplitude_mps = g.amplitude_mps;
             w.gust_duration_s = g.duration_s;
         }
@@ -312,6 +312,23 @@ impl Climate {
             MeanSpeed::Weibull { k, c_mps } => c_mps * gamma_fn(1.0 + 1.0 / k),
         }
     }
+}
+
+/// Steps from a gust's start to the earliest step at which the next can
+/// start (`wind_step` ends a gust once it has run D - dt/2).
+pub fn gust_block_steps(duration_s: f64, dt: f64) -> f64 {
+    (duration_s / dt).round().max(1.0)
+}
+
+/// Per-step start probability, while no gust is active, that makes gusts
+/// arrive at `rate_per_s` on average. A gust blocks the next for M steps, so
+/// starts form a renewal process with mean spacing (M - 1 + 1/p) dt; setting
+/// that to 1/rate gives p = rate dt / (1 - rate dt (M - 1)). Validation keeps
+/// rate * duration below 1, so p stays below 1.
+pub fn gust_start_probability(rate_per_s: f64, duration_s: f64, dt: f64) -> f64 {
+    let m = gust_block_steps(duration_s, dt);
+    let x = rate_per_s * dt;
+    (x / (1.0 - x * (m - 1.0))).clamp(0.0, 1.0)
 }
 
 /// Gamma function (Lanczos, g = 7), accurate to about 1e-13 for x > 0.

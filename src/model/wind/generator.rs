@@ -119,9 +119,12 @@ pub fn wind_step<R: Real>(
     let x2 = p.phi[2] * s.x1 + p.phi[3] * s.x2 + p.chol[1] * n3 + p.chol[2] * n4;
     let mut gust_t = s.gust_t;
     let mut gust_amp = s.gust_amp;
+    // A gust ends once it has run its duration, to within half a step, so
+    // that it blocks the next for exactly round(D / dt) steps whatever the
+    // rounding of the running time (`climate::gust_start_probability`).
     if gust_t >= R::zero() {
         gust_t = gust_t + p.dt;
-        if gust_t > p.gust_duration {
+        if gust_t > p.gust_duration - R::c(0.5) * p.dt {
             gust_t = -R::one();
         }
     }

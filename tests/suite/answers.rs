@@ -1,0 +1,225 @@
+//! The answers layer: outcome classes, runs in which nothing completes,
+//! replay of single trajectories, and the scenario as run.
+
+use crate::{skysail, SMALL};
+use skysail::model::flight::{flight_init, flight_step, Context, Outcome, TrajectoryConsts};
+use skysail::scenario::{self, Overrides};
+use std::path::{Path, PathBuf};
+
+/// A wind the reference aerostat cannot hold against, from ahead of the path.
+const GALE: &str = "[wind.speed]\ndistribution = \"fixed\"\nspeed_mps = 20.0\n[wind.direction]\ndistribution = \"fixed\"\nfrom_deg = 60.0\n";
+
+/// SMALL with `mission` and extra sections replaced or added.
+fn scenario(dir: &Path, file: &str, duration_s: f64, extra: &str) -> PathBuf {
+    let text = SMALL.replace("duration_s = 120.0", &format!("duration_s = {duration_s}"));
+    let p = dir.join(file);
+    std::fs::write(&p, format!("{text}\n{extra}")).unwrap();
+    p
+}
+
+fn run(dir: &Path, scenario: &Path, out: &str, extra: &[&str]) -> std::process::Output {
+    skysail()
+        .current_dir(dir)
+        .arg("run")
+        .arg(scenario)
+        .args(["--quiet", "--backend", "cpu", "--out", out])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn constructed_states_are_classified() {
+    let run =
+        scenario::from_str(SMALL, "small.toml", Path::new("."), &Overrides::default()).unwrap();
+    let ctx = Context::<f64>::new(&run.plan);
+    let tc = TrajectoryConsts::<f64>::new(&run.plan, 0);
+    let start = flight_init(&ctx, &tc, 0);
+    assert!(!start.done());
+    let mut f = start;
+    f.s.vel.x = f64::NAN;
+    flight_step(&ctx, &tc, 0, &mut f, 0);
+    assert_eq!(f.ended, Some(Outcome::Numerical));
+    let mut f = start;
+    f.s.pos.x = 1e6;
+    flight_step(&ctx, &tc, 0, &mut f, 0);
+    assert_eq!(f.ended, Some(Outcome::BlownOff));
+    // At rest on the end point with the progress made: completed.
+    let mut f = start;
+    f.s.pos = skysail::model::real::V2::new(150.0, 60.0);
+    f.progress = 205.0;
+    f.mseg = 1;
+    flight_step(&ctx, &tc, 0, &mut f, 0);
+    assert_eq!(f.ended, Some(Outcome::Completed));
+    // Past the end by more than the corridor half-width: not completed.
+    let mut f = start;
+    f.s.pos = skysail::model::real::V2::new(150.0, 75.0);
+    f.progress = 205.0;
+    f.mseg = 1;
+    flight_step(&ctx, &tc, 0, &mut f, 0);
+    assert_eq!(f.ended, None);
+}
+
+#[test]
+fn nothing_completes_and_all_blown_off_runs_still_render() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            scenario(tmp.path(), "gale.toml", 400.0, GALE),
+            "gale",
+            "blown_off",
+        ),
+        (
+            scenario(tmp.path(), "short.toml", 20.0, ""),
+            "short",
+            "timed_out",
+        ),
+    ];
+    for (file, out, outcome) in &cases {
+        let ok = run(tmp.path(), file, out, &[]);
+        crate::assert_success(&ok);
+        let dir = tmp.path().join(out);
+        let s = json(&dir.join("summary.json"));
+        assert_eq!(s["outcomes"]["completed"], 0, "{out}");
+        assert_eq!(s["outcomes"][*outcome], 64, "{out}");
+        assert_eq!(s["metrics"]["n"], 0);
+        assert!(s["metrics"]["energy_j"]["mean"].is_null());
+        assert_eq!(s["success"]["p"], 0.0);
+        assert!(s["wind_limit_mps"]["p90"].is_null());
+        assert!(s["wind_limit_mps"]["note"].is_string());
+        assert!(s["representatives"]["median_energy"].is_null());
+        let worst = s["representatives"]["worst_failure"].as_u64().unwrap();
+        assert!(dir.join(format!("traces/trace-{worst}.csv")).exists());
+        let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+        assert!(html.contains("id=\"nothing-completed\""), "{out}");
+        assert!(html.contains(&format!("--only {worst}")));
+        // Every number in every output is finite or absent.
+        let csv = std::fs::read_to_string(dir.join("trajectories.csv")).unwrap();
+        assert!(!csv.contains("NaN") && !csv.contains("inf"));
+        let again = skysail().arg("report").arg(&dir).output().unwrap();
+        crate::assert_success(&again);
+    }
+    // A timed-out run's energy is summarised over the trajectories flown to
+    // their end; a blown-off run has none.
+    let s = json(&tmp.path().join("short/summary.json"));
+    assert_eq!(s["metrics_flown"]["n"], 64);
+    assert!(
+        s["metrics_flown"]["energy_j"]["mean_ci95"][0]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    let s = json(&tmp.path().join("gale/summary.json"));
+    assert_eq!(s["metrics_flown"]["n"], 0);
+}
+
+#[test]
+fn only_replays_the_same_trajectories() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = scenario(tmp.path(), "s.toml", 120.0, "");
+    crate::assert_success(&run(tmp.path(), &file, "full", &["--trace", "64"]));
+    let ok = run(tmp.path(), &file, "replay", &["--only", "5,40,17"]);
+    crate::assert_success(&ok);
+    let rows = |dir: &str| -> Vec<String> {
+        std::fs::read_to_string(tmp.path().join(dir).join("trajectories.csv"))
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect()
+    };
+    let (full, replay) = (rows("full"), rows("replay"));
+    assert_eq!(replay.len(), 4);
+    assert_eq!(full[0], replay[0]);
+    for (k, id) in [5usize, 17, 40].iter().enumerate() {
+        assert_eq!(replay[k + 1], full[id + 1], "trajectory {id}");
+        let trace = |dir: &str| {
+            std::fs::read(tmp.path().join(dir).join(format!("traces/trace-{id}.csv"))).unwrap()
+        };
+        assert_eq!(trace("replay"), trace("full"), "trace {id}");
+    }
+    let s = json(&tmp.path().join("replay/summary.json"));
+    assert_eq!(s["replayed_ids"], serde_json::json!([5, 17, 40]));
+    assert_eq!(s["trajectories"], 3);
+    let bad = run(tmp.path(), &file, "bad", &["--only", "64"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("--only") && err.contains("0 to 63"), "{err}");
+}
+
+#[test]
+fn written_scenario_reproduces_the_run_with_its_overrides() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = scenario(tmp.path(), "s.toml", 60.0, "");
+    let ok = run(
+        tmp.path(),
+        &file,
+        "a",
+        &["--seed", "77", "--trajectories", "9"],
+    );
+    crate::assert_success(&ok);
+    let written = tmp.path().join("a/scenario.toml");
+    let text = std::fs::read_to_string(&written).unwrap();
+    assert!(
+        text.contains("seed = 77") && text.contains("trajectories = 9"),
+        "{text}"
+    );
+    assert!(
+        text.contains("name = \"small\""),
+        "the rest of the text is kept"
+    );
+    crate::assert_success(&run(tmp.path(), &written, "b", &[]));
+    let csv =
+        |d: &str| std::fs::read_to_string(tmp.path().join(d).join("trajectories.csv")).unwrap();
+    assert_eq!(csv("a"), csv("b"));
+    let s = json(&tmp.path().join("b/summary.json"));
+    assert_eq!(
+        (s["seed"].as_u64(), s["trajectories"].as_u64()),
+        (Some(77), Some(9))
+    );
+}
+
+#[test]
+fn a_study_with_a_case_that_never_completes_finishes() {
+    let tmp = tempfile::tempdir().unwrap();
+    scenario(
+        tmp.path(),
+        "base.toml",
+        400.0,
+        "[wind.direction]\ndistribution = \"fixed\"\nfrom_deg = 60.0\n",
+    );
+    let study = tmp.path().join("study.toml");
+    std::fs::write(
+        &study,
+        "base = \"base.toml\"\ntrajectories = 8\n[[axis]]\nname = \"wind\"\npath = \"wind.speed\"\nreplace = true\n[axis.options]\ncalm = { distribution = \"fixed\", speed_mps = 0.5 }\ngale = { distribution = \"fixed\", speed_mps = 20.0 }\n",
+    )
+    .unwrap();
+    let ok = skysail()
+        .current_dir(tmp.path())
+        .args([
+            "sweep",
+            "study.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "out",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    crate::assert_success(&ok);
+    let s = json(&tmp.path().join("out/study.json"));
+    let gale = &s["cases"][1];
+    assert_eq!(gale["outcomes"]["completed"], 0);
+    assert_eq!(gale["above_threshold"], false);
+    assert!(gale["energy_j"]["mean"].is_null());
+    let html = std::fs::read_to_string(tmp.path().join("out/index.html")).unwrap();
+    assert!(html.contains("class=\"below\""));
+    assert!(s["provenance"]["engines"][0]
+        .as_str()
+        .unwrap()
+        .starts_with("cpu"));
+}
