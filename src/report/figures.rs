@@ -66,7 +66,37 @@ pub fn tick(x: f64) -> String {
     }
 }
 
-/// Labels for a log axis: every decade, as plain numbers.
+/// Tick positions of a log axis over [lo, hi]: every decade, and 2 and 5
+/// times each decade when the range spans less than two decades.
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo) {
+        return Vec::new();
+    }
+    let steps: &[f64] = if hi / lo < 100.0 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+    let mut v = Vec::new();
+    let mut decade = 10f64.powf(lo.log10().floor());
+    while decade <= hi {
+        for m in steps {
+            let x = decade * m;
+            if x >= lo * (1.0 - 1e-9) && x <= hi * (1.0 + 1e-9) {
+                v.push(x);
+            }
+        }
+        decade *= 10.0;
+    }
+    v
+}
+
+/// A log axis over [lo, hi] ticked by `log_ticks`.
+pub fn log_axis(
+    lo: f64,
+    hi: f64,
+) -> plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>> {
+    use plotters::coord::combinators::BindKeyPoints;
+    (lo..hi).log_scale().with_key_points(log_ticks(lo, hi))
+}
+
+/// Labels for a log axis, as plain numbers.
 fn log_label(x: &f64) -> String {
     tick(*x)
 }
@@ -421,7 +451,7 @@ pub fn distribution(
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(65)
-            .build_cartesian_2d((lo..hi).log_scale(), 0.0..top)?;
+            .build_cartesian_2d(log_axis(lo, hi), 0.0..top)?;
         chart
             .configure_mesh()
             .x_label_formatter(&log_label)
@@ -472,7 +502,7 @@ pub fn distribution(
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(65)
-            .build_cartesian_2d((lo..hi).log_scale(), (p_lo..1.2).log_scale())?;
+            .build_cartesian_2d(log_axis(lo, hi), log_axis(p_lo, 1.2))?;
         chart
             .configure_mesh()
             .x_label_formatter(&log_label)
@@ -553,7 +583,7 @@ pub fn tradeoff(d: &RunData) -> Plot<String> {
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+            .build_cartesian_2d(log_axis(x0, x1), log_axis(y0, y1))?;
         chart
             .configure_mesh()
             .light_line_style(WHITE.mix(0.0))
@@ -602,6 +632,7 @@ fn colour_bar(
         .disable_mesh()
         .disable_x_axis()
         .y_labels(6)
+        .y_label_style((FONT, 12))
         .y_label_formatter(&|p: &f64| tick(((p * scale).exp() - 1.0).round()))
         .draw()?;
     chart.draw_series((0..50).map(|k| {

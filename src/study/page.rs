@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use std::path::Path;
 
 use crate::report::figures::{
-    density_color, legend, span, svg, Plot, BLUE, FONT, GREEN, GREY, ORANGE, PURPLE, RED_,
+    density_color, legend, log_axis, span, svg, tick, Plot, BLUE, FONT, GREEN, GREY, ORANGE, PURPLE, RED_,
 };
 
 const PALETTE: [RGBColor; 6] = [BLUE, ORANGE, GREEN, RED_, PURPLE, RGBColor(140, 86, 75)];
@@ -24,6 +24,7 @@ fn intervals(
     title: &str,
     unit: &str,
     rows: &[IntervalRow],
+    label_width: u32,
 ) -> Plot {
     let (lo, hi) = span(
         rows.iter().flat_map(|r| {
@@ -42,7 +43,7 @@ fn intervals(
         .caption(title, (FONT, 15))
         .margin(10)
         .x_label_area_size(40)
-        .y_label_area_size(150)
+        .y_label_area_size(label_width.max(10))
         .build_cartesian_2d(lo..hi, -0.5..n as f64 - 0.5)?;
     let names: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
     chart
@@ -51,7 +52,7 @@ fn intervals(
         .y_labels(n)
         .y_label_formatter(&|y| {
             let i = y.round();
-            if (y - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+            if label_width > 0 && (y - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
                 names[n - 1 - i as usize].clone()
             } else {
                 String::new()
@@ -88,10 +89,17 @@ fn intervals(
     Ok(())
 }
 
+/// Pixels for the case names of an interval plot (about 7 px a character).
+fn label_width(s: &StudySummary) -> u32 {
+    let longest = s.cases.iter().map(|c| c.name.len() + 12).max().unwrap_or(8);
+    (longest as u32 * 7 + 20).clamp(80, 420)
+}
+
 fn per_case(s: &StudySummary) -> Plot<String> {
     let h = 120 + 28 * s.cases.len() as u32;
     let below = |c: &CaseSummary| !c.above_threshold;
-    svg(1200, h.max(320), |root| {
+    let label = label_width(s);
+    svg(1000 + label, h.max(320), |root| {
         let root = root.titled(
             &format!(
                 "Each case: success (Wilson interval), wind limit, and medians of completed missions (bootstrap intervals); grey: success below {:.0} %",
@@ -99,7 +107,8 @@ fn per_case(s: &StudySummary) -> Plot<String> {
             ),
             (FONT, 16),
         )?;
-        let areas = root.split_evenly((1, 4));
+        let (names, rest) = root.split_horizontally(250 + label);
+        let areas = rest.split_evenly((1, 3));
         let success: Vec<IntervalRow> = s
             .cases
             .iter()
@@ -153,22 +162,24 @@ fn per_case(s: &StudySummary) -> Plot<String> {
                 )
             })
             .collect();
-        intervals(&areas[0], "mission success", "percent", &success)?;
+        intervals(&names, "mission success", "percent", &success, label)?;
         intervals(
-            &areas[1],
+            &areas[0],
             "wind speed at 90 % success",
             "m/s (none: outside the winds)",
             &limit,
+            0,
         )?;
-        intervals(&areas[2], "median electrical energy", "kJ", &e)?;
-        intervals(&areas[3], "median RMS cross-track error", "m", &x)?;
+        intervals(&areas[1], "median electrical energy", "kJ", &e, 0)?;
+        intervals(&areas[2], "median RMS cross-track error", "m", &x, 0)?;
         Ok(())
     })
 }
 
 fn paired(s: &StudySummary) -> Plot<String> {
     let h = 140 + 28 * s.cases.len() as u32;
-    svg(1200, h.max(320), |root| {
+    let label = label_width(s);
+    svg(800 + label, h.max(320), |root| {
         let root = root.titled(
             &format!(
                 "Against the baseline {}: paired 95 % interval (blue), unpaired (orange); energy and tracking over pairs that both completed",
@@ -176,7 +187,8 @@ fn paired(s: &StudySummary) -> Plot<String> {
             ),
             (FONT, 16),
         )?;
-        let areas = root.split_evenly((1, 3));
+        let (names, rest) = root.split_horizontally(270 + label);
+        let areas = rest.split_evenly((1, 2));
         let pick = |metric: &str, k: f64| -> Vec<IntervalRow> {
             s.cases
                 .iter()
@@ -194,22 +206,25 @@ fn paired(s: &StudySummary) -> Plot<String> {
                 .collect()
         };
         intervals(
-            &areas[0],
+            &names,
             "success difference",
             "percentage points",
             &pick("success", 100.0),
+            label,
         )?;
         intervals(
-            &areas[1],
+            &areas[0],
             "energy difference",
             "kJ",
             &pick("energy_j", 1e-3),
+            0,
         )?;
         intervals(
-            &areas[2],
+            &areas[1],
             "RMS cross-track difference",
             "m",
             &pick("rms_cross_track_m", 1.0),
+            0,
         )?;
         Ok(())
     })
@@ -279,7 +294,7 @@ fn pareto(s: &StudySummary, q_axis: usize) -> Plot<String> {
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
+            .build_cartesian_2d(log_axis(x0, x1), y0..y1)?;
         chart
             .configure_mesh()
             .light_line_style(WHITE.mix(0.0))
@@ -307,18 +322,26 @@ fn pareto(s: &StudySummary, q_axis: usize) -> Plot<String> {
                     .filter(|p| !p.3)
                     .map(|p| Circle::new((p.0, p.1), 4, GREY.mix(0.6).filled())),
             )?;
-            chart.draw_series(pts.iter().map(|p| {
-                let text = if p.3 {
-                    format!("q={}", p.2)
-                } else {
-                    format!("q={} (success below threshold)", p.2)
-                };
+            chart.draw_series(
+                pts.iter()
+                    .filter(|p| p.3)
+                    .map(|p| Text::new(format!("q={}", p.2), (p.0, p.1), (FONT, 11))),
+            )?;
+            // Cases below the threshold: one label per point, listing every q there.
+            let mut below: Vec<((f64, f64), Vec<f64>)> = Vec::new();
+            for p in pts.iter().filter(|p| !p.3) {
+                match below.iter_mut().find(|b| b.0 == (p.0, p.1)) {
+                    Some(b) => b.1.push(p.2),
+                    None => below.push(((p.0, p.1), vec![p.2])),
+                }
+            }
+            chart.draw_series(below.iter().map(|(at, qs)| {
+                let qs: Vec<String> = qs.iter().map(|q| q.to_string()).collect();
                 Text::new(
-                    text,
-                    (p.0, p.1),
-                    (FONT, 11)
-                        .into_font()
-                        .color(if p.3 { &BLACK } else { &GREY }),
+                    format!("{name}, q = {}: success below threshold", qs.join(", ")),
+                    // Left of the point: the slowest cases sit at the right edge.
+                    (at.0 / 4.0, at.1 + 0.03 * (y1 - y0)),
+                    (FONT, 11).into_font().color(&GREY),
                 )
             }))?;
         }
@@ -384,6 +407,8 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
                 }),
                 0.1,
             );
+            // Room above the data for the legend, a line per group.
+            let hi = hi + 0.12 * groups.len() as f64 * (hi - lo);
             let mut chart = ChartBuilder::on(area)
                 .caption(title, (FONT, 15))
                 .margin(10)
@@ -568,14 +593,15 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
             let mut bar_chart = ChartBuilder::on(&bar)
                 .margin_top(40)
                 .margin_bottom(45)
-                .y_label_area_size(45)
+                .y_label_area_size(48)
                 .build_cartesian_2d(0.0..1.0, lo..hi)?;
             bar_chart
                 .configure_mesh()
                 .disable_mesh()
                 .disable_x_axis()
                 .y_labels(5)
-                .y_label_formatter(&|v| number(*v))
+                .y_label_style((FONT, 12))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()?;
             bar_chart.draw_series((0..40).map(|q| {
                 let (a, b) = (
