@@ -46,6 +46,14 @@ pub enum Backend {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Fly a scenario's Monte Carlo trajectories and write the statistics.
+    #[command(
+        after_help = "Writes trajectories.csv, summary.json, traces/, tracks.csv, scenario.toml (as run, with the\n\
+        effective seed and trajectory count), the SVG figures and index.html (docs/outputs.md).\n\n\
+        Examples:\n  \
+        skysail run scenarios/crop-survey.toml\n  \
+        skysail run scenarios/crop-survey.toml --trajectories 20000 --backend cpu --out reports/big\n  \
+        skysail run reports/crop-survey/scenario.toml --only 134,987 --out replay"
+    )]
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
@@ -58,6 +66,7 @@ pub enum Command {
         /// Output directory (default: output.dir, else reports/<scenario name>/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
         /// Worker threads of the CPU engine (default: one per core).
@@ -87,15 +96,25 @@ pub enum Command {
         only: Option<Vec<u32>>,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
+    #[command(after_help = "Example:\n  skysail devices")]
     Devices,
     /// Measure throughput: fly a scenario and print the time split.
+    #[command(
+        after_help = "Writes nothing; prints trajectory-steps per second and where the time went.\n\n\
+        Examples:\n  \
+        skysail bench --backend cpu\n  \
+        skysail bench scenarios/bench/crop-survey-60s.toml --backend gpu --trajectories 100000 --json"
+    )]
     Bench {
         /// Scenario file (default: scenarios/crop-survey.toml).
         scenario: Option<PathBuf>,
+        /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
+        /// Number of trajectories (overrides monte_carlo.trajectories).
         #[arg(long)]
         trajectories: Option<u32>,
+        /// Worker threads of the CPU engine (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
         /// Print one JSON object instead of text.
@@ -106,41 +125,66 @@ pub enum Command {
         filtered_table: bool,
     },
     /// Run a study (a sweep of cases) and compare the cases.
+    #[command(
+        after_help = "Writes cases/<case>/ (a full run each), cases.csv, study.json and index.html;\n\
+        cases finished earlier with the same settings are reused (docs/study.md).\n\n\
+        Examples:\n  \
+        skysail sweep scenarios/studies/sail-size.toml --backend cpu\n  \
+        skysail sweep scenarios/studies/q-tradeoff.toml --trajectories 50 --out reports/q-quick"
+    )]
     Sweep {
-        /// Study file (TOML).
+        /// Study file (TOML, docs/study.md).
         study: PathBuf,
+        /// Trajectories per case (overrides the study's and the base scenario's).
         #[arg(long)]
         trajectories: Option<u32>,
+        /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
+        /// Worker threads of the CPU engine (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
         /// Output directory (default: reports/studies/<study name>/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// No progress lines on stdout.
         #[arg(long)]
         quiet: bool,
     },
     /// Re-render the figures and index.html of a finished run from its files.
+    #[command(after_help = "Example:\n  skysail report reports/crop-survey")]
     Report {
         /// Output directory of a `skysail run`.
         dir: PathBuf,
     },
-    /// Show, export or check aerodynamic tables.
+    /// Show, export, check or plot aerodynamic tables.
+    #[command(after_help = "Examples:\n  \
+        skysail table show scenarios/crop-survey.toml\n  \
+        skysail table export --out table.csv\n  \
+        skysail table check table.csv\n  \
+        skysail table plot --out table.svg")]
     Table {
         #[command(subcommand)]
         action: TableAction,
     },
-    /// Write sampled wind histories to CSV.
+    /// Write sampled wind histories to CSV, exactly as the engines see them.
+    #[command(
+        after_help = "Writes t_s, trajectory, wind_east_mps, wind_north_mps, speed_mps, from_deg per sample.\n\n\
+        Example:\n  skysail wind scenarios/crop-survey.toml --trajectories 5 --stride 20 --out wind.csv"
+    )]
     Wind {
+        /// Scenario file (TOML) whose climate is sampled.
         scenario: PathBuf,
+        /// Number of trajectories to sample (ids 0 to N-1).
         #[arg(long, default_value_t = 10)]
         trajectories: u32,
+        /// Output CSV file.
         #[arg(long)]
         out: PathBuf,
         /// Write every K-th step.
         #[arg(long, default_value_t = 1)]
         stride: u32,
+        /// Random seed (overrides monte_carlo.seed).
         #[arg(long)]
         seed: Option<u64>,
     },
@@ -149,19 +193,80 @@ pub enum Command {
 #[derive(Subcommand, Debug)]
 pub enum TableAction {
     /// Print the table of a scenario's design (or of the default design).
-    Show { scenario: Option<PathBuf> },
-    /// Write the table of a scenario's design (or of the default design) as CSV.
-    Export {
+    #[command(after_help = "Example:\n  skysail table show scenarios/crop-survey.toml")]
+    Show {
+        /// Scenario file whose design's table is shown (default: the built-in default scenario).
         scenario: Option<PathBuf>,
+    },
+    /// Write the table of a scenario's design (or of the default design) as CSV.
+    #[command(
+        after_help = "Example:\n  skysail table export scenarios/crop-survey.toml --out table.csv"
+    )]
+    Export {
+        /// Scenario file whose design's table is written (default: the built-in default scenario).
+        scenario: Option<PathBuf>,
+        /// Output CSV file (docs/table-format.md).
         #[arg(long)]
         out: PathBuf,
     },
     /// Validate a table file and summarise it.
-    Check { file: PathBuf },
+    #[command(after_help = "Example:\n  skysail table check table.csv")]
+    Check {
+        /// Table CSV file (docs/table-format.md).
+        file: PathBuf,
+    },
     /// Draw the table of a scenario's design (or of the default design) as SVG.
+    #[command(
+        after_help = "Example:\n  skysail table plot scenarios/crop-survey.toml --out table.svg"
+    )]
     Plot {
+        /// Scenario file whose design's table is drawn (default: the built-in default scenario).
         scenario: Option<PathBuf>,
+        /// Output SVG file.
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    fn check(cmd: &clap::Command, path: &str) {
+        let subs: Vec<&clap::Command> = cmd.get_subcommands().collect();
+        if subs.is_empty() || !path.is_empty() {
+            if subs.is_empty() {
+                let after = cmd
+                    .get_after_help()
+                    .map(|h| h.to_string())
+                    .unwrap_or_default();
+                assert!(after.contains("Example"), "`{path}` --help has no example");
+            }
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id == "help" || id == "version" {
+                    continue;
+                }
+                assert!(
+                    arg.get_help()
+                        .is_some_and(|h| !h.to_string().trim().is_empty()),
+                    "`{path}`: `{id}` has no help text"
+                );
+            }
+        }
+        for sub in subs {
+            check(
+                sub,
+                &format!("{path} {}", sub.get_name()).trim().to_string(),
+            );
+        }
+    }
+
+    #[test]
+    fn every_option_is_documented_and_every_command_has_an_example() {
+        let cmd = Cli::command();
+        cmd.clone().debug_assert();
+        check(&cmd, "");
+    }
 }

@@ -72,7 +72,11 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi > lo) {
         return Vec::new();
     }
-    let steps: &[f64] = if hi / lo < 100.0 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+    let steps: &[f64] = if hi / lo < 100.0 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0]
+    };
     let mut v = Vec::new();
     let mut decade = 10f64.powf(lo.log10().floor());
     while decade <= hi {

@@ -521,27 +521,56 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
 }
 
 fn path(c: &Check, p: &PathFile) -> Result<Path> {
-    match p {
-        PathFile::Survey {
-            origin_m,
-            length_m,
-            width_m,
-            line_spacing_m,
-            orientation_deg,
-            corridor_half_width_m,
-        } => {
+    let corridor = c.positive(
+        "path.corridor_half_width_m",
+        p.corridor_half_width_m
+            .unwrap_or(super::file::CORRIDOR_DEFAULT_M),
+        1e4,
+        "m",
+    )?;
+    let kind = p.kind.as_deref().unwrap_or("survey");
+    let survey_fields = [
+        ("origin_m", p.origin_m.is_some()),
+        ("length_m", p.length_m.is_some()),
+        ("width_m", p.width_m.is_some()),
+        ("line_spacing_m", p.line_spacing_m.is_some()),
+        ("orientation_deg", p.orientation_deg.is_some()),
+    ];
+    match kind {
+        "survey" => {
+            if p.points_m.is_some() {
+                return Err(c.fail(
+                    "path.points_m",
+                    "given",
+                    "belongs to kind = \"waypoints\"; a survey is set by origin_m, length_m, width_m, line_spacing_m and orientation_deg",
+                ));
+            }
+            let (length, width, spacing) = super::file::SURVEY_DEFAULT;
+            let origin_m = p.origin_m.unwrap_or([0.0, 0.0]);
             for (i, v) in origin_m.iter().enumerate() {
                 c.range(&format!("path.origin_m[{i}]"), *v, -1e6, 1e6, false, "m")?;
             }
             let s = Survey {
-                origin_m: *origin_m,
-                length_m: c.positive("path.length_m", *length_m, 1e5, "m")?,
-                width_m: c.range("path.width_m", *width_m, 0.0, 1e5, false, "m")?,
-                line_spacing_m: c.positive("path.line_spacing_m", *line_spacing_m, 1e5, "m")?,
+                origin_m,
+                length_m: c.positive("path.length_m", p.length_m.unwrap_or(length), 1e5, "m")?,
+                width_m: c.range(
+                    "path.width_m",
+                    p.width_m.unwrap_or(width),
+                    0.0,
+                    1e5,
+                    false,
+                    "m",
+                )?,
+                line_spacing_m: c.positive(
+                    "path.line_spacing_m",
+                    p.line_spacing_m.unwrap_or(spacing),
+                    1e5,
+                    "m",
+                )?,
                 orientation_rad: c
                     .range(
                         "path.orientation_deg",
-                        *orientation_deg,
+                        p.orientation_deg.unwrap_or(0.0),
                         -360.0,
                         360.0,
                         false,
@@ -558,18 +587,24 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
             }
             Ok(Path {
                 waypoints: s.waypoints(),
-                corridor_half_width_m: c.positive(
-                    "path.corridor_half_width_m",
-                    *corridor_half_width_m,
-                    1e4,
-                    "m",
-                )?,
+                corridor_half_width_m: corridor,
             })
         }
-        PathFile::Waypoints {
-            points_m,
-            corridor_half_width_m,
-        } => {
+        "waypoints" => {
+            if let Some((name, _)) = survey_fields.iter().find(|f| f.1) {
+                return Err(c.fail(
+                    &format!("path.{name}"),
+                    "given",
+                    "belongs to kind = \"survey\"; a waypoint path is set by points_m",
+                ));
+            }
+            let Some(points_m) = &p.points_m else {
+                return Err(c.fail(
+                    "path.points_m",
+                    "missing",
+                    "kind = \"waypoints\" needs points_m, 2 to 10000 points [x, y] in m",
+                ));
+            };
             if points_m.len() < 2 || points_m.len() > 10_000 {
                 return Err(c.fail(
                     "path.points_m",
@@ -601,14 +636,14 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
             }
             Ok(Path {
                 waypoints: points_m.clone(),
-                corridor_half_width_m: c.positive(
-                    "path.corridor_half_width_m",
-                    *corridor_half_width_m,
-                    1e4,
-                    "m",
-                )?,
+                corridor_half_width_m: corridor,
             })
         }
+        other => Err(c.fail(
+            "path.kind",
+            format!("\"{other}\""),
+            "must be \"survey\" or \"waypoints\"",
+        )),
     }
 }
 

@@ -254,37 +254,27 @@ pub struct GustsFile {
     pub duration_s: f64,
 }
 
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum PathFile {
-    Survey {
-        #[serde(default)]
-        origin_m: [f64; 2],
-        length_m: f64,
-        width_m: f64,
-        line_spacing_m: f64,
-        #[serde(default)]
-        orientation_deg: f64,
-        corridor_half_width_m: f64,
-    },
-    Waypoints {
-        points_m: Vec<[f64; 2]>,
-        corridor_half_width_m: f64,
-    },
+/// `[path]`: a lawnmower survey (`kind = "survey"`, the default) or a
+/// waypoint polyline (`kind = "waypoints"`). Every survey field is optional
+/// (defaults: the 300 m x 120 m survey); a waypoint path needs `points_m`.
+/// Fields of the other kind are refused in `build`.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathFile {
+    pub kind: Option<String>,
+    pub origin_m: Option<[f64; 2]>,
+    pub length_m: Option<f64>,
+    pub width_m: Option<f64>,
+    pub line_spacing_m: Option<f64>,
+    pub orientation_deg: Option<f64>,
+    pub points_m: Option<Vec<[f64; 2]>>,
+    pub corridor_half_width_m: Option<f64>,
 }
 
-impl Default for PathFile {
-    fn default() -> Self {
-        Self::Survey {
-            origin_m: [0.0, 0.0],
-            length_m: 300.0,
-            width_m: 120.0,
-            line_spacing_m: 40.0,
-            orientation_deg: 0.0,
-            corridor_half_width_m: 10.0,
-        }
-    }
-}
+/// Defaults of the survey path, m.
+pub const SURVEY_DEFAULT: (f64, f64, f64) = (300.0, 120.0, 40.0);
+/// Default corridor half-width, m.
+pub const CORRIDOR_DEFAULT_M: f64 = 10.0;
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]

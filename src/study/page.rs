@@ -9,7 +9,8 @@ use plotters::prelude::*;
 use std::path::Path;
 
 use crate::report::figures::{
-    density_color, legend, log_axis, span, svg, tick, Plot, BLUE, FONT, GREEN, GREY, ORANGE, PURPLE, RED_,
+    density_color, legend, log_axis, span, svg, tick, Plot, BLUE, FONT, GREEN, GREY, ORANGE,
+    PURPLE, RED_,
 };
 
 const PALETTE: [RGBColor; 6] = [BLUE, ORANGE, GREEN, RED_, PURPLE, RGBColor(140, 86, 75)];
