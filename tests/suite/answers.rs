@@ -223,3 +223,33 @@ fn a_study_with_a_case_that_never_completes_finishes() {
         .unwrap()
         .starts_with("cpu"));
 }
+
+#[test]
+fn outputs_reference_names_every_column_and_key() {
+    let doc = std::fs::read_to_string(crate::root().join("docs/outputs.md")).unwrap();
+    let named = |k: &str| doc.contains(&format!("`{k}`"));
+    for c in skysail::report::csv::TRAJECTORY_COLUMNS
+        .iter()
+        .chain(skysail::report::csv::TRACE_COLUMNS.iter())
+    {
+        assert!(named(c), "docs/outputs.md does not define column `{c}`");
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = scenario(tmp.path(), "s.toml", 60.0, "");
+    crate::assert_success(&run(tmp.path(), &file, "out", &["--trajectories", "8"]));
+    let s = json(&tmp.path().join("out/summary.json"));
+    for (key, value) in s.as_object().unwrap() {
+        assert!(
+            doc.contains(key.as_str()),
+            "docs/outputs.md does not define `{key}`"
+        );
+        if let Some(inner) = value.as_object() {
+            for k in inner.keys() {
+                assert!(
+                    doc.contains(k.as_str()),
+                    "docs/outputs.md does not define `{key}.{k}`"
+                );
+            }
+        }
+    }
+}
