@@ -25,6 +25,9 @@ pub const GREY: RGBColor = RGBColor(120, 120, 120);
 /// grows with the trajectory count.
 const CURVE_POINTS: usize = 600;
 
+/// Points drawn of one flown track (one a second is written to tracks.csv).
+const TRACK_POINTS: usize = 1500;
+
 /// The colour of each outcome, in every figure.
 pub fn outcome_color(o: Outcome) -> RGBColor {
     match o {
@@ -339,7 +342,9 @@ pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
                 // there rather than drawn along the frame.
                 let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
                 let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-                for p in &t.points_m {
+                // At most TRACK_POINTS points a track, whatever the mission length.
+                let stride = t.points_m.len().div_ceil(TRACK_POINTS).max(1);
+                for p in t.points_m.iter().step_by(stride) {
                     if inside(p) {
                         pieces.last_mut().expect("one piece").push(*p);
                     } else if !pieces.last().expect("one piece").is_empty() {

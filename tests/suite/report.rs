@@ -226,3 +226,72 @@ fn table_plot_is_valid_svg() {
     roxmltree::Document::parse(&text).unwrap();
     assert!(text.contains("M_P, yaw moment"));
 }
+
+#[test]
+fn figures_do_not_grow_with_the_trajectory_count() {
+    // The small run's files with a million synthetic trajectories in place
+    // of its own: every figure must stay near its small-run size.
+    use skysail::model::flight::{FlightResult, Outcome};
+    use skysail::report::data::RunData;
+    use skysail::report::figures;
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_small(tmp.path());
+    let mut d = RunData::load(&out).unwrap();
+    let n = 1_000_000u32;
+    d.results = (0..n)
+        .map(|i| {
+            let u = (i as f64 * 0.618_033_988_75).fract();
+            let v = (i as f64 * 0.414_213_562_37).fract();
+            FlightResult {
+                id: i,
+                outcome: if u < 0.8 {
+                    Outcome::Completed
+                } else if v < 0.5 {
+                    Outcome::TimedOut
+                } else {
+                    Outcome::BlownOff
+                },
+                energy_j: 1e4 * (1.0 + 50.0 * v * v),
+                rms_cross_track_m: 0.5 + 20.0 * u * v,
+                max_cross_track_m: 2.0 + 60.0 * u * v,
+                time_in_corridor_frac: 1.0 - 0.2 * u * v,
+                progress_frac: if u < 0.8 { 1.0 } else { v },
+                mean_wind_speed_mps: 12.0 * u,
+                mean_wind_from_deg: 360.0 * v,
+                ..Default::default()
+            }
+        })
+        .collect();
+    d.summary.trajectories = n;
+    let sets =
+        |f: fn(&FlightResult) -> f64| -> Vec<f64> { d.completed().iter().map(|r| f(r)).collect() };
+    let (energy, rms) = (sets(|r| r.energy_j), sets(|r| r.rms_cross_track_m));
+    let m = &d.summary.stats.metrics;
+    let all: Vec<(&str, String)> = vec![
+        ("envelope", figures::envelope(&d).unwrap()),
+        ("outcomes", figures::outcomes(&d).unwrap()),
+        ("energy_wind", figures::energy_wind(&d).unwrap()),
+        (
+            "energy",
+            figures::distribution(&[(&energy, m.get("energy_j"), "energy")], 1e-3, "E", "kJ")
+                .unwrap(),
+        ),
+        (
+            "cross_track",
+            figures::distribution(&[(&rms, m.get("rms_cross_track_m"), "RMS")], 1.0, "X", "m")
+                .unwrap(),
+        ),
+        ("tradeoff", figures::tradeoff(&d).unwrap()),
+        ("corridor", figures::corridor(&d).unwrap()),
+        ("wind_rose", figures::wind_rose(&d).unwrap()),
+        ("wind_speed", figures::wind_speed(&d).unwrap()),
+        ("convergence", figures::convergence(&d).unwrap()),
+    ];
+    for (name, svg) in all {
+        assert!(
+            svg.len() < 1_000_000,
+            "{name}.svg is {} bytes at 1e6 trajectories",
+            svg.len()
+        );
+    }
+}
