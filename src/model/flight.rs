@@ -84,7 +84,7 @@ pub struct FlightResult {
     pub mean_wind_speed_mps: f64,
     pub mean_wind_from_deg: f64,
     pub table_fallback_frac: f64,
-    /// Time flown until completion, divergence or the end of the mission, s.
+    /// Time flown until the trajectory ended (any outcome), s.
     pub flight_time_s: f64,
     pub mass_scale: f64,
     pub drag_scale: f64,

@@ -265,7 +265,7 @@ pub struct Summary {
     pub seed: u64,
     pub steps_per_trajectory: u32,
     pub step_s: f64,
-    /// Steps actually integrated (trajectories stop when they complete or diverge).
+    /// Steps actually integrated (trajectories stop when they end).
     pub integrated_steps: u64,
     pub wall_s: f64,
     pub throughput_traj_steps_per_s: f64,
