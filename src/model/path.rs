@@ -375,22 +375,28 @@ mod tests {
     fn window_keeps_survey_lines_apart() {
         // Two 100 m lines 10 m apart, corridor 3 m: a point 6 m off the first
         // line, 4 m from the second, is still measured to the first.
-        let s = Survey {
-            origin_m: [0.0, 0.0],
-            length_m: 100.0,
-            width_m: 10.0,
-            line_spacing_m: 10.0,
-            orientation_rad: 0.0,
-        };
-        let p = Path {
-            waypoints: s.waypoints(),
-            corridor_half_width_m: 3.0,
-        };
+        let p = survey_path(100.0, 10.0, 10.0, 0.0, 3.0);
         let g = PathGeom::<f64>::new(&p, 10.0);
         let mut mseg = 0;
         let n = path_nearest(&g, &mut mseg, 50.0, V2::new(50.0, 6.0));
         assert!((n.error - 6.0).abs() < 1e-12, "{n:?}");
         assert!((n.arc - 50.0).abs() < 1e-12);
+    }
+
+    /// A lawnmower path from the origin: line length, width, spacing (m),
+    /// orientation (rad) and corridor half-width (m).
+    fn survey_path(length: f64, width: f64, spacing: f64, orientation: f64, corridor: f64) -> Path {
+        let s = Survey {
+            origin_m: [0.0, 0.0],
+            length_m: length,
+            width_m: width,
+            line_spacing_m: spacing,
+            orientation_rad: orientation,
+        };
+        Path {
+            waypoints: s.waypoints(),
+            corridor_half_width_m: corridor,
+        }
     }
 
     /// Measures a recorded track against `g` the way the step loop does:
@@ -407,17 +413,7 @@ mod tests {
 
     #[test]
     fn a_track_along_the_path_has_zero_error_whatever_the_lookahead() {
-        let s = Survey {
-            origin_m: [0.0, 0.0],
-            length_m: 300.0,
-            width_m: 120.0,
-            line_spacing_m: 40.0,
-            orientation_rad: 0.3,
-        };
-        let p = Path {
-            waypoints: s.waypoints(),
-            corridor_half_width_m: 10.0,
-        };
+        let p = survey_path(300.0, 120.0, 40.0, 0.3, 10.0);
         // Exactly along the polyline, corners included, every 0.25 m.
         let mut track = Vec::new();
         for w in p.waypoints.windows(2) {

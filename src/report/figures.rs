@@ -654,6 +654,39 @@ fn colour_bar(
     Ok(())
 }
 
+/// A line with a shaded band around it, both in the legend; rows are
+/// (x, band low, line, band high).
+fn draw_band<CT>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, CT>,
+    rows: &[(f64, f64, f64, f64)],
+    color: RGBColor,
+    band_label: &str,
+    line_label: &str,
+) -> Plot
+where
+    CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
+{
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let mut band: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.3)).collect();
+    band.extend(rows.iter().rev().map(|r| (r.0, r.1)));
+    chart
+        .draw_series([Polygon::new(band, color.mix(0.2).filled())])?
+        .label(band_label)
+        .legend(move |(x, y)| {
+            Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.3).filled())
+        });
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.0, r.2)),
+            color.stroke_width(2),
+        ))?
+        .label(line_label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    Ok(())
+}
+
 fn fraction_histogram(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     values: &[f64],
@@ -1044,27 +1077,12 @@ pub fn energy_wind(d: &RunData) -> Plot<String> {
             .x_desc("trajectory's mean wind speed (m/s)")
             .y_desc("electrical energy (kJ)")
             .draw()?;
-        if !rows.is_empty() {
-            let mut band: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.3)).collect();
-            band.extend(rows.iter().rev().map(|r| (r.0, r.1)));
-            chart
-                .draw_series([Polygon::new(band, BLUE.mix(0.2).filled())])?
-                .label("P10 to P90")
-                .legend(|(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLUE.mix(0.3).filled())
-                });
-            chart
-                .draw_series(LineSeries::new(
-                    rows.iter().map(|r| (r.0, r.2)),
-                    BLUE.stroke_width(2),
-                ))?
-                .label("median")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-            chart.draw_series(
-                rows.iter()
-                    .map(|r| Circle::new((r.0, r.2), 3, BLUE.filled())),
-            )?;
-        }
+        let band: Vec<(f64, f64, f64, f64)> = rows.iter().map(|r| (r.0, r.1, r.2, r.3)).collect();
+        draw_band(&mut chart, &band, BLUE, "P10 to P90", "median")?;
+        chart.draw_series(
+            band.iter()
+                .map(|r| Circle::new((r.0, r.2), 3, BLUE.filled())),
+        )?;
         legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         Ok(())
     })
@@ -1293,21 +1311,11 @@ fn convergence_panel(
         .x_desc("trajectories")
         .y_desc(format!("{title} ({unit})"))
         .draw()?;
-    let mut band: Vec<(f64, f64)> = shown.iter().map(|p| (p.0, p.1 + p.2)).collect();
-    band.extend(shown.iter().rev().map(|p| (p.0, p.1 - p.2)));
-    chart
-        .draw_series([Polygon::new(band, color.mix(0.2).filled())])?
-        .label("95 % interval")
-        .legend(move |(x, y)| {
-            Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.3).filled())
-        });
-    chart
-        .draw_series(LineSeries::new(
-            shown.iter().map(|p| (p.0, p.1)),
-            color.stroke_width(2),
-        ))?
-        .label("running mean")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    let band: Vec<(f64, f64, f64, f64)> = shown
+        .iter()
+        .map(|p| (p.0, p.1 - p.2, p.1, p.1 + p.2))
+        .collect();
+    draw_band(&mut chart, &band, color, "95 % interval", "running mean")?;
     legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
     Ok(())
 }
