@@ -8,8 +8,9 @@
 //!    force F_req = m k_v (v_des - v), saturated.
 //! 2. Heading: the engines push along the hull, so the nose is tilted from
 //!    the relative wind towards the lateral part of what the engines must
-//!    supply, within a hull-angle limit that shrinks where the Munk moment
-//!    would exceed half the engines' yaw authority; the yaw moment follows by
+//!    supply, within a hull-angle limit scaled down linearly by the ratio of
+//!    half the engines' yaw authority to the table's yaw moment at the limit
+//!    angle (when that moment is larger); the yaw moment follows by
 //!    inverse dynamics, M_F = I (w_n^2 heading error - 2 zeta w_n r) - M_P.
 //! 3. Allocation: for a fixed set of sail angles reachable within the sail's
 //!    rate limit the thrusts follow in closed form (differential thrust for
@@ -194,8 +195,9 @@ pub fn control_update<R: Real>(
     } else {
         zero
     };
-    // Hull angles whose Munk moment would take more than half the engines'
-    // yaw authority are not commanded.
+    // The limit angle scales down linearly by the ratio of half the engines'
+    // yaw authority to the table's whole yaw moment at the limit angle (a
+    // linear scaling, not the angle where the two meet: docs/model.md).
     let munk = table.table_lookup(cp.max_hull_angle, zero, air.speed)[2].abs();
     let authority = R::c(0.5) * (ep.max_thrust - ep.min_thrust) * body.arm;
     let max_angle = cp.max_hull_angle * (authority / munk.max(authority)).min(one);

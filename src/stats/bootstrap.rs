@@ -1,21 +1,67 @@
 //! Percentile-bootstrap intervals (Efron & Tibshirani 1993, ch. 13), seeded.
 //!
-//! Resample r draws its indices from ChaCha8 keyed by (seed, r), so the
-//! interval is the same whatever the thread count. Means: `RESAMPLES`
-//! resamples of the rows, shared by every column passed together (one pass
-//! over the data serves all metrics of a set). Medians: the median of a
+//! Resample r draws from ChaCha8 keyed by (seed, r), so the interval is the
+//! same whatever the thread count. Means: `RESAMPLES` resamples of the rows,
+//! shared by every column passed together (one pass over the data serves
+//! all metrics of a set). Up to `POISSON_FROM` rows each resample draws n
+//! row indices (the classical bootstrap); beyond, each row gets an
+//! independent Poisson(1) weight in each resample (the Poisson bootstrap,
+//! Hanley & MacGibbon 2006, Chamandy et al. 2012), which approximates the
+//! multinomial weights to O(1/n) and lets blocks of resamples stream
+//! through the data in order instead of reading it at random: at a million
+//! trajectories this is the difference between seconds and minutes.
+//! Medians: the median of a
 //! resample of sorted data is the order statistic at the median index of n
 //! uniform indices, and the k-th order statistic of n uniforms is
 //! Beta(k, n + 1 - k) (David & Nagaraja 2003, sec. 2.2), so each resampled
 //! median is drawn exactly in O(1) instead of O(n).
 
-use rand::{Rng, SeedableRng};
+use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Beta, Distribution};
 use rayon::prelude::*;
 
 /// Bootstrap resamples per interval.
 pub const RESAMPLES: usize = 2000;
+
+/// Rows from which the mean's resamples use Poisson weights.
+pub const POISSON_FROM: usize = 20_000;
+
+/// Resamples that stream through the data together (Poisson bootstrap).
+const BLOCK: usize = 25;
+
+/// Rows whose weights are drawn at once (Poisson bootstrap).
+const CHUNK: usize = 1024;
+
+/// Dot product with four partial sums, which the compiler turns into SIMD.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for t in 0..4 {
+            acc[t] += x[t] * y[t];
+        }
+    }
+    acc[0] + acc[1] + acc[2] + acc[3] + tail
+}
+
+/// Cumulative Poisson(1) probabilities P(K <= k), k = 0..8, on a 16-bit scale.
+const POISSON_CDF_16: [u32; 9] = [
+    24109, 48218, 60273, 64291, 65296, 65497, 65530, 65535, 65536,
+];
+
+/// A Poisson(1) weight from a 16-bit uniform (probabilities exact to 2^-16):
+/// the number of cumulative probabilities the uniform reaches.
+#[inline(always)]
+fn poisson1(u16: u32) -> u32 {
+    POISSON_CDF_16[..8].iter().map(|&c| (u16 >= c) as u32).sum()
+}
 
 fn rng(seed: u64, r: usize) -> ChaCha8Rng {
     let mut g = ChaCha8Rng::seed_from_u64(seed);
@@ -46,31 +92,83 @@ pub fn mean_ci95(columns: &[&[f64]], seed: u64) -> Vec<[f64; 2]> {
         return vec![[f64::NAN; 2]; m];
     }
     debug_assert!(columns.iter().all(|c| c.len() == n));
-    // Row-major, so each drawn row is one contiguous read.
-    let rows: Vec<f64> = (0..n)
-        .flat_map(|i| columns.iter().map(move |c| c[i]))
-        .collect();
-    let means: Vec<Vec<f64>> = (0..RESAMPLES)
-        .into_par_iter()
-        .map(|r| {
-            let mut g = rng(seed, r);
-            let mut sum = vec![0.0f64; m];
-            let mut count = vec![0u32; m];
-            for _ in 0..n {
-                let i = g.random_range(0..n);
-                for (j, x) in rows[i * m..(i + 1) * m].iter().enumerate() {
-                    if x.is_finite() {
-                        sum[j] += x;
-                        count[j] += 1;
+    let mean_of = |sum: &[f64], count: &[f64]| -> Vec<f64> {
+        sum.iter()
+            .zip(count)
+            .map(|(s, &c)| if c > 0.0 { s / c } else { f64::NAN })
+            .collect()
+    };
+    let means: Vec<Vec<f64>> = if n <= POISSON_FROM {
+        // Row-major, so each drawn row is one contiguous read.
+        let rows: Vec<f64> = (0..n)
+            .flat_map(|i| columns.iter().map(move |c| c[i]))
+            .collect();
+        (0..RESAMPLES)
+            .into_par_iter()
+            .map(|r| {
+                let mut g = rng(seed, r);
+                let mut sum = vec![0.0f64; m];
+                let mut count = vec![0.0f64; m];
+                for _ in 0..n {
+                    let i = g.random_range(0..n);
+                    for (j, x) in rows[i * m..(i + 1) * m].iter().enumerate() {
+                        if x.is_finite() {
+                            sum[j] += x;
+                            count[j] += 1.0;
+                        }
                     }
                 }
-            }
-            sum.iter()
-                .zip(&count)
-                .map(|(s, &c)| if c > 0 { s / c as f64 } else { f64::NAN })
-                .collect()
-        })
-        .collect();
+                mean_of(&sum, &count)
+            })
+            .collect()
+    } else {
+        // For the streamed resamples, column by column: values with undefined
+        // ones as 0, and 1 where a value is defined, so that a weight adds to
+        // every column without a branch.
+        let clean: Vec<Vec<f64>> = columns
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .map(|x| if x.is_finite() { *x } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        let defined: Vec<Vec<f64>> = columns
+            .iter()
+            .map(|c| c.iter().map(|x| x.is_finite() as u8 as f64).collect())
+            .collect();
+        (0..RESAMPLES.div_ceil(BLOCK))
+            .into_par_iter()
+            .flat_map_iter(|b| {
+                let nb = BLOCK.min(RESAMPLES - b * BLOCK);
+                // One stream per block: for each chunk of rows, the weights of
+                // resample 0, then 1, ..., four 16-bit uniforms per 64-bit draw.
+                let mut g = rng(seed, b);
+                let mut sum = vec![0.0f64; nb * m];
+                let mut count = vec![0.0f64; nb * m];
+                let mut w = vec![0.0f64; CHUNK];
+                for start in (0..n).step_by(CHUNK) {
+                    let len = CHUNK.min(n - start);
+                    for k in 0..nb {
+                        for q in w[..len].chunks_mut(4) {
+                            let bits = g.next_u64();
+                            for (t, x) in q.iter_mut().enumerate() {
+                                *x = poisson1((bits >> (16 * t)) as u32 & 0xffff) as f64;
+                            }
+                        }
+                        for j in 0..m {
+                            let range = start..start + len;
+                            sum[k * m + j] += dot(&w[..len], &clean[j][range.clone()]);
+                            count[k * m + j] += dot(&w[..len], &defined[j][range]);
+                        }
+                    }
+                }
+                (0..nb)
+                    .map(|k| mean_of(&sum[k * m..(k + 1) * m], &count[k * m..(k + 1) * m]))
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
     (0..m)
         .map(|j| central95(means.iter().map(|v| v[j]).collect()))
         .collect()
@@ -181,6 +279,40 @@ mod tests {
         // Percentile bootstrap at n = 60 of a skewed law runs slightly below
         // 95 %; 300 trials give a standard error of 1.3 %.
         assert!((0.89..=0.985).contains(&rate), "coverage {rate}");
+    }
+
+    #[test]
+    fn poisson_weights_follow_poisson_1() {
+        let mut counts = [0usize; 9];
+        for u in 0..65536u32 {
+            counts[poisson1(u) as usize] += 1;
+        }
+        let mut p = (-1.0f64).exp();
+        for (k, &c) in counts.iter().enumerate().take(7) {
+            assert!((c as f64 / 65536.0 - p).abs() < 2e-5, "P(K = {k})");
+            p /= (k + 1) as f64;
+        }
+    }
+
+    #[test]
+    fn large_samples_get_the_same_interval_from_poisson_weights() {
+        // Above POISSON_FROM the weights are Poisson: the interval of a
+        // skewed sample must still match the normal-theory one that holds
+        // at this size, and contain the mean.
+        let n = POISSON_FROM + 5000;
+        let mut g = rng(77, 0);
+        let v: Vec<f64> = (0..n).map(|_| -(1.0 - g.random::<f64>()).ln()).collect();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+        let half = 1.96 * sd / (n as f64).sqrt();
+        let ci = mean_ci95(&[&v], 5)[0];
+        assert!(ci[0] < mean && mean < ci[1]);
+        for (got, want) in [(ci[0], mean - half), (ci[1], mean + half)] {
+            assert!(
+                (got - want).abs() < 0.15 * half,
+                "{ci:?} vs +-{half} around {mean}"
+            );
+        }
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Mission success against mean wind speed: logistic regression
 //! p(U) = 1 / (1 + exp(-(b0 + b1 U))) by Newton's method, the wind speeds
 //! at 90 % and 50 % success, U_p = (logit p - b0) / b1, and their
-//! percentile-bootstrap intervals (MODEL.md section 14).
+//! percentile-bootstrap intervals (MODEL.md section 14). The fit runs on
+//! trajectories grouped by speed in steps of `GROUP_MPS`, so its cost does
+//! not grow with the run.
 //!
 //! The fit runs on the speed standardised to zero mean and unit variance,
 //! with a ridge of `RIDGE` on the slope (a penalty RIDGE b^2 / 2 on the
@@ -40,28 +42,84 @@ impl Logistic {
     }
 }
 
+/// Width of the speed groups the fit runs on, m/s: the trajectories of one
+/// group share its centre speed, an error of at most half of this, far
+/// below any interval of a limit speed, and the fit costs the number of
+/// groups rather than of trajectories.
+pub const GROUP_MPS: f64 = 1e-3;
+
+/// Trajectories grouped by speed: (centre speed m/s, successes, trials).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Groups {
+    pub speed: Vec<f64>,
+    pub ok: Vec<f64>,
+    pub n: Vec<f64>,
+}
+
+/// Group index of each trajectory and the centre speed of each group.
+fn group_index(u: &[f64]) -> (Vec<usize>, Vec<f64>) {
+    let key = |x: f64| (x / GROUP_MPS).round() as i64;
+    let mut keys: Vec<i64> = u.iter().map(|&x| key(x)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let index = u
+        .iter()
+        .map(|&x| keys.binary_search(&key(x)).expect("every key is listed"))
+        .collect();
+    (index, keys.iter().map(|&k| k as f64 * GROUP_MPS).collect())
+}
+
+impl Groups {
+    fn from_counts(centres: &[f64], ok: &[f64], n: &[f64]) -> Self {
+        let keep: Vec<usize> = (0..centres.len()).filter(|&g| n[g] > 0.0).collect();
+        Self {
+            speed: keep.iter().map(|&g| centres[g]).collect(),
+            ok: keep.iter().map(|&g| ok[g]).collect(),
+            n: keep.iter().map(|&g| n[g]).collect(),
+        }
+    }
+}
+
 /// Fits success (`ok`) against `u`. `None` when the outcomes do not vary.
 pub fn fit(u: &[f64], ok: &[bool]) -> Option<Logistic> {
-    let n = u.len();
-    let k = ok.iter().filter(|&&o| o).count();
-    if n < 2 || k == 0 || k == n {
+    let (index, centres) = group_index(u);
+    let (mut k, mut n) = (vec![0.0; centres.len()], vec![0.0; centres.len()]);
+    for (&g, &o) in index.iter().zip(ok) {
+        k[g] += o as u8 as f64;
+        n[g] += 1.0;
+    }
+    fit_groups(&Groups::from_counts(&centres, &k, &n))
+}
+
+/// Fits grouped outcomes by Newton's method. `None` when they do not vary.
+pub fn fit_groups(g: &Groups) -> Option<Logistic> {
+    let total: f64 = g.n.iter().sum();
+    let k: f64 = g.ok.iter().sum();
+    if total < 2.0 || k == 0.0 || k == total {
         return None;
     }
-    let mean = u.iter().sum::<f64>() / n as f64;
-    let sd = (u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let mean = g.speed.iter().zip(&g.n).map(|(u, n)| u * n).sum::<f64>() / total;
+    let var = g
+        .speed
+        .iter()
+        .zip(&g.n)
+        .map(|(u, n)| n * (u - mean).powi(2))
+        .sum::<f64>()
+        / total;
+    let sd = var.sqrt();
     if sd.is_nan() || sd <= 0.0 {
         return None;
     }
-    let z: Vec<f64> = u.iter().map(|x| (x - mean) / sd).collect();
+    let z: Vec<f64> = g.speed.iter().map(|x| (x - mean) / sd).collect();
     let ridge = RIDGE;
     let (mut a, mut b) = (0.0f64, 0.0f64);
     for _ in 0..100 {
         // Gradient and Hessian of the penalised log-likelihood.
         let (mut g0, mut g1, mut h00, mut h01, mut h11) = (0.0, -ridge * b, 0.0, 0.0, ridge);
-        for (zi, &oi) in z.iter().zip(ok) {
+        for ((zi, &ki), &ni) in z.iter().zip(&g.ok).zip(&g.n) {
             let p = 1.0 / (1.0 + (-(a + b * zi)).exp());
-            let r = oi as u8 as f64 - p;
-            let w = p * (1.0 - p);
+            let r = ki - ni * p;
+            let w = ni * p * (1.0 - p);
             g0 += r;
             g1 += r * zi;
             h00 += w;
@@ -146,15 +204,20 @@ pub fn wind_limit(u: &[f64], ok: &[bool], seed: u64) -> WindLimit {
             ..none("success does not fall with mean wind speed in this run".into())
         };
     }
+    // Resamples of the trajectories, counted into the speed groups.
+    let (index, centres) = group_index(u);
     let limits: Vec<(f64, f64)> = (0..RESAMPLES)
         .into_par_iter()
         .map(|r| {
             let mut g = ChaCha8Rng::seed_from_u64(seed);
             g.set_stream(r as u64);
-            let idx: Vec<usize> = (0..n).map(|_| g.random_range(0..n)).collect();
-            let ur: Vec<f64> = idx.iter().map(|&i| u[i]).collect();
-            let okr: Vec<bool> = idx.iter().map(|&i| ok[i]).collect();
-            match fit(&ur, &okr) {
+            let (mut k, mut m) = (vec![0.0; centres.len()], vec![0.0; centres.len()]);
+            for _ in 0..n {
+                let i = g.random_range(0..n);
+                k[index[i]] += ok[i] as u8 as f64;
+                m[index[i]] += 1.0;
+            }
+            match fit_groups(&Groups::from_counts(&centres, &k, &m)) {
                 Some(b) if b.b1 < 0.0 => (b.speed_at(0.9), b.speed_at(0.5)),
                 _ => (f64::NAN, f64::NAN),
             }

@@ -180,9 +180,10 @@ fn von_mises(key: [u32; 2], trajectory: u32, mean: f64, kappa: f64) -> f64 {
 /// Parameter uncertainty of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Uncertainty {
-    /// Standard deviation of the mass scale factor (truncated at 3 sigma).
+    /// Standard deviation of the mass scale factor 1 + sigma n, n a normal
+    /// clipped to [-3, 3].
     pub mass_sigma: f64,
-    /// Standard deviation of the drag (P1) scale factor (truncated at 3 sigma).
+    /// Standard deviation of the drag (P1) scale factor, clipped the same way.
     pub drag_sigma: f64,
 }
 
@@ -354,4 +355,105 @@ pub fn gamma_fn(x: f64) -> f64 {
         a += c / (x + i as f64);
     }
     (2.0 * PI).sqrt() * t.powf(x + 0.5) * (-t).exp() * a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::wind::generator::{wind_init, WindParams};
+
+    fn climate(direction: Direction) -> Climate {
+        Climate {
+            speed: MeanSpeed::Weibull { k: 2.0, c_mps: 5.0 },
+            direction,
+            drift: Drift {
+                speed_sigma_mps: 0.5,
+                speed_tau_s: 300.0,
+                direction_sigma_rad: 0.1,
+                direction_tau_s: 600.0,
+            },
+            turbulence: Some(Turbulence {
+                sigma: Sigma::Intensity(0.15),
+                length_m: None,
+            }),
+            gusts: Some(Gusts {
+                rate_per_s: 0.01,
+                amplitude_mps: 2.0,
+                duration_s: 8.0,
+            }),
+        }
+    }
+
+    fn streams_of(f: impl FnOnce()) -> Vec<u32> {
+        philox::STREAMS.with(|s| s.borrow_mut().clear());
+        f();
+        let mut v = philox::STREAMS.with(|s| s.borrow().clone());
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    #[test]
+    fn every_per_trajectory_draw_comes_from_stream_0() {
+        let key = philox::key_for_seed(3);
+        let u = Uncertainty {
+            mass_sigma: 0.03,
+            drag_sigma: 0.1,
+        };
+        for direction in [
+            Direction::Fixed { from_rad: 1.0 },
+            // A low concentration makes the rejection sampler retry.
+            Direction::VonMises {
+                mean_from_rad: 4.7,
+                kappa: 0.3,
+            },
+            Direction::Sectors {
+                weights: vec![1.0, 0.0, 2.0, 5.0],
+            },
+        ] {
+            let c = climate(direction);
+            for id in 0..200 {
+                let seen = streams_of(|| {
+                    c.trajectory(key, id, 0.05, 100.0, &u);
+                });
+                assert_eq!(seen, vec![stream::TRAJECTORY], "trajectory {id}");
+            }
+            // Stream 3 seeds only the initial state of the wind processes.
+            let tw = c.trajectory(key, 7, 0.05, 100.0, &u);
+            let p = WindParams::<f32>::new(&tw, 0.05);
+            assert_eq!(
+                streams_of(|| {
+                    wind_init(&p, key, 7);
+                }),
+                vec![stream::INIT]
+            );
+        }
+    }
+
+    #[test]
+    fn scale_factors_are_clipped_at_three_sigma() {
+        let key = philox::key_for_seed(11);
+        let u = Uncertainty {
+            mass_sigma: 0.03,
+            drag_sigma: 0.1,
+        };
+        let c = climate(Direction::Fixed { from_rad: 0.0 });
+        let n = 200_000;
+        let (mut at_bound, mut beyond) = (0usize, 0usize);
+        for id in 0..n {
+            let d = c.trajectory(key, id, 0.05, 100.0, &u).drag_scale;
+            let z = (d - 1.0) / 0.1;
+            if (z.abs() - 3.0).abs() < 1e-12 {
+                at_bound += 1;
+            } else if z.abs() > 3.0 {
+                beyond += 1;
+            }
+        }
+        assert_eq!(beyond, 0);
+        // P(|n| > 3) = 0.27 %: 540 expected of 200,000, sd 23.
+        assert!(
+            (440..=640).contains(&at_bound),
+            "{at_bound} draws at +-3 sigma"
+        );
+    }
 }

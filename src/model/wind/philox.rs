@@ -13,13 +13,16 @@ const W1: u32 = 0xBB67_AE85;
 
 /// Random streams of one trajectory (the second counter word).
 pub mod stream {
-    /// Per-trajectory draws: mean wind, direction, parameter scale factors.
+    /// Every per-trajectory draw, in f64 on the CPU: mean speed, mean
+    /// direction (von Mises rejection attempts included, counters 8 on),
+    /// mass and drag scale factors.
     pub const TRAJECTORY: u32 = 0;
     /// Per-step normals: drift of speed and direction, longitudinal turbulence.
     pub const STEP_A: u32 = 1;
     /// Per-step draws: lateral turbulence and gusts.
     pub const STEP_B: u32 = 2;
-    /// Initial turbulence state and von Mises rejection attempts.
+    /// The initial state of the wind processes only (drift and turbulence),
+    /// drawn in the working precision by `wind_init` on each backend.
     pub const INIT: u32 = 3;
 }
 
@@ -55,7 +58,16 @@ pub fn key_for_seed(seed: u64) -> [u32; 2] {
 /// Four draws for (trajectory, stream, step).
 #[inline]
 pub fn draw(key: [u32; 2], trajectory: u32, stream: u32, step: u32) -> [u32; 4] {
+    #[cfg(test)]
+    STREAMS.with(|s| s.borrow_mut().push(stream));
     philox4x32_10([trajectory, stream, step, 0], key)
+}
+
+#[cfg(test)]
+thread_local! {
+    /// The streams drawn from on this thread, for tests that pin which
+    /// stream each kind of draw uses.
+    pub static STREAMS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Uniform in [0, 1): `(x >> 8) * 2^-24`.
