@@ -256,10 +256,7 @@ mod tests {
             }
         }
         for sub in subs {
-            check(
-                sub,
-                &format!("{path} {}", sub.get_name()).trim().to_string(),
-            );
+            check(sub, format!("{path} {}", sub.get_name()).trim());
         }
     }
 

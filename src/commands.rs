@@ -65,14 +65,7 @@ fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
 
 /// `skysail run`.
 pub fn run(args: &RunArgs) -> Result<()> {
-    if args.threads == Some(0) {
-        return Err(Error::Flag {
-            flag: "--threads".into(),
-            value: "0".into(),
-            valid: "must be at least 1".into(),
-        }
-        .into());
-    }
+    check_threads(args.threads)?;
     let overrides = Overrides {
         trajectories: args.trajectories,
         seed: args.seed,
@@ -101,7 +94,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         quiet: args.quiet,
         no_report: args.no_report,
     };
-    let summary = execute(engine.as_ref(), &run, &dir, &how)?;
+    let summary = execute(engine.as_ref(), &run, &dir, &how, &|_| Ok(()))?;
     if !args.quiet {
         print_summary(&summary, &dir)?;
     }
@@ -144,6 +137,7 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
             ids.len()
         );
     }
+    let staged = report::Staged::begin(&dir)?;
     let engine = CpuEngine {
         threads: args.threads,
         precision: args.precision,
@@ -160,7 +154,16 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
         .iter()
         .map(|(id, t)| (*id, t.as_slice()))
         .collect();
-    write_and_render(run, &dir, &out, &summary, &traces, &traces, args.no_report)?;
+    write_and_render(
+        run,
+        staged.dir(),
+        &out,
+        &summary,
+        &traces,
+        &traces,
+        args.no_report,
+    )?;
+    staged.commit()?;
     if !args.quiet {
         print_summary(&summary, &dir)?;
     }
@@ -204,8 +207,17 @@ pub struct Execution {
     pub no_report: bool,
 }
 
-/// Flies `run` on `engine` and writes its data files and report into `dir`.
-pub fn execute(engine: &dyn Engine, run: &Run, dir: &Path, how: &Execution) -> Result<Summary> {
+/// Flies `run` on `engine` and writes its data files and report into `dir`
+/// as one transaction: `finish` adds its files to the staging folder last,
+/// and `dir` is replaced only when everything succeeded.
+pub fn execute(
+    engine: &dyn Engine,
+    run: &Run,
+    dir: &Path,
+    how: &Execution,
+    finish: &dyn Fn(&Path) -> crate::error::Result<()>,
+) -> Result<Summary> {
+    let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
     let t0 = Instant::now();
     // Trace enough trajectories for the track figure as well.
@@ -262,8 +274,32 @@ pub fn execute(engine: &dyn Engine, run: &Run, dir: &Path, how: &Execution) -> R
         .filter(|(id, _)| *id < report::TRACK_SAMPLE || failed.contains(id))
         .cloned()
         .collect();
-    write_and_render(run, dir, &out, &summary, &traces, &tracks, how.no_report)?;
+    write_and_render(
+        run,
+        staged.dir(),
+        &out,
+        &summary,
+        &traces,
+        &tracks,
+        how.no_report,
+    )?;
+    finish(staged.dir())?;
+    staged.commit()?;
     Ok(summary)
+}
+
+/// Most CPU worker threads a run may ask for.
+pub const MAX_THREADS: usize = 1024;
+
+fn check_threads(threads: Option<usize>) -> crate::error::Result<()> {
+    match threads {
+        Some(t) if t == 0 || t > MAX_THREADS => Err(Error::Flag {
+            flag: "--threads".into(),
+            value: t.to_string(),
+            valid: format!("must be 1 to {MAX_THREADS}"),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// The engine for a `--backend` choice. `auto` takes a hardware GPU when
@@ -275,6 +311,7 @@ pub fn choose_engine(
     filtered_table: bool,
     quiet: bool,
 ) -> Result<Box<dyn Engine>> {
+    check_threads(threads)?;
     let open = |want| -> crate::error::Result<GpuEngine> {
         GpuEngine::new(
             std::sync::Arc::new(crate::engine::gpu::Gpu::open(want)?),
@@ -618,8 +655,9 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             reused.push(true);
             continue;
         }
-        let summary = execute(engine.as_ref(), &case.run, &dir, &how)?;
-        report::write_atomic(&dir.join("case.key"), key.as_bytes())?;
+        let summary = execute(engine.as_ref(), &case.run, &dir, &how, &|d| {
+            report::write_atomic(&d.join("case.key"), key.as_bytes())
+        })?;
         reused.push(false);
         if !args.quiet {
             let m = &summary.stats.metrics;
@@ -646,7 +684,18 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
 
 /// `skysail report DIR`: re-renders figures and page from a finished run.
 pub fn report_dir(dir: &Path) -> Result<()> {
-    report::render(dir).with_context(|| format!("re-rendering the report in {}", dir.display()))?;
+    if !dir.is_dir() {
+        return Err(Error::io(dir, std::io::Error::from(std::io::ErrorKind::NotFound)).into());
+    }
+    // Re-rendered as a transaction too: a copy is rendered and replaces the
+    // folder only when every figure and the page succeeded.
+    report::data::RunData::load(dir)
+        .with_context(|| format!("re-rendering the report in {}", dir.display()))?;
+    let staged = report::Staged::begin(dir)?;
+    report::files::copy_tree(dir, staged.dir())?;
+    report::render(staged.dir())
+        .with_context(|| format!("re-rendering the report in {}", dir.display()))?;
+    staged.commit()?;
     say!("wrote {}", dir.join("index.html").display());
     Ok(())
 }

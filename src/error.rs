@@ -40,6 +40,9 @@ pub enum Error {
     /// A figure or page that could not be rendered.
     #[error("report: {message}")]
     Report { message: String },
+    /// An output location that cannot be used, or is in use.
+    #[error("{}: {message}", path.display())]
+    Output { path: PathBuf, message: String },
     /// A command-line value that is out of range.
     #[error("option `{flag}` = {value} is invalid: {valid}")]
     Flag {

@@ -330,7 +330,7 @@ pub fn flight_step<R: Real>(
     let dt = ctx.dt;
     let half_dt = R::c(0.5) * dt;
     let body = &tc.body;
-    if k % ctx.control_every == 0 {
+    if k.is_multiple_of(ctx.control_every) {
         let track = tracking(ctx, f);
         f.c = control_update(
             &tc.control,

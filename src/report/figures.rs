@@ -221,7 +221,7 @@ fn thin<T: Copy>(v: &[T]) -> Vec<T> {
     }
     let stride = v.len().div_ceil(CURVE_POINTS).max(1);
     let mut out: Vec<T> = v.iter().step_by(stride).cloned().collect();
-    if let (Some(l), true) = (v.last(), (v.len() - 1) % stride != 0) {
+    if let (Some(l), true) = (v.last(), !(v.len() - 1).is_multiple_of(stride)) {
         out.push(*l);
     }
     out

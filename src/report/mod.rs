@@ -13,7 +13,7 @@ use crate::engine::RunOutput;
 use crate::error::{Error, Result};
 use crate::model::flight::{FlightResult, Outcome, TraceRow};
 use data::RunData;
-pub use files::write_atomic;
+pub use files::{write_atomic, Staged};
 use std::path::Path;
 pub use summary::{Statistics, Summary};
 

@@ -92,17 +92,15 @@ pub fn from_file(
     let check = Check { file };
     let model = build::model(&check, &parsed, base)?;
     let table = build::table(&model)?;
-    let name = parsed
-        .name
-        .clone()
-        .or(stem)
-        .unwrap_or_else(|| "default".to_string());
-    if name.is_empty() || name.contains(['/', '\\']) {
-        return Err(check.fail(
-            "name",
-            format!("\"{name}\""),
-            "must be a non-empty name without path separators",
-        ));
+    // A name given in the file must be a slug; one taken from the file
+    // name is made one.
+    let name = match (&parsed.name, stem) {
+        (Some(n), _) => n.clone(),
+        (None, Some(stem)) => crate::report::files::slug_of(&stem),
+        (None, None) => "default".to_string(),
+    };
+    if !crate::report::files::is_slug(&name) {
+        return Err(check.fail("name", format!("\"{name}\""), crate::report::files::SLUG));
     }
     let plan = Plan::new(
         model.design,

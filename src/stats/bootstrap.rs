@@ -185,7 +185,9 @@ pub fn median_ci95(sorted: &[f64], seed: u64) -> [f64; 2] {
     // Ranks (1-based) of the median: k alone for odd n, k and k + 1 for even n.
     let k = n.div_ceil(2);
     let first = Beta::new(k as f64, (n + 1 - k) as f64).expect("positive shapes");
-    let next = (n % 2 == 0).then(|| Beta::new(1.0, (n - k) as f64).expect("positive shapes"));
+    let next = n
+        .is_multiple_of(2)
+        .then(|| Beta::new(1.0, (n - k) as f64).expect("positive shapes"));
     let medians: Vec<f64> = (0..RESAMPLES)
         .map(|r| {
             let mut g = rng(seed, r);

@@ -314,9 +314,17 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
         .to_string();
     let study_name = s.name.clone().unwrap_or_else(|| {
         path.file_stem()
-            .map(|x| x.to_string_lossy().into_owned())
+            .map(|x| crate::report::files::slug_of(&x.to_string_lossy()))
             .unwrap_or_else(|| "study".into())
     });
+    if !crate::report::files::is_slug(&study_name) {
+        return Err(err(
+            &file,
+            "name",
+            format!("\"{study_name}\""),
+            crate::report::files::SLUG,
+        ));
+    }
     let mut cases = Vec::with_capacity(combos.len());
     for (ci, combo) in combos.iter().enumerate() {
         let mut t = base.clone();

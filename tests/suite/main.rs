@@ -4,6 +4,7 @@ mod answers;
 mod cli;
 mod determinism;
 mod gpu;
+mod outputs;
 mod physics;
 mod report;
 mod study;

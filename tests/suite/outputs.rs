@@ -1,0 +1,193 @@
+//! Output folders: one transaction per run, a lock against a second run,
+//! no stale files, and names that stay inside the folder the user named.
+
+use crate::{skysail, SMALL};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn scenario(dir: &Path, extra: &str) -> std::path::PathBuf {
+    let p = dir.join("s.toml");
+    std::fs::write(&p, format!("{SMALL}\n{extra}")).unwrap();
+    p
+}
+
+fn run(dir: &Path, args: &[&str]) -> std::process::Output {
+    skysail()
+        .current_dir(dir)
+        .args(["run", "s.toml", "--quiet", "--backend", "cpu"])
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Every file below `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().display().to_string();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+fn assert_refused(out: &std::process::Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(needle) && !err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_run_killed_while_writing_leaves_the_previous_folder_intact() {
+    let tmp = tempfile::tempdir().unwrap();
+    scenario(tmp.path(), "");
+    crate::assert_success(&run(tmp.path(), &["--out", "out", "--seed", "1"]));
+    let before = snapshot(&tmp.path().join("out"));
+    // A different run, aborted (as by kill -9) after writing three files.
+    let killed = skysail()
+        .current_dir(tmp.path())
+        .args([
+            "run",
+            "s.toml",
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--out",
+            "out",
+            "--seed",
+            "2",
+        ])
+        .env("SKYSAIL_TEST_ABORT_AFTER_FILES", "3")
+        .output()
+        .unwrap();
+    assert!(!killed.status.success());
+    assert_eq!(snapshot(&tmp.path().join("out")), before);
+    let staging: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".staging-"))
+        .collect();
+    assert_eq!(staging.len(), 1, "the killed run's staging folder");
+    // The next run clears it and says so.
+    let next = run(tmp.path(), &["--out", "out", "--seed", "3"]);
+    crate::assert_success(&next);
+    assert!(String::from_utf8_lossy(&next.stderr).contains("left by an interrupted run"));
+    let left: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".staging-") || n.contains(".old-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn a_second_run_into_a_locked_folder_fails_at_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    scenario(tmp.path(), "");
+    let lock = std::fs::File::create(tmp.path().join(".out.lock")).unwrap();
+    lock.lock().unwrap();
+    let second = run(tmp.path(), &["--out", "out"]);
+    assert_refused(&second, "another skysail process is writing this folder");
+    assert!(!tmp.path().join("out").exists());
+    drop(lock);
+    crate::assert_success(&run(tmp.path(), &["--out", "out"]));
+}
+
+#[test]
+fn nothing_of_an_earlier_run_survives_a_later_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    scenario(tmp.path(), "");
+    crate::assert_success(&run(tmp.path(), &["--out", "out", "--trace", "5"]));
+    assert!(tmp.path().join("out/traces/trace-4.csv").exists());
+    crate::assert_success(&run(
+        tmp.path(),
+        &["--out", "out", "--trace", "0", "--no-report"],
+    ));
+    let out = tmp.path().join("out");
+    assert!(!out.join("index.html").exists(), "old page beside new data");
+    assert!(!out.join("tracks.svg").exists());
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let reps: Vec<u64> = ["median_energy", "worst_failure"]
+        .iter()
+        .filter_map(|k| s["representatives"][k].as_u64())
+        .collect();
+    for id in 0..5u64 {
+        assert_eq!(
+            out.join(format!("traces/trace-{id}.csv")).exists(),
+            reps.contains(&id),
+            "trace {id}"
+        );
+    }
+}
+
+#[test]
+fn names_and_locations_that_escape_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["..", "../../..", ".hidden", "a/b", ""] {
+        std::fs::write(
+            tmp.path().join("s.toml"),
+            format!(
+                "name = \"{name}\"\n{}",
+                &SMALL[SMALL.find("[mission]").unwrap()..]
+            ),
+        )
+        .unwrap();
+        assert_refused(&run(tmp.path(), &[]), "name");
+    }
+    scenario(tmp.path(), "");
+    for out in ["/", ".", "./."] {
+        assert_refused(
+            &run(tmp.path(), &["--out", out]),
+            "not a usable output folder",
+        );
+    }
+    for dir in ["", "/", "."] {
+        scenario(tmp.path(), &format!("dir = \"{dir}\""));
+        assert_refused(&run(tmp.path(), &[]), "not a usable output folder");
+    }
+    scenario(tmp.path(), "");
+    // An output location under a file is refused before anything is flown.
+    std::fs::write(tmp.path().join("file"), "x").unwrap();
+    let under = run(tmp.path(), &["--out", "file/out"]);
+    assert_eq!(under.status.code(), Some(2));
+    assert!(!tmp.path().join("file/out").exists());
+    // Study names too.
+    std::fs::write(tmp.path().join("base.toml"), SMALL).unwrap();
+    std::fs::write(
+        tmp.path().join("study.toml"),
+        "name = \"../up\"\nbase = \"base.toml\"\n[[axis]]\npath = \"control.q\"\nvalues = [0.0]\n",
+    )
+    .unwrap();
+    let st = skysail()
+        .current_dir(tmp.path())
+        .args(["sweep", "study.toml", "--backend", "cpu"])
+        .output()
+        .unwrap();
+    assert_refused(&st, "study.toml");
+    assert!(!tmp.path().join("up").exists() && !tmp.path().join("reports").exists());
+}
+
+#[test]
+fn thread_counts_are_bounded_for_every_command() {
+    let tmp = tempfile::tempdir().unwrap();
+    scenario(tmp.path(), "");
+    for threads in ["0", "100000"] {
+        assert_refused(&run(tmp.path(), &["--threads", threads]), "--threads");
+        let bench = skysail()
+            .current_dir(tmp.path())
+            .args(["bench", "s.toml", "--backend", "cpu", "--threads", threads])
+            .output()
+            .unwrap();
+        assert_refused(&bench, "--threads");
+    }
+}
