@@ -94,7 +94,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         quiet: args.quiet,
         no_report: args.no_report,
     };
-    let summary = execute(engine.as_ref(), &run, &dir, &how, &|_| Ok(()))?;
+    let summary = execute(engine.as_ref(), &run, &dir, &how, &|_, _| Ok(()))?;
     if !args.quiet {
         print_summary(&summary, &dir)?;
     }
@@ -215,7 +215,7 @@ pub fn execute(
     run: &Run,
     dir: &Path,
     how: &Execution,
-    finish: &dyn Fn(&Path) -> crate::error::Result<()>,
+    finish: &dyn Fn(&Path, &Summary) -> crate::error::Result<()>,
 ) -> Result<Summary> {
     let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
@@ -283,7 +283,7 @@ pub fn execute(
         &tracks,
         how.no_report,
     )?;
-    finish(staged.dir())?;
+    finish(staged.dir(), &summary)?;
     staged.commit()?;
     Ok(summary)
 }
@@ -643,20 +643,34 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     for (i, case) in study.cases.iter().enumerate() {
         let dir = out.join("cases").join(&case.name);
         let key = crate::study::case_key(case, &engine_key);
-        if crate::study::finished(&dir, &key) {
-            if !args.quiet {
+        match crate::study::finished(&dir, &key) {
+            Ok(()) => {
+                if !args.quiet {
+                    say!(
+                        "[{}/{}] {}: finished earlier, files verified, reused",
+                        i + 1,
+                        study.cases.len(),
+                        case.name
+                    );
+                }
+                reused.push(true);
+                continue;
+            }
+            Err(why) if dir.join("manifest.json").exists() && !args.quiet => {
                 say!(
-                    "[{}/{}] {}: finished earlier, reused",
+                    "[{}/{}] {}: {why}; recomputing",
                     i + 1,
                     study.cases.len(),
                     case.name
                 );
             }
-            reused.push(true);
-            continue;
+            Err(_) => {}
         }
-        let summary = execute(engine.as_ref(), &case.run, &dir, &how, &|d| {
-            report::write_atomic(&d.join("case.key"), key.as_bytes())
+        // Keyed by the engine that actually flew the case: one that fell
+        // back to the CPU under `auto` is recorded as CPU.
+        let summary = execute(engine.as_ref(), &case.run, &dir, &how, &|d, s| {
+            let ran = format!("{} {}", s.backend, s.precision);
+            crate::study::Manifest::write(d, &crate::study::case_key(case, &ran), &ran)
         })?;
         reused.push(false);
         if !args.quiet {

@@ -37,11 +37,94 @@ pub fn case_key(case: &Case, how: &str) -> String {
     ))
 }
 
-/// Whether `dir` holds this case finished with the same key.
-pub fn finished(dir: &Path, key: &str) -> bool {
-    std::fs::read_to_string(dir.join("case.key")).is_ok_and(|k| k.trim() == key)
-        && dir.join("summary.json").exists()
-        && dir.join("trajectories.csv").exists()
+/// The manifest a finished case leaves (`manifest.json`): its key, the
+/// engine that actually flew it, and the size and SHA-256 of every file it
+/// produced, so that resume can trust nothing it has not checked.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Manifest {
+    pub key: String,
+    /// Backend and precision that flew the case (`cpu f32` after a GPU
+    /// failure under `--backend auto`, whatever was asked for).
+    pub engine: String,
+    /// Path relative to the case folder -> (bytes, SHA-256 in hex).
+    pub files: std::collections::BTreeMap<String, (u64, String)>,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn files_below(dir: &Path, rel: &Path, out: &mut Vec<std::path::PathBuf>) -> Result<()> {
+    for e in std::fs::read_dir(dir.join(rel)).map_err(|e| Error::io(dir, e))? {
+        let e = e.map_err(|err| Error::io(dir, err))?;
+        let r = rel.join(e.file_name());
+        if e.path().is_dir() {
+            files_below(dir, &r, out)?;
+        } else {
+            out.push(r);
+        }
+    }
+    Ok(())
+}
+
+impl Manifest {
+    /// The manifest of every file now in `dir`.
+    pub fn of(dir: &Path, key: &str, engine: &str) -> Result<Self> {
+        let mut paths = Vec::new();
+        files_below(dir, Path::new(""), &mut paths)?;
+        let mut files = std::collections::BTreeMap::new();
+        for rel in paths {
+            let bytes = std::fs::read(dir.join(&rel)).map_err(|e| Error::io(dir.join(&rel), e))?;
+            files.insert(
+                rel.to_string_lossy().replace('\\', "/"),
+                (bytes.len() as u64, sha256_hex(&bytes)),
+            );
+        }
+        Ok(Self {
+            key: key.to_string(),
+            engine: engine.to_string(),
+            files,
+        })
+    }
+
+    /// Writes the manifest of `dir` into it.
+    pub fn write(dir: &Path, key: &str, engine: &str) -> Result<()> {
+        let m = Self::of(dir, key, engine)?;
+        report::write_atomic(
+            &dir.join("manifest.json"),
+            serde_json::to_string_pretty(&m)
+                .expect("serialises")
+                .as_bytes(),
+        )
+    }
+}
+
+/// Whether `dir` holds this case finished with the same key and its files
+/// exactly as they were written; `Err` says why not, for the log.
+pub fn finished(dir: &Path, key: &str) -> std::result::Result<(), String> {
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path).map_err(|_| "not finished earlier".to_string())?;
+    let m: Manifest =
+        serde_json::from_str(&text).map_err(|_| "its manifest.json is not readable".to_string())?;
+    if m.key != key {
+        return Err("its settings or engine changed".into());
+    }
+    for required in ["summary.json", "trajectories.csv"] {
+        if !m.files.contains_key(required) {
+            return Err(format!("its manifest does not list {required}"));
+        }
+    }
+    for (rel, (size, hash)) in &m.files {
+        let bytes = std::fs::read(dir.join(rel)).map_err(|_| format!("{rel} is missing"))?;
+        if bytes.len() as u64 != *size || sha256_hex(&bytes) != *hash {
+            return Err(format!("{rel} changed since the case finished"));
+        }
+    }
+    Ok(())
 }
 
 fn read_summary(dir: &Path) -> Result<Summary> {

@@ -219,3 +219,78 @@ fn bundled_studies_load() {
         assert!(s.cases.len() >= 10, "{name}: {} cases", s.cases.len());
     }
 }
+
+#[test]
+fn resume_recomputes_a_case_whose_files_changed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(
+        tmp.path(),
+        "[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.3]\n",
+    );
+    crate::assert_success(&sweep(tmp.path(), &study, "out"));
+    let cases_csv = || std::fs::read_to_string(tmp.path().join("out/cases.csv")).unwrap();
+    let original = cases_csv();
+    let case = tmp.path().join("out/cases/c01-q=0.3");
+    let other = tmp.path().join("out/cases/c00-q=0.0");
+    let manifest = json(&case.join("manifest.json"));
+    assert_eq!(manifest["engine"], "cpu f32");
+    assert!(
+        manifest["files"]["trajectories.csv"][1]
+            .as_str()
+            .unwrap()
+            .len()
+            == 64
+    );
+    let csv = std::fs::read_to_string(case.join("trajectories.csv")).unwrap();
+    let half: String = csv
+        .lines()
+        .take(csv.lines().count() / 2)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let tampered: [(&str, Box<dyn Fn()>); 3] = [
+        (
+            "trajectories.csv",
+            Box::new(|| std::fs::write(case.join("trajectories.csv"), &half).unwrap()),
+        ),
+        (
+            "summary.json",
+            Box::new(|| {
+                let s = std::fs::read_to_string(case.join("summary.json")).unwrap();
+                std::fs::write(
+                    case.join("summary.json"),
+                    s.replacen("\"seed\": 1", "\"seed\": 1 ", 1),
+                )
+                .unwrap()
+            }),
+        ),
+        (
+            "trajectories.csv",
+            Box::new(|| {
+                std::fs::copy(
+                    other.join("trajectories.csv"),
+                    case.join("trajectories.csv"),
+                )
+                .map(|_| ())
+                .unwrap()
+            }),
+        ),
+    ];
+    for (file, tamper) in tampered {
+        tamper();
+        let again = sweep(tmp.path(), &study, "out");
+        crate::assert_success(&again);
+        let text = String::from_utf8_lossy(&again.stdout);
+        assert!(
+            text.contains(&format!(
+                "{file} changed since the case finished; recomputing"
+            )),
+            "{text}"
+        );
+        assert_eq!(text.matches("reused").count(), 1, "{text}");
+        assert_eq!(
+            cases_csv(),
+            original,
+            "cases.csv restored after {file} was tampered with"
+        );
+    }
+}
