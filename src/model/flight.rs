@@ -116,19 +116,36 @@ pub struct Context<'a, R> {
     pub dt: R,
     pub steps: u32,
     pub control_every: u32,
-    /// [min x, min y, max x, max y] beyond which a trajectory is blown off, m.
+    /// [min x, min y, max x, max y] beyond which a trajectory is blown off, m
+    /// (local frame).
     pub bounds: [R; 4],
+    /// The path's first point in the global frame, m: the step loop works in
+    /// a frame with its origin there, so that f32 keeps its resolution
+    /// wherever the survey is (1e6 m from the global origin an f32 position
+    /// would resolve only 6 cm).
+    pub origin: [f64; 2],
 }
 
 impl<'a, R: Real> Context<'a, R> {
     pub fn new(plan: &'a Plan) -> Self {
-        let b = plan.path.bounds();
+        let origin = plan.path.waypoints[0];
+        let local = crate::model::path::Path {
+            waypoints: plan
+                .path
+                .waypoints
+                .iter()
+                .map(|p| [p[0] - origin[0], p[1] - origin[1]])
+                .collect(),
+            corridor_half_width_m: plan.path.corridor_half_width_m,
+        };
+        let b = local.bounds();
         let extent = (b[2] - b[0]).max(b[3] - b[1]);
         let margin = 1000.0f64.max(extent);
         Self {
             plan,
             table: plan.table.convert::<R>().lookup_at_density(plan.rho_kg_m3),
-            path: PathGeom::new(&plan.path, plan.gains.lookahead_m * 0.5),
+            path: PathGeom::new(&local, plan.gains.lookahead_m * 0.5),
+            origin,
             engines: EngineParams::new(
                 &plan.design.engines,
                 plan.rho_kg_m3,
@@ -161,11 +178,18 @@ fn rates<R: Real>(ep: &EngineParams<R>, s: &State<R>, c: &Controls<R>, w: V2<R>)
     (power, work)
 }
 
-fn trace_row<R: Real>(t: f64, s: &State<R>, w: V2<R>, c: &Controls<R>, e: R) -> TraceRow {
+fn trace_row<R: Real>(
+    t: f64,
+    origin: [f64; 2],
+    s: &State<R>,
+    w: V2<R>,
+    c: &Controls<R>,
+    e: R,
+) -> TraceRow {
     TraceRow {
         t_s: t,
-        x_m: s.pos.x.f64(),
-        y_m: s.pos.y.f64(),
+        x_m: origin[0] + s.pos.x.f64(),
+        y_m: origin[1] + s.pos.y.f64(),
         heading_deg: wrap_pi(s.heading).f64().to_degrees(),
         vx_mps: s.vel.x.f64(),
         vy_mps: s.vel.y.f64(),
@@ -388,6 +412,7 @@ pub fn flight_step<R: Real>(
 pub fn flight_trace_row<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> TraceRow {
     trace_row(
         f.flown as f64 * ctx.plan.mission.step_s,
+        ctx.origin,
         &f.s,
         f.w0,
         &f.c,

@@ -82,3 +82,57 @@ fn f32_stays_close_to_the_f64_reference() {
         "mean RMS cross-track f32 {x32} vs f64 {x64}"
     );
 }
+
+#[test]
+fn a_survey_far_from_the_origin_flies_like_one_at_it_in_f32() {
+    // Both engines integrate in the path's local frame, so moving the
+    // survey 1.4e6 m away leaves every f32 result as it was (before, the
+    // RMS cross-track error rose by 18 % there).
+    use skysail::engine::cpu::CpuEngine;
+    use skysail::engine::{Engine, Precision};
+    use skysail::scenario::{self, Overrides};
+    let text = std::fs::read_to_string(crate::root().join("scenarios/crop-survey.toml")).unwrap();
+    let moved = text.replace("origin_m = [0.0, 0.0]", "origin_m = [1000000.0, 1000000.0]");
+    assert_ne!(text, moved);
+    let fly = |t: &str| {
+        let run = scenario::from_str(
+            t,
+            "crop-survey.toml",
+            &crate::root().join("scenarios"),
+            &Overrides {
+                trajectories: Some(24),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let engine = CpuEngine {
+            precision: Precision::F32,
+            ..Default::default()
+        };
+        engine.run(&run.plan, 1, &|_| {}).unwrap()
+    };
+    let (a, b) = (fly(&text), fly(&moved));
+    for (x, y) in a.results.iter().zip(&b.results) {
+        assert_eq!(x.outcome, y.outcome, "trajectory {}", x.id);
+        for (name, u, v) in [
+            ("energy_j", x.energy_j, y.energy_j),
+            (
+                "rms_cross_track_m",
+                x.rms_cross_track_m,
+                y.rms_cross_track_m,
+            ),
+            (
+                "max_cross_track_m",
+                x.max_cross_track_m,
+                y.max_cross_track_m,
+            ),
+            ("distance_flown_m", x.distance_flown_m, y.distance_flown_m),
+        ] {
+            assert_eq!(u, v, "trajectory {} {name}", x.id);
+        }
+    }
+    // Traces are written in the global frame.
+    let (ta, tb) = (&a.traces[0].1, &b.traces[0].1);
+    assert!((tb[100].x_m - ta[100].x_m - 1e6).abs() < 1e-6);
+    assert!((tb[100].y_m - ta[100].y_m - 1e6).abs() < 1e-6);
+}

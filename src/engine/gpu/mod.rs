@@ -653,6 +653,8 @@ impl GpuEngine {
         let t_read = Instant::now();
         let mut out_traces = Vec::new();
         if traces > 0 {
+            // The kernel works in the path's local frame (Context::origin).
+            let origin = plan.path.waypoints[0];
             let bytes = self.read_back(&traces_buf, trace_bytes)?;
             let f: &[f32] = bytemuck::cast_slice(&bytes);
             for id in 0..traces {
@@ -664,8 +666,8 @@ impl GpuEngine {
                             [..TRACE_WIDTH];
                         TraceRow {
                             t_s: v[0] as f64 * plan.mission.step_s,
-                            x_m: v[1] as f64,
-                            y_m: v[2] as f64,
+                            x_m: origin[0] + v[1] as f64,
+                            y_m: origin[1] + v[2] as f64,
                             heading_deg: crate::model::real::wrap_pi(v[3]) as f64 * 180.0
                                 / std::f64::consts::PI,
                             vx_mps: v[4] as f64,
