@@ -10,6 +10,7 @@ pub mod cli;
 pub mod commands;
 pub mod engine;
 pub mod error;
+pub mod input;
 pub mod model;
 pub mod report;
 pub mod scenario;

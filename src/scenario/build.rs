@@ -777,6 +777,29 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
 }
 
 /// Builds the table of a validated model.
-pub fn table(m: &Model) -> Result<aero::AeroTable<f64>> {
-    aero::build(&m.design, &m.table)
+pub fn table(c: &Check, m: &Model) -> Result<aero::AeroTable<f64>> {
+    if let TableSpec::Builtin(grid) = &m.table {
+        let cells = aero::builtin_cells(&m.design, grid);
+        if cells > aero::MAX_TABLE_CELLS as f64 {
+            return Err(c.fail(
+                "aero.speed_step_mps, aero.beta_step_deg, aero.gamma_step_deg",
+                format!(
+                    "steps giving {cells:.3e} table cells ({:.3e} MiB in f64)",
+                    cells * 32.0 / 1048576.0
+                ),
+                format!(
+                    "the table may have at most {} cells (512 MiB); use coarser steps",
+                    aero::MAX_TABLE_CELLS
+                ),
+            ));
+        }
+    }
+    aero::build(&m.design, &m.table).map_err(|e| match e {
+        // Name the scenario that referenced the table.
+        Error::Table { file, message } => Error::Table {
+            file: format!("{file} (the table of {}, aero.source)", c.file),
+            message,
+        },
+        other => other,
+    })
 }

@@ -47,7 +47,7 @@ pub fn parse(text: &str, file: &str) -> Result<ScenarioFile> {
 
 /// Reads, validates and builds a scenario file.
 pub fn load(path: &Path, overrides: &Overrides) -> Result<Run> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
     let file = path.display().to_string();
     let parsed = parse(&text, &file)?;
     let base = path.parent().unwrap_or(Path::new("."));
@@ -91,7 +91,7 @@ pub fn from_file(
     }
     let check = Check { file };
     let model = build::model(&check, &parsed, base)?;
-    let table = build::table(&model)?;
+    let table = build::table(&check, &model)?;
     // A name given in the file must be a slug; one taken from the file
     // name is made one.
     let name = match (&parsed.name, stem) {

@@ -158,14 +158,14 @@ pub fn folder(s: &str) -> String {
 /// Reads, expands and validates a study.
 pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
     let s: StudyFile = toml::from_str(&text).map_err(|e| Error::Syntax {
         file: file.clone(),
         message: e.to_string().trim_end().to_string(),
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&s.base);
-    let base_text = std::fs::read_to_string(&base_path).map_err(|e| Error::io(&base_path, e))?;
+    let base_text = crate::input::read_text(&base_path, crate::input::MAX_SCENARIO_BYTES)?;
     let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Syntax {
         file: base_path.display().to_string(),
         message: e.to_string().trim_end().to_string(),

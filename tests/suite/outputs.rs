@@ -191,3 +191,43 @@ fn thread_counts_are_bounded_for_every_command() {
         assert_refused(&bench, "--threads");
     }
 }
+
+#[test]
+fn inputs_that_would_exhaust_memory_are_refused_before_allocating() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A device that never ends.
+    let zero = skysail()
+        .args(["run", "/dev/zero", "--backend", "cpu", "--quiet"])
+        .output()
+        .unwrap();
+    assert_refused(&zero, "larger than 16 MiB");
+    // Table steps that would ask for gigabytes (or overflow an index).
+    for step in ["1e-30", "0.0001"] {
+        scenario(tmp.path(), &format!("[aero]\nspeed_step_mps = {step}\n"));
+        assert_refused(&run(tmp.path(), &[]), "aero.speed_step_mps");
+    }
+    // A table that is valid on its own but would grow past the limit when
+    // extended to the full hull-angle circle at its own tiny step.
+    // Grid order: hull angle fastest, then sail angle, then speed.
+    let mut table =
+        String::from("# rho_ref_kg_m3 = 1.225\nbeta_a_deg,gamma_s_deg,speed_mps,p1_n,p2_n,mp_nm\n");
+    for v in [2.0, 10.0] {
+        for g in [-30.0, 30.0] {
+            for b in [0.0, 1e-5] {
+                table += &format!("{b},{g},{v},1,0,0\n");
+            }
+        }
+    }
+    std::fs::write(tmp.path().join("tiny.csv"), &table).unwrap();
+    let check = skysail()
+        .current_dir(tmp.path())
+        .args(["table", "check", "tiny.csv"])
+        .output()
+        .unwrap();
+    crate::assert_success(&check);
+    scenario(tmp.path(), "[aero]\nsource = \"tiny.csv\"\n");
+    let r = run(tmp.path(), &[]);
+    assert_refused(&r, "cells");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("tiny.csv") && err.contains("s.toml"), "{err}");
+}

@@ -30,7 +30,7 @@ struct Row {
 /// Reads and validates a table file.
 pub fn read(path: &Path) -> Result<AeroTable<f64>> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES)?;
     parse(&text, &file)
 }
 

@@ -99,6 +99,21 @@ impl AeroTable<f64> {
     }
 }
 
+/// Most cells a table may have: 2^24 cells are 512 MiB in f64 on the CPU
+/// and 256 MiB as the GPU's rgba32float texture.
+pub const MAX_TABLE_CELLS: usize = 1 << 24;
+
+/// The number of cells the built-in table of `design` on `grid` has.
+pub fn builtin_cells(design: &Design, grid: &GridSpec) -> f64 {
+    use std::f64::consts::PI;
+    let half = gamma_half_range(design, grid.gamma_step_rad);
+    // In floating point: a step of 1e-30 must give a huge count, not overflow.
+    let n = |lo: f64, hi: f64, step: f64| ((hi - lo) / step).round().max(1.0) + 1.0;
+    n(-PI, PI, grid.beta_step_rad)
+        * n(-half, half, grid.gamma_step_rad)
+        * n(grid.speed_min_mps, grid.speed_max_mps, grid.speed_step_mps)
+}
+
 /// Builds the table the engine flies for `design`.
 pub fn build(design: &Design, spec: &TableSpec) -> Result<AeroTable<f64>> {
     match spec {
@@ -135,6 +150,25 @@ pub fn extend(
 ) -> Result<AeroTable<f64>> {
     use std::f64::consts::PI;
     let half = design.sails.max_angle_rad;
+    // Grown at the file's own steps to the full circle and the sail range;
+    // counted in floating point first, so a tiny step cannot overflow.
+    let span = |axis: &Axis, lo: f64, hi: f64| {
+        ((hi.max(axis.end()) - lo.min(axis.start)) / axis.step).ceil() + 1.0
+    };
+    let cells = span(&imported.beta, -PI, PI)
+        * span(&imported.gamma, -half, half)
+        * imported.speed.n as f64;
+    if cells > MAX_TABLE_CELLS as f64 {
+        return Err(Error::table(
+            file,
+            format!(
+                "covering -180..180 deg of hull angle at the file's step of {:.3e} deg and the \
+                 design's sail range needs {cells:.3e} cells, more than the {MAX_TABLE_CELLS} a \
+                 table may have; give the table coarser hull- and sail-angle steps",
+                imported.beta.step.to_degrees()
+            ),
+        ));
+    }
     let (beta, b_off) = grow(imported.beta, -PI, PI);
     let (gamma, g_off) = grow(imported.gamma, -half, half);
     let covers = beta.n == imported.beta.n && gamma.n == imported.gamma.n;
