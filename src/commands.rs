@@ -137,6 +137,7 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
             ids.len()
         );
     }
+    check_trace_memory(ids.len() as u32, &run.plan, "--only")?;
     let staged = report::Staged::begin(&dir)?;
     let engine = CpuEngine {
         threads: args.threads,
@@ -145,7 +146,7 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
     };
     let pb = progress_bar(ids.len() as u64, args.quiet);
     let t0 = Instant::now();
-    let out = engine.run_ids(&run.plan, &ids, &|k| pb.inc(k))?;
+    let out = engine.run_ids(&run.plan, &ids, 1, &|k| pb.inc(k))?;
     pb.finish_and_clear();
     let mut summary = Summary::new(run, &out, t0.elapsed().as_secs_f64());
     summary.replayed_ids = Some(ids.clone());
@@ -181,16 +182,8 @@ fn write_and_render(
     no_report: bool,
 ) -> Result<()> {
     let toml = scenario::effective_toml(&run.toml, run.plan.seed, run.plan.trajectories);
-    report::write_run(
-        dir,
-        out,
-        summary,
-        traces,
-        tracks,
-        &toml,
-        run.plan.mission.step_s,
-    )
-    .with_context(|| format!("writing the results of {}", run.name))?;
+    report::write_run(dir, out, summary, traces, tracks, &toml)
+        .with_context(|| format!("writing the results of {}", run.name))?;
     if !no_report {
         report::render(dir).with_context(|| format!("rendering the report of {}", run.name))?;
     }
@@ -217,17 +210,16 @@ pub fn execute(
     how: &Execution,
     finish: &dyn Fn(&Path, &Summary) -> crate::error::Result<()>,
 ) -> Result<Summary> {
+    check_trace_memory(run.traces, &run.plan, "--trace (or output.traces)")?;
     let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
     let t0 = Instant::now();
-    // Trace enough trajectories for the track figure as well.
-    let traced = run
-        .traces
-        .max(report::TRACK_SAMPLE.min(run.plan.trajectories));
+    // Only the traces asked for are kept at every step; the figures' tracks
+    // and representative traces are flown again below at their resolution.
     let out = fly(
         engine,
         run,
-        traced,
+        run.traces,
         how.threads,
         how.precision,
         how.backend,
@@ -236,43 +228,55 @@ pub fn execute(
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = Summary::new(run, &out, wall);
-    // Failures beyond the traced trajectories and the representative ones
-    // are re-flown on the CPU (the same model, deterministic) for the
-    // figures.
+    // The track sample (the first trajectories and some failures) at one
+    // point a second and the representative trajectories at up to
+    // REPRESENTATIVE_ROWS rows, re-flown on the CPU (the same model,
+    // deterministic) unless already traced in full.
     let reps = &summary.stats.representatives;
-    let mut wanted: Vec<u32> = report::failed_sample(&out.results);
-    wanted.extend(reps.median_energy.iter().chain(reps.worst_failure.iter()));
-    wanted.retain(|id| *id >= traced);
-    wanted.sort_unstable();
-    wanted.dedup();
-    let extra = if wanted.is_empty() {
-        Vec::new()
-    } else {
-        CpuEngine {
-            threads: how.threads,
-            precision: how.precision,
-            ..Default::default()
-        }
-        .run_ids(&run.plan, &wanted, &|_| {})?
-        .traces
+    let first = report::TRACK_SAMPLE.min(run.plan.trajectories);
+    let failed = report::failed_sample(&out.results);
+    let new = |ids: Vec<u32>| -> Vec<u32> {
+        let mut v: Vec<u32> = ids.into_iter().filter(|id| *id >= run.traces).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
     };
-    let all: Vec<(u32, &[crate::model::flight::TraceRow])> = out
+    let cpu = CpuEngine {
+        threads: how.threads,
+        precision: how.precision,
+        ..Default::default()
+    };
+    let step_s = run.plan.mission.step_s;
+    let track_stride = ((1.0 / step_s).round() as u32).max(1);
+    let rep_stride = run.plan.steps().div_ceil(REPRESENTATIVE_ROWS).max(1);
+    let track_ids = new((0..first).chain(failed.iter().cloned()).collect());
+    let rep_ids = new(reps
+        .median_energy
+        .iter()
+        .chain(reps.worst_failure.iter())
+        .cloned()
+        .collect());
+    let tracked = cpu
+        .run_ids(&run.plan, &track_ids, track_stride, &|_| {})?
+        .traces;
+    let represented = cpu
+        .run_ids(&run.plan, &rep_ids, rep_stride, &|_| {})?
+        .traces;
+    let full: Vec<(u32, &[crate::model::flight::TraceRow])> = out
         .traces
         .iter()
-        .chain(extra.iter())
         .map(|(id, t)| (*id, t.as_slice()))
         .collect();
-    let is_rep = |id: u32| reps.median_energy == Some(id) || reps.worst_failure == Some(id);
-    let traces: Vec<_> = all
+    let traces: Vec<(u32, &[crate::model::flight::TraceRow])> = full
         .iter()
-        .filter(|(id, _)| *id < run.traces || is_rep(*id))
         .cloned()
+        .chain(represented.iter().map(|(id, t)| (*id, t.as_slice())))
         .collect();
-    let failed = report::failed_sample(&out.results);
-    let tracks: Vec<_> = all
+    let tracks: Vec<(u32, &[crate::model::flight::TraceRow])> = full
         .iter()
-        .filter(|(id, _)| *id < report::TRACK_SAMPLE || failed.contains(id))
         .cloned()
+        .filter(|(id, _)| *id < first || failed.contains(id))
+        .chain(tracked.iter().map(|(id, t)| (*id, t.as_slice())))
         .collect();
     write_and_render(
         run,
@@ -286,6 +290,38 @@ pub fn execute(
     finish(staged.dir(), &summary)?;
     staged.commit()?;
     Ok(summary)
+}
+
+/// Rows at most of a representative trajectory's trace (the trace figure
+/// draws 2,000 points).
+pub const REPRESENTATIVE_ROWS: u32 = 20_000;
+
+/// Most memory the full-resolution traces of a run may take, bytes.
+pub const MAX_TRACE_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+
+/// Refuses, before flying, full traces of `count` trajectories that would
+/// take more than `MAX_TRACE_BYTES`.
+fn check_trace_memory(
+    count: u32,
+    plan: &crate::model::Plan,
+    flag: &str,
+) -> crate::error::Result<()> {
+    let row = std::mem::size_of::<crate::model::flight::TraceRow>() as f64;
+    let bytes = count as f64 * (plan.steps() as f64 + 1.0) * row;
+    if bytes > MAX_TRACE_BYTES {
+        return Err(Error::Flag {
+            flag: flag.into(),
+            value: count.to_string(),
+            valid: format!(
+                "full traces of {count} trajectories of {} steps need {:.1} GiB, more than the {} GiB \
+                 allowed; trace fewer trajectories (--trace 0 keeps none) or a longer step_s",
+                plan.steps(),
+                bytes / (1u64 << 30) as f64,
+                MAX_TRACE_BYTES / (1u64 << 30) as f64
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Most CPU worker threads a run may ask for.

@@ -41,15 +41,16 @@ impl CpuEngine {
         plan: &Plan,
         ids: &[u32],
         traced: &(dyn Fn(u32) -> bool + Sync),
+        stride: u32,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
         let ctx = Context::<R>::new(plan);
-        let capacity = plan.steps() as usize + 1;
+        let capacity = plan.steps() as usize / stride.max(1) as usize + 2;
         ids.par_iter()
             .with_min_len(self.chunk.max(1))
             .map(|&id| {
                 let mut trace = traced(id).then(|| Vec::with_capacity(capacity));
-                let r = fly(&ctx, id, trace.as_mut());
+                let r = fly(&ctx, id, trace.as_mut(), stride);
                 progress(1);
                 (r, trace)
             })
@@ -59,14 +60,16 @@ impl CpuEngine {
 
 impl CpuEngine {
     /// Flies just the trajectories `ids` of `plan` (each with its own random
-    /// streams, so each is the same as in a full run) and traces every one.
+    /// streams, so each is the same as in a full run) and traces every one,
+    /// keeping every `stride`-th step and the last.
     pub fn run_ids(
         &self,
         plan: &Plan,
         ids: &[u32],
+        stride: u32,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<RunOutput> {
-        self.run_selected(plan, ids, &|_| true, progress)
+        self.run_selected(plan, ids, &|_| true, stride, progress)
     }
 
     fn run_selected(
@@ -74,6 +77,7 @@ impl CpuEngine {
         plan: &Plan,
         ids: &[u32],
         traced: &(dyn Fn(u32) -> bool + Sync),
+        stride: u32,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<RunOutput> {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -86,8 +90,8 @@ impl CpuEngine {
             })?;
         let t0 = std::time::Instant::now();
         let flown = pool.install(|| match self.precision {
-            Precision::F32 => self.fly_all::<f32>(plan, ids, traced, progress),
-            Precision::F64 => self.fly_all::<f64>(plan, ids, traced, progress),
+            Precision::F32 => self.fly_all::<f32>(plan, ids, traced, stride, progress),
+            Precision::F64 => self.fly_all::<f64>(plan, ids, traced, stride, progress),
         });
         let mut results = Vec::with_capacity(flown.len());
         let mut out_traces = Vec::new();
@@ -122,6 +126,6 @@ impl Engine for CpuEngine {
 
     fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
         let ids: Vec<u32> = (0..plan.trajectories).collect();
-        self.run_selected(plan, &ids, &|id| id < traces, progress)
+        self.run_selected(plan, &ids, &|id| id < traces, 1, progress)
     }
 }

@@ -491,12 +491,15 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
     }
 }
 
-/// Flies trajectory `id`; appends every step to `trace` when given.
+/// Flies trajectory `id`; appends every `stride`-th step (and the last) to
+/// `trace` when given.
 pub fn fly<R: Real>(
     ctx: &Context<R>,
     id: u32,
     mut trace: Option<&mut Vec<TraceRow>>,
+    stride: u32,
 ) -> FlightResult {
+    let stride = stride.max(1);
     let tc = TrajectoryConsts::<R>::new(ctx.plan, id);
     let mut f = flight_init(ctx, &tc, id);
     if let Some(tr) = trace.as_deref_mut() {
@@ -507,8 +510,11 @@ pub fn fly<R: Real>(
         if matches!(f.ended, Some(Outcome::BlownOff | Outcome::Numerical)) {
             break;
         }
+        let last = f.done() || k + 1 == ctx.steps;
         if let Some(tr) = trace.as_deref_mut() {
-            tr.push(flight_trace_row(ctx, &f));
+            if f.flown % stride == 0 || last {
+                tr.push(flight_trace_row(ctx, &f));
+            }
         }
         if f.done() {
             break;

@@ -80,8 +80,7 @@ pub fn representative_traces(s: &Summary) -> Vec<(&'static str, &'static str, u3
 
 /// Writes the data files of a finished run into `dir`; `summary.json` last.
 /// `traces` lists the trajectories to write a trace file for; `tracks` the
-/// traced trajectories of the track figure. `step_s` sets the decimation of
-/// the tracks (one point per second).
+/// traced trajectories of the track figure, decimated to one point a second.
 pub fn write_run(
     dir: &Path,
     out: &RunOutput,
@@ -89,7 +88,6 @@ pub fn write_run(
     traces: &[(u32, &[TraceRow])],
     tracks: &[(u32, &[TraceRow])],
     scenario_toml: &str,
-    step_s: f64,
 ) -> Result<()> {
     for (id, rows) in traces {
         write_atomic(
@@ -97,7 +95,6 @@ pub fn write_run(
             csv::trace(rows).as_bytes(),
         )?;
     }
-    let stride = ((1.0 / step_s).round() as usize).max(1);
     let mut text = String::from("id,outcome,x_m,y_m\n");
     for (id, rows) in tracks {
         let outcome = out
@@ -106,13 +103,14 @@ pub fn write_run(
             .find(|r| r.id == *id)
             .map_or(Outcome::TimedOut, |r| r.outcome)
             .name();
+        // One point a second (whatever resolution the trace has) and the last.
         let last = rows.len().saturating_sub(1);
-        for (_, r) in rows
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| k % stride == 0 || *k == last)
-        {
-            text += &format!("{id},{outcome},{},{}\n", r.x_m, r.y_m);
+        let mut second = f64::NEG_INFINITY;
+        for (k, r) in rows.iter().enumerate() {
+            if r.t_s.floor() > second || k == last {
+                second = r.t_s.floor();
+                text += &format!("{id},{outcome},{},{}\n", r.x_m, r.y_m);
+            }
         }
     }
     write_atomic(&dir.join("tracks.csv"), text.as_bytes())?;
