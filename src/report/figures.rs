@@ -192,6 +192,14 @@ pub fn wind_bins(results: &[FlightResult]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The speeds the bins cover, m/s; (0, 1) when there are none.
+fn bins_span(bins: &[(f64, f64)]) -> (f64, f64) {
+    match (bins.first(), bins.last()) {
+        (Some(a), Some(b)) => (a.0, b.1),
+        _ => (0.0, 1.0),
+    }
+}
+
 fn bin_of(bins: &[(f64, f64)], u: f64) -> Option<usize> {
     let w = bins.first()?.1 - bins.first()?.0;
     let i = ((u - bins[0].0) / w).floor();
@@ -823,10 +831,7 @@ pub fn envelope(d: &RunData) -> Plot<String> {
         by_dir[j].2 += 1;
     }
     let w = &d.summary.stats.wind_limit_mps;
-    let (u0, u1) = match (bins.first(), bins.last()) {
-        (Some(a), Some(b)) => (a.0, b.1),
-        _ => (0.0, 1.0),
-    };
+    let (u0, u1) = bins_span(&bins);
     svg(W, 520, |root| {
         let head = match (w.p90, w.p50) {
             (Some(a), Some(b)) => {
@@ -930,10 +935,7 @@ pub fn outcomes(d: &RunData) -> Plot<String> {
     }
     let o = &d.summary.stats.outcomes;
     let failed = o.timed_out + o.blown_off + o.numerical;
-    let (u0, u1) = match (bins.first(), bins.last()) {
-        (Some(a), Some(b)) => (a.0, b.1),
-        _ => (0.0, 1.0),
-    };
+    let (u0, u1) = bins_span(&bins);
     svg(W, 520, |root| {
         let root = root.titled(
             &format!(
@@ -1054,10 +1056,7 @@ pub fn energy_wind(d: &RunData) -> Plot<String> {
             )
         })
         .collect();
-    let (u0, u1) = match (bins.first(), bins.last()) {
-        (Some(a), Some(b)) => (a.0, b.1),
-        _ => (0.0, 1.0),
-    };
+    let (u0, u1) = bins_span(&bins);
     let top = rows.iter().map(|r| r.3).fold(1.0, f64::max) * 1.15;
     svg(W, 480, |root| {
         let mut chart = ChartBuilder::on(&root)

@@ -235,8 +235,10 @@ fn inputs_that_would_exhaust_memory_are_refused_before_allocating() {
 #[test]
 fn full_traces_are_refused_before_flying_when_they_would_not_fit() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = SMALL
-        .replace("duration_s = 120.0", "duration_s = 86400.0\nstep_s = 0.0001\ncontrol_period_s = 0.1");
+    let text = SMALL.replace(
+        "duration_s = 120.0",
+        "duration_s = 86400.0\nstep_s = 0.0001\ncontrol_period_s = 0.1",
+    );
     std::fs::write(tmp.path().join("s.toml"), text).unwrap();
     let r = run(tmp.path(), &["--trace", "2"]);
     assert_refused(&r, "GiB");
