@@ -58,8 +58,10 @@ impl Check<'_> {
             ))
         }
     }
-    pub fn positive(&self, field: &str, v: f64, hi: f64, unit: &str) -> Result<f64> {
-        self.range(field, v, 0.0, hi, true, unit)
+    /// A strictly positive quantity with a documented physical lower bound:
+    /// `lo <= v <= hi` (values like 1e-30 are refused, not just 0).
+    pub fn positive(&self, field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64> {
+        self.range(field, v, lo, hi, false, unit)
     }
 }
 
@@ -90,12 +92,14 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
     let dia = c.positive(
         "aerostat.hull_diameter_m",
         a.hull_diameter_m,
+        0.1,
         0.95 * len,
         "m (below the hull length: the hull is a prolate ellipsoid)",
     )?;
     let cg = c.positive(
         "aerostat.cg_from_nose_m",
         a.cg_from_nose_m,
+        0.01,
         len,
         "m (on the hull, nose = 0)",
     )?;
@@ -107,7 +111,7 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
         ));
     }
     let mass = match a.mass_kg {
-        Some(m) => Some(c.positive("aerostat.mass_kg", m, 1e6, "kg")?),
+        Some(m) => Some(c.positive("aerostat.mass_kg", m, 0.1, 1e6, "kg")?),
         None => None,
     };
     let payload = c.range("aerostat.payload_kg", a.payload_kg, 0.0, 1e6, false, "kg")?;
@@ -123,8 +127,8 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
         false,
         "(factor on chord and span)",
     )?;
-    let chord = c.positive("aerostat.sails.chord_m", s.chord_m, 50.0, "m")?;
-    let span = c.positive("aerostat.sails.span_m", s.span_m, 50.0, "m")?;
+    let chord = c.positive("aerostat.sails.chord_m", s.chord_m, 0.01, 50.0, "m")?;
+    let span = c.positive("aerostat.sails.span_m", s.span_m, 0.01, 50.0, "m")?;
     let thick = c.range(
         "aerostat.sails.thickness_m",
         s.thickness_m,
@@ -162,6 +166,7 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
             .positive(
                 "aerostat.sails.max_rate_deg_s",
                 s.max_rate_deg_s,
+                0.1,
                 360.0,
                 "deg/s",
             )?
@@ -179,17 +184,30 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
     };
     let e = &a.engines;
     let engines = Engines {
-        arm_m: c.positive("aerostat.engines.arm_m", e.arm_m, 50.0, "m")?,
-        max_thrust_n: c.positive("aerostat.engines.max_thrust_n", e.max_thrust_n, 1e5, "N")?,
+        arm_m: c.positive("aerostat.engines.arm_m", e.arm_m, 0.05, 50.0, "m")?,
+        max_thrust_n: c.positive(
+            "aerostat.engines.max_thrust_n",
+            e.max_thrust_n,
+            0.1,
+            1e5,
+            "N",
+        )?,
         reversible: e.reversible,
         disk_area_m2: c.positive(
             "aerostat.engines.disk_area_m2",
             e.disk_area_m2,
+            1e-3,
             100.0,
             "m^2",
         )?,
-        efficiency: c.positive("aerostat.engines.efficiency", e.efficiency, 1.0, "")?,
-        slew_n_per_s: c.positive("aerostat.engines.slew_n_per_s", e.slew_n_per_s, 1e6, "N/s")?,
+        efficiency: c.positive("aerostat.engines.efficiency", e.efficiency, 0.05, 1.0, "")?,
+        slew_n_per_s: c.positive(
+            "aerostat.engines.slew_n_per_s",
+            e.slew_n_per_s,
+            0.1,
+            1e6,
+            "N/s",
+        )?,
     };
     let design = Design {
         hull: Hull {
@@ -238,7 +256,7 @@ fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<Tab
         }
     };
     if a.source == "builtin" {
-        let lo = c.positive("aero.speed_min_mps", a.speed_min_mps, 50.0, "m/s")?;
+        let lo = c.positive("aero.speed_min_mps", a.speed_min_mps, 0.1, 50.0, "m/s")?;
         let hi = c.range(
             "aero.speed_max_mps",
             a.speed_max_mps,
@@ -306,9 +324,9 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
         SpeedFile::Weibull { k, c_mps, mean_mps } => {
             let k = c.range("wind.speed.k", *k, 0.5, 20.0, false, "(Weibull shape)")?;
             let scale = match (c_mps, mean_mps) {
-                (Some(s), None) => c.positive("wind.speed.c_mps", *s, 60.0, "m/s")?,
+                (Some(s), None) => c.positive("wind.speed.c_mps", *s, 0.01, 60.0, "m/s")?,
                 (None, Some(m)) => {
-                    c.positive("wind.speed.mean_mps", *m, 60.0, "m/s")?
+                    c.positive("wind.speed.mean_mps", *m, 0.01, 60.0, "m/s")?
                         / crate::model::wind::climate::gamma_fn(1.0 + 1.0 / k)
                 }
                 _ => {
@@ -391,7 +409,7 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
             false,
             "m/s",
         )?,
-        speed_tau_s: c.positive("wind.drift.speed_tau_s", d.speed_tau_s, 1e6, "s")?,
+        speed_tau_s: c.positive("wind.drift.speed_tau_s", d.speed_tau_s, 0.1, 1e6, "s")?,
         direction_sigma_rad: c
             .range(
                 "wind.drift.direction_sigma_deg",
@@ -402,7 +420,13 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
                 "deg",
             )?
             .to_radians(),
-        direction_tau_s: c.positive("wind.drift.direction_tau_s", d.direction_tau_s, 1e6, "s")?,
+        direction_tau_s: c.positive(
+            "wind.drift.direction_tau_s",
+            d.direction_tau_s,
+            0.1,
+            1e6,
+            "s",
+        )?,
     };
     let turbulence = match &w.turbulence {
         TurbulenceFile::None => None,
@@ -493,7 +517,7 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
                 false,
                 "m/s",
             )?,
-            duration_s: c.positive("wind.gusts.duration_s", g.duration_s, 600.0, "s")?,
+            duration_s: c.positive("wind.gusts.duration_s", g.duration_s, 0.1, 600.0, "s")?,
         }),
     };
     if let Some(g) = &gusts {
@@ -525,6 +549,7 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
         "path.corridor_half_width_m",
         p.corridor_half_width_m
             .unwrap_or(super::file::CORRIDOR_DEFAULT_M),
+        0.1,
         1e4,
         "m",
     )?;
@@ -552,7 +577,13 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
             }
             let s = Survey {
                 origin_m,
-                length_m: c.positive("path.length_m", p.length_m.unwrap_or(length), 1e5, "m")?,
+                length_m: c.positive(
+                    "path.length_m",
+                    p.length_m.unwrap_or(length),
+                    1.0,
+                    1e5,
+                    "m",
+                )?,
                 width_m: c.range(
                     "path.width_m",
                     p.width_m.unwrap_or(width),
@@ -564,6 +595,7 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
                 line_spacing_m: c.positive(
                     "path.line_spacing_m",
                     p.line_spacing_m.unwrap_or(spacing),
+                    0.1,
                     1e5,
                     "m",
                 )?,
@@ -578,6 +610,16 @@ fn path(c: &Check, p: &PathFile) -> Result<Path> {
                     )?
                     .to_radians(),
             };
+            if s.width_m > 0.0 && s.line_spacing_m > s.width_m {
+                return Err(c.fail(
+                    "path.line_spacing_m",
+                    s.line_spacing_m,
+                    format!(
+                        "must be at most path.width_m = {} (a larger spacing gives a single line; set width_m = 0 for one line)",
+                        s.width_m
+                    ),
+                ));
+            }
             if s.width_m / s.line_spacing_m > 1000.0 {
                 return Err(c.fail(
                     "path.line_spacing_m",
@@ -660,28 +702,38 @@ fn gains(c: &Check, g: &ControlFile, design: &Design) -> Result<Gains> {
             ))
         }
     };
+    let sails = &design.sails;
+    if mode == Mode::Sail && (sails.count == 0 || sails.chord_m * sails.span_m <= 0.0) {
+        return Err(c.fail(
+            "control.mode",
+            "\"sail\"",
+            "needs sails, but the design has none (aerostat.sails.count = 0 or scale = 0); use \"engines\" or give the design sails",
+        ));
+    }
     Ok(Gains {
         mode,
         q: c.range("control.q", g.q, 0.0, 1e3, false, "m^2/W")?,
-        speed_mps: c.positive("control.speed_mps", g.speed_mps, 30.0, "m/s")?,
-        lookahead_m: c.positive("control.lookahead_m", g.lookahead_m, 1e4, "m")?,
+        speed_mps: c.positive("control.speed_mps", g.speed_mps, 0.01, 30.0, "m/s")?,
+        lookahead_m: c.positive("control.lookahead_m", g.lookahead_m, 0.1, 1e4, "m")?,
         velocity_gain_per_s: c.positive(
             "control.velocity_gain_per_s",
             g.velocity_gain_per_s,
+            1e-3,
             10.0,
             "1/s",
         )?,
         max_force_n: match g.max_force_n {
-            Some(f) => c.positive("control.max_force_n", f, 1e6, "N")?,
+            Some(f) => c.positive("control.max_force_n", f, 0.1, 1e6, "N")?,
             None => 2.0 * design.engines.max_thrust_n,
         },
         heading_frequency_rad_s: c.positive(
             "control.heading_frequency_rad_s",
             g.heading_frequency_rad_s,
+            1e-3,
             20.0,
             "rad/s",
         )?,
-        heading_damping: c.positive("control.heading_damping", g.heading_damping, 5.0, "")?,
+        heading_damping: c.positive("control.heading_damping", g.heading_damping, 0.01, 5.0, "")?,
         max_hull_angle_rad: c
             .range(
                 "control.max_hull_angle_deg",
@@ -696,7 +748,7 @@ fn gains(c: &Check, g: &ControlFile, design: &Design) -> Result<Gains> {
 }
 
 fn mission(c: &Check, m: &MissionFile) -> Result<Mission> {
-    let step = c.positive("mission.step_s", m.step_s, 1.0, "s")?;
+    let step = c.positive("mission.step_s", m.step_s, 1e-5, 1.0, "s")?;
     let duration = c.range(
         "mission.duration_s",
         m.duration_s,

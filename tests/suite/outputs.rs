@@ -245,3 +245,61 @@ fn full_traces_are_refused_before_flying_when_they_would_not_fit() {
     let r = run(tmp.path(), &["--only", "3"]);
     assert_refused(&r, "--only");
 }
+
+#[test]
+fn meaningless_values_and_combinations_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Positive quantities refuse 1e-30 as well as 0.
+    for (section, field) in [
+        ("[aerostat.engines]", "max_thrust_n"),
+        ("[aerostat.engines]", "disk_area_m2"),
+        ("[aerostat.sails]", "chord_m"),
+        ("[control]", "speed_mps"),
+        ("[control]", "lookahead_m"),
+        ("[wind.drift]", "speed_tau_s"),
+    ] {
+        for v in ["1e-30", "0.0"] {
+            scenario(tmp.path(), &format!("{section}\n{field} = {v}\n"));
+            assert_refused(&run(tmp.path(), &[]), field);
+        }
+    }
+    // Sail-only control without sails.
+    scenario(
+        tmp.path(),
+        "[aerostat.sails]\ncount = 0\n[control]\nmode = \"sail\"\n",
+    );
+    assert_refused(&run(tmp.path(), &[]), "control.mode");
+    std::fs::write(
+        tmp.path().join("s.toml"),
+        "[path]\nwidth_m = 30.0\nline_spacing_m = 40.0\n[monte_carlo]\ntrajectories = 2\n",
+    )
+    .unwrap();
+    assert_refused(&run(tmp.path(), &[]), "path.line_spacing_m");
+    // The table checker refuses duplicate columns and contradictory or absurd densities.
+    let body = "beta_a_deg,gamma_s_deg,speed_mps,p1_n,p2_n,mp_nm\n0,0,5,1,0,0\n";
+    for (name, text, needle) in [
+        (
+            "dup.csv",
+            format!("# rho_ref_kg_m3 = 1.225\nbeta_a_deg,{body}"),
+            "appears twice",
+        ),
+        (
+            "two.csv",
+            format!("# rho_ref_kg_m3 = 1.225\n# rho_ref_kg_m3 = 1.0\n{body}"),
+            "contradicts",
+        ),
+        (
+            "tiny.csv",
+            format!("# rho_ref_kg_m3 = 1e-30\n{body}"),
+            "rho_ref_kg_m3",
+        ),
+    ] {
+        std::fs::write(tmp.path().join(name), text).unwrap();
+        let out = skysail()
+            .current_dir(tmp.path())
+            .args(["table", "check", name])
+            .output()
+            .unwrap();
+        assert_refused(&out, needle);
+    }
+}

@@ -58,11 +58,22 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
                         format!("line {}: rho_ref_kg_m3 = {v} is not a number", i + 1),
                     )
                 })?;
-                if !(rho.is_finite() && rho > 0.0 && rho < 2.0) {
+                // From a high-altitude balloon (about 0.01 kg/m^3 at 30 km)
+                // to cold air at sea level (1.5 kg/m^3), with margin.
+                if !(rho.is_finite() && (0.005..=2.0).contains(&rho)) {
                     return Err(err(
                         file,
                         format!(
-                            "line {}: rho_ref_kg_m3 = {v} is outside (0, 2) kg/m^3",
+                            "line {}: rho_ref_kg_m3 = {v} is outside [0.005, 2] kg/m^3",
+                            i + 1
+                        ),
+                    ));
+                }
+                if let Some(earlier) = rho_ref.filter(|r: &f64| *r != rho) {
+                    return Err(err(
+                        file,
+                        format!(
+                            "line {}: rho_ref_kg_m3 = {v} contradicts the earlier {earlier}; give it once",
                             i + 1
                         ),
                     ));
@@ -96,6 +107,14 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
         .headers()
         .map_err(|e| err(file, format!("cannot read the column header: {e}")))?
         .clone();
+    for (j, h) in headers.iter().enumerate() {
+        if headers.iter().take(j).any(|g| g == h) {
+            return Err(err(
+                file,
+                format!("column `{h}` appears twice in the header; give each column once"),
+            ));
+        }
+    }
     let mut col = [0usize; 6];
     for (j, name) in COLUMNS.iter().enumerate() {
         col[j] = headers.iter().position(|h| h == *name).ok_or_else(|| {
