@@ -512,7 +512,7 @@ pub fn fly<R: Real>(
         }
         let last = f.done() || k + 1 == ctx.steps;
         if let Some(tr) = trace.as_deref_mut() {
-            if f.flown % stride == 0 || last {
+            if f.flown.is_multiple_of(stride) || last {
                 tr.push(flight_trace_row(ctx, &f));
             }
         }

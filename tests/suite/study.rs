@@ -247,7 +247,8 @@ fn resume_recomputes_a_case_whose_files_changed() {
         .take(csv.lines().count() / 2)
         .map(|l| format!("{l}\n"))
         .collect();
-    let tampered: [(&str, Box<dyn Fn()>); 3] = [
+    type Tamper<'a> = (&'a str, Box<dyn Fn() + 'a>);
+    let tampered: [Tamper; 3] = [
         (
             "trajectories.csv",
             Box::new(|| std::fs::write(case.join("trajectories.csv"), &half).unwrap()),
