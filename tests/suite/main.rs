@@ -3,6 +3,7 @@
 mod answers;
 mod cli;
 mod determinism;
+mod fuzz;
 mod gpu;
 mod outputs;
 mod physics;
