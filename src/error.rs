@@ -24,8 +24,9 @@ pub enum Error {
     /// A run's or study's output file that is missing a part or malformed.
     #[error("{file}: {message}")]
     Malformed { file: String, message: String },
-    /// A file that cannot be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file that cannot be read or written. The OS message is the
+    /// source, which the error chain prints once after the path.
+    #[error("{}", path.display())]
     Io {
         path: PathBuf,
         #[source]

@@ -794,8 +794,12 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
             "must be in [1, 100000000]",
         ));
     }
-    if f.output.traces > 1000 {
-        return Err(c.fail("output.traces", f.output.traces, "must be in [0, 1000]"));
+    if f.output.traces > super::MAX_TRACES {
+        return Err(c.fail(
+            "output.traces",
+            f.output.traces,
+            format!("must be in [0, {}]", super::MAX_TRACES),
+        ));
     }
     Ok(Model {
         table: table_spec(c, &f.aero, base_dir)?,

@@ -13,6 +13,9 @@ use build::Check;
 use file::ScenarioFile;
 use std::path::{Path, PathBuf};
 
+/// Most trajectories a run traces step by step (`output.traces`, `--trace`).
+pub const MAX_TRACES: u32 = 1000;
+
 /// Command-line values that replace scenario fields.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
@@ -39,10 +42,104 @@ pub struct Run {
 
 /// Parses scenario text; `file` names it in errors.
 pub fn parse(text: &str, file: &str) -> Result<ScenarioFile> {
-    toml::from_str(text).map_err(|e| Error::Syntax {
-        file: file.to_string(),
-        message: e.to_string().trim_end().to_string(),
+    toml::from_str(text).map_err(|e: toml::de::Error| {
+        tagged_type_error(text, file)
+            .or_else(|| field_error(text, file, &e))
+            .unwrap_or_else(|| Error::Syntax {
+                file: file.to_string(),
+                message: e.to_string().trim_end().to_string(),
+            })
     })
+}
+
+/// A wrong type reported at a `key = value` line, named as the field
+/// (`section.key`) with its value and what was expected.
+fn field_error(text: &str, file: &str, e: &toml::de::Error) -> Option<Error> {
+    let span = e.span()?;
+    let message = e.message();
+    if !message.starts_with("invalid type") {
+        return None;
+    }
+    let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[span.start..]
+        .find('\n')
+        .map_or(text.len(), |i| span.start + i);
+    let (key, value) = text[line_start..line_end].split_once('=')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with('[') {
+        return None;
+    }
+    let section = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && !l.starts_with("[["))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let field = match section {
+        Some(s) if !s.is_empty() => format!("{s}.{key}"),
+        _ => key.to_string(),
+    };
+    let expected = message.rsplit("expected ").next().unwrap_or("another type");
+    let expected = match expected {
+        "f64" | "f32" => "a number",
+        "u32" | "u64" | "usize" => "a whole number",
+        "a boolean" | "bool" => "true or false",
+        other => other,
+    };
+    Some(Error::Field {
+        file: file.to_string(),
+        field,
+        value: value.trim().to_string(),
+        valid: format!("must be {expected}"),
+    })
+}
+
+/// The sections whose `distribution` or `model` selects their fields: serde
+/// reports a wrong type there against the section, so the field is found
+/// here. (section, field, expected type)
+const TAGGED_FIELDS: &[(&str, &str, &str)] = &[
+    ("wind.speed", "distribution", "a string"),
+    ("wind.speed", "speed_mps", "a number"),
+    ("wind.speed", "k", "a number"),
+    ("wind.speed", "c_mps", "a number"),
+    ("wind.speed", "mean_mps", "a number"),
+    ("wind.direction", "distribution", "a string"),
+    ("wind.direction", "from_deg", "a number"),
+    ("wind.direction", "mean_from_deg", "a number"),
+    ("wind.direction", "kappa", "a number"),
+    ("wind.direction", "weights", "an array of numbers"),
+    ("wind.turbulence", "model", "a string"),
+    ("wind.turbulence", "intensity", "a number"),
+    ("wind.turbulence", "severity", "a string"),
+    ("wind.turbulence", "iec_class", "a string"),
+    ("wind.turbulence", "length_scale_m", "a number"),
+];
+
+/// A field of a tagged section whose value has the wrong type, if any.
+fn tagged_type_error(text: &str, file: &str) -> Option<Error> {
+    let raw: toml::Table = toml::from_str(text).ok()?;
+    let number = |v: &toml::Value| v.is_float() || v.is_integer();
+    for (section, field, expected) in TAGGED_FIELDS {
+        let v = section
+            .split('.')
+            .try_fold(&raw, |t, part| t.get(part)?.as_table())
+            .and_then(|t| t.get(*field));
+        let Some(v) = v else { continue };
+        let ok = match *expected {
+            "a number" => number(v),
+            "a string" => v.is_str(),
+            _ => v.as_array().is_some_and(|a| a.iter().all(number)),
+        };
+        if !ok {
+            return Some(Error::Field {
+                file: file.to_string(),
+                field: format!("{section}.{field}"),
+                value: v.to_string(),
+                valid: format!("must be {expected}"),
+            });
+        }
+    }
+    None
 }
 
 /// Reads, validates and builds a scenario file.
@@ -87,6 +184,13 @@ pub fn from_file(
         parsed.monte_carlo.seed = s;
     }
     if let Some(t) = overrides.traces {
+        if t > MAX_TRACES {
+            return Err(Error::Flag {
+                flag: "--trace".into(),
+                value: t.to_string(),
+                valid: format!("must be 0 to {MAX_TRACES}"),
+            });
+        }
         parsed.output.traces = t;
     }
     let check = Check { file };

@@ -303,3 +303,51 @@ fn meaningless_values_and_combinations_are_refused() {
         assert_refused(&out, needle);
     }
 }
+
+#[test]
+fn messages_name_the_field_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (text, field, valid) in [
+        ("[path]\nlength_m = \"x\"\n", "`path.length_m`", "a number"),
+        (
+            "[wind.speed]\ndistribution = \"weibull\"\nk = \"x\"\nmean_mps = 4.0\n",
+            "`wind.speed.k`",
+            "a number",
+        ),
+        (
+            "[wind.direction]\ndistribution = \"sectors\"\nweights = [1, \"a\"]\n",
+            "`wind.direction.weights`",
+            "an array of numbers",
+        ),
+        (
+            "[wind.gusts]\nrate_per_hour = true\namplitude_mps = 1.0\nduration_s = 5.0\n",
+            "`wind.gusts.rate_per_hour`",
+            "a number",
+        ),
+        (
+            "[monte_carlo]\ntrajectories = \"many\"\n",
+            "`monte_carlo.trajectories`",
+            "a whole number",
+        ),
+    ] {
+        std::fs::write(tmp.path().join("s.toml"), text).unwrap();
+        let out = run(tmp.path(), &[]);
+        assert_refused(&out, field);
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(valid),
+            "{text}"
+        );
+    }
+    // A flag is reported as the flag, not as the file's field.
+    scenario(tmp.path(), "");
+    let out = run(tmp.path(), &["--trace", "1001"]);
+    assert_refused(&out, "option `--trace`");
+    // An I/O error says the OS message once.
+    let out = skysail()
+        .args(["run", "/nonexistent/s.toml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}
