@@ -94,6 +94,10 @@ pub enum Command {
         /// reports/<name>-replay/).
         #[arg(long, value_delimiter = ',', value_name = "ID[,ID...]")]
         only: Option<Vec<u32>>,
+        /// Memory the run may need, GiB; a run estimated above it is refused
+        /// before flying (default: half the machine's memory).
+        #[arg(long, value_name = "GIB")]
+        max_memory_gib: Option<f64>,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
     #[command(after_help = "Example:\n  skysail devices")]
@@ -150,6 +154,10 @@ pub enum Command {
         /// No progress lines on stdout.
         #[arg(long)]
         quiet: bool,
+        /// Memory one case may need, GiB; a case estimated above it is
+        /// refused before flying (default: half the machine's memory).
+        #[arg(long, value_name = "GIB")]
+        max_memory_gib: Option<f64>,
     },
     /// Re-render the figures and index.html of a finished run from its files.
     #[command(after_help = "Example:\n  skysail report reports/crop-survey")]

@@ -45,6 +45,8 @@ pub struct RunArgs {
     pub no_report: bool,
     /// Fly only these trajectory ids (replay).
     pub only: Option<Vec<u32>>,
+    /// Memory a run may need, GiB (default: half the machine's).
+    pub max_memory_gib: Option<f64>,
 }
 
 fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
@@ -93,6 +95,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         precision: args.precision,
         quiet: args.quiet,
         no_report: args.no_report,
+        max_memory_gib: args.max_memory_gib,
     };
     let summary = execute(engine.as_ref(), &run, &dir, &how, &|_, _| Ok(()))?;
     if !args.quiet {
@@ -198,6 +201,8 @@ pub struct Execution {
     pub precision: Precision,
     pub quiet: bool,
     pub no_report: bool,
+    /// Memory a run may need, GiB (default: half the machine's).
+    pub max_memory_gib: Option<f64>,
 }
 
 /// Flies `run` on `engine` and writes its data files and report into `dir`
@@ -211,6 +216,7 @@ pub fn execute(
     finish: &dyn Fn(&Path, &Summary) -> crate::error::Result<()>,
 ) -> Result<Summary> {
     check_trace_memory(run.traces, &run.plan, "--trace (or output.traces)")?;
+    check_memory(&run.plan, run.traces, how.max_memory_gib)?;
     let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
     let t0 = Instant::now();
@@ -290,6 +296,69 @@ pub fn execute(
     finish(staged.dir(), &summary)?;
     staged.commit()?;
     Ok(summary)
+}
+
+/// The machine's memory, bytes (Linux `/proc/meminfo`), if known.
+fn machine_memory_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Memory a run of `plan` tracing `traces` trajectories in full needs,
+/// bytes: per trajectory its result, the engine's state and constants
+/// (152 + 128 B on the GPU) and the statistics' working copies (three f64
+/// per metric); the full traces; the table in f64 and f32.
+pub fn memory_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
+    use crate::model::flight::{FlightResult, TraceRow};
+    let per_trajectory = std::mem::size_of::<FlightResult>() + 152 + 128 + 16 * 8 * 3;
+    let trace_row = std::mem::size_of::<TraceRow>() as f64;
+    plan.trajectories as f64 * per_trajectory as f64
+        + traces as f64 * (plan.steps() as f64 + 1.0) * trace_row
+        + plan.table.cells.len() as f64 * (32.0 + 16.0)
+}
+
+/// Refuses a run whose estimated memory exceeds `limit_gib`, or half the
+/// machine's memory when no limit is given.
+fn check_memory(
+    plan: &crate::model::Plan,
+    traces: u32,
+    limit_gib: Option<f64>,
+) -> crate::error::Result<()> {
+    const GIB: f64 = (1u64 << 30) as f64;
+    if let Some(l) = limit_gib {
+        if !(l.is_finite() && l > 0.0) {
+            return Err(Error::Flag {
+                flag: "--max-memory-gib".into(),
+                value: l.to_string(),
+                valid: "must be a positive number of GiB".into(),
+            });
+        }
+    }
+    let Some(limit) = limit_gib
+        .map(|l| l * GIB)
+        .or_else(|| machine_memory_bytes().map(|m| 0.5 * m))
+    else {
+        return Ok(());
+    };
+    let need = memory_estimate(plan, traces);
+    if need > limit {
+        return Err(Error::Flag {
+            flag: "--trajectories (or monte_carlo.trajectories)".into(),
+            value: plan.trajectories.to_string(),
+            valid: format!(
+                "the run would need about {:.1} GiB ({} trajectories at {:.2} kB each, traces and table), \
+                 more than the limit of {:.1} GiB ({}); fly fewer trajectories or raise --max-memory-gib",
+                need / GIB,
+                plan.trajectories,
+                (need - traces as f64 * (plan.steps() as f64 + 1.0) * 96.0) / plan.trajectories.max(1) as f64 / 1e3,
+                limit / GIB,
+                if limit_gib.is_some() { "--max-memory-gib" } else { "half this machine's memory" }
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Rows at most of a representative trajectory's trace (the trace figure
@@ -650,6 +719,8 @@ pub struct SweepArgs {
     pub threads: Option<usize>,
     pub out: Option<PathBuf>,
     pub quiet: bool,
+    /// Memory one case may need, GiB (default: half the machine's).
+    pub max_memory_gib: Option<f64>,
 }
 
 /// `skysail sweep`: every case into its own folder (finished cases with the
@@ -673,6 +744,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         precision: Precision::F32,
         quiet: args.quiet,
         no_report: false,
+        max_memory_gib: args.max_memory_gib,
     };
     let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
     let mut reused = Vec::with_capacity(study.cases.len());

@@ -20,8 +20,10 @@ fn main() {
             filtered_table,
             no_report,
             only,
+            max_memory_gib,
         } => commands::run(&commands::RunArgs {
             only,
+            max_memory_gib,
             filtered_table,
             no_report,
             backend,
@@ -43,6 +45,7 @@ fn main() {
             threads,
             out,
             quiet,
+            max_memory_gib,
         } => commands::sweep(&commands::SweepArgs {
             study,
             trajectories,
@@ -50,6 +53,7 @@ fn main() {
             threads,
             out,
             quiet,
+            max_memory_gib,
         }),
         Command::Bench {
             scenario,

@@ -351,3 +351,16 @@ fn messages_name_the_field_once() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(err.matches("No such file").count(), 1, "{err}");
 }
+
+#[test]
+fn runs_estimated_beyond_the_memory_limit_are_refused_before_flying() {
+    let tmp = tempfile::tempdir().unwrap();
+    scenario(tmp.path(), "");
+    let out = run(tmp.path(), &["--max-memory-gib", "0.001", "--out", "out"]);
+    assert_refused(&out, "--max-memory-gib");
+    assert!(!tmp.path().join("out").exists());
+    // 1e8 trajectories: tens of GiB, more than half of any CI machine.
+    let out = run(tmp.path(), &["--trajectories", "100000000", "--out", "out"]);
+    assert_refused(&out, "GiB");
+    crate::assert_success(&run(tmp.path(), &["--max-memory-gib", "1", "--out", "out"]));
+}
