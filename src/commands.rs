@@ -746,6 +746,8 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         no_report: false,
         max_memory_gib: args.max_memory_gib,
     };
+    // Held for the whole study: a second sweep into the same folder fails at once.
+    let staged = report::Staged::begin(&out)?;
     let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
     let mut reused = Vec::with_capacity(study.cases.len());
     for (i, case) in study.cases.iter().enumerate() {
@@ -797,7 +799,10 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             );
         }
     }
-    crate::study::compare(&study, &out, &reused)?;
+    // The comparison is rendered completely beside the study folder, then
+    // its files replace the old ones.
+    crate::study::compare(&study, &out, staged.dir(), &reused)?;
+    staged.commit_files()?;
     if !args.quiet {
         say!("wrote {}", out.join("index.html").display());
     }

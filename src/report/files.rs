@@ -176,6 +176,43 @@ impl Staged {
     }
 }
 
+impl Staged {
+    /// Moves the files of the staging folder into the destination folder,
+    /// each by one rename, leaving the destination's other files (a
+    /// study's `cases/`) in place; everything was written before the first
+    /// rename, so a failure while rendering changes nothing.
+    pub fn commit_files(mut self) -> Result<()> {
+        std::fs::create_dir_all(&self.dest).map_err(|e| Error::io(&self.dest, e))?;
+        // Files of an earlier comparison that this one does not write again
+        // (a figure of an axis since removed) must not survive beside it.
+        let new: Vec<std::ffi::OsString> = std::fs::read_dir(&self.staging)
+            .map_err(|e| Error::io(&self.staging, e))?
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        for e in std::fs::read_dir(&self.dest)
+            .map_err(|e| Error::io(&self.dest, e))?
+            .flatten()
+        {
+            let stale = e.path().is_file()
+                && !new.contains(&e.file_name())
+                && e.path()
+                    .extension()
+                    .is_some_and(|x| ["svg", "html", "csv", "json"].iter().any(|k| x == *k));
+            if stale {
+                std::fs::remove_file(e.path()).map_err(|err| Error::io(e.path(), err))?;
+            }
+        }
+        for e in std::fs::read_dir(&self.staging).map_err(|e| Error::io(&self.staging, e))? {
+            let e = e.map_err(|err| Error::io(&self.staging, err))?;
+            let target = self.dest.join(e.file_name());
+            std::fs::rename(e.path(), &target).map_err(|err| Error::io(&target, err))?;
+        }
+        self.committed = true;
+        std::fs::remove_dir_all(&self.staging).map_err(|e| Error::io(&self.staging, e))
+    }
+}
+
 impl Drop for Staged {
     fn drop(&mut self) {
         // A run that failed leaves the destination as it was, and no staging folder.

@@ -138,7 +138,9 @@ fn read_summary(dir: &Path) -> Result<Summary> {
 
 /// Builds `study.json`, `cases.csv` and the comparison page from the case
 /// folders under `out/cases/`.
-pub fn compare(study: &Study, out: &Path, reused: &[bool]) -> Result<StudySummary> {
+/// The comparison files are rendered completely into `into` (a staging
+/// folder) from the case folders under `out/cases/`.
+pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Result<StudySummary> {
     let dir = |c: &Case| out.join("cases").join(&c.name);
     let base_results =
         report::data::read_results(&dir(&study.cases[study.baseline]).join("trajectories.csv"))?;
@@ -184,13 +186,13 @@ pub fn compare(study: &Study, out: &Path, reused: &[bool]) -> Result<StudySummar
         },
         cases,
     };
-    report::write_atomic(&out.join("cases.csv"), compare::cases_csv(&s).as_bytes())?;
+    report::write_atomic(&into.join("cases.csv"), compare::cases_csv(&s).as_bytes())?;
     report::write_atomic(
-        &out.join("study.json"),
+        &into.join("study.json"),
         serde_json::to_string_pretty(&s)
             .expect("serialises")
             .as_bytes(),
     )?;
-    page::write(study, &s, out)?;
+    page::write(study, &s, into)?;
     Ok(s)
 }

@@ -364,3 +364,45 @@ fn runs_estimated_beyond_the_memory_limit_are_refused_before_flying() {
     assert_refused(&out, "GiB");
     crate::assert_success(&run(tmp.path(), &["--max-memory-gib", "1", "--out", "out"]));
 }
+
+#[test]
+fn a_study_is_locked_and_its_comparison_replaced_whole() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("base.toml"), SMALL).unwrap();
+    let write = |axis: &str| {
+        std::fs::write(
+            tmp.path().join("study.toml"),
+            format!("base = \"base.toml\"\ntrajectories = 6\n{axis}"),
+        )
+        .unwrap()
+    };
+    let sweep = || {
+        skysail()
+            .current_dir(tmp.path())
+            .args([
+                "sweep",
+                "study.toml",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--out",
+                "st",
+            ])
+            .output()
+            .unwrap()
+    };
+    write("[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.3]\n");
+    crate::assert_success(&sweep());
+    assert!(tmp.path().join("st/axis-q.svg").exists());
+    // A study whose only axis is not numeric draws no axis figure: the old
+    // one must not stay beside the new comparison.
+    write("[[axis]]\nname = \"mode\"\npath = \"control.mode\"\nvalues = [\"engines\", \"combined\"]\n");
+    crate::assert_success(&sweep());
+    assert!(!tmp.path().join("st/axis-q.svg").exists());
+    assert!(tmp.path().join("st/index.html").exists());
+    // A second sweep into the folder while one holds it fails at once.
+    let lock = std::fs::File::create(tmp.path().join(".st.lock")).unwrap();
+    lock.lock().unwrap();
+    let out = sweep();
+    assert_refused(&out, "another skysail process");
+}
