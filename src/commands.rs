@@ -799,10 +799,10 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             );
         }
     }
-    // The comparison is rendered completely beside the study folder, then
-    // its files replace the old ones.
+    // The comparison is rendered completely beside the study folder, which
+    // it then replaces in one swap, the finished cases carried over.
     crate::study::compare(&study, &out, staged.dir(), &reused)?;
-    staged.commit_files()?;
+    staged.commit_keeping("cases")?;
     if !args.quiet {
         say!("wrote {}", out.join("index.html").display());
     }

@@ -121,6 +121,13 @@ impl Staged {
                     .iter()
                     .any(|tag| n.starts_with(&format!(".{name}{tag}")));
                 if stale && e.path().is_dir() {
+                    // A study killed while committing left its finished
+                    // cases in the staging folder: move them back first.
+                    let (kept, home) = (e.path().join("cases"), dest.join("cases"));
+                    if kept.is_dir() && !home.exists() {
+                        std::fs::create_dir_all(dest).map_err(|err| Error::io(dest, err))?;
+                        std::fs::rename(&kept, &home).map_err(|err| Error::io(&kept, err))?;
+                    }
                     std::fs::remove_dir_all(e.path()).map_err(|err| Error::io(e.path(), err))?;
                     eprintln!("removed {}, left by an interrupted run", e.path().display());
                 }
@@ -177,39 +184,18 @@ impl Staged {
 }
 
 impl Staged {
-    /// Moves the files of the staging folder into the destination folder,
-    /// each by one rename, leaving the destination's other files (a
-    /// study's `cases/`) in place; everything was written before the first
-    /// rename, so a failure while rendering changes nothing.
-    pub fn commit_files(mut self) -> Result<()> {
-        std::fs::create_dir_all(&self.dest).map_err(|e| Error::io(&self.dest, e))?;
-        // Files of an earlier comparison that this one does not write again
-        // (a figure of an axis since removed) must not survive beside it.
-        let new: Vec<std::ffi::OsString> = std::fs::read_dir(&self.staging)
-            .map_err(|e| Error::io(&self.staging, e))?
-            .flatten()
-            .map(|e| e.file_name())
-            .collect();
-        for e in std::fs::read_dir(&self.dest)
-            .map_err(|e| Error::io(&self.dest, e))?
-            .flatten()
-        {
-            let stale = e.path().is_file()
-                && !new.contains(&e.file_name())
-                && e.path()
-                    .extension()
-                    .is_some_and(|x| ["svg", "html", "csv", "json"].iter().any(|k| x == *k));
-            if stale {
-                std::fs::remove_file(e.path()).map_err(|err| Error::io(e.path(), err))?;
-            }
+    /// Replaces the destination like `commit`, carrying its `keep`
+    /// subfolder (a study's finished `cases/`) over into the new folder
+    /// first. Should the process die between the two renames, the next
+    /// `begin` on this destination moves `keep` back out of the stale
+    /// staging folder before clearing it, so nothing finished is lost.
+    pub fn commit_keeping(self, keep: &str) -> Result<()> {
+        let from = self.dest.join(keep);
+        if from.is_dir() {
+            let to = self.staging.join(keep);
+            std::fs::rename(&from, &to).map_err(|e| Error::io(&from, e))?;
         }
-        for e in std::fs::read_dir(&self.staging).map_err(|e| Error::io(&self.staging, e))? {
-            let e = e.map_err(|err| Error::io(&self.staging, err))?;
-            let target = self.dest.join(e.file_name());
-            std::fs::rename(e.path(), &target).map_err(|err| Error::io(&target, err))?;
-        }
-        self.committed = true;
-        std::fs::remove_dir_all(&self.staging).map_err(|e| Error::io(&self.staging, e))
+        self.commit()
     }
 }
 

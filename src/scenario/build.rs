@@ -774,7 +774,11 @@ fn mission(c: &Check, m: &MissionFile) -> Result<Mission> {
         ));
     }
     if duration / step > 4e9 {
-        return Err(c.fail("mission.duration_s", duration, "gives more than 4e9 steps"));
+        return Err(c.fail(
+            "mission.duration_s",
+            duration,
+            format!("over mission.step_s = {step} gives more than 4e9 steps; shorten the mission or lengthen the step"),
+        ));
     }
     Ok(Mission {
         duration_s: duration,

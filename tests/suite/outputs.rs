@@ -400,6 +400,20 @@ fn a_study_is_locked_and_its_comparison_replaced_whole() {
     crate::assert_success(&sweep());
     assert!(!tmp.path().join("st/axis-q.svg").exists());
     assert!(tmp.path().join("st/index.html").exists());
+    // A sweep killed between carrying the cases over and the swap left them
+    // in its staging folder: the next sweep moves them back and reuses them.
+    let staging = tmp.path().join(".st.staging-999999");
+    std::fs::create_dir_all(&staging).unwrap();
+    std::fs::rename(tmp.path().join("st/cases"), staging.join("cases")).unwrap();
+    let again = skysail()
+        .current_dir(tmp.path())
+        .args(["sweep", "study.toml", "--backend", "cpu", "--out", "st"])
+        .output()
+        .unwrap();
+    crate::assert_success(&again);
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert_eq!(text.matches("reused").count(), 2, "{text}");
+    assert!(!staging.exists());
     // A second sweep into the folder while one holds it fails at once.
     let lock = std::fs::File::create(tmp.path().join(".st.lock")).unwrap();
     lock.lock().unwrap();
