@@ -4,10 +4,9 @@
 //! panics or aborts, never writes NaN or inf, and a failed run leaves the
 //! previous output folder byte for byte as it was.
 
-use crate::{root, skysail};
+use crate::{root, skysail, snapshot};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use std::path::Path;
 
 /// Replacement values: boundaries, absurd magnitudes, wrong types.
 const VALUES: &[&str] = &[
@@ -69,26 +68,6 @@ fn mutate(doc: &mut toml::Table, path: &str, kind: u8, value: &str) {
             t.insert(format!("{last}_unknown"), toml::Value::Integer(1));
         }
     }
-}
-
-/// Every file below `dir` with its bytes.
-fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            if e.path().is_dir() {
-                stack.push(e.path());
-            } else {
-                out.push((
-                    e.path().display().to_string(),
-                    std::fs::read(e.path()).unwrap(),
-                ));
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 fn assert_clean_exit(out: &std::process::Output, what: &str) {

@@ -1,8 +1,7 @@
 //! Output folders: one transaction per run, a lock against a second run,
 //! no stale files, and names that stay inside the folder the user named.
 
-use crate::{skysail, SMALL};
-use std::collections::BTreeMap;
+use crate::{skysail, snapshot, SMALL};
 use std::path::Path;
 
 fn scenario(dir: &Path, extra: &str) -> std::path::PathBuf {
@@ -18,24 +17,6 @@ fn run(dir: &Path, args: &[&str]) -> std::process::Output {
         .args(args)
         .output()
         .unwrap()
-}
-
-/// Every file below `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().display().to_string();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 fn assert_refused(out: &std::process::Output, needle: &str) {
