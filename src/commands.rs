@@ -306,16 +306,23 @@ fn machine_memory_bytes() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
+const GIB: f64 = (1u64 << 30) as f64;
+
+/// Bytes of full-resolution traces of `count` trajectories of `plan`.
+fn trace_bytes(count: u32, plan: &crate::model::Plan) -> f64 {
+    let row = std::mem::size_of::<crate::model::flight::TraceRow>() as f64;
+    count as f64 * (plan.steps() as f64 + 1.0) * row
+}
+
 /// Memory a run of `plan` tracing `traces` trajectories in full needs,
 /// bytes: per trajectory its result, the engine's state and constants
 /// (152 + 128 B on the GPU) and the statistics' working copies (three f64
 /// per metric); the full traces; the table in f64 and f32.
 pub fn memory_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
-    use crate::model::flight::{FlightResult, TraceRow};
-    let per_trajectory = std::mem::size_of::<FlightResult>() + 152 + 128 + 16 * 8 * 3;
-    let trace_row = std::mem::size_of::<TraceRow>() as f64;
+    let per_trajectory =
+        std::mem::size_of::<crate::model::flight::FlightResult>() + 152 + 128 + 16 * 8 * 3;
     plan.trajectories as f64 * per_trajectory as f64
-        + traces as f64 * (plan.steps() as f64 + 1.0) * trace_row
+        + trace_bytes(traces, plan)
         + plan.table.cells.len() as f64 * (32.0 + 16.0)
 }
 
@@ -326,7 +333,6 @@ fn check_memory(
     traces: u32,
     limit_gib: Option<f64>,
 ) -> crate::error::Result<()> {
-    const GIB: f64 = (1u64 << 30) as f64;
     if let Some(l) = limit_gib {
         if !(l.is_finite() && l > 0.0) {
             return Err(Error::Flag {
@@ -352,7 +358,7 @@ fn check_memory(
                  more than the limit of {:.1} GiB ({}); fly fewer trajectories or raise --max-memory-gib",
                 need / GIB,
                 plan.trajectories,
-                (need - traces as f64 * (plan.steps() as f64 + 1.0) * 96.0) / plan.trajectories.max(1) as f64 / 1e3,
+                (need - trace_bytes(traces, plan)) / plan.trajectories.max(1) as f64 / 1e3,
                 limit / GIB,
                 if limit_gib.is_some() { "--max-memory-gib" } else { "half this machine's memory" }
             ),
@@ -366,7 +372,7 @@ fn check_memory(
 pub const REPRESENTATIVE_ROWS: u32 = 20_000;
 
 /// Most memory the full-resolution traces of a run may take, bytes.
-pub const MAX_TRACE_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+pub const MAX_TRACE_BYTES: f64 = 4.0 * GIB;
 
 /// Refuses, before flying, full traces of `count` trajectories that would
 /// take more than `MAX_TRACE_BYTES`.
@@ -375,8 +381,7 @@ fn check_trace_memory(
     plan: &crate::model::Plan,
     flag: &str,
 ) -> crate::error::Result<()> {
-    let row = std::mem::size_of::<crate::model::flight::TraceRow>() as f64;
-    let bytes = count as f64 * (plan.steps() as f64 + 1.0) * row;
+    let bytes = trace_bytes(count, plan);
     if bytes > MAX_TRACE_BYTES {
         return Err(Error::Flag {
             flag: flag.into(),
@@ -385,8 +390,8 @@ fn check_trace_memory(
                 "full traces of {count} trajectories of {} steps need {:.1} GiB, more than the {} GiB \
                  allowed; trace fewer trajectories (--trace 0 keeps none) or a longer step_s",
                 plan.steps(),
-                bytes / (1u64 << 30) as f64,
-                MAX_TRACE_BYTES / (1u64 << 30) as f64
+                bytes / GIB,
+                MAX_TRACE_BYTES / GIB
             ),
         });
     }

@@ -22,11 +22,9 @@ pub fn is_slug(name: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || "-_.=".contains(c))
 }
 
-/// `name` made a slug: other characters become `_`, leading dots go.
-pub fn slug_of(name: &str) -> String {
-    let s: String = name
-        .trim_start_matches('.')
-        .chars()
+/// `name` with every character a slug does not allow replaced by `_`.
+pub fn safe_chars(name: &str) -> String {
+    name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "-_.=".contains(c) {
                 c
@@ -34,6 +32,13 @@ pub fn slug_of(name: &str) -> String {
                 '_'
             }
         })
+        .collect()
+}
+
+/// `name` made a slug: other characters become `_`, leading dots go.
+pub fn slug_of(name: &str) -> String {
+    let s: String = safe_chars(name.trim_start_matches('.'))
+        .chars()
         .take(128)
         .collect();
     if s.is_empty() {
@@ -52,7 +57,7 @@ pub const SLUG: &str =
 pub struct Staged {
     dest: PathBuf,
     staging: PathBuf,
-    lock: PathBuf,
+    /// The open lock file; the lock lasts as long as this handle.
     _held: std::fs::File,
     committed: bool,
 }
@@ -141,7 +146,6 @@ impl Staged {
         Ok(Self {
             dest: dest.to_path_buf(),
             staging,
-            lock,
             _held: held,
             committed: false,
         })
@@ -150,11 +154,6 @@ impl Staged {
     /// The folder to write into.
     pub fn dir(&self) -> &Path {
         &self.staging
-    }
-
-    /// The destination the run will replace.
-    pub fn dest(&self) -> &Path {
-        &self.dest
     }
 
     /// Replaces the destination with the staging folder.
@@ -205,7 +204,6 @@ impl Drop for Staged {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
-        let _ = &self.lock;
     }
 }
 

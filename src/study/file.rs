@@ -144,15 +144,7 @@ fn merge(into: &mut toml::Table, from: &toml::Table) {
 }
 
 pub fn folder(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._=-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+    crate::report::files::safe_chars(s)
 }
 
 /// Reads, expands and validates a study.
