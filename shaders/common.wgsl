@@ -21,7 +21,7 @@ struct Params {
     window: f32,
     dt: f32,
     corridor: f32,
-    switch_distance: f32,
+    turn_accel: f32,
     bound_x0: f32,
     bound_y0: f32,
     bound_x1: f32,
@@ -51,6 +51,10 @@ struct Params {
     sail_step: f32,
     soft_force: f32,
     one: f32,
+    max_yaw_rate: f32,
+    max_yaw_accel: f32,
+    abandon_steps: u32,
+    pad0: f32,
 }
 
 // Per-trajectory constants (TrajectoryConsts in src/model/flight.rs).
@@ -110,7 +114,7 @@ struct TrajState {
     f1: f32,
     f2: f32,
     seg: u32,
-    cross_track: f32,
+    saturated_steps: u32,
     mseg: u32,
     path_error: f32,
     p0: f32,
@@ -129,6 +133,8 @@ struct TrajState {
     fallback: u32,
     flown: u32,
     flags: u32,
+    stall_mark: f32,
+    stall_steps: u32,
 }
 
 struct Segment {
@@ -138,8 +144,12 @@ struct Segment {
     ty: f32,
     length: f32,
     s0: f32,
+    turn_tangent: f32,
+    turn_speed: f32,
+    turn_curvature: f32,
     pad0: f32,
     pad1: f32,
+    pad2: f32,
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -157,6 +167,13 @@ const INV_TWO_PI: f32 = 0.15915494;
 const FLAG_COMPLETED: u32 = 1u;
 const FLAG_BLOWN_OFF: u32 = 2u;
 const FLAG_NUMERICAL: u32 = 4u;
+// Not an ending: the controls in force are thrust- or slew-limited.
+const FLAG_SATURATED: u32 = 8u;
+// Not an ending: the mission has been abandoned (the aerostat drifts).
+const FLAG_ABANDONED: u32 = 16u;
+// Any ending.
+const FLAG_ENDED: u32 = 7u;
+const ABANDON_GAIN_M: f32 = 10.0;
 // A trajectory that stopped before its last step (not traced further).
 const FLAG_STOPPED: u32 = 6u;
 

@@ -1,6 +1,10 @@
 // The controller, twin of src/model/control.rs.
 
 const SAIL_CANDIDATES: u32 = 7u;
+const CONFLICT_AIRSPEED_MPS: f32 = 0.5;
+// 20 and 45 degrees.
+const HOLD_FROM_RAD: f32 = 0.34906584;
+const HOLD_AT_RAD: f32 = 0.7853982;
 
 fn clampf(x: f32, lo: f32, hi: f32) -> f32 {
     return min(max(x, lo), hi);
@@ -11,19 +15,48 @@ fn signum(x: f32) -> f32 {
     return select(1.0, -1.0, x < 0.0);
 }
 
-fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track_e: f32, tangent: vec2<f32>, prev: Controls) -> Controls {
+// The controls and whether thrust or slew limits kept them from what the
+// allocation asked.
+struct Command {
+    c: Controls,
+    limited: bool,
+}
+
+// The force that flies the course at a fraction `scale` of the profile's
+// speed, with the arc's centripetal acceleration fed forward, saturated.
+fn force_for(b: TrajIn, s: State, course: vec2<f32>, track: Tracking, scale: f32) -> vec2<f32> {
+    let speed = track.speed * scale;
+    let v_des = course * speed;
+    let ahead = perp(track.tangent) * (track.curvature * speed * speed);
+    let f = ((v_des - s.vel) * P.k_v + ahead) * b.control_mass;
+    let n = norm2(f);
+    if (n > P.max_force) {
+        return f * (P.max_force / n);
+    }
+    return f;
+}
+
+fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool) -> Command {
     // 1. Guidance.
-    let course = angle2(tangent) + fast_atan2(-track_e, P.lookahead);
-    let v_des = from_angle(course) * P.speed;
-    var f_req = (v_des - s.vel) * (b.control_mass * P.k_v);
-    let f_norm = norm2(f_req);
-    if (f_norm > P.max_force) {
-        f_req = f_req * (P.max_force / f_norm);
+    let course_angle = angle2(track.tangent) + fast_atan2(-track.cross_track, P.lookahead);
+    let course = from_angle(course_angle);
+    let air = airflow(s.heading, wind - s.vel);
+    let upwind = -air.flow;
+    let v2 = air.speed * air.speed;
+    let w_air = v2 / (v2 + 1.0);
+    let reversible = P.min_thrust < 0.0;
+    let tailwind = dot2(wind - course * track.speed, course);
+    var lead = course;
+    if (reversible && tailwind > CONFLICT_AIRSPEED_MPS) {
+        lead = -course;
+    }
+    let to_course = wrap_pi(angle2(lead) - s.heading);
+    var f_req = vec2<f32>(0.0, 0.0);
+    if (!abandoned) {
+        f_req = force_for(b, s, course, track, 1.0);
     }
 
     // 2. Heading reference.
-    let air = airflow(s.heading, wind - s.vel);
-    let upwind = -air.flow;
     let drag = table_lookup(0.0, 0.0, air.speed).x * b.drag_scale;
     let need = f_req + upwind * drag;
     let need_axial = dot2(need, upwind);
@@ -35,7 +68,6 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track_e: f32, tangent: v
     let lateral = dot2(need, perp(upwind));
     let need_lateral = lateral - clampf(lateral, -sail_lift, sail_lift);
     let forward = need_axial >= 0.0;
-    let reversible = P.min_thrust < 0.0;
     var offset = 0.0;
     if (forward || reversible) {
         let sgn = select(-1.0, 1.0, forward);
@@ -46,15 +78,27 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track_e: f32, tangent: v
     let max_angle = P.max_hull_angle * min(authority / max(munk, authority), 1.0);
     let to_wind = wrap_pi(clampf(offset, -max_angle, max_angle) - air.beta);
     var to_need = wrap_pi(angle2(need) - s.heading);
-    if (reversible && abs(to_need) > HALF_PI) {
+    if (reversible && abs(to_need) > HALF_PI && dot2(need, lead) < 0.0) {
         to_need = wrap_pi(to_need + PI);
     }
     let n2 = dot2(need, need);
     let w_need = n2 / (n2 + P.soft_force * P.soft_force);
-    let v2 = air.speed * air.speed;
-    let w_air = v2 / (v2 + 1.0);
-    let turn = w_air * to_wind + (1.0 - w_air) * w_need * to_need;
-    let yaw_accel = P.k_p * turn - P.k_d * s.yaw_rate;
+    let light = 1.0 - w_air;
+    let turn = w_air * to_wind + light * (w_need * to_need + (1.0 - w_need) * to_course);
+    let hold0 = clampf((HOLD_AT_RAD - abs(turn)) / (HOLD_AT_RAD - HOLD_FROM_RAD), 0.0, 1.0);
+    let hold = 1.0 - track.stopping * (1.0 - hold0);
+    if (hold < 1.0 && !abandoned) {
+        f_req = force_for(b, s, course, track, hold);
+    }
+    let widen = 1.0 + 4.0 * v2;
+    let accel_limit = P.max_yaw_accel * widen;
+    let stop_rate = sqrt(2.0 * accel_limit * abs(turn));
+    let rate_limit = min(P.max_yaw_rate * widen, stop_rate);
+    let rate = clampf(P.k_p / P.k_d * turn, -rate_limit, rate_limit);
+    var yaw_accel = P.k_d * (rate - s.yaw_rate);
+    if (yaw_accel * s.yaw_rate >= 0.0) {
+        yaw_accel = clampf(yaw_accel, -accel_limit, accel_limit);
+    }
 
     // 3. Allocation over reachable sail angles.
     let axis = from_angle(s.heading);
@@ -68,8 +112,10 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track_e: f32, tangent: v
     let w_per_n = engine_power(t_guess, axial_airspeed) / t_guess;
     let shrink = 0.5 * P.q * w_per_n * b.force_ref * b.force_ref;
     let inv_ref2 = 1.0 / (b.force_ref * b.force_ref);
+    let tol = 1e-3 * P.max_thrust;
 
     var best = Controls(0.0, 0.0, 0.0);
+    var best_limited = false;
     var best_cost = 3.4028235e38;
     let mid = f32((SAIL_CANDIDATES - 1u) / 2u);
     for (var j = 0u; j < SAIL_CANDIDATES; j++) {
@@ -82,16 +128,25 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track_e: f32, tangent: v
         let rest = f_req - a.force;
         var f1 = 0.0;
         var f2 = 0.0;
+        var limited = false;
         let m_req = b.inertia * yaw_accel - a.moment;
         if (engines_on) {
-            let diff = clampf(m_req / b.arm, lo2 - hi1, hi2 - lo1);
-            let t_star = dot2(rest, axis);
+            let wish = m_req / b.arm;
+            let diff = clampf(wish, lo2 - hi1, hi2 - lo1);
+            var t_star = dot2(rest, axis);
+            if (abandoned) {
+                t_star = 0.0;
+            }
             let t_soft = signum(t_star) * max(abs(t_star) - shrink, 0.0);
             let s_lo = max(lo1 + lo1 + diff, lo2 + lo2 - diff);
             let s_hi = min(hi1 + hi1 + diff, hi2 + hi2 - diff);
             let sum = clampf(t_soft, s_lo, s_hi);
             f1 = clampf(0.5 * (sum - diff), lo1, hi1);
             f2 = clampf(0.5 * (sum + diff), lo2, hi2);
+            limited = abs(wish - diff) > tol
+                || abs(t_soft - sum) > tol
+                || abs(f2 - f1 - diff) > tol
+                || abs(f1 + f2 - sum) > tol;
         }
         let residual = rest - axis * (f1 + f2);
         let power = engine_power(f1, axial_airspeed) + engine_power(f2, axial_airspeed);
@@ -100,10 +155,11 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track_e: f32, tangent: v
         if (cost < best_cost) {
             best_cost = cost;
             best = Controls(sail, f1, f2);
+            best_limited = limited;
         }
         if (!sail_on) {
             break;
         }
     }
-    return best;
+    return Command(best, best_limited);
 }

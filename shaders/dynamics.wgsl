@@ -104,8 +104,19 @@ fn rk4_step(b: TrajIn, s: State, c: Controls, w0: vec2<f32>, w1: vec2<f32>, dt: 
 
 fn engine_power(thrust: f32, axial_airspeed: f32) -> f32 {
     let t = abs(thrust);
-    let v_par = select(axial_airspeed, -axial_airspeed, thrust < 0.0);
-    let half = 0.5 * v_par;
-    let vi = -half + sqrt(half * half + t / P.two_rho_area);
-    return max(t * (v_par + vi) * P.inv_efficiency, 0.0);
+    let v = select(axial_airspeed, -axial_airspeed, thrust < 0.0);
+    let vh2 = t / P.two_rho_area;
+    var vi: f32;
+    if (v >= 0.0) {
+        let half = 0.5 * v;
+        vi = -half + sqrt(half * half + vh2);
+    } else {
+        let vh = sqrt(vh2);
+        if (v <= -2.0 * vh) {
+            return 0.0;
+        }
+        let x = v / vh;
+        vi = vh * (1.0 + x * (-1.112 + x * (-1.372 + x * (-1.718 + x * -0.655))));
+    }
+    return max(t * (v + vi) * P.inv_efficiency, 0.0);
 }

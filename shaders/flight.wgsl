@@ -74,15 +74,14 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
         heading = angle2(-w0);
     }
     let pos = vec2<f32>(first.sx, first.sy);
-    let track = path_track(0u, pos);
     let near = path_nearest(0u, 0.0, pos);
     var t: TrajState;
     store_motion(&t, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), ws, w0);
     t.sail = 0.0;
     t.f1 = 0.0;
     t.f2 = 0.0;
-    t.seg = track.seg;
-    t.cross_track = track.cross_track;
+    t.seg = 0u;
+    t.saturated_steps = 0u;
     t.mseg = near.mseg;
     t.path_error = near.error;
     t.p0 = 0.0;
@@ -101,6 +100,8 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.fallback = 0u;
     t.flown = 0u;
     t.flags = 0u;
+    t.stall_mark = near.arc;
+    t.stall_steps = 0u;
     return t;
 }
 
@@ -112,8 +113,11 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     var c = Controls(t.sail, t.f1, t.f2);
     let w0 = vec2<f32>(t.w0x, t.w0y);
     if (k % P.control_every == 0u) {
-        let seg = segments[t.seg];
-        c = control_update(p, s, w0, t.cross_track, vec2<f32>(seg.tx, seg.ty), c);
+        let track = path_track(t.seg, s.pos, norm2(w0));
+        t.seg = track.seg;
+        let cmd = control_update(p, s, w0, track, c, (t.flags & FLAG_ABANDONED) != 0u);
+        c = cmd.c;
+        t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);
         let r0 = rates(s, c, w0);
         t.p0 = r0.x;
         t.wr0 = r0.y;
@@ -147,9 +151,6 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     let ds = kahan_add(t.distance, t.distance_c, half_dt * (norm2(s.vel) + norm2(next.vel)));
     t.distance = ds.x;
     t.distance_c = ds.y;
-    let track = path_track(t.seg, next.pos);
-    t.seg = track.seg;
-    t.cross_track = track.cross_track;
     let e_prev = t.path_error;
     let near = path_nearest(t.mseg, t.progress, next.pos);
     let e = near.error;
@@ -161,8 +162,24 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
     }
     t.max_e = max(t.max_e, abs(e));
     t.progress = max(t.progress, near.arc);
+    if (t.progress >= t.stall_mark + ABANDON_GAIN_M) {
+        t.stall_mark = t.progress;
+        t.stall_steps = 0u;
+    } else {
+        t.stall_steps = t.stall_steps + 1u;
+        if (t.stall_steps >= P.abandon_steps) {
+            t.flags = t.flags | FLAG_ABANDONED;
+        }
+    }
+    let left_s = f32(P.steps_total - (k + 1u)) * dt;
+    if (P.total_length - t.progress > P.speed * left_s) {
+        t.flags = t.flags | FLAG_ABANDONED;
+    }
     if (step.mask > 0.0) {
         t.fallback = t.fallback + 1u;
+    }
+    if ((t.flags & FLAG_SATURATED) != 0u) {
+        t.saturated_steps = t.saturated_steps + 1u;
     }
     t.mseg = near.mseg;
     t.path_error = e;
@@ -192,7 +209,7 @@ fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) g
         t = traj_state[i];
     }
     for (var k = P.step_begin; k < P.step_end; k++) {
-        if (t.flags != 0u) {
+        if ((t.flags & FLAG_ENDED) != 0u) {
             break;
         }
         flight_step(p, id, &t, k);

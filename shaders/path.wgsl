@@ -1,28 +1,88 @@
 // Guidance tracking and the path-based tracking error, twins of
 // src/model/path.rs.
 
+const STOP_MARGIN_M: f32 = 0.2;
+
 struct Tracking {
     seg: u32,
     cross_track: f32,
     tangent: vec2<f32>,
+    curvature: f32,
+    speed: f32,
+    stopping: f32,
 }
 
-fn path_track(seg_in: u32, pos: vec2<f32>) -> Tracking {
+struct ArcTrack {
+    cross_track: f32,
+    tangent: vec2<f32>,
+}
+
+fn arc_tracking(s: Segment, next: Segment, pos: vec2<f32>) -> ArcTrack {
+    let k = s.turn_curvature;
+    let sgn = signum(k);
+    let radius = 1.0 / abs(k);
+    let t = vec2<f32>(s.tx, s.ty);
+    let centre = vec2<f32>(next.sx, next.sy) - t * s.turn_tangent + perp(t) * (1.0 / k);
+    let r = pos - centre;
+    let d = max(norm2(r), 1e-6);
+    return ArcTrack(sgn * (radius - d), perp(r * (sgn / d)));
+}
+
+fn path_track(seg_in: u32, pos: vec2<f32>, wind_speed: f32) -> Tracking {
     let last = P.n_segments - 1u;
     var seg = seg_in;
-    var s = segments[seg];
-    var t = dot2(pos - vec2<f32>(s.sx, s.sy), vec2<f32>(s.tx, s.ty));
     loop {
-        let switch_at = min(P.switch_distance, 0.5 * s.length);
-        if (!(seg < last && t > s.length - switch_at)) {
+        if (seg >= last) {
+            break;
+        }
+        let s = segments[seg];
+        let next = segments[seg + 1u];
+        var bisector = vec2<f32>(s.tx + next.tx, s.ty + next.ty);
+        if (dot2(bisector, bisector) < 1e-6) {
+            bisector = vec2<f32>(s.tx, s.ty);
+        }
+        if (dot2(pos - vec2<f32>(next.sx, next.sy), bisector) <= 0.0) {
             break;
         }
         seg = seg + 1u;
-        s = segments[seg];
-        t = dot2(pos - vec2<f32>(s.sx, s.sy), vec2<f32>(s.tx, s.ty));
     }
-    let tangent = vec2<f32>(s.tx, s.ty);
-    return Tracking(seg, cross2(tangent, pos - vec2<f32>(s.sx, s.sy)), tangent);
+    let s = segments[seg];
+    let t = vec2<f32>(s.tx, s.ty);
+    let along = dot2(pos - vec2<f32>(s.sx, s.sy), t);
+    let cruise2 = P.speed * P.speed;
+    let a = P.turn_accel * (1.0 + wind_speed * wind_speed / cruise2);
+    let two_a = 2.0 * a;
+    let go = sqrt(two_a * STOP_MARGIN_M);
+    var track = Tracking(seg, cross2(t, pos - vec2<f32>(s.sx, s.sy)), t, 0.0, 0.0, 0.0);
+    var v_in = go;
+    var arc_in = 0.0;
+    if (seg > 0u) {
+        let prev = segments[seg - 1u];
+        if (prev.turn_curvature != 0.0 && along < prev.turn_tangent) {
+            let arc = arc_tracking(prev, s, pos);
+            track.cross_track = arc.cross_track;
+            track.tangent = arc.tangent;
+            track.curvature = prev.turn_curvature;
+        }
+        v_in = max(prev.turn_speed, go);
+        arc_in = prev.turn_tangent;
+    }
+    let up2 = v_in * v_in + two_a * max(along - arc_in, 0.0);
+    var down2 = 3.4028235e38;
+    if (seg < last) {
+        if (s.turn_curvature != 0.0 && along > s.length - s.turn_tangent) {
+            let arc = arc_tracking(s, segments[seg + 1u], pos);
+            track.cross_track = arc.cross_track;
+            track.tangent = arc.tangent;
+            track.curvature = s.turn_curvature;
+        }
+        let v_out = max(s.turn_speed, go);
+        down2 = v_out * v_out + two_a * max(s.length - s.turn_tangent - along, 0.0);
+    }
+    let v2 = min(min(cruise2, up2), down2);
+    track.speed = sqrt(v2);
+    track.stopping = min(max(2.0 - 0.5 * track.speed / go, 0.0), 1.0);
+    return track;
 }
 
 struct Nearest {

@@ -127,6 +127,11 @@ pub enum Command {
         /// GPU only: read the table through a hardware-filtering sampler.
         #[arg(long)]
         filtered_table: bool,
+        /// Fly the mission once in calm air and print its electrical energy
+        /// against the physical floor (drag along the legs, speed-ups of the
+        /// turns).
+        #[arg(long)]
+        calm: bool,
     },
     /// Run a study (a sweep of cases) and compare the cases.
     #[command(

@@ -631,7 +631,63 @@ pub struct BenchArgs {
     pub threads: Option<usize>,
     pub json: bool,
     pub filtered_table: bool,
+    /// Fly the scenario once in calm air and compare with the physical floor.
+    pub calm: bool,
 }
+
+/// `skysail bench --calm`: the scenario's mission in calm air (nominal
+/// aerostat, f64, CPU) against its energy floor (`model::ideal`).
+fn bench_calm(path: &Path, json: bool) -> Result<()> {
+    let run = scenario::load(path, &Overrides::default())?;
+    let t0 = Instant::now();
+    let (flown, floor) = crate::model::ideal::calm_check(&run.plan);
+    let wall = t0.elapsed().as_secs_f64();
+    let ratio = flown.energy_j / floor.total_j();
+    if json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "scenario": run.name,
+                "outcome": flown.outcome.name(),
+                "energy_j": flown.energy_j,
+                "ideal_j": floor.total_j(),
+                "ideal_drag_j": floor.drag_j,
+                "ideal_kinetic_j": floor.kinetic_j,
+                "ratio": ratio,
+                "target_ratio": CALM_TARGET_RATIO,
+                "rms_cross_track_m": flown.rms_cross_track_m,
+                "max_cross_track_m": flown.max_cross_track_m,
+                "flight_time_s": flown.flight_time_s,
+                "wall_s": wall,
+            })
+        );
+    } else {
+        say!(
+            "{} in calm air (nominal aerostat, f64): {}, {:.0} s, RMS cross-track {:.2} m, max {:.2} m",
+            run.name,
+            flown.outcome.name(),
+            flown.flight_time_s,
+            flown.rms_cross_track_m,
+            flown.max_cross_track_m
+        );
+        say!(
+            "  electrical energy {:.2} kJ; ideal {:.2} kJ (drag along the legs {:.2} kJ, speed-ups of the planned turns {:.2} kJ)",
+            flown.energy_j * 1e-3,
+            floor.total_j() * 1e-3,
+            floor.drag_j * 1e-3,
+            floor.kinetic_j * 1e-3
+        );
+        say!(
+            "  ratio {:.2} (target at most {:.1})",
+            ratio,
+            CALM_TARGET_RATIO
+        );
+    }
+    Ok(())
+}
+
+/// The calm-air energy ratio the controller is held to (docs/controller.md).
+pub const CALM_TARGET_RATIO: f64 = 1.5;
 
 /// `skysail bench`.
 pub fn bench(args: &BenchArgs) -> Result<()> {
@@ -642,10 +698,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         threads,
         json,
         filtered_table,
+        calm,
     } = *args;
     let t_build = Instant::now();
     let default = Path::new("scenarios/crop-survey.toml");
     let path = scenario.as_deref().unwrap_or(default);
+    if calm {
+        return bench_calm(path, json);
+    }
     let run = scenario::load(
         path,
         &Overrides {

@@ -62,6 +62,7 @@ fn main() {
             threads,
             json,
             filtered_table,
+            calm,
         } => commands::bench(&commands::BenchArgs {
             scenario,
             backend,
@@ -69,6 +70,7 @@ fn main() {
             threads,
             json,
             filtered_table,
+            calm,
         }),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),

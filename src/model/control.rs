@@ -1,17 +1,28 @@
-//! The mission controller: guidance, inverse dynamics and control allocation.
+//! The mission controller: turn planning, guidance, inverse dynamics and
+//! control allocation.
 //!
 //! Paper section 4 poses J = int (s - s_bar)^2 dt + q int F . v dt and leaves
-//! its solution to an inverse-dynamics method. skysail's controller runs
-//! every control period (zero-order hold in between):
+//! its solution to an inverse-dynamics method. skysail's controller plans
+//! every corner of the path before flight and then runs every control period
+//! (zero-order hold in between):
 //!
-//! 1. Guidance: line-of-sight course at the reference ground speed; desired
-//!    force F_req = m k_v (v_des - v), saturated.
-//! 2. Heading: the engines push along the hull, so the nose is tilted from
-//!    the relative wind towards the lateral part of what the engines must
-//!    supply, within a hull-angle limit scaled down linearly by the ratio of
-//!    half the engines' yaw authority to the table's yaw moment at the limit
-//!    angle (when that moment is larger); the yaw moment follows by
-//!    inverse dynamics, M_F = I (w_n^2 heading error - 2 zeta w_n r) - M_P.
+//! 0. Turn plan (`plan_turns`): for each corner, the cheaper by J of a
+//!    stop-and-pivot and a turn at a radius the aerostat can fly, from the
+//!    controller's own estimate of the energy and tracking error of each.
+//! 1. Guidance (`path::path_track`): line-of-sight course to the segment or
+//!    arc; ground speed from the turn plan's speed profile, held while the
+//!    hull is still far from its heading target; desired force
+//!    F_req = m k_v (v_des - v) plus the centripetal force on an arc,
+//!    saturated.
+//! 2. Heading: in relative wind the nose is tilted from the wind towards the
+//!    lateral part of what the engines must supply, within a hull-angle
+//!    limit scaled down linearly by the ratio of half the engines' yaw
+//!    authority to the table's yaw moment at the limit angle (when that
+//!    moment is larger); in light relative wind the nose turns to the course.
+//!    The yaw moment follows by inverse dynamics from a rate- and
+//!    acceleration-limited heading loop,
+//!    M_F = I clamp(k_d (clamp(k_p / k_d err, +-r_lim) - r), +-a_max) - M_P
+//!    with r_lim = min(r_max, sqrt(2 a_max |err|)).
 //! 3. Allocation: for a fixed set of sail angles reachable within the sail's
 //!    rate limit the thrusts follow in closed form (differential thrust for
 //!    M_F first, then the common thrust for the axial need, shrunk by q),
@@ -20,14 +31,24 @@
 //!
 //! Modes: `engines` holds the sail at zero (the baseline), `sail` uses the
 //! sail alone with the engines off (semi-active), `combined` uses both.
-//! `docs/model.md` gives the reasoning. `control_update` is the twin of the
-//! WGSL function of the same name.
+//! `docs/controller.md` gives the reasoning. `control_update` is the twin of
+//! the WGSL function of the same name.
 
 use crate::model::aero::Lookup;
 use crate::model::dynamics::{aero_force, airflow, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
-use crate::model::path::Tracking;
+use crate::model::path::{Path, Tracking, Turn};
 use crate::model::real::{fast_atan2, wrap_pi, Real, V2};
+use crate::model::Plan;
+
+/// A mission is abandoned when its progress along the path has not grown by
+/// `ABANDON_GAIN_M` in `Gains::abandon_after_s` (the design cannot make
+/// headway against the wind, and holding on at full thrust only spends
+/// energy), or when what is left of the path can no longer be flown at the
+/// cruise speed in what is left of the mission. The engines then hold the
+/// nose into the wind and the aerostat drifts (docs/controller.md, "Beyond
+/// the design's limit").
+pub const ABANDON_GAIN_M: f64 = 10.0;
 
 /// Number of sail-angle candidates evaluated per control update.
 pub const SAIL_CANDIDATES: usize = 7;
@@ -73,6 +94,17 @@ pub struct Gains {
     pub heading_damping: f64,
     /// Largest hull angle to the relative wind the controller commands, rad.
     pub max_hull_angle_rad: f64,
+    /// Largest yaw rate the heading loop commands, rad/s.
+    pub max_yaw_rate_rad_s: f64,
+    /// Largest yaw acceleration the heading loop commands, rad/s^2 (on top
+    /// of balancing the aerodynamic yaw moment).
+    pub max_yaw_accel_rad_s2: f64,
+    /// Acceleration of the speed profile into and out of turns and the
+    /// centripetal acceleration of an arc, m/s^2.
+    pub turn_accel_mps2: f64,
+    /// Time without progress after which the mission is abandoned, s (None:
+    /// never).
+    pub abandon_after_s: Option<f64>,
 }
 
 /// Controller constants in the working precision.
@@ -86,6 +118,10 @@ pub struct ControlParams<R> {
     pub max_force: R,
     pub k_p: R,
     pub k_d: R,
+    /// Yaw-rate and yaw-acceleration limits of the heading loop, rad/s and
+    /// rad/s^2.
+    pub max_yaw_rate: R,
+    pub max_yaw_accel: R,
     pub max_hull_angle: R,
     /// Effective translational mass for the velocity loop, kg.
     pub mass: R,
@@ -121,6 +157,8 @@ impl<R: Real> ControlParams<R> {
             max_force: R::c(g.max_force_n),
             k_p: R::c(wn * wn),
             k_d: R::c(2.0 * g.heading_damping * wn),
+            max_yaw_rate: R::c(g.max_yaw_rate_rad_s),
+            max_yaw_accel: R::c(g.max_yaw_accel_rad_s2),
             max_hull_angle: R::c(g.max_hull_angle_rad),
             mass,
             sail_max: R::c(sail_max_rad),
@@ -131,6 +169,17 @@ impl<R: Real> ControlParams<R> {
     }
 }
 
+/// Tailwind beyond the reference speed over which a course stops pulling the
+/// nose round, m/s: on a leg flown slower than the wind the hull stays into
+/// the wind and the engines push backwards, instead of turning broadside to
+/// a wind that is still felt.
+pub const CONFLICT_AIRSPEED_MPS: f64 = 0.5;
+/// Heading error up to which the commanded speed is not reduced, and from
+/// which the aerostat holds its position until the hull has turned (as in a
+/// stop-and-pivot), rad.
+pub const HOLD_FROM_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
+pub const HOLD_AT_RAD: f64 = 45.0 * std::f64::consts::PI / 180.0;
+
 /// Keeps `x` within [lo, hi] (hi wins if they cross).
 #[inline(always)]
 fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
@@ -138,8 +187,9 @@ fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
 }
 
 #[allow(clippy::too_many_arguments)]
-/// New controls from the state, the wind at the control instant, the path
-/// tracking and the controls in force until now.
+/// New controls from the state, the wind at the control instant, the
+/// guidance reference and the controls in force until now; and whether the
+/// engines' thrust or slew limits kept them from what the allocation asked.
 #[inline]
 pub fn control_update<R: Real>(
     cp: &ControlParams<R>,
@@ -150,19 +200,54 @@ pub fn control_update<R: Real>(
     wind: V2<R>,
     track: &Tracking<R>,
     prev: &Controls<R>,
-) -> Controls<R> {
+    abandoned: bool,
+) -> (Controls<R>, bool) {
     let zero = R::zero();
     let one = R::one();
     let half = R::c(0.5);
 
-    // 1. Guidance.
-    let course = track.tangent.angle() + fast_atan2(-track.cross_track, cp.lookahead);
-    let v_des = V2::from_angle(course).scale(cp.speed);
-    let mut f_req = (v_des - s.vel).scale(cp.mass * cp.k_v);
-    let f_norm = f_req.norm();
-    if f_norm > cp.max_force {
-        f_req = f_req.scale(cp.max_force / f_norm);
-    }
+    // 1. Guidance: the course, and the force that flies it.
+    let course_angle = track.tangent.angle() + fast_atan2(-track.cross_track, cp.lookahead);
+    let course = V2::from_angle(course_angle);
+    let air = airflow(s.heading, wind - s.vel);
+    let upwind = -air.flow;
+    let v2 = air.speed * air.speed;
+    let w_air = v2 / (v2 + one);
+    // The end of the hull that leads: with reversible engines a leg flown
+    // slower than the wind along it is flown tail first, nose into the wind
+    // and the engines pushing backwards. Decided from the wind and the
+    // profile's speed, not the aerostat's own velocity, which is noise when
+    // it nearly moves with the air.
+    let reversible = ep.min_thrust < zero;
+    let tailwind = (wind - course.scale(track.speed)).dot(course);
+    let lead = if reversible && tailwind > R::c(CONFLICT_AIRSPEED_MPS) {
+        -course
+    } else {
+        course
+    };
+    let to_course = wrap_pi(lead.angle() - s.heading);
+    // The force that flies the course at a fraction `scale` of the
+    // profile's speed, with the arc's centripetal acceleration fed forward,
+    // saturated.
+    let force_for = |scale: R| {
+        let speed = track.speed * scale;
+        let v_des = course.scale(speed);
+        let ahead = track.tangent.perp().scale(track.curvature * speed * speed);
+        let f = ((v_des - s.vel).scale(cp.k_v) + ahead).scale(cp.mass);
+        let n = f.norm();
+        if n > cp.max_force {
+            f.scale(cp.max_force / n)
+        } else {
+            f
+        }
+    };
+    // An abandoned mission asks for no force: the engines only hold the
+    // nose into the wind and the aerostat drifts.
+    let mut f_req = if abandoned {
+        V2::zero()
+    } else {
+        force_for(one)
+    };
 
     // 2. Heading reference. The engines push along the hull, so the nose is
     // tilted from the relative wind towards the lateral part of what the
@@ -171,9 +256,9 @@ pub fn control_update<R: Real>(
     // would feed the tilt back on itself). The regulariser `soft_force`
     // keeps the target steady when that need is small and its direction is
     // noise. In light relative wind the hull angle hardly matters and the
-    // nose simply turns towards the need, or holds when there is none.
-    let air = airflow(s.heading, wind - s.vel);
-    let upwind = -air.flow;
+    // nose turns to the need or the course, which the turn plan keeps
+    // continuous: along a leg, round an arc, or from one leg to the next at
+    // a pivot.
     let drag = table.table_lookup(zero, zero, air.speed)[0] * body.drag_scale;
     let need = f_req + upwind.scale(drag);
     let need_axial = need.dot(upwind);
@@ -188,7 +273,6 @@ pub fn control_update<R: Real>(
     let lateral = need.dot(upwind.perp());
     let need_lateral = lateral - clamp(lateral, -sail_lift, sail_lift);
     let forward = need_axial >= zero;
-    let reversible = ep.min_thrust < zero;
     let offset = if forward || reversible {
         let sign = if forward { one } else { -one };
         fast_atan2(sign * need_lateral, need_axial.abs() + cp.soft_force)
@@ -202,16 +286,54 @@ pub fn control_update<R: Real>(
     let authority = R::c(0.5) * (ep.max_thrust - ep.min_thrust) * body.arm;
     let max_angle = cp.max_hull_angle * (authority / munk.max(authority)).min(one);
     let to_wind = wrap_pi(clamp(offset, -max_angle, max_angle) - air.beta);
+    // In light air the nose turns to the need, and along the leading
+    // direction where there is little need (a pivot's hold). With reversible
+    // engines a need against the leading direction (braking) is met by
+    // reverse thrust, the tail towards it; a need along it is met by the
+    // leading end, so that at a corner the hull turns with the path.
     let mut to_need = wrap_pi(need.angle() - s.heading);
-    if reversible && to_need.abs() > R::FRAC_PI_2() {
+    if reversible && to_need.abs() > R::FRAC_PI_2() && need.dot(lead) < zero {
         to_need = wrap_pi(to_need + R::PI());
     }
     let n2 = need.dot(need);
     let w_need = n2 / (n2 + cp.soft_force * cp.soft_force);
-    let v2 = air.speed * air.speed;
-    let w_air = v2 / (v2 + one);
-    let turn = w_air * to_wind + (one - w_air) * w_need * to_need;
-    let yaw_accel = cp.k_p * turn - cp.k_d * s.yaw_rate;
+    let light = one - w_air;
+    let turn = w_air * to_wind + light * (w_need * to_need + (one - w_need) * to_course);
+    // Where the profile stops or starts (a pivot) and the hull is still far
+    // from its heading target, the commanded speed is reduced, down to
+    // holding position: the engines push along the hull, so pushing before
+    // it has turned would push the wrong way. Elsewhere the speed command
+    // does not depend on the heading error (that coupling would make every
+    // gust's heading swing a speed change).
+    let hold = clamp(
+        (R::c(HOLD_AT_RAD) - turn.abs()) / R::c(HOLD_AT_RAD - HOLD_FROM_RAD),
+        zero,
+        one,
+    );
+    let hold = one - track.stopping * (one - hold);
+    if hold < one && !abandoned {
+        f_req = force_for(hold);
+    }
+    // Rate-limited heading loop: k_p turn - k_d r while the commanded rate
+    // k_p / k_d turn is within the limits, a gentle slew beyond: at most the
+    // rate limit, and at most the rate from which the acceleration limit
+    // stops the turn on the target, sqrt(2 a_max |turn|). The limits shape
+    // turns in light air (a slow pivot costs little); in a felt wind the
+    // heading must be held against the hull's unstable yaw moment with the
+    // loop's full authority, so both grow as 1 + (V / 0.5 m/s)^2 with the
+    // relative airspeed V.
+    let widen = one + R::c(4.0) * v2;
+    let accel_limit = cp.max_yaw_accel * widen;
+    let stop_rate = (R::c(2.0) * accel_limit * turn.abs()).sqrt();
+    let rate_limit = (cp.max_yaw_rate * widen).min(stop_rate);
+    let rate = clamp(cp.k_p / cp.k_d * turn, -rate_limit, rate_limit);
+    // The acceleration limit shapes only the spin-up of a commanded turn:
+    // an acceleration against the current yaw rate (damping a disturbance,
+    // or stopping) keeps the loop's full authority.
+    let mut yaw_accel = cp.k_d * (rate - s.yaw_rate);
+    if yaw_accel * s.yaw_rate >= zero {
+        yaw_accel = clamp(yaw_accel, -accel_limit, accel_limit);
+    }
 
     // 3. Allocation over reachable sail angles.
     let axis = V2::from_angle(s.heading);
@@ -230,12 +352,15 @@ pub fn control_update<R: Real>(
     let w_per_n = engine_power(ep, t_guess, axial_airspeed) / t_guess;
     let shrink = half * cp.q * w_per_n * cp.force_ref * cp.force_ref;
     let inv_ref2 = one / (cp.force_ref * cp.force_ref);
+    // A thrust differing by more than this from what was asked is limited, N.
+    let tol = R::c(1e-3) * ep.max_thrust;
 
     let mut best = Controls {
         sail: zero,
         f1: zero,
         f2: zero,
     };
+    let mut best_limited = false;
     let mut best_cost = R::max_value();
     let mid = R::c(((SAIL_CANDIDATES - 1) / 2) as f64);
     for j in 0..SAIL_CANDIDATES {
@@ -248,16 +373,22 @@ pub fn control_update<R: Real>(
         let (f_aero, m_aero, _) = aero_force(table, body, &air, sail);
         let rest = f_req - f_aero;
         let (mut f1, mut f2) = (zero, zero);
+        let mut limited = false;
         let m_req = body.inertia * yaw_accel - m_aero;
         if engines_on {
-            let diff = clamp(m_req / body.arm, lo2 - hi1, hi2 - lo1);
-            let t_star = rest.dot(axis);
+            let wish = m_req / body.arm;
+            let diff = clamp(wish, lo2 - hi1, hi2 - lo1);
+            let t_star = if abandoned { zero } else { rest.dot(axis) };
             let t_soft = t_star.signum() * (t_star.abs() - shrink).max(zero);
             let s_lo = (lo1 + lo1 + diff).max(lo2 + lo2 - diff);
             let s_hi = (hi1 + hi1 + diff).min(hi2 + hi2 - diff);
             let sum = clamp(t_soft, s_lo, s_hi);
             f1 = clamp(half * (sum - diff), lo1, hi1);
             f2 = clamp(half * (sum + diff), lo2, hi2);
+            limited = (wish - diff).abs() > tol
+                || (t_soft - sum).abs() > tol
+                || (f2 - f1 - diff).abs() > tol
+                || (f1 + f2 - sum).abs() > tol;
         }
         let residual = rest - axis.scale(f1 + f2);
         let power = engine_power(ep, f1, axial_airspeed) + engine_power(ep, f2, axial_airspeed);
@@ -266,10 +397,201 @@ pub fn control_update<R: Real>(
         if cost < best_cost {
             best_cost = cost;
             best = Controls { sail, f1, f2 };
+            best_limited = limited;
         }
         if !sail_on {
             break;
         }
     }
-    best
+    (best, best_limited)
+}
+
+/// The controller's estimate of what a corner costs, in the units of J.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurnEstimate {
+    /// The plan: where the arc begins, how fast the corner is passed, and
+    /// the arc's curvature (a stop-and-pivot has all three zero).
+    pub turn: Turn,
+    /// Estimated electrical energy beyond straight flight, J.
+    pub energy_j: f64,
+    /// Estimated integral of the squared tracking error, m^2 s.
+    pub e2_m2s: f64,
+}
+
+impl TurnEstimate {
+    /// J = int e^2 dt + q E, m^2 s.
+    pub fn cost(&self, q: f64) -> f64 {
+        self.e2_m2s + q * self.energy_j
+    }
+}
+
+/// What the turn estimates need to know about the aerostat (nominal, f64).
+pub struct TurnModel {
+    /// Mass for along-track speed changes and sideways, kg.
+    pub mass: f64,
+    pub mass_lateral: f64,
+    /// Yaw inertia, kg m^2, and engine arm, m.
+    pub inertia: f64,
+    pub arm: f64,
+    pub engines: EngineParams<f64>,
+    pub table: Lookup<f64>,
+    pub q: f64,
+    pub speed: f64,
+    pub accel: f64,
+    pub max_yaw_rate: f64,
+    pub max_yaw_accel: f64,
+    /// Tightest arc worth flying, m: the hull's length (an arc tighter than
+    /// the hull is a pivot with a creep, and is planned as one).
+    pub min_radius: f64,
+}
+
+impl TurnModel {
+    pub fn new(plan: &Plan) -> Self {
+        let m = &plan.mass;
+        let g = &plan.gains;
+        Self {
+            mass: m.mass_kg + m.added_axial_kg,
+            mass_lateral: m.mass_kg + m.added_lateral_kg,
+            inertia: m.inertia_kg_m2 + m.added_inertia_kg_m2,
+            arm: plan.design.engines.arm_m,
+            engines: EngineParams::new(
+                &plan.design.engines,
+                plan.rho_kg_m3,
+                plan.mission.control_period_s,
+            ),
+            table: plan.table.lookup_at_density(plan.rho_kg_m3),
+            q: g.q,
+            speed: g.speed_mps,
+            accel: g.turn_accel_mps2,
+            max_yaw_rate: g.max_yaw_rate_rad_s,
+            max_yaw_accel: g.max_yaw_accel_rad_s2,
+            min_radius: 2.0 * plan.design.hull.semi_length_m,
+        }
+    }
+
+    /// Drag of the aligned hull at airspeed `v`, N.
+    pub fn drag(&self, v: f64) -> f64 {
+        self.table.table_lookup(0.0, 0.0, v)[0]
+    }
+
+    /// Electrical power of both engines sharing a total thrust `t` (N,
+    /// negative backwards) at airspeed `v` along the hull, W.
+    pub fn power(&self, t: f64, v: f64) -> f64 {
+        2.0 * engine_power(&self.engines, 0.5 * t, v)
+    }
+
+    /// Energy of a speed change from `v0` to `v1` at the profile's
+    /// acceleration in calm air, J (drag included; midpoint rule in speed).
+    pub fn ramp_energy(&self, v0: f64, v1: f64) -> f64 {
+        const N: usize = 16;
+        let dv = (v1 - v0) / N as f64;
+        let dt = dv.abs() / self.accel;
+        let push = if v1 > v0 { 1.0 } else { -1.0 };
+        (0..N)
+            .map(|k| {
+                let v = v0 + (k as f64 + 0.5) * dv;
+                self.power(push * self.mass * self.accel + self.drag(v), v) * dt
+            })
+            .sum()
+    }
+
+    /// Energy of the two transients (spin-up and stop) of a turn at yaw
+    /// rate `rate` (rad/s), J: each holds the differential thrust I a_max / d
+    /// of the acceleration limit, split between the engines at rest, for
+    /// rate / a_max.
+    pub fn yaw_energy(&self, rate: f64) -> f64 {
+        let diff = self.inertia * self.max_yaw_accel / self.arm;
+        let each = 2.0 * engine_power(&self.engines, 0.5 * diff, 0.0);
+        2.0 * each * rate / self.max_yaw_accel
+    }
+
+    /// A stop-and-pivot: brake to rest at the corner, turn on the spot, and
+    /// accelerate along the next leg; no tracking error.
+    pub fn pivot(&self) -> TurnEstimate {
+        TurnEstimate {
+            turn: Turn::default(),
+            energy_j: self.ramp_energy(self.speed, 0.0)
+                + self.ramp_energy(0.0, self.speed)
+                + self.yaw_energy(self.max_yaw_rate),
+            e2_m2s: 0.0,
+        }
+    }
+
+    /// A turn through `angle` (rad, positive left) on an arc of `radius` (m)
+    /// tangent to both legs, at the speed the profile's acceleration and the
+    /// yaw-rate limit allow there. The engines are taken to supply the
+    /// centripetal force, tilted from the flight path (the sail, where it
+    /// helps, makes the real turn cheaper); the tracking error along the arc
+    /// is its distance R (1 - cos phi) from the nearer leg.
+    pub fn arc(&self, angle: f64, radius: f64) -> TurnEstimate {
+        let half = 0.5 * angle.abs();
+        let v = self
+            .speed
+            .min((self.accel * radius).sqrt())
+            .min(self.max_yaw_rate * radius);
+        let force = self.mass_lateral * v * v / radius;
+        let drag = self.drag(v);
+        let time = angle.abs() * radius / v;
+        let extra = self.power(drag.hypot(force), v) - self.power(drag, v);
+        // int_0^h (1 - cos phi)^2 dphi, both halves of the arc.
+        let g = 1.5 * half - 2.0 * half.sin() + 0.25 * (2.0 * half).sin();
+        TurnEstimate {
+            turn: Turn {
+                tangent: radius * half.tan(),
+                speed: v,
+                curvature: angle.signum() / radius,
+            },
+            energy_j: self.ramp_energy(self.speed, v)
+                + self.ramp_energy(v, self.speed)
+                + extra.max(0.0) * time
+                + self.yaw_energy(v / radius),
+            e2_m2s: 2.0 * radius.powi(3) / v * g,
+        }
+    }
+
+    /// The cheapest turn by J through `angle` (rad, positive left) between
+    /// legs of lengths `l_in` and `l_out` (m): a stop-and-pivot, or an arc
+    /// whose tangent points lie within half of each leg, with radius halved
+    /// from the largest down to the hull's length.
+    pub fn best_turn(&self, angle: f64, l_in: f64, l_out: f64) -> TurnEstimate {
+        if angle.abs() < 1e-3 {
+            return TurnEstimate {
+                turn: Turn {
+                    tangent: 0.0,
+                    speed: self.speed,
+                    curvature: 0.0,
+                },
+                energy_j: 0.0,
+                e2_m2s: 0.0,
+            };
+        }
+        let mut best = self.pivot();
+        if angle.abs() < std::f64::consts::PI - 1e-3 {
+            let mut radius = 0.5 * l_in.min(l_out) / (0.5 * angle.abs()).tan();
+            while radius >= self.min_radius {
+                let arc = self.arc(angle, radius);
+                if arc.cost(self.q) < best.cost(self.q) {
+                    best = arc;
+                }
+                radius *= 0.5;
+            }
+        }
+        best
+    }
+}
+
+/// The turn plan of every corner of `path` (in order), by J.
+pub fn plan_turns(plan: &Plan, path: &Path) -> Vec<TurnEstimate> {
+    let model = TurnModel::new(plan);
+    let w = &path.waypoints;
+    (1..w.len().saturating_sub(1))
+        .map(|k| {
+            let d_in = [w[k][0] - w[k - 1][0], w[k][1] - w[k - 1][1]];
+            let d_out = [w[k + 1][0] - w[k][0], w[k + 1][1] - w[k][1]];
+            let (l_in, l_out) = (d_in[0].hypot(d_in[1]), d_out[0].hypot(d_out[1]));
+            let angle = (d_in[0] * d_out[1] - d_in[1] * d_out[0])
+                .atan2(d_in[0] * d_out[0] + d_in[1] * d_out[1]);
+            model.best_turn(angle, l_in, l_out)
+        })
+        .collect()
 }

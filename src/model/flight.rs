@@ -6,10 +6,10 @@
 //! of the WGSL kernel `fly` that every GPU invocation runs.
 
 use crate::model::aero::Lookup;
-use crate::model::control::{control_update, ControlParams};
+use crate::model::control::{control_update, plan_turns, ControlParams, ABANDON_GAIN_M};
 use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
-use crate::model::path::{path_completed, path_nearest, path_track, PathGeom, Tracking};
+use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
 use crate::model::wind::generator::WindState;
 use crate::model::wind::generator::{wind_init, wind_step, wind_vector, WindParams};
@@ -84,6 +84,9 @@ pub struct FlightResult {
     pub mean_wind_speed_mps: f64,
     pub mean_wind_from_deg: f64,
     pub table_fallback_frac: f64,
+    /// Fraction of the flight time under controls limited by the engines'
+    /// thrust or slew limits.
+    pub saturated_frac: f64,
     /// Time flown until the trajectory ended (any outcome), s.
     pub flight_time_s: f64,
     pub mass_scale: f64,
@@ -116,6 +119,9 @@ pub struct Context<'a, R> {
     pub dt: R,
     pub steps: u32,
     pub control_every: u32,
+    /// Steps without progress after which a mission is abandoned (`u32::MAX`:
+    /// never).
+    pub abandon_steps: u32,
     /// [min x, min y, max x, max y] beyond which a trajectory is blown off, m
     /// (local frame).
     pub bounds: [R; 4],
@@ -138,13 +144,15 @@ impl<'a, R: Real> Context<'a, R> {
                 .collect(),
             corridor_half_width_m: plan.path.corridor_half_width_m,
         };
+        let turns: Vec<_> = plan_turns(plan, &local).iter().map(|t| t.turn).collect();
         let b = local.bounds();
         let extent = (b[2] - b[0]).max(b[3] - b[1]);
         let margin = 1000.0f64.max(extent);
         Self {
             plan,
             table: plan.table.convert::<R>().lookup_at_density(plan.rho_kg_m3),
-            path: PathGeom::new(&local, plan.gains.lookahead_m * 0.5),
+            path: PathGeom::new(&local, plan.gains.speed_mps, plan.gains.turn_accel_mps2)
+                .with_turns(&turns),
             origin,
             engines: EngineParams::new(
                 &plan.design.engines,
@@ -154,6 +162,10 @@ impl<'a, R: Real> Context<'a, R> {
             dt: R::c(plan.mission.step_s),
             steps: plan.steps(),
             control_every: plan.control_every(),
+            abandon_steps: plan
+                .gains
+                .abandon_after_s
+                .map_or(u32::MAX, |s| (s / plan.mission.step_s).round() as u32),
             bounds: [
                 R::c(b[0] - margin),
                 R::c(b[1] - margin),
@@ -222,9 +234,17 @@ pub struct Flight<R> {
     /// Wind at the current step boundary.
     pub w0: V2<R>,
     pub c: Controls<R>,
-    /// Guidance segment and the distance to its line, m.
+    /// Guidance segment.
     pub seg: usize,
-    pub cross_track: R,
+    /// Whether the controls in force were limited by the engines' thrust or
+    /// slew limits, and the steps flown under such controls.
+    pub saturated: bool,
+    pub saturated_steps: u32,
+    /// Progress when it last grew by `ABANDON_GAIN_M`, m, the steps flown
+    /// since, and whether the mission has been abandoned.
+    pub stall_mark: R,
+    pub stall_steps: u32,
+    pub abandoned: bool,
     /// First segment of the tracking-error window, and the error, m.
     pub mseg: usize,
     pub path_error: R,
@@ -290,13 +310,6 @@ impl<R: Real> TrajectoryConsts<R> {
     }
 }
 
-fn tracking<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> Tracking<R> {
-    Tracking {
-        cross_track: f.cross_track,
-        tangent: ctx.path.segments[f.seg].tangent,
-    }
-}
-
 /// The state of trajectory `id` at t = 0: at rest on the first waypoint,
 /// nose into the initial wind.
 pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32) -> Flight<R> {
@@ -314,8 +327,6 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         vel: V2::zero(),
         yaw_rate: R::zero(),
     };
-    let mut seg = 0usize;
-    let track = path_track(&ctx.path, &mut seg, s.pos);
     let mut mseg = 0usize;
     let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos);
     Flight {
@@ -323,8 +334,12 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         ws,
         w0,
         c: Controls::default(),
-        seg,
-        cross_track: track.cross_track,
+        seg: 0,
+        saturated: false,
+        saturated_steps: 0,
+        stall_mark: near.arc,
+        stall_steps: 0,
+        abandoned: false,
         mseg,
         path_error: near.error,
         p0: R::zero(),
@@ -355,8 +370,8 @@ pub fn flight_step<R: Real>(
     let half_dt = R::c(0.5) * dt;
     let body = &tc.body;
     if k.is_multiple_of(ctx.control_every) {
-        let track = tracking(ctx, f);
-        f.c = control_update(
+        let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm());
+        (f.c, f.saturated) = control_update(
             &tc.control,
             &ctx.engines,
             &ctx.table,
@@ -365,6 +380,7 @@ pub fn flight_step<R: Real>(
             f.w0,
             &track,
             &f.c,
+            f.abandoned,
         );
         (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
     }
@@ -385,7 +401,6 @@ pub fn flight_step<R: Real>(
     f.energy.add(half_dt * (f.p0 + p1));
     f.work.add(half_dt * (f.wr0 + wr1));
     f.distance.add(half_dt * (f.s.vel.norm() + next.vel.norm()));
-    f.cross_track = path_track(&ctx.path, &mut f.seg, next.pos).cross_track;
     let e_prev = f.path_error;
     let near = path_nearest(&ctx.path, &mut f.mseg, f.progress, next.pos);
     let e = near.error;
@@ -395,8 +410,26 @@ pub fn flight_step<R: Real>(
     }
     f.max_e = f.max_e.max(e.abs());
     f.progress = f.progress.max(near.arc);
+    if f.progress >= f.stall_mark + R::c(ABANDON_GAIN_M) {
+        f.stall_mark = f.progress;
+        f.stall_steps = 0;
+    } else {
+        f.stall_steps += 1;
+        if f.stall_steps >= ctx.abandon_steps {
+            f.abandoned = true;
+        }
+    }
+    // Out of time: what is left of the path cannot be flown at the cruise
+    // speed in what is left of the mission.
+    let left_s = R::c((ctx.steps - (k + 1)) as f64) * dt;
+    if ctx.path.total_length - f.progress > ctx.path.cruise_speed * left_s {
+        f.abandoned = true;
+    }
     if mask > R::zero() {
         f.fallback += 1;
+    }
+    if f.saturated {
+        f.saturated_steps += 1;
     }
     f.path_error = e;
     f.s = next;
@@ -440,6 +473,7 @@ pub fn flight_result<R: Real>(
             max_e: f.max_e.f64(),
             progress_m: f.progress.f64(),
             fallback: f.fallback,
+            saturated_steps: f.saturated_steps,
             flown: f.flown,
             outcome: f.ended.unwrap_or(Outcome::TimedOut),
         },
@@ -459,6 +493,8 @@ pub struct Accumulated {
     pub max_e: f64,
     pub progress_m: f64,
     pub fallback: u32,
+    /// Steps flown under thrust- or slew-limited controls.
+    pub saturated_steps: u32,
     pub flown: u32,
     pub outcome: Outcome,
 }
@@ -485,6 +521,7 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         mean_wind_speed_mps: draws.mean_speed_mps,
         mean_wind_from_deg: draws.from_rad.to_degrees(),
         table_fallback_frac: a.fallback as f64 / a.flown.max(1) as f64,
+        saturated_frac: a.saturated_steps as f64 / a.flown.max(1) as f64,
         flight_time_s: a.flown as f64 * plan.mission.step_s,
         mass_scale: draws.mass_scale,
         drag_scale: draws.drag_scale,

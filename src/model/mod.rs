@@ -11,6 +11,7 @@ pub mod design;
 pub mod dynamics;
 pub mod engines;
 pub mod flight;
+pub mod ideal;
 pub mod mass;
 pub mod path;
 pub mod real;

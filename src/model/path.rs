@@ -1,9 +1,11 @@
 //! Mission paths: waypoint polylines, the lawnmower survey generator, and
 //! the two ways a trajectory is measured against its path.
 //!
-//! Guidance (`path_track`) steers along one segment at a time and moves to
-//! the next half a lookahead before each corner, so that it turns in time.
-//! The reported tracking error (`path_nearest`) is measured against the path
+//! Guidance (`path_track`) steers along one segment at a time, or along the
+//! arc of a corner the controller plans to turn at a radius, and gives the
+//! speed profile of the turn plan (`control::plan_turns`): braking into a
+//! corner and accelerating out of it. It moves to the next segment where the
+//! aerostat crosses the corner's bisector. The reported tracking error (`path_nearest`) is measured against the path
 //! itself: the signed distance to the nearest point of the polyline within
 //! an arc-length window around the progress made so far, positive to the
 //! left of the direction of travel (the paper's s - s_bar). The window keeps
@@ -104,6 +106,15 @@ pub struct Segment<R> {
     pub length: R,
     /// Arc length at the segment start, m.
     pub s0: R,
+    /// The turn planned at the corner where this segment ends (none after
+    /// the last): distance from the corner to where its arc begins, m (0 for
+    /// a stop-and-pivot), ...
+    pub turn_tangent: R,
+    /// ... the speed at which the corner is passed, m/s (0 for a pivot) ...
+    pub turn_speed: R,
+    /// ... and the signed curvature of its arc, 1/m (positive turning left, 0
+    /// for a pivot).
+    pub turn_curvature: R,
 }
 
 /// The path prepared for the step loop.
@@ -112,14 +123,35 @@ pub struct PathGeom<R> {
     pub segments: Vec<Segment<R>>,
     pub total_length: R,
     pub corridor: R,
-    /// Distance before a segment's end at which guidance moves to the next, m.
-    pub switch_distance: R,
     /// Half-width of the arc-length window of `path_nearest`, m.
     pub window: R,
+    /// Reference ground speed between turns, m/s.
+    pub cruise_speed: R,
+    /// Acceleration of the speed profile into and out of turns in calm
+    /// air, m/s^2 (`path_track` raises it in wind).
+    pub turn_accel: R,
 }
 
+/// The turn planned at one corner (f64, before conversion).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Turn {
+    /// Distance from the corner to where the arc begins, m (0: no arc).
+    pub tangent: f64,
+    /// Speed at which the corner is passed, m/s (0: stop and pivot).
+    pub speed: f64,
+    /// Signed curvature of the arc, 1/m (positive left; 0: no arc).
+    pub curvature: f64,
+}
+
+/// How far beyond a pivot corner the braking profile aims, m: the profile
+/// stops and starts at the speed of this much of its ramp, so that guidance
+/// passes the corner and a start from rest gets going.
+pub const STOP_MARGIN_M: f64 = 0.2;
+
 impl<R: Real> PathGeom<R> {
-    pub fn new(path: &Path, switch_distance_m: f64) -> Self {
+    /// The path's geometry with a stop-and-pivot planned at every corner
+    /// (`control::plan_turns` replaces the plan).
+    pub fn new(path: &Path, cruise_speed_mps: f64, turn_accel_mps2: f64) -> Self {
         let mut segments = Vec::new();
         let mut s0 = 0.0;
         let window = path.metric_window_m();
@@ -131,6 +163,9 @@ impl<R: Real> PathGeom<R> {
                 tangent: V2::new(R::c(d[0] / len), R::c(d[1] / len)),
                 length: R::c(len),
                 s0: R::c(s0),
+                turn_tangent: R::zero(),
+                turn_speed: R::zero(),
+                turn_curvature: R::zero(),
             });
             s0 += len;
         }
@@ -138,40 +173,127 @@ impl<R: Real> PathGeom<R> {
             segments,
             total_length: R::c(s0),
             corridor: R::c(path.corridor_half_width_m),
-            switch_distance: R::c(switch_distance_m),
             window: R::c(window),
+            cruise_speed: R::c(cruise_speed_mps),
+            turn_accel: R::c(turn_accel_mps2),
         }
+    }
+
+    /// The geometry with `turns[k]` planned at the corner where segment k ends.
+    pub fn with_turns(mut self, turns: &[Turn]) -> Self {
+        for (s, t) in self.segments.iter_mut().zip(turns) {
+            s.turn_tangent = R::c(t.tangent);
+            s.turn_speed = R::c(t.speed);
+            s.turn_curvature = R::c(t.curvature);
+        }
+        self
     }
 }
 
-/// Where the aerostat stands relative to the segment guidance steers along.
+/// What guidance steers along: the current segment, or the arc of a corner.
 #[derive(Clone, Copy, Debug)]
 pub struct Tracking<R> {
-    /// Signed distance to the guidance segment's line, m, positive left.
+    /// Signed distance to the reference line or arc, m, positive left.
     pub cross_track: R,
-    /// Unit tangent of the guidance segment.
+    /// Unit tangent of the reference at the aerostat.
     pub tangent: V2<R>,
+    /// Signed curvature of the reference, 1/m (positive turning left).
+    pub curvature: R,
+    /// Ground speed the turn plan allows here, m/s.
+    pub speed: R,
+    /// 1 where the profile stops or starts (up to twice the speed of the stop
+    /// margin's ramp, 3 margins along it), falling to 0 at four times that
+    /// speed (15 margins along).
+    pub stopping: R,
 }
 
-/// Guidance: advances the segment index `seg` past segments whose end is
-/// within the switch distance, then measures the aerostat at `pos` against
-/// the current segment.
+/// The reference arc of the corner where segment `s` ends and `next` begins.
+#[inline(always)]
+fn arc_tracking<R: Real>(s: &Segment<R>, next: &Segment<R>, pos: V2<R>) -> (R, V2<R>) {
+    let k = s.turn_curvature;
+    let sign = k.signum();
+    let radius = R::one() / k.abs();
+    let centre =
+        next.start - s.tangent.scale(s.turn_tangent) + s.tangent.perp().scale(R::one() / k);
+    let r = pos - centre;
+    let d = r.norm().max(R::c(1e-6));
+    (sign * (radius - d), r.scale(sign / d).perp())
+}
+
+/// Guidance: moves the segment index `seg` past corners whose bisector the
+/// aerostat at `pos` has crossed, then measures it against the reference
+/// there (the segment's line, or the arc of a corner planned as a turn at a
+/// radius) and gives the speed profile of the turn plan: the cruise speed,
+/// limited by braking into the coming corner's passing speed and by
+/// accelerating out of the last corner's. The profile's acceleration is
+/// `turn_accel` in calm air and grows as 1 + (W / v)^2 with the wind speed W
+/// (`wind_speed`, m/s) over the cruise speed v: a gentle ramp saves the
+/// induced loss of its thrust, but in wind every second spent slow is spent
+/// holding against a drag that grows with W^2, so the best ramp shortens.
 #[inline]
-pub fn path_track<R: Real>(g: &PathGeom<R>, seg: &mut usize, pos: V2<R>) -> Tracking<R> {
+pub fn path_track<R: Real>(
+    g: &PathGeom<R>,
+    seg: &mut usize,
+    pos: V2<R>,
+    wind_speed: R,
+) -> Tracking<R> {
+    let zero = R::zero();
     let last = g.segments.len() - 1;
-    loop {
+    while *seg < last {
         let s = &g.segments[*seg];
-        let t = (pos - s.start).dot(s.tangent);
-        let switch = g.switch_distance.min(R::c(0.5) * s.length);
-        if *seg < last && t > s.length - switch {
-            *seg += 1;
-            continue;
+        let next = &g.segments[*seg + 1];
+        let mut bisector = s.tangent + next.tangent;
+        if bisector.dot(bisector) < R::c(1e-6) {
+            // A reversal: the corner's normal is the incoming tangent.
+            bisector = s.tangent;
         }
-        return Tracking {
-            cross_track: s.tangent.cross(pos - s.start),
-            tangent: s.tangent,
-        };
+        if (pos - next.start).dot(bisector) <= zero {
+            break;
+        }
+        *seg += 1;
     }
+    let i = *seg;
+    let s = &g.segments[i];
+    let along = (pos - s.start).dot(s.tangent);
+    let cruise2 = g.cruise_speed * g.cruise_speed;
+    let a = g.turn_accel * (R::one() + wind_speed * wind_speed / cruise2);
+    let two_a = R::c(2.0) * a;
+    let go = (two_a * R::c(STOP_MARGIN_M)).sqrt();
+    let mut track = Tracking {
+        cross_track: s.tangent.cross(pos - s.start),
+        tangent: s.tangent,
+        curvature: zero,
+        speed: zero,
+        stopping: zero,
+    };
+    // Out of the last corner (from rest at the start of the path) ...
+    let (v_in, arc_in) = if i > 0 {
+        let prev = &g.segments[i - 1];
+        if prev.turn_curvature != zero && along < prev.turn_tangent {
+            (track.cross_track, track.tangent) = arc_tracking(prev, s, pos);
+            track.curvature = prev.turn_curvature;
+        }
+        (prev.turn_speed.max(go), prev.turn_tangent)
+    } else {
+        (go, zero)
+    };
+    let up2 = v_in * v_in + two_a * (along - arc_in).max(zero);
+    // ... and into the next one (none after the last segment).
+    let mut down2 = R::max_value();
+    if i < last {
+        if s.turn_curvature != zero && along > s.length - s.turn_tangent {
+            (track.cross_track, track.tangent) = arc_tracking(s, &g.segments[i + 1], pos);
+            track.curvature = s.turn_curvature;
+        }
+        let v_out = s.turn_speed.max(go);
+        down2 = v_out * v_out + two_a * (s.length - s.turn_tangent - along).max(zero);
+    }
+    let v2 = cruise2.min(up2).min(down2);
+    track.speed = v2.sqrt();
+    track.stopping = (R::c(2.0) - R::c(0.5) * track.speed / go)
+        .max(zero)
+        .min(R::one());
+    track
 }
 
 /// The nearest point of the path to the aerostat, within the window.
@@ -300,35 +422,89 @@ mod tests {
         assert!((p.length_m() - 340.0).abs() < 1e-9);
     }
 
-    #[test]
-    fn tracking_signs_and_switching() {
-        let p = Path {
+    fn corner() -> Path {
+        Path {
             waypoints: vec![[0.0, 0.0], [100.0, 0.0], [100.0, 50.0]],
             corridor_half_width_m: 5.0,
-        };
-        let g = PathGeom::<f64>::new(&p, 10.0);
+        }
+    }
+
+    #[test]
+    fn tracking_signs_and_switching_at_the_bisector() {
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
         let mut seg = 0;
-        let t = path_track(&g, &mut seg, V2::new(30.0, 2.0));
+        let t = path_track(&g, &mut seg, V2::new(30.0, 2.0), 0.0);
         assert_eq!(seg, 0);
         assert!((t.cross_track - 2.0).abs() < 1e-12);
-        let t = path_track(&g, &mut seg, V2::new(95.0, -1.0));
+        // Short of the corner's bisector: still the first leg.
+        let t = path_track(&g, &mut seg, V2::new(95.0, -1.0), 0.0);
+        assert_eq!(seg, 0);
+        assert!((t.cross_track + 1.0).abs() < 1e-12);
+        // Past it (inside the corner, 1 m before it): the second leg, on
+        // whose left (west) the aerostat is.
+        let t = path_track(&g, &mut seg, V2::new(99.0, 2.0), 0.0);
         assert_eq!(seg, 1);
-        assert!(
-            (t.cross_track - 5.0).abs() < 1e-12,
-            "left of the northbound leg is west"
-        );
+        assert!((t.cross_track - 1.0).abs() < 1e-12, "{t:?}");
         // Never goes back.
-        path_track(&g, &mut seg, V2::new(0.0, 0.0));
+        path_track(&g, &mut seg, V2::new(0.0, 0.0), 0.0);
         assert_eq!(seg, 1);
     }
 
     #[test]
+    fn speed_profile_brakes_into_a_pivot_and_grows_with_wind() {
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
+        let speed = |x: f64, wind: f64| path_track(&g, &mut 0, V2::new(x, 0.0), wind).speed;
+        // From rest at the start, at the speed of the stop margin's ramp.
+        let go = (2.0 * 0.1 * STOP_MARGIN_M).sqrt();
+        assert!((speed(0.0, 0.0) - go).abs() < 1e-12);
+        assert!((speed(10.0, 0.0) - (go * go + 2.0 * 0.1 * 10.0).sqrt()).abs() < 1e-12);
+        assert_eq!(speed(50.0, 0.0), 2.5);
+        // 10 m before a pivot: braking to the margin beyond the corner.
+        assert!((speed(90.0, 0.0) - (2.0 * 0.1 * (10.0 + STOP_MARGIN_M)).sqrt()).abs() < 1e-12);
+        // In a wind equal to the cruise speed the ramps are twice as steep.
+        assert!((speed(90.0, 2.5) - (2.0 * 0.2 * (10.0 + STOP_MARGIN_M)).sqrt()).abs() < 1e-12);
+        // The last segment does not brake at the end of the path.
+        let t = path_track(&g, &mut 1, V2::new(100.0, 49.0), 0.0);
+        assert_eq!(t.speed, 2.5);
+    }
+
+    #[test]
+    fn an_arc_is_tracked_through_the_corner() {
+        // A left turn of 90 degrees on an arc of radius 10 m, tangent 10 m
+        // either side of the corner, passed at 1 m/s.
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1).with_turns(&[Turn {
+            tangent: 10.0,
+            speed: 1.0,
+            curvature: 0.1,
+        }]);
+        let centre = V2::new(90.0, 10.0);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        for (seg_in, r, seg_out) in [(0, 10.0, 0), (0, 11.0, 0), (0, 9.0, 0)] {
+            // On the bisector the first leg still guides, and the arc is the reference.
+            let mut seg = seg_in;
+            let p = centre + V2::new(h, -h).scale(r);
+            let t = path_track(&g, &mut seg, p - V2::new(1e-9, 0.0), 0.0);
+            assert_eq!(seg, seg_out);
+            assert!((t.cross_track - (10.0 - r)).abs() < 1e-6, "r {r}: {t:?}");
+            assert!((t.tangent.x - h).abs() < 1e-6 && (t.tangent.y - h).abs() < 1e-6);
+            assert_eq!(t.curvature, 0.1);
+            assert!((t.speed - 1.0).abs() < 1e-12);
+        }
+        // Beyond the bisector, the second leg guides round the same arc.
+        let mut seg = 0;
+        let p = centre + V2::from_angle(-0.3).scale(10.0);
+        let t = path_track(&g, &mut seg, p, 0.0);
+        assert_eq!(seg, 1);
+        assert!(t.cross_track.abs() < 1e-9 && t.curvature == 0.1);
+        // Past the arc, the leg's line again, accelerating from the passing speed.
+        let t = path_track(&g, &mut seg, V2::new(100.0, 30.0), 0.0);
+        assert_eq!(t.curvature, 0.0);
+        assert!((t.speed - (1.0 + 2.0 * 0.1 * 20.0f64).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
     fn nearest_point_measures_the_corner_to_the_corner() {
-        let p = Path {
-            waypoints: vec![[0.0, 0.0], [100.0, 0.0], [100.0, 50.0]],
-            corridor_half_width_m: 5.0,
-        };
-        let g = PathGeom::<f64>::new(&p, 10.0);
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
         assert_eq!(g.window, 25.0);
         let mut mseg = 0;
         // Where guidance has already switched to the second leg (and says 5 m),
@@ -354,11 +530,7 @@ mod tests {
 
     #[test]
     fn lost_path_is_reacquired_further_on() {
-        let p = Path {
-            waypoints: vec![[0.0, 0.0], [100.0, 0.0], [100.0, 50.0]],
-            corridor_half_width_m: 5.0,
-        };
-        let g = PathGeom::<f64>::new(&p, 10.0);
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
         let mut mseg = 0;
         // Progress stuck at 20 m while the aerostat is back on the second leg.
         let n = path_nearest(&g, &mut mseg, 20.0, V2::new(102.0, 30.0));
@@ -376,7 +548,7 @@ mod tests {
         // Two 100 m lines 10 m apart, corridor 3 m: a point 6 m off the first
         // line, 4 m from the second, is still measured to the first.
         let p = survey_path(100.0, 10.0, 10.0, 0.0, 3.0);
-        let g = PathGeom::<f64>::new(&p, 10.0);
+        let g = PathGeom::<f64>::new(&p, 2.5, 0.1);
         let mut mseg = 0;
         let n = path_nearest(&g, &mut mseg, 50.0, V2::new(50.0, 6.0));
         assert!((n.error - 6.0).abs() < 1e-12, "{n:?}");
@@ -430,7 +602,7 @@ mod tests {
         let end = p.waypoints.last().unwrap();
         track.push((end[0], end[1]));
         for lookahead in [5.0, 20.0, 40.0, 100.0] {
-            let g = PathGeom::<f64>::new(&p, 0.5 * lookahead);
+            let g = PathGeom::<f64>::new(&p, 0.5 * lookahead, 0.1);
             let (max_e, progress) = measure(&g, &track);
             assert!(max_e < 1e-9, "lookahead {lookahead}: max error {max_e}");
             assert!((progress - p.length_m()).abs() < 1e-9);
@@ -446,10 +618,10 @@ mod tests {
                 )
             })
             .collect();
-        let reference = measure(&PathGeom::<f64>::new(&p, 2.5), &wavy);
+        let reference = measure(&PathGeom::<f64>::new(&p, 2.5, 0.1), &wavy);
         for lookahead in [20.0, 40.0, 100.0] {
             assert_eq!(
-                measure(&PathGeom::<f64>::new(&p, 0.5 * lookahead), &wavy),
+                measure(&PathGeom::<f64>::new(&p, 0.5 * lookahead, 0.1), &wavy),
                 reference
             );
         }

@@ -3,7 +3,7 @@
 use crate::model::flight::{FlightResult, TraceRow};
 
 /// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
-pub const TRAJECTORY_COLUMNS: [&str; 17] = [
+pub const TRAJECTORY_COLUMNS: [&str; 18] = [
     "id",
     "outcome",
     "energy_j",
@@ -19,6 +19,7 @@ pub const TRAJECTORY_COLUMNS: [&str; 17] = [
     "mean_wind_speed_mps",
     "mean_wind_from_deg",
     "table_fallback_frac",
+    "saturated_frac",
     "mass_scale",
     "drag_scale",
 ];
@@ -76,6 +77,7 @@ pub fn trajectories(results: &[FlightResult]) -> String {
                 num(r.mean_wind_speed_mps),
                 num(r.mean_wind_from_deg),
                 num(r.table_fallback_frac),
+                num(r.saturated_frac),
                 num(r.mass_scale),
                 num(r.drag_scale),
             ],

@@ -135,8 +135,9 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
                 mean_wind_speed_mps: v[12].x(),
                 mean_wind_from_deg: v[13].x(),
                 table_fallback_frac: v[14].x(),
-                mass_scale: v[15].x(),
-                drag_scale: v[16].x(),
+                saturated_frac: v[15].x(),
+                mass_scale: v[16].x(),
+                drag_scale: v[17].x(),
             })
         })
         .collect()

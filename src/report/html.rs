@@ -64,6 +64,7 @@ pub fn metric_label(key: &str) -> &'static str {
         "progress_frac" => "progress along the path (fraction)",
         "mean_wind_speed_mps" => "mean wind speed (m/s)",
         "table_fallback_frac" => "table fallback (fraction of steps)",
+        "saturated_frac" => "thrust or slew saturated (fraction of time)",
         _ => "",
     }
 }

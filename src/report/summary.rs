@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub type Column = (&'static str, fn(&FlightResult) -> f64);
 
 /// Metrics summarised over completed missions, in column order.
-pub const COMPLETED_METRICS: [Column; 11] = [
+pub const COMPLETED_METRICS: [Column; 12] = [
     ("energy_j", |r| r.energy_j),
     ("work_j", |r| r.work_j),
     ("cost", |r| r.cost),
@@ -24,16 +24,18 @@ pub const COMPLETED_METRICS: [Column; 11] = [
     ("distance_flown_m", |r| r.distance_flown_m),
     ("mean_wind_speed_mps", |r| r.mean_wind_speed_mps),
     ("table_fallback_frac", |r| r.table_fallback_frac),
+    ("saturated_frac", |r| r.saturated_frac),
 ];
 
 /// Metrics summarised over every trajectory flown to its end (completed or
 /// timed out): the whole-mission energy and time whatever the outcome.
-pub const FLOWN_METRICS: [Column; 5] = [
+pub const FLOWN_METRICS: [Column; 6] = [
     ("energy_j", |r| r.energy_j),
     ("energy_per_km_j", |r| r.energy_per_km_j),
     ("flight_time_s", |r| r.flight_time_s),
     ("distance_flown_m", |r| r.distance_flown_m),
     ("progress_frac", |r| r.progress_frac),
+    ("saturated_frac", |r| r.saturated_frac),
 ];
 
 /// Statistics of a set of metrics over one set of trajectories. In JSON an

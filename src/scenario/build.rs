@@ -744,6 +744,42 @@ fn gains(c: &Check, g: &ControlFile, design: &Design) -> Result<Gains> {
                 "deg",
             )?
             .to_radians(),
+        max_yaw_rate_rad_s: c
+            .positive(
+                "control.max_yaw_rate_deg_s",
+                g.max_yaw_rate_deg_s,
+                0.1,
+                180.0,
+                "deg/s",
+            )?
+            .to_radians(),
+        max_yaw_accel_rad_s2: c
+            .positive(
+                "control.max_yaw_accel_deg_s2",
+                g.max_yaw_accel_deg_s2,
+                0.01,
+                360.0,
+                "deg/s^2",
+            )?
+            .to_radians(),
+        turn_accel_mps2: c.positive(
+            "control.turn_accel_mps2",
+            g.turn_accel_mps2,
+            1e-3,
+            10.0,
+            "m/s^2",
+        )?,
+        abandon_after_s: match c.range(
+            "control.abandon_after_s",
+            g.abandon_after_s,
+            0.0,
+            86400.0,
+            false,
+            "s",
+        )? {
+            0.0 => None,
+            s => Some(s),
+        },
     })
 }
 

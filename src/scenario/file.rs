@@ -288,6 +288,10 @@ pub struct ControlFile {
     pub heading_frequency_rad_s: f64,
     pub heading_damping: f64,
     pub max_hull_angle_deg: f64,
+    pub max_yaw_rate_deg_s: f64,
+    pub max_yaw_accel_deg_s2: f64,
+    pub turn_accel_mps2: f64,
+    pub abandon_after_s: f64,
 }
 
 impl Default for ControlFile {
@@ -302,6 +306,10 @@ impl Default for ControlFile {
             heading_frequency_rad_s: 0.8,
             heading_damping: 0.8,
             max_hull_angle_deg: 25.0,
+            max_yaw_rate_deg_s: 6.0,
+            max_yaw_accel_deg_s2: 1.2,
+            abandon_after_s: 300.0,
+            turn_accel_mps2: 0.1,
         }
     }
 }

@@ -302,6 +302,7 @@ fn run_writes_the_promised_files() {
         "mean_wind_speed_mps",
         "mean_wind_from_deg",
         "table_fallback_frac",
+        "saturated_frac",
     ] {
         assert!(
             header.split(',').any(|c| c == col),

@@ -30,7 +30,7 @@ pub struct Params {
     pub window: f32,
     pub dt: f32,
     pub corridor: f32,
-    pub switch_distance: f32,
+    pub turn_accel: f32,
     pub bound_x0: f32,
     pub bound_y0: f32,
     pub bound_x1: f32,
@@ -61,8 +61,12 @@ pub struct Params {
     pub soft_force: f32,
     /// 1.0, unknown to the shader compiler: keeps compensated sums from being simplified away.
     pub one: f32,
+    pub max_yaw_rate: f32,
+    pub max_yaw_accel: f32,
+    pub abandon_steps: u32,
+    pub pad: f32,
 }
-const _: () = assert!(std::mem::size_of::<Params>() == 192);
+const _: () = assert!(std::mem::size_of::<Params>() == 208);
 
 /// Per-trajectory constants.
 #[repr(C)]
@@ -84,7 +88,7 @@ pub struct TrajState {
     pub w0: [f32; 2],
     pub controls: [f32; 3],
     pub seg: u32,
-    pub cross_track: f32,
+    pub saturated_steps: u32,
     pub mseg: u32,
     pub path_error: f32,
     pub p0: f32,
@@ -99,12 +103,18 @@ pub struct TrajState {
     pub fallback: u32,
     pub flown: u32,
     pub flags: u32,
+    pub stall_mark: f32,
+    pub stall_steps: u32,
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 152);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 160);
 
 pub const FLAG_COMPLETED: u32 = 1;
 pub const FLAG_BLOWN_OFF: u32 = 2;
 pub const FLAG_NUMERICAL: u32 = 4;
+/// Not an ending: the controls in force are thrust- or slew-limited.
+pub const FLAG_SATURATED: u32 = 8;
+/// Not an ending: the mission has been abandoned (the aerostat drifts).
+pub const FLAG_ABANDONED: u32 = 16;
 
 /// One path segment.
 #[repr(C)]
@@ -114,9 +124,12 @@ pub struct Segment {
     pub tangent: [f32; 2],
     pub length: f32,
     pub s0: f32,
-    pub pad: [f32; 2],
+    pub turn_tangent: f32,
+    pub turn_speed: f32,
+    pub turn_curvature: f32,
+    pub pad: [f32; 3],
 }
-const _: () = assert!(std::mem::size_of::<Segment>() == 32);
+const _: () = assert!(std::mem::size_of::<Segment>() == 48);
 
 /// Floats per trace row: step, x, y, heading (rad), vx, vy, wind x, wind y,
 /// sail (rad), F1, F2, cross-track.
@@ -154,7 +167,11 @@ impl Params {
             },
             dt: ctx.dt,
             corridor: ctx.path.corridor,
-            switch_distance: ctx.path.switch_distance,
+            turn_accel: ctx.path.turn_accel,
+
+            max_yaw_rate: cp.max_yaw_rate,
+            max_yaw_accel: cp.max_yaw_accel,
+            abandon_steps: ctx.abandon_steps,
             window: ctx.path.window,
             total_length: ctx.path.total_length,
             bound_x0: ctx.bounds[0],
@@ -248,6 +265,7 @@ impl TrajState {
             max_e: self.max_e as f64,
             progress_m: self.progress as f64,
             fallback: self.fallback,
+            saturated_steps: self.saturated_steps,
             flown: self.flown,
             outcome: if self.flags & FLAG_NUMERICAL != 0 {
                 Outcome::Numerical
@@ -272,7 +290,10 @@ pub fn segments(ctx: &Context<f32>) -> Vec<Segment> {
             tangent: [s.tangent.x, s.tangent.y],
             length: s.length,
             s0: s.s0,
-            pad: [0.0; 2],
+            turn_tangent: s.turn_tangent,
+            turn_speed: s.turn_speed,
+            turn_curvature: s.turn_curvature,
+            pad: [0.0; 3],
         })
         .collect()
 }

@@ -422,7 +422,7 @@ impl GpuEngine {
             ),
             traj_in: self.empty("traj_in", 128, storage),
             state: self.empty("state", 144, storage),
-            segments: self.empty("segments", 32, storage),
+            segments: self.empty("segments", 48, storage),
             texture,
             traces: self.buffer_init("io", bytemuck::cast_slice(io), storage),
         };

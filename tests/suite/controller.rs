@@ -1,0 +1,178 @@
+//! The controller against what physics says a mission costs: the calm-air
+//! energy floor, the heading through every corner, and the end of a mission
+//! the design cannot fly.
+
+use skysail::commands::CALM_TARGET_RATIO;
+use skysail::model::flight::{fly, Context, Outcome, TraceRow};
+use skysail::model::ideal::{calm, calm_check, ideal};
+use skysail::scenario::{self, Overrides};
+use std::f64::consts::PI;
+use std::path::Path;
+
+fn load(text: &str) -> skysail::scenario::Run {
+    scenario::from_str(text, "test.toml", Path::new("."), &Overrides::default()).unwrap()
+}
+
+fn bundled(name: &str) -> skysail::scenario::Run {
+    let path = crate::root().join("scenarios").join(name);
+    scenario::load(&path, &Overrides::default()).unwrap()
+}
+
+#[test]
+fn calm_survey_energy_is_near_the_physical_floor() {
+    let run = bundled("crop-survey.toml");
+    let (flown, floor) = calm_check(&run.plan);
+    let ratio = flown.energy_j / floor.total_j();
+    eprintln!(
+        "calm crop survey: {:.0} J against a floor of {:.0} J (drag {:.0} J, speed-ups {:.0} J): ratio {ratio:.3}",
+        flown.energy_j,
+        floor.total_j(),
+        floor.drag_j,
+        floor.kinetic_j
+    );
+    assert_eq!(flown.outcome, Outcome::Completed);
+    assert!(ratio < CALM_TARGET_RATIO, "ratio {ratio}");
+    // The floor itself, from the documented equations: drag power of the
+    // aligned hull at 2.5 m/s along 1320 m (about 10.8 W for 528 s).
+    assert!((floor.drag_j - 5690.0).abs() < 60.0, "{floor:?}");
+    // Stops at every corner keep the aerostat on the path.
+    assert!(flown.max_cross_track_m < 3.0, "{flown:?}");
+}
+
+/// Heading of a trace row relative to `reference`, rad in (-pi, pi].
+fn relative(row: &TraceRow, reference: f64) -> f64 {
+    let d = row.heading_deg.to_radians() - reference;
+    d - 2.0 * PI * ((d + PI) / (2.0 * PI)).floor()
+}
+
+#[test]
+fn heading_stays_between_the_legs_at_every_corner() {
+    // Calm air, and a path with turns of 90 degrees, 135 degrees and 45
+    // degrees either way: at no point near a corner may the nose swing
+    // outside the angle between the incoming and the outgoing leg, beyond a
+    // margin of 15 degrees (the line-of-sight correction back to the leg and
+    // the heading loop's overshoot).
+    let text = r#"
+[path]
+kind = "waypoints"
+points_m = [[0.0, 0.0], [120.0, 0.0], [120.0, 80.0], [60.0, 20.0], [-60.0, 20.0], [-120.0, 80.0]]
+[wind.speed]
+distribution = "fixed"
+speed_mps = 0.0
+[wind.turbulence]
+model = "none"
+[monte_carlo]
+trajectories = 1
+"#;
+    let run = load(text);
+    let plan = calm(&run.plan);
+    let ctx = Context::<f64>::new(&plan);
+    let mut trace = Vec::new();
+    let r = fly(&ctx, 0, Some(&mut trace), 1);
+    assert_eq!(r.outcome, Outcome::Completed, "{r:?}");
+    let w = &plan.path.waypoints;
+    let margin = 15f64.to_radians();
+    for k in 1..w.len() - 1 {
+        let a_in = (w[k][1] - w[k - 1][1]).atan2(w[k][0] - w[k - 1][0]);
+        let a_out = (w[k + 1][1] - w[k][1]).atan2(w[k + 1][0] - w[k][0]);
+        let mut turn = a_out - a_in;
+        turn -= 2.0 * PI * ((turn + PI) / (2.0 * PI)).floor();
+        let (lo, hi) = (turn.min(0.0) - margin, turn.max(0.0) + margin);
+        let near: Vec<&TraceRow> = trace
+            .iter()
+            .filter(|p| (p.x_m - w[k][0]).hypot(p.y_m - w[k][1]) < 15.0)
+            .collect();
+        assert!(
+            near.len() > 100,
+            "corner {k} passed in {} samples",
+            near.len()
+        );
+        let mut widest = 0.0f64;
+        let (mut lowest, mut highest) = (f64::MAX, f64::MIN);
+        for p in near {
+            let h = relative(p, a_in);
+            assert!(
+                (lo..=hi).contains(&h),
+                "corner {k} (turn {:.0} deg): heading {:.1} deg from the incoming leg at t = {} s",
+                turn.to_degrees(),
+                h.to_degrees(),
+                p.t_s
+            );
+            widest = widest.max(h.abs());
+            lowest = lowest.min(h);
+            highest = highest.max(h);
+        }
+        // And the nose does turn with the path.
+        assert!(
+            widest > turn.abs() - margin,
+            "corner {k}: turned only {widest}"
+        );
+    }
+}
+
+#[test]
+fn a_wind_beyond_the_design_ends_classified_with_bounded_energy() {
+    // A steady 15 m/s westerly: the reference aerostat cannot make headway
+    // on the first westbound line, and without giving up it holds on at high
+    // thrust until a gust of its own yaw moment throws it off, after about
+    // 900 s and 1.7 MJ.
+    let text = |abandon: f64| {
+        format!(
+            r#"
+[mission]
+duration_s = 1200.0
+[wind.speed]
+distribution = "fixed"
+speed_mps = 15.0
+[wind.direction]
+distribution = "fixed"
+from_deg = 270.0
+[wind.turbulence]
+model = "none"
+[control]
+abandon_after_s = {abandon}
+[monte_carlo]
+trajectories = 2
+mass_sigma_frac = 0.0
+drag_sigma_frac = 0.0
+"#
+        )
+    };
+    let flown = |abandon: f64| {
+        let run = load(&text(abandon));
+        let ctx = Context::<f32>::new(&run.plan);
+        fly(&ctx, 0, None, 1)
+    };
+    let holding_on = flown(0.0);
+    let giving_up = flown(300.0);
+    eprintln!("holding on: {holding_on:?}\ngiving up: {giving_up:?}");
+    assert_ne!(holding_on.outcome, Outcome::Completed);
+    assert!(holding_on.flight_time_s > 800.0);
+    assert_eq!(giving_up.outcome, Outcome::BlownOff);
+    assert!(giving_up.progress_frac < 0.5);
+    // Abandoned 300 s after the last headway, then drifted out of the
+    // bounds with the engines only holding the heading.
+    assert!(giving_up.flight_time_s < 650.0, "{giving_up:?}");
+    assert!(
+        giving_up.energy_j < 0.7 * holding_on.energy_j,
+        "{} J against {} J",
+        giving_up.energy_j,
+        holding_on.energy_j
+    );
+    for r in [&holding_on, &giving_up] {
+        assert!((0.0..=1.0).contains(&r.saturated_frac));
+    }
+}
+
+#[test]
+fn the_floor_counts_the_speed_ups_of_the_planned_turns() {
+    // Six pivots and the start from rest: seven speed-ups to 2.5 m/s.
+    let run = bundled("crop-survey.toml");
+    let floor = ideal(&calm(&run.plan));
+    let m = run.plan.mass.mass_kg + run.plan.mass.added_axial_kg;
+    let expected = 7.0 * 0.5 * m * 2.5 * 2.5 / run.plan.design.engines.efficiency;
+    assert!(
+        (floor.kinetic_j - expected).abs() < 1e-9 * expected,
+        "{floor:?}"
+    );
+}
