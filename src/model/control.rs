@@ -595,3 +595,71 @@ pub fn plan_turns(plan: &Plan, path: &Path) -> Vec<TurnEstimate> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{self, Overrides};
+
+    fn plan(extra: &str) -> Plan {
+        let text = format!("[monte_carlo]\ntrajectories = 1\n{extra}");
+        scenario::from_str(
+            &text,
+            "t.toml",
+            std::path::Path::new("."),
+            &Overrides::default(),
+        )
+        .unwrap()
+        .plan
+    }
+
+    #[test]
+    fn corners_are_planned_by_their_cost() {
+        let pivot = Turn::default();
+        // The default q values a square metre-second of tracking error at
+        // 100 J: every survey corner is a stop-and-pivot ...
+        let p = plan("");
+        let turns = plan_turns(&p, &p.path);
+        assert_eq!(turns.len(), 6);
+        assert!(turns.iter().all(|t| t.turn == pivot && t.e2_m2s == 0.0));
+        // ... while a gentle bend is flown on an arc at full speed.
+        let m = TurnModel::new(&p);
+        let bend = m.best_turn(10f64.to_radians(), 100.0, 100.0);
+        assert!(
+            bend.turn.curvature > 0.0 && bend.turn.speed == 2.5,
+            "{bend:?}"
+        );
+        assert!(bend.turn.tangent <= 50.0 + 1e-9);
+        assert!(bend.cost(0.01) < m.pivot().cost(0.01));
+        // A right turn curves the other way.
+        assert!(
+            m.best_turn(-10f64.to_radians(), 100.0, 100.0)
+                .turn
+                .curvature
+                < 0.0
+        );
+        // Where energy weighs more, a 45 degree corner is an arc too, slower
+        // than cruise, whose tangent points fit within half of each leg.
+        let m = TurnModel::new(&plan("[control]\nq = 10.0\n"));
+        let corner = m.best_turn(45f64.to_radians(), 100.0, 40.0);
+        assert!(corner.turn.curvature > 0.0, "{corner:?}");
+        assert!(corner.turn.tangent <= 20.0 + 1e-9 && corner.turn.speed <= 2.5);
+        assert!(corner.energy_j < m.pivot().energy_j);
+        // A reversal cannot be an arc.
+        assert_eq!(m.best_turn(std::f64::consts::PI, 100.0, 100.0).turn, pivot);
+    }
+
+    #[test]
+    fn arc_costs_follow_their_geometry() {
+        let m = TurnModel::new(&plan(""));
+        // The tracking integral of an arc grows as R^3 / v at a fixed angle.
+        let (a, b) = (m.arc(0.5, 40.0), m.arc(0.5, 80.0));
+        assert_eq!(a.turn.speed, 2.0); // sqrt(0.1 m/s^2 x 40 m)
+        let expected = 8.0 * a.e2_m2s * a.turn.speed / b.turn.speed;
+        assert!((b.e2_m2s - expected).abs() < 1e-9 * expected);
+        // Tangent length R tan(angle / 2).
+        assert!((a.turn.tangent - 40.0 * 0.25f64.tan()).abs() < 1e-12);
+        // A pivot's yaw transients at the default limits: about 160 J.
+        assert!((m.yaw_energy(m.max_yaw_rate) - 161.0).abs() < 5.0);
+    }
+}

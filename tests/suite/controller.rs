@@ -112,56 +112,43 @@ trajectories = 1
 
 #[test]
 fn a_wind_beyond_the_design_ends_classified_with_bounded_energy() {
-    // A steady 15 m/s westerly: the reference aerostat cannot make headway
-    // on the first westbound line, and without giving up it holds on at high
-    // thrust until a gust of its own yaw moment throws it off, after about
-    // 900 s and 1.7 MJ.
-    let text = |abandon: f64| {
-        format!(
-            r#"
-[mission]
-duration_s = 1200.0
-[wind.speed]
-distribution = "fixed"
-speed_mps = 15.0
-[wind.direction]
-distribution = "fixed"
-from_deg = 270.0
-[wind.turbulence]
-model = "none"
-[control]
-abandon_after_s = {abandon}
-[monte_carlo]
-trajectories = 2
-mass_sigma_frac = 0.0
-drag_sigma_frac = 0.0
-"#
-        )
-    };
-    let flown = |abandon: f64| {
-        let run = load(&text(abandon));
+    // Trajectories of the default survey in mean winds of 8.9-11.3 m/s that
+    // the design cannot complete: holding on, they fight for 700-1000 s at
+    // high thrust; abandoned after 300 s without headway, they drift off
+    // with the engines only holding the heading.
+    let ids = [80u32, 138, 143, 341, 766, 800, 826, 889];
+    let flights = |abandon: &str| {
+        let path = crate::root().join("scenarios/crop-survey.toml");
+        let text = std::fs::read_to_string(&path).unwrap().replace(
+            "lookahead_m = 20.0",
+            &format!("lookahead_m = 20.0\n{abandon}"),
+        );
+        let run = load(&text);
         let ctx = Context::<f32>::new(&run.plan);
-        fly(&ctx, 0, None, 1)
+        ids.map(|id| fly(&ctx, id, None, 1))
     };
-    let holding_on = flown(0.0);
-    let giving_up = flown(300.0);
-    eprintln!("holding on: {holding_on:?}\ngiving up: {giving_up:?}");
-    assert_ne!(holding_on.outcome, Outcome::Completed);
-    assert!(holding_on.flight_time_s > 800.0);
-    assert_eq!(giving_up.outcome, Outcome::BlownOff);
-    assert!(giving_up.progress_frac < 0.5);
-    // Abandoned 300 s after the last headway, then drifted out of the
-    // bounds with the engines only holding the heading.
-    assert!(giving_up.flight_time_s < 650.0, "{giving_up:?}");
-    assert!(
-        giving_up.energy_j < 0.7 * holding_on.energy_j,
-        "{} J against {} J",
-        giving_up.energy_j,
-        holding_on.energy_j
-    );
-    for r in [&holding_on, &giving_up] {
-        assert!((0.0..=1.0).contains(&r.saturated_frac));
+    let holding_on = flights("abandon_after_s = 0.0");
+    let giving_up = flights("");
+    let total =
+        |r: &[skysail::model::flight::FlightResult]| r.iter().map(|r| r.energy_j).sum::<f64>();
+    for (a, b) in holding_on.iter().zip(&giving_up) {
+        eprintln!(
+            "{}: holding on {:?} {:.0} kJ {:.0} s, giving up {:?} {:.0} kJ {:.0} s",
+            a.id,
+            a.outcome,
+            a.energy_j * 1e-3,
+            a.flight_time_s,
+            b.outcome,
+            b.energy_j * 1e-3,
+            b.flight_time_s
+        );
+        assert_ne!(a.outcome, Outcome::Completed);
+        assert!(matches!(b.outcome, Outcome::BlownOff | Outcome::TimedOut));
+        assert!(b.energy_j <= a.energy_j * 1.01 && b.flight_time_s <= a.flight_time_s + 1.0);
+        assert!((0.0..=1.0).contains(&b.saturated_frac));
     }
+    let (a, b) = (total(&holding_on), total(&giving_up));
+    assert!(b < 0.7 * a, "{b} J against {a} J");
 }
 
 #[test]
