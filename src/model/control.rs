@@ -169,10 +169,10 @@ impl<R: Real> ControlParams<R> {
     }
 }
 
-/// Tailwind beyond the reference speed over which a course stops pulling the
-/// nose round, m/s: on a leg flown slower than the wind the hull stays into
-/// the wind and the engines push backwards, instead of turning broadside to
-/// a wind that is still felt.
+/// Tailwind beyond the profile's speed from which reversible engines fly a
+/// leg tail first, m/s: on a leg flown slower than the wind the hull stays
+/// into the wind and the engines push backwards, instead of turning the nose
+/// downwind into a wind that is still felt.
 pub const CONFLICT_AIRSPEED_MPS: f64 = 0.5;
 /// Heading error up to which the commanded speed is not reduced, and from
 /// which the aerostat holds its position until the hull has turned (as in a
