@@ -67,11 +67,9 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     }
     let lateral = dot2(need, perp(upwind));
     let need_lateral = lateral - clampf(lateral, -sail_lift, sail_lift);
-    let forward = need_axial >= 0.0;
     var offset = 0.0;
-    if (forward || reversible) {
-        let sgn = select(-1.0, 1.0, forward);
-        offset = fast_atan2(sgn * need_lateral, abs(need_axial) + P.soft_force);
+    if (need_axial >= 0.0) {
+        offset = fast_atan2(need_lateral, need_axial + P.soft_force);
     }
     let munk = abs(table_lookup(P.max_hull_angle, 0.0, air.speed).z);
     let authority = 0.5 * (P.max_thrust - P.min_thrust) * b.arm;

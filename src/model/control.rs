@@ -272,10 +272,13 @@ pub fn control_update<R: Real>(
     };
     let lateral = need.dot(upwind.perp());
     let need_lateral = lateral - clamp(lateral, -sail_lift, sail_lift);
-    let forward = need_axial >= zero;
-    let offset = if forward || reversible {
-        let sign = if forward { one } else { -one };
-        fast_atan2(sign * need_lateral, need_axial.abs() + cp.soft_force)
+    // Only a need into the relative wind tilts the hull. Reverse thrust
+    // could make side force too, with the nose turned away from the need,
+    // but the yawed hull's own lift then points the other way and grows
+    // faster than the thrust's share: braking into a corner, that tilt ran
+    // away (the aerostat drifted off while the hull turned ever further).
+    let offset = if need_axial >= zero {
+        fast_atan2(need_lateral, need_axial + cp.soft_force)
     } else {
         zero
     };
