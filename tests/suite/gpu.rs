@@ -107,10 +107,9 @@ fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
 /// cheapest sail angle, which end of the hull leads, the corner's bisector
 /// that moves guidance to the next leg while the aerostat is nearly stopped
 /// there (the same happens between f32 and f64 on the CPU). So most
-/// trajectories agree to ~1e-5 while one in ten drifts apart by a few
-/// percent; the tolerance bounds the median and the 90th percentile per
-/// trajectory, and the ensemble means (of a few dozen trajectories, which
-/// one such trajectory moves by a few percent, as between f32 and f64).
+/// trajectories agree to ~1e-5 while a few drift apart by percent; the
+/// tolerance bounds the median and the 90th percentile per trajectory, and
+/// the ensemble means over completed missions.
 fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
     let metrics: [(&str, MetricOf); 4] = [
         ("energy_j", |r| r.energy_j),
@@ -135,12 +134,12 @@ fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
             "{name} {metric}: median relative difference {p50}"
         );
         assert!(
-            p90 < 5e-2,
+            p90 < 2e-2,
             "{name} {metric}: 90th percentile relative difference {p90}"
         );
         let (mc, mg) = (mean(&cpu.results, f), mean(&gpu.results, f));
         assert!(
-            rel(mg, mc) < 0.05,
+            rel(mg, mc) < 0.02,
             "{name} {metric}: means {mg} (GPU) vs {mc} (CPU)"
         );
     }
