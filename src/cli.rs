@@ -98,6 +98,15 @@ pub enum Command {
         /// before flying (default: half the machine's memory).
         #[arg(long, value_name = "GIB")]
         max_memory_gib: Option<f64>,
+        /// A gate on the run's summary, for example 'success.ci95.lo >= 0.9'
+        /// or 'energy_j.p50 <= 150 kJ' (repeatable; added to the scenario's
+        /// [require]); a failing gate makes the exit status 1 (docs/ci.md).
+        #[arg(long, value_name = "EXPR")]
+        require: Vec<String>,
+        /// Append the run's summary.md to this file (for example the file
+        /// named by GITHUB_STEP_SUMMARY).
+        #[arg(long, value_name = "FILE")]
+        summary_to: Option<PathBuf>,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
     #[command(after_help = "Example:\n  skysail devices")]
@@ -163,6 +172,14 @@ pub enum Command {
         /// refused before flying (default: half the machine's memory).
         #[arg(long, value_name = "GIB")]
         max_memory_gib: Option<f64>,
+        /// A gate on every case's summary, or on one case with 'case:NAME:'
+        /// in front (repeatable; added to the study's [require]); a failing
+        /// gate makes the exit status 1 (docs/ci.md).
+        #[arg(long, value_name = "EXPR")]
+        require: Vec<String>,
+        /// Append the study's summary.md to this file.
+        #[arg(long, value_name = "FILE")]
+        summary_to: Option<PathBuf>,
     },
     /// Re-render the figures and index.html of a finished run from its files.
     #[command(after_help = "Example:\n  skysail report reports/crop-survey")]

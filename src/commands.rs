@@ -47,6 +47,10 @@ pub struct RunArgs {
     pub only: Option<Vec<u32>>,
     /// Memory a run may need, GiB (default: half the machine's).
     pub max_memory_gib: Option<f64>,
+    /// Gates from the command line.
+    pub require: Vec<String>,
+    /// File to append summary.md to.
+    pub summary_to: Option<PathBuf>,
 }
 
 fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
@@ -72,6 +76,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         trajectories: args.trajectories,
         seed: args.seed,
         traces: args.trace,
+        require: args.require.clone(),
     };
     let run = scenario::load(&args.scenario, &overrides)?;
     if let Some(ids) = &args.only {
@@ -100,6 +105,46 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let summary = execute(engine.as_ref(), &run, &dir, &how, &|_, _| Ok(()))?;
     if !args.quiet {
         print_summary(&summary, &dir)?;
+    }
+    if let Some(file) = &args.summary_to {
+        append_summary(file, &summary, &dir)?;
+    }
+    judge(&summary.gates, &dir.display().to_string())
+}
+
+/// Appends the Markdown summary of the run in `dir` to `file` (created if
+/// missing), its links made relative to the working directory.
+fn append_summary(file: &Path, summary: &Summary, dir: &Path) -> Result<()> {
+    let prefix = format!("{}/", dir.display());
+    append_text(file, &report::markdown::summary_md(summary, &prefix))
+}
+
+/// Appends `text` and a blank line to `file` (created if missing).
+fn append_text(file: &Path, text: &str) -> Result<()> {
+    use std::io::Write;
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(file)
+        .and_then(|mut f| f.write_all(format!("{text}\n").as_bytes()))
+        .map_err(|e| Error::io(file, e))
+        .context("--summary-to")?;
+    Ok(())
+}
+
+/// Lists the verdicts on stderr; an error (exit status 1) when any failed.
+fn judge(verdicts: &[report::gates::Verdict], where_: &str) -> Result<()> {
+    for v in verdicts {
+        eprintln!("{}", report::gates::describe(v));
+    }
+    let failed = verdicts.iter().filter(|v| !v.pass).count();
+    if failed > 0 {
+        return Err(Error::GatesFailed {
+            failed,
+            total: verdicts.len(),
+            where_: where_.to_string(),
+        }
+        .into());
     }
     Ok(())
 }
@@ -151,7 +196,9 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
     let t0 = Instant::now();
     let out = engine.run_ids(&run.plan, &ids, 1, &|k| pb.inc(k))?;
     pb.finish_and_clear();
-    let mut summary = Summary::new(run, &out, t0.elapsed().as_secs_f64());
+    // A replay's few trajectories are not the run's population: its gates
+    // are not judged on them.
+    let mut summary = Summary::new(run, &out, t0.elapsed().as_secs_f64()).judged(&[]);
     summary.replayed_ids = Some(ids.clone());
     let traces: Vec<(u32, &[crate::model::flight::TraceRow])> = out
         .traces
@@ -710,8 +757,8 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         path,
         &Overrides {
             trajectories,
-            seed: None,
             traces: Some(0),
+            ..Default::default()
         },
     )?;
     let table_build_s = t_build.elapsed().as_secs_f64();
@@ -786,12 +833,16 @@ pub struct SweepArgs {
     pub quiet: bool,
     /// Memory one case may need, GiB (default: half the machine's).
     pub max_memory_gib: Option<f64>,
+    /// Gates from the command line, for every case or `case:NAME:`.
+    pub require: Vec<String>,
+    /// File to append the study's summary.md to.
+    pub summary_to: Option<PathBuf>,
 }
 
 /// `skysail sweep`: every case into its own folder (finished cases with the
 /// same settings are reused), then the comparison.
 pub fn sweep(args: &SweepArgs) -> Result<()> {
-    let study = crate::study::load(&args.study, args.trajectories)?;
+    let study = crate::study::load(&args.study, args.trajectories, &args.require)?;
     let out = args
         .out
         .clone()
@@ -815,11 +866,16 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let staged = report::Staged::begin(&out)?;
     let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
     let mut reused = Vec::with_capacity(study.cases.len());
+    let mut summaries: Vec<Summary> = Vec::with_capacity(study.cases.len());
     for (i, case) in study.cases.iter().enumerate() {
         let dir = out.join("cases").join(&case.name);
         let key = crate::study::case_key(case, &engine_key);
+        let gates = study.gates_of(case);
         match crate::study::finished(&dir, &key) {
             Ok(()) => {
+                // A reused case is judged afresh on its summary: gates do
+                // not change what was flown.
+                summaries.push(report::data::RunData::load(&dir)?.summary.judged(&gates));
                 if !args.quiet {
                     say!(
                         "[{}/{}] {}: finished earlier, files verified, reused",
@@ -843,7 +899,11 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         }
         // Keyed by the engine that actually flew the case: one that fell
         // back to the CPU under `auto` is recorded as CPU.
-        let summary = execute(engine.as_ref(), &case.run, &dir, &how, &|d, s| {
+        let run = Run {
+            gates,
+            ..case.run.clone()
+        };
+        let summary = execute(engine.as_ref(), &run, &dir, &how, &|d, s| {
             let ran = format!("{} {}", s.backend, s.precision);
             crate::study::Manifest::write(d, &crate::study::case_key(case, &ran), &ran)
         })?;
@@ -863,13 +923,48 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
                 summary.wall_s
             );
         }
+        summaries.push(summary);
     }
     // The comparison is rendered completely beside the study folder, which
     // it then replaces in one swap, the finished cases carried over.
     crate::study::compare(&study, &out, staged.dir(), &reused)?;
+    let cases: Vec<(&str, &Summary)> = study
+        .cases
+        .iter()
+        .map(|c| c.name.as_str())
+        .zip(summaries.iter())
+        .collect();
+    report::files::write_atomic(
+        &staged.dir().join("summary.md"),
+        report::markdown::study_md(&study.name, &study.description, &cases, "").as_bytes(),
+    )?;
     staged.commit_keeping("cases")?;
     if !args.quiet {
         say!("wrote {}", out.join("index.html").display());
+    }
+    if let Some(file) = &args.summary_to {
+        let prefix = format!("{}/", out.display());
+        append_text(
+            file,
+            &report::markdown::study_md(&study.name, &study.description, &cases, &prefix),
+        )?;
+    }
+    let mut failed = 0;
+    let mut total = 0;
+    for (name, s) in &cases {
+        for v in &s.gates {
+            eprintln!("{name}: {}", report::gates::describe(v));
+        }
+        failed += s.failed_gates().count();
+        total += s.gates.len();
+    }
+    if failed > 0 {
+        return Err(Error::GatesFailed {
+            failed,
+            total,
+            where_: out.display().to_string(),
+        }
+        .into());
     }
     Ok(())
 }
@@ -981,7 +1076,7 @@ pub fn wind(
         &Overrides {
             trajectories: Some(trajectories),
             seed,
-            traces: None,
+            ..Default::default()
         },
     )?;
     let plan = &run.plan;

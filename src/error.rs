@@ -1,7 +1,8 @@
 //! Errors a user can fix, said so they can fix them.
 //!
 //! Each variant names the file, the field or line, the offending value and
-//! what would be valid. `main` prints the chain once and exits with status 2.
+//! what would be valid. `main` prints the chain once and exits with status 2
+//! (1 for a run that failed its acceptance gates).
 
 use std::path::PathBuf;
 
@@ -50,6 +51,14 @@ pub enum Error {
         flag: String,
         value: String,
         valid: String,
+    },
+    /// A run that flew and was written, but failed acceptance gates
+    /// (exit status 1, not 2).
+    #[error("{failed} of {total} requirements failed ({where_})")]
+    GatesFailed {
+        failed: usize,
+        total: usize,
+        where_: String,
     },
 }
 

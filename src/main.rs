@@ -21,9 +21,13 @@ fn main() {
             no_report,
             only,
             max_memory_gib,
+            require,
+            summary_to,
         } => commands::run(&commands::RunArgs {
             only,
             max_memory_gib,
+            require,
+            summary_to,
             filtered_table,
             no_report,
             backend,
@@ -46,6 +50,8 @@ fn main() {
             out,
             quiet,
             max_memory_gib,
+            require,
+            summary_to,
         } => commands::sweep(&commands::SweepArgs {
             study,
             trajectories,
@@ -54,6 +60,8 @@ fn main() {
             out,
             quiet,
             max_memory_gib,
+            require,
+            summary_to,
         }),
         Command::Bench {
             scenario,
@@ -90,6 +98,12 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(2);
+        // A run that flew but failed a gate is 1; everything else (bad
+        // input, I/O, a missing GPU) is 2.
+        let failed_gate = matches!(
+            e.downcast_ref::<skysail::error::Error>(),
+            Some(skysail::error::Error::GatesFailed { .. })
+        );
+        std::process::exit(if failed_gate { 1 } else { 2 });
     }
 }

@@ -167,6 +167,30 @@ pub fn page(d: &RunData) -> String {
         escape(&half),
         note
     );
+    if !s.gates.is_empty() {
+        let failed = s.failed_gates().count();
+        h += &format!(
+            "<h2>Requirements</h2>\n<p class=\"headline{}\" id=\"gates\" data-failed=\"{failed}\">{}</p>\n<table class=\"counts\">\n<thead><tr><th>requirement</th><th>key</th><th>measured</th><th>required</th><th>verdict</th></tr></thead>\n",
+            if failed > 0 { " warn" } else { "" },
+            if failed == 0 {
+                format!("All {} requirements passed.", s.gates.len())
+            } else {
+                format!("{failed} of {} requirements failed.", s.gates.len())
+            }
+        );
+        for v in &s.gates {
+            h += &format!(
+                "<tr><td><code>{}</code></td><td><code>{}</code></td><td>{}</td><td>{} {}</td><td>{}</td></tr>\n",
+                escape(&v.gate),
+                escape(&v.key),
+                v.value.map_or("undefined".into(), number),
+                escape(v.op.symbol()),
+                number(v.threshold),
+                if v.pass { "passed" } else { "<strong class=\"warn\">failed</strong>" }
+            );
+        }
+        h += "</table>\n";
+    }
     if o.completed == 0 {
         h += "<p class=\"warn\" id=\"nothing-completed\">No trajectory completed the mission: the metrics over completed missions are empty; see the outcomes, the failure breakdown and the worst failure below.</p>\n";
     }

@@ -6,7 +6,9 @@ pub mod csv;
 pub mod data;
 pub mod figures;
 pub mod files;
+pub mod gates;
 pub mod html;
+pub mod markdown;
 pub mod summary;
 
 use crate::engine::RunOutput;
@@ -118,6 +120,10 @@ pub fn write_run(
     write_atomic(
         &dir.join("trajectories.csv"),
         csv::trajectories(&out.results).as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("summary.md"),
+        markdown::summary_md(summary, "").as_bytes(),
     )?;
     let json = serde_json::to_string_pretty(summary).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())

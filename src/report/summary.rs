@@ -286,6 +286,9 @@ pub struct Summary {
     /// The trajectory ids flown, when the run replayed some (`--only`).
     #[serde(default)]
     pub replayed_ids: Option<Vec<u32>>,
+    /// The run's acceptance gates and their verdicts (docs/ci.md).
+    #[serde(default)]
+    pub gates: Vec<crate::report::gates::Verdict>,
     #[serde(flatten)]
     pub stats: Statistics,
 }
@@ -336,7 +339,21 @@ impl Summary {
                 .filter(|c| !c.is_empty())
                 .map(String::from),
             replayed_ids: None,
+            gates: Vec::new(),
             stats: Statistics::of(&out.results, plan.seed),
         }
+        .judged(&run.gates)
+    }
+
+    /// The summary with `gates` evaluated on it.
+    pub fn judged(mut self, gates: &[crate::report::gates::Gate]) -> Self {
+        let value = serde_json::to_value(&self).expect("summary serialises");
+        self.gates = crate::report::gates::evaluate(gates, &value);
+        self
+    }
+
+    /// The gates that failed.
+    pub fn failed_gates(&self) -> impl Iterator<Item = &crate::report::gates::Verdict> {
+        self.gates.iter().filter(|v| !v.pass)
     }
 }

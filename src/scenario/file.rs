@@ -28,6 +28,15 @@ pub struct ScenarioFile {
     pub monte_carlo: MonteCarloFile,
     #[serde(default)]
     pub output: OutputFile,
+    #[serde(default)]
+    pub require: RequireFile,
+}
+
+/// `[require]`: acceptance gates on the run's summary (docs/ci.md).
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RequireFile {
+    pub gates: Vec<String>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -22,6 +22,8 @@ pub struct Overrides {
     pub trajectories: Option<u32>,
     pub seed: Option<u64>,
     pub traces: Option<u32>,
+    /// Gates from the command line (`--require`), added to the file's.
+    pub require: Vec<String>,
 }
 
 /// A validated run: the built plan plus what the reports need to say about it.
@@ -38,6 +40,8 @@ pub struct Run {
     pub traces: u32,
     /// Output directory from the scenario, if it names one.
     pub output_dir: Option<PathBuf>,
+    /// Acceptance gates: the file's `[require]` and `--require`.
+    pub gates: Vec<crate::report::gates::Gate>,
 }
 
 /// Parses scenario text; `file` names it in errors.
@@ -194,6 +198,7 @@ pub fn from_file(
         parsed.output.traces = t;
     }
     let check = Check { file };
+    let gates = gates(file, &parsed.require.gates, &overrides.require)?;
     let model = build::model(&check, &parsed, base)?;
     let table = build::table(&check, &model)?;
     // A name given in the file must be a slug; one taken from the file
@@ -225,7 +230,46 @@ pub fn from_file(
         plan,
         traces: model.traces.min(model.trajectories),
         output_dir: parsed.output.dir.as_ref().map(PathBuf::from),
+        gates,
     })
+}
+
+/// The gates of a run: `[require] gates` of `file`, then `--require`, each
+/// parsed and checked against the keys a summary has.
+pub fn gates(
+    file: &str,
+    in_file: &[String],
+    flags: &[String],
+) -> Result<Vec<crate::report::gates::Gate>> {
+    let single = |g: crate::report::gates::Gate| {
+        match g.case {
+        Some(_) => Err(format!(
+            "requirement `{}`: `case:` names a case of a study; a scenario's gates apply to its run",
+            g.text
+        )),
+        None => Ok(g),
+    }
+    };
+    let from_file = in_file.iter().enumerate().map(|(i, g)| {
+        crate::report::gates::parse(g)
+            .and_then(single)
+            .map_err(|why| Error::Field {
+                file: file.to_string(),
+                field: format!("require.gates[{i}]"),
+                value: format!("\"{g}\""),
+                valid: why,
+            })
+    });
+    let from_flags = flags.iter().map(|g| {
+        crate::report::gates::parse(g)
+            .and_then(single)
+            .map_err(|why| Error::Flag {
+                flag: "--require".into(),
+                value: format!("'{g}'"),
+                valid: why,
+            })
+    });
+    from_file.chain(from_flags).collect()
 }
 
 /// The built-in default scenario (the paper's aerostat on the default survey).

@@ -33,6 +33,9 @@ pub struct StudyFile {
     /// Success probability a case needs to enter the energy / tracking
     /// trade-off (default 0.9).
     pub success_threshold: Option<f64>,
+    /// Acceptance gates on every case, or on one with `case:NAME:`.
+    #[serde(default)]
+    pub require: crate::scenario::file::RequireFile,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -85,6 +88,26 @@ pub struct Study {
     pub baseline: usize,
     /// Success probability a case needs to enter the trade-off.
     pub success_threshold: f64,
+    /// The study's gates (`[require]` and `--require`), each for every case
+    /// or for the case it names.
+    pub gates: Vec<crate::report::gates::Gate>,
+}
+
+impl Study {
+    /// The gates that apply to `case`: its scenario's own, then the study's
+    /// for every case and for this one.
+    pub fn gates_of(&self, case: &Case) -> Vec<crate::report::gates::Gate> {
+        case.run
+            .gates
+            .iter()
+            .chain(
+                self.gates
+                    .iter()
+                    .filter(|g| g.case.as_ref().is_none_or(|c| *c == case.name)),
+            )
+            .cloned()
+            .collect()
+    }
 }
 
 fn err(file: &str, field: &str, value: impl std::fmt::Display, valid: &str) -> Error {
@@ -148,7 +171,7 @@ pub fn folder(s: &str) -> String {
 }
 
 /// Reads, expands and validates a study.
-pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
+pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Result<Study> {
     let file = path.display().to_string();
     let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
     let s: StudyFile = toml::from_str(&text).map_err(|e| Error::Syntax {
@@ -297,7 +320,7 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
     let overrides = Overrides {
         trajectories: trajectories.or(s.trajectories),
         seed: s.seed,
-        traces: None,
+        ..Default::default()
     };
     let base_name = base
         .get("name")
@@ -389,6 +412,38 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
             run,
         });
     }
+    let mut gates = Vec::new();
+    let sources = s
+        .require
+        .gates
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (g, format!("require.gates[{i}]")))
+        .chain(require.iter().map(|g| (g, String::new())));
+    for (text, field) in sources {
+        let fail = |why: String| {
+            if field.is_empty() {
+                Error::Flag {
+                    flag: "--require".into(),
+                    value: format!("'{text}'"),
+                    valid: why,
+                }
+            } else {
+                err(&file, &field, format!("\"{text}\""), &why)
+            }
+        };
+        let g = crate::report::gates::parse(text).map_err(fail)?;
+        if let Some(c) = &g.case {
+            if !cases.iter().any(|k| k.name == *c) {
+                let names: Vec<&str> = cases.iter().map(|k| k.name.as_str()).collect();
+                return Err(fail(format!(
+                    "requirement `{text}`: the study has no case `{c}`; cases: {}",
+                    names.join(", ")
+                )));
+            }
+        }
+        gates.push(g);
+    }
     Ok(Study {
         name: study_name,
         description: s.description,
@@ -397,5 +452,6 @@ pub fn load(path: &Path, trajectories: Option<u32>) -> Result<Study> {
         cases,
         baseline,
         success_threshold,
+        gates,
     })
 }

@@ -5,6 +5,7 @@ mod cli;
 mod controller;
 mod determinism;
 mod fuzz;
+mod gates;
 mod gpu;
 mod outputs;
 mod physics;

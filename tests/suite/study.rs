@@ -214,6 +214,7 @@ fn bundled_studies_load() {
         let s = skysail::study::load(
             &root().join(format!("scenarios/studies/{name}.toml")),
             Some(10),
+            &[],
         )
         .unwrap();
         assert!(s.cases.len() >= 10, "{name}: {} cases", s.cases.len());

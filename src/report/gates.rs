@@ -1,0 +1,450 @@
+//! Acceptance gates: requirements on a run's `summary.json` that set the
+//! exit status (docs/ci.md).
+//!
+//! A gate is `[case:NAME:] KEY OP NUMBER [UNIT]`, for example
+//! `success.ci95.lo >= 0.9` or `energy_j.p50 <= 150 kJ`. KEY names a number
+//! in `summary.json` (an interval bound as `.lo` or `.hi`); a metric of
+//! completed missions may drop its `metrics.` prefix, and `flown.` stands
+//! for `metrics_flown.`. Gates are parsed and checked against the keys a
+//! summary has before anything flies, and evaluated on the summary after.
+
+use crate::report::summary::{COMPLETED_METRICS, FLOWN_METRICS};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// A comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Op {
+    #[serde(rename = "<")]
+    Lt,
+    #[serde(rename = "<=")]
+    Le,
+    #[serde(rename = ">")]
+    Gt,
+    #[serde(rename = ">=")]
+    Ge,
+    #[serde(rename = "==")]
+    Eq,
+}
+
+impl Op {
+    const ALL: [(&'static str, Op); 5] = [
+        ("<=", Op::Le),
+        (">=", Op::Ge),
+        ("==", Op::Eq),
+        ("<", Op::Lt),
+        (">", Op::Gt),
+    ];
+    pub fn symbol(self) -> &'static str {
+        Self::ALL.iter().find(|(_, o)| *o == self).unwrap().0
+    }
+    fn holds(self, value: f64, threshold: f64) -> bool {
+        match self {
+            Op::Lt => value < threshold,
+            Op::Le => value <= threshold,
+            Op::Gt => value > threshold,
+            Op::Ge => value >= threshold,
+            Op::Eq => value == threshold,
+        }
+    }
+}
+
+/// A parsed gate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gate {
+    /// The gate as written.
+    pub text: String,
+    /// The study case it is for (`case:NAME:`), or every run.
+    pub case: Option<String>,
+    /// The path of the number in `summary.json`, dot-separated; the last
+    /// part may be `lo` or `hi` of an interval.
+    pub key: String,
+    pub op: Op,
+    /// The threshold in the key's unit.
+    pub threshold: f64,
+}
+
+/// A gate evaluated on a summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Verdict {
+    pub gate: String,
+    pub key: String,
+    pub op: Op,
+    /// Threshold in the key's unit.
+    pub threshold: f64,
+    /// The measured value (`null` when the summary has none: a gate on an
+    /// undefined value fails).
+    pub value: Option<f64>,
+    pub pass: bool,
+}
+
+/// What a unit suffix can be for a key, by the key's quantity.
+struct Quantity {
+    name: &'static str,
+    base: &'static str,
+    units: &'static [(&'static str, f64)],
+}
+
+const ENERGY: Quantity = Quantity {
+    name: "energy",
+    base: "J",
+    units: &[
+        ("J", 1.0),
+        ("kJ", 1e3),
+        ("MJ", 1e6),
+        ("Wh", 3600.0),
+        ("kWh", 3.6e6),
+    ],
+};
+const ENERGY_PER_KM: Quantity = Quantity {
+    name: "energy per distance",
+    base: "J/km",
+    units: &[("J/km", 1.0), ("kJ/km", 1e3), ("MJ/km", 1e6)],
+};
+const LENGTH: Quantity = Quantity {
+    name: "length",
+    base: "m",
+    units: &[("m", 1.0), ("km", 1e3)],
+};
+const SPEED: Quantity = Quantity {
+    name: "speed",
+    base: "m/s",
+    units: &[("m/s", 1.0), ("km/h", 1.0 / 3.6), ("kn", 1852.0 / 3600.0)],
+};
+const TIME: Quantity = Quantity {
+    name: "time",
+    base: "s",
+    units: &[("s", 1.0), ("min", 60.0), ("h", 3600.0)],
+};
+const FRACTION: Quantity = Quantity {
+    name: "fraction",
+    base: "1",
+    units: &[("%", 0.01)],
+};
+const PLAIN: Quantity = Quantity {
+    name: "plain number",
+    base: "1",
+    units: &[],
+};
+
+/// The quantity of the number a metric name stands for.
+fn quantity_of_metric(name: &str) -> &'static Quantity {
+    if name == "energy_per_km_j" {
+        &ENERGY_PER_KM
+    } else if name.ends_with("_mps") {
+        &SPEED
+    } else if name.ends_with("_j") {
+        &ENERGY
+    } else if name.ends_with("_frac") {
+        &FRACTION
+    } else if name.ends_with("_s") {
+        &TIME
+    } else if name.ends_with("_m") {
+        &LENGTH
+    } else {
+        &PLAIN
+    }
+}
+
+/// Statistics of a metric: plain, and those that are intervals.
+const STATS: [&str; 10] = [
+    "n", "mean", "std", "p05", "p50", "p90", "p95", "p99", "min", "max",
+];
+const INTERVAL_STATS: [&str; 2] = ["mean_ci95", "p50_ci95"];
+
+/// An error in a gate, said so that it can be fixed.
+fn bad(text: &str, why: String) -> String {
+    format!("requirement `{text}`: {why}")
+}
+
+/// The canonical key and its quantity, or why the key is not one.
+fn resolve(key: &str) -> Result<(String, &'static Quantity), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let bound = |p: &str| p == "lo" || p == "hi";
+    let metric = |group: &str,
+                  names: &[&str],
+                  rest: &[&str]|
+     -> Result<(String, &'static Quantity), String> {
+        let Some((name, stat)) = rest.split_first() else {
+            return Err(format!(
+                "`{group}` needs a metric, one of {}",
+                names.join(", ")
+            ));
+        };
+        if !names.contains(name) {
+            return Err(format!(
+                "`{name}` is not a metric of `{group}`; metrics: {}",
+                names.join(", ")
+            ));
+        }
+        let q = quantity_of_metric(name);
+        match stat {
+            [s] if STATS.contains(s) => Ok((
+                format!("{group}.{name}.{s}"),
+                if *s == "n" { &PLAIN } else { q },
+            )),
+            [s, b] if INTERVAL_STATS.contains(s) && bound(b) => {
+                Ok((format!("{group}.{name}.{s}.{b}"), q))
+            }
+            _ => Err(format!(
+                "`{}` is not a statistic of `{name}`; statistics: {}, and {} with .lo or .hi",
+                stat.join("."),
+                STATS.join(", "),
+                INTERVAL_STATS.join(", ")
+            )),
+        }
+    };
+    let completed: Vec<&str> = COMPLETED_METRICS.iter().map(|(n, _)| *n).collect();
+    let flown: Vec<&str> = FLOWN_METRICS.iter().map(|(n, _)| *n).collect();
+    match parts.as_slice() {
+        ["success", s] if ["n", "k"].contains(s) => Ok((key.to_string(), &PLAIN)),
+        ["success", "p"] => Ok((key.to_string(), &FRACTION)),
+        ["success", "ci95", b] if bound(b) => Ok((key.to_string(), &FRACTION)),
+        ["outcomes", o] if crate::model::flight::Outcome::parse(o).is_some() => {
+            Ok((key.to_string(), &PLAIN))
+        }
+        ["wind_limit_mps", s] if ["p90", "p50"].contains(s) => Ok((key.to_string(), &SPEED)),
+        ["wind_limit_mps", s, b] if ["p90_ci95", "p50_ci95"].contains(s) && bound(b) => {
+            Ok((key.to_string(), &SPEED))
+        }
+        ["throughput_traj_steps_per_s"] => Ok((key.to_string(), &PLAIN)),
+        ["wall_s"] => Ok((key.to_string(), &TIME)),
+        ["metrics", rest @ ..] => metric("metrics", &completed, rest),
+        ["metrics_flown", rest @ ..] | ["flown", rest @ ..] => {
+            metric("metrics_flown", &flown, rest)
+        }
+        [name, ..] if completed.contains(name) => metric("metrics", &completed, &parts),
+        _ => Err(format!(
+            "unknown key `{key}`; keys are success.p, success.ci95.lo|hi, success.n|k, \
+             outcomes.<outcome>, wind_limit_mps.p90|p50, wind_limit_mps.p90_ci95.lo|hi, \
+             <metric>.<statistic> for completed missions (for example energy_j.p50), \
+             flown.<metric>.<statistic>, wall_s, throughput_traj_steps_per_s"
+        )),
+    }
+}
+
+/// Parses one gate.
+pub fn parse(text: &str) -> Result<Gate, String> {
+    let mut rest = text.trim();
+    let mut case = None;
+    if let Some(after) = rest.strip_prefix("case:") {
+        let Some((name, tail)) = after.split_once(':') else {
+            return Err(bad(
+                text,
+                "`case:` needs `case:NAME:` before the requirement".into(),
+            ));
+        };
+        if name.trim().is_empty() {
+            return Err(bad(text, "`case:` names no case".into()));
+        }
+        case = Some(name.trim().to_string());
+        rest = tail.trim();
+    }
+    let Some((at, sym, op)) = Op::ALL
+        .iter()
+        .filter_map(|(sym, op)| rest.find(sym).map(|at| (at, *sym, *op)))
+        .min_by_key(|(at, sym, _)| (*at, std::cmp::Reverse(sym.len())))
+    else {
+        return Err(bad(
+            text,
+            "no comparison; use one of <, <=, >, >=, ==".into(),
+        ));
+    };
+    let key = rest[..at].trim();
+    let value = rest[at + sym.len()..].trim();
+    if key.is_empty() {
+        return Err(bad(text, "no key before the comparison".into()));
+    }
+    let (key, quantity) = resolve(key).map_err(|why| bad(text, why))?;
+    // The number, then an optional unit.
+    let split = value
+        .char_indices()
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+' || c == '_')
+                && !((c == 'e' || c == 'E')
+                    && value[i + 1..]
+                        .starts_with(|n: char| n.is_ascii_digit() || n == '-' || n == '+'))
+        })
+        .map_or(value.len(), |(i, _)| i);
+    let (number, unit) = (value[..split].trim(), value[split..].trim());
+    let number: f64 = number.replace('_', "").parse().map_err(|_| {
+        bad(
+            text,
+            format!("`{value}` is not a number (with an optional unit)"),
+        )
+    })?;
+    if !number.is_finite() {
+        return Err(bad(text, format!("`{value}` is not a finite number")));
+    }
+    let factor = if unit.is_empty() {
+        1.0
+    } else {
+        quantity
+            .units
+            .iter()
+            .find(|(u, _)| *u == unit)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| {
+                let valid: Vec<&str> = quantity.units.iter().map(|(u, _)| *u).collect();
+                bad(
+                    text,
+                    if valid.is_empty() {
+                        format!(
+                            "`{key}` is a {} and takes no unit, not `{unit}`",
+                            quantity.name
+                        )
+                    } else {
+                        format!(
+                            "`{unit}` is not a unit of {} ({key} is in {}); use {} or none",
+                            quantity.name,
+                            quantity.base,
+                            valid.join(", ")
+                        )
+                    },
+                )
+            })?
+    };
+    Ok(Gate {
+        text: text.trim().to_string(),
+        case,
+        key,
+        op,
+        threshold: number * factor,
+    })
+}
+
+/// The number at `key` in `summary` (a `summary.json` value), if any.
+fn lookup(summary: &Value, key: &str) -> Option<f64> {
+    let mut v = summary;
+    for part in key.split('.') {
+        v = match (part, v) {
+            ("lo", Value::Array(a)) => a.first()?,
+            ("hi", Value::Array(a)) => a.get(1)?,
+            (p, Value::Object(m)) => m.get(p)?,
+            _ => return None,
+        };
+    }
+    v.as_f64().filter(|x| x.is_finite())
+}
+
+/// Evaluates `gates` on `summary`.
+pub fn evaluate<'a>(gates: impl IntoIterator<Item = &'a Gate>, summary: &Value) -> Vec<Verdict> {
+    gates
+        .into_iter()
+        .map(|g| {
+            let value = lookup(summary, &g.key);
+            Verdict {
+                gate: g.text.clone(),
+                key: g.key.clone(),
+                op: g.op,
+                threshold: g.threshold,
+                value,
+                pass: value.is_some_and(|v| g.op.holds(v, g.threshold)),
+            }
+        })
+        .collect()
+}
+
+/// One line per verdict, for stderr and the summaries.
+pub fn describe(v: &Verdict) -> String {
+    let value = v.value.map_or("undefined".to_string(), |x| format!("{x}"));
+    format!(
+        "{} `{}`: {} = {} (required {} {})",
+        if v.pass { "passed" } else { "FAILED" },
+        v.gate,
+        v.key,
+        value,
+        v.op.symbol(),
+        v.threshold
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grammar_keys_and_units() {
+        let g = parse("success.p >= 0.95").unwrap();
+        assert_eq!(
+            (g.key.as_str(), g.op, g.threshold),
+            ("success.p", Op::Ge, 0.95)
+        );
+        let g = parse("energy_j.p50 <= 150 kJ").unwrap();
+        assert_eq!(
+            (g.key.as_str(), g.op, g.threshold),
+            ("metrics.energy_j.p50", Op::Le, 150e3)
+        );
+        assert_eq!(parse("energy_j.p50<=1.5e5").unwrap().threshold, 1.5e5);
+        assert_eq!(parse("success.ci95.lo > 90 %").unwrap().threshold, 0.9);
+        assert_eq!(
+            parse("wind_limit_mps.p90_ci95.lo >= 27 km/h")
+                .unwrap()
+                .threshold,
+            7.5
+        );
+        assert_eq!(
+            parse("flown.flight_time_s.p90 < 20 min").unwrap().key,
+            "metrics_flown.flight_time_s.p90"
+        );
+        assert_eq!(
+            parse("metrics.energy_j.p50_ci95.hi < 1 MJ")
+                .unwrap()
+                .threshold,
+            1e6
+        );
+        assert_eq!(
+            parse("max_cross_track_m.p90 <= 0.01 km").unwrap().threshold,
+            10.0
+        );
+        assert_eq!(parse("outcomes.numerical == 0").unwrap().op, Op::Eq);
+        let g = parse("case:big-sails: success.p >= 0.9").unwrap();
+        assert_eq!(
+            (g.case.as_deref(), g.key.as_str()),
+            (Some("big-sails"), "success.p")
+        );
+        for (text, says) in [
+            ("succes.p >= 1", "unknown key `succes.p`"),
+            ("energy_j.p51 <= 1", "is not a statistic of `energy_j`"),
+            ("energy_j.p50 <= 1 m", "`m` is not a unit of energy"),
+            ("success.n >= 5 kJ", "takes no unit"),
+            ("success.p 0.9", "no comparison"),
+            ("success.p >= lots", "is not a number"),
+            (">= 0.9", "no key"),
+            (
+                "flown.rms_cross_track_m.p50 < 1",
+                "is not a metric of `metrics_flown`",
+            ),
+            ("case:: success.p >= 1", "names no case"),
+            ("energy_j.p50_ci95 <= 1", "is not a statistic"),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert!(e.contains(says) && e.contains(text), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn evaluation_reads_numbers_bounds_and_undefined_values() {
+        let summary = serde_json::json!({
+            "success": {"n": 100, "k": 96, "p": 0.96, "ci95": [0.90, 0.985]},
+            "metrics": {"energy_j": {"p50": 1.2e5, "p50_ci95": [1.1e5, 1.3e5]}},
+            "wind_limit_mps": {"p90": null},
+        });
+        let gates: Vec<Gate> = [
+            "success.p >= 0.95",
+            "success.ci95.lo >= 0.95",
+            "energy_j.p50_ci95.hi <= 125 kJ",
+            "wind_limit_mps.p90 >= 7",
+            "success.k == 96",
+        ]
+        .iter()
+        .map(|t| parse(t).unwrap())
+        .collect();
+        let v = evaluate(&gates, &summary);
+        let pass: Vec<bool> = v.iter().map(|v| v.pass).collect();
+        assert_eq!(pass, [true, false, false, false, true]);
+        assert_eq!(v[1].value, Some(0.90));
+        assert_eq!(v[3].value, None);
+        assert!(describe(&v[3]).contains("undefined") && describe(&v[1]).starts_with("FAILED"));
+    }
+}
