@@ -866,16 +866,12 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let staged = report::Staged::begin(&out)?;
     let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
     let mut reused = Vec::with_capacity(study.cases.len());
-    let mut summaries: Vec<Summary> = Vec::with_capacity(study.cases.len());
     for (i, case) in study.cases.iter().enumerate() {
         let dir = out.join("cases").join(&case.name);
         let key = crate::study::case_key(case, &engine_key);
         let gates = study.gates_of(case);
         match crate::study::finished(&dir, &key) {
             Ok(()) => {
-                // A reused case is judged afresh on its summary: gates do
-                // not change what was flown.
-                summaries.push(report::data::RunData::load(&dir)?.summary.judged(&gates));
                 if !args.quiet {
                     say!(
                         "[{}/{}] {}: finished earlier, files verified, reused",
@@ -923,40 +919,26 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
                 summary.wall_s
             );
         }
-        summaries.push(summary);
     }
     // The comparison is rendered completely beside the study folder, which
     // it then replaces in one swap, the finished cases carried over.
-    crate::study::compare(&study, &out, staged.dir(), &reused)?;
-    let cases: Vec<(&str, &Summary)> = study
-        .cases
-        .iter()
-        .map(|c| c.name.as_str())
-        .zip(summaries.iter())
-        .collect();
-    report::files::write_atomic(
-        &staged.dir().join("summary.md"),
-        report::markdown::study_md(&study.name, &study.description, &cases, "").as_bytes(),
-    )?;
+    let compared = crate::study::compare(&study, &out, staged.dir(), &reused)?;
     staged.commit_keeping("cases")?;
     if !args.quiet {
         say!("wrote {}", out.join("index.html").display());
     }
     if let Some(file) = &args.summary_to {
         let prefix = format!("{}/", out.display());
-        append_text(
-            file,
-            &report::markdown::study_md(&study.name, &study.description, &cases, &prefix),
-        )?;
+        append_text(file, &report::markdown::study_md(&compared, &prefix))?;
     }
     let mut failed = 0;
     let mut total = 0;
-    for (name, s) in &cases {
-        for v in &s.gates {
-            eprintln!("{name}: {}", report::gates::describe(v));
+    for c in &compared.cases {
+        for v in &c.gates {
+            eprintln!("{}: {}", c.name, report::gates::describe(v));
         }
-        failed += s.failed_gates().count();
-        total += s.gates.len();
+        failed += c.gates.iter().filter(|v| !v.pass).count();
+        total += c.gates.len();
     }
     if failed > 0 {
         return Err(Error::GatesFailed {

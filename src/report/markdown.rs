@@ -4,6 +4,7 @@
 use crate::report::gates::describe;
 use crate::report::html::number;
 use crate::report::summary::Summary;
+use crate::study::compare::StudySummary;
 
 /// The Markdown summary of a run; links are relative to `prefix` (the run
 /// folder as seen from where the text will be read; "" inside it).
@@ -97,39 +98,52 @@ pub fn summary_md(s: &Summary, prefix: &str) -> String {
 
 /// The Markdown summary of a study: one row per case and the verdicts of
 /// its gates; links relative to `prefix` (the study folder).
-pub fn study_md(name: &str, description: &str, cases: &[(&str, &Summary)], prefix: &str) -> String {
-    let mut m = format!("## skysail study: {name}\n\n");
-    if !description.is_empty() {
-        m += &format!("{description}\n\n");
+pub fn study_md(s: &StudySummary, prefix: &str) -> String {
+    let mut m = format!("## skysail study: {}\n\n", s.study);
+    if !s.description.is_empty() {
+        m += &format!("{}\n\n", s.description);
     }
     m += "| case | success (95 % interval) | 90 % wind limit | energy, median | RMS cross-track, median | requirements |\n|---|---|---|---|---|---|\n";
-    for (case, s) in cases {
-        let st = &s.stats;
-        let e = st.metrics.get("energy_j");
-        let r = st.metrics.get("rms_cross_track_m");
-        let (n, failed) = (s.gates.len(), s.failed_gates().count());
+    for c in &s.cases {
+        let failed = c.gates.iter().filter(|v| !v.pass).count();
         m += &format!(
-            "| [{case}]({prefix}cases/{case}/index.html) | {} % ({} .. {} %) | {} | {} | {} | {} |\n",
-            number(100.0 * st.success.p),
-            number(100.0 * st.success.ci95[0]),
-            number(100.0 * st.success.ci95[1]),
-            st.wind_limit_mps
+            "| [{}]({prefix}cases/{}/index.html) | {} % ({} .. {} %) | {} | {} | {} | {} |\n",
+            c.name,
+            c.name,
+            number(100.0 * c.success.p),
+            number(100.0 * c.success.ci95[0]),
+            number(100.0 * c.success.ci95[1]),
+            c.wind_limit_mps
                 .p90
-                .map_or("none in the sampled winds".into(), |v| format!("{} m/s", number(v))),
-            if e.n > 0 { format!("{} kJ", number(e.p50 * 1e-3)) } else { "-".into() },
-            if r.n > 0 { format!("{} m", number(r.p50)) } else { "-".into() },
-            match (n, failed) {
+                .map_or("none in the sampled winds".into(), |v| format!(
+                    "{} m/s",
+                    number(v)
+                )),
+            if c.energy_j.n > 0 {
+                format!("{} kJ", number(c.energy_j.p50 * 1e-3))
+            } else {
+                "-".into()
+            },
+            if c.rms_cross_track_m.n > 0 {
+                format!("{} m", number(c.rms_cross_track_m.p50))
+            } else {
+                "-".into()
+            },
+            match (c.gates.len(), failed) {
                 (0, _) => "-".to_string(),
                 (n, 0) => format!("all {n} passed"),
                 (n, f) => format!("**{f} of {n} failed**"),
             }
         );
     }
-    let failing: Vec<String> = cases
+    let failing: Vec<String> = s
+        .cases
         .iter()
-        .flat_map(|(case, s)| {
-            s.failed_gates()
-                .map(move |v| format!("- {case}: {}", describe(v)))
+        .flat_map(|c| {
+            c.gates
+                .iter()
+                .filter(|v| !v.pass)
+                .map(move |v| format!("- {}: {}", c.name, describe(v)))
         })
         .collect();
     if !failing.is_empty() {

@@ -69,6 +69,9 @@ pub struct CaseSummary {
     pub vs_baseline: Vec<Difference>,
     /// Whether the case was taken from an earlier run of the study.
     pub reused: bool,
+    /// The case's acceptance gates, judged on its summary (docs/ci.md).
+    #[serde(default)]
+    pub gates: Vec<crate::report::gates::Verdict>,
 }
 
 /// Where and how a study was run.
@@ -199,6 +202,7 @@ pub fn case_summary(
         energy_flown_j: st.metrics_flown.get("energy_j").clone(),
         vs_baseline: differences(results, base, s.seed),
         reused,
+        gates: Vec::new(),
     }
 }
 

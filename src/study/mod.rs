@@ -157,7 +157,7 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
         if !engines.contains(&engine) {
             engines.push(engine);
         }
-        cases.push(case_summary(
+        let mut case = case_summary(
             &c.name,
             &c.labels,
             &summary,
@@ -165,7 +165,10 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
             &base_results,
             study.success_threshold,
             reused[i],
-        ));
+        );
+        // Judged afresh, so that a reused case meets the gates of this sweep.
+        case.gates = summary.judged(&study.gates_of(c)).gates;
+        cases.push(case);
     }
     let plan = &study.cases[study.baseline].run.plan;
     let s = StudySummary {
@@ -194,5 +197,9 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
             .as_bytes(),
     )?;
     page::write(study, &s, into)?;
+    report::write_atomic(
+        &into.join("summary.md"),
+        report::markdown::study_md(&s, "").as_bytes(),
+    )?;
     Ok(s)
 }

@@ -723,6 +723,36 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
         );
     }
     h += "</tbody>\n</table>\n<p>Data: <a href=\"cases.csv\">cases.csv</a>, <a href=\"study.json\">study.json</a>.</p>\n";
+    let verdicts: Vec<(&CaseSummary, &crate::report::gates::Verdict)> = s
+        .cases
+        .iter()
+        .flat_map(|c| c.gates.iter().map(move |v| (c, v)))
+        .collect();
+    if !verdicts.is_empty() {
+        let failed = verdicts.iter().filter(|(_, v)| !v.pass).count();
+        h += &format!(
+            "<h2>Requirements</h2>\n<p id=\"gates\" data-failed=\"{failed}\">{}</p>\n<table>\n<thead><tr><th>case</th><th>requirement</th><th>measured</th><th>verdict</th></tr></thead>\n<tbody>\n",
+            if failed == 0 {
+                format!("All {} requirements passed.", verdicts.len())
+            } else {
+                format!("{failed} of {} requirements failed.", verdicts.len())
+            }
+        );
+        for (c, v) in verdicts {
+            h += &format!(
+                "<tr><td>{}</td><td><code>{}</code></td><td>{}</td><td>{}</td></tr>\n",
+                escape(&c.name),
+                escape(&v.gate),
+                v.value.map_or("undefined".into(), number),
+                if v.pass {
+                    "passed"
+                } else {
+                    "<strong>failed</strong>"
+                }
+            );
+        }
+        h += "</tbody>\n</table>\n";
+    }
     for (name, _, caption) in &figures {
         h += &format!(
             "<figure><img src=\"{name}\" alt=\"{c}\"/><figcaption>{c}</figcaption></figure>\n",
