@@ -109,7 +109,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if let Some(file) = &args.summary_to {
         append_summary(file, &summary, &dir)?;
     }
-    judge(&summary.gates, &dir.display().to_string())
+    judge(
+        summary.gates.iter().map(|v| ("", v)),
+        &dir.display().to_string(),
+    )
 }
 
 /// Appends the Markdown summary of the run in `dir` to `file` (created if
@@ -132,16 +135,23 @@ fn append_text(file: &Path, text: &str) -> Result<()> {
     Ok(())
 }
 
-/// Lists the verdicts on stderr; an error (exit status 1) when any failed.
-fn judge(verdicts: &[report::gates::Verdict], where_: &str) -> Result<()> {
-    for v in verdicts {
-        eprintln!("{}", report::gates::describe(v));
+/// Lists the verdicts on stderr, each after its label (a study's case name,
+/// or nothing); an error (exit status 1) when any failed.
+fn judge<'a>(
+    verdicts: impl IntoIterator<Item = (&'a str, &'a report::gates::Verdict)>,
+    where_: &str,
+) -> Result<()> {
+    let (mut failed, mut total) = (0, 0);
+    for (label, v) in verdicts {
+        let sep = if label.is_empty() { "" } else { ": " };
+        eprintln!("{label}{sep}{}", report::gates::describe(v));
+        total += 1;
+        failed += usize::from(!v.pass);
     }
-    let failed = verdicts.iter().filter(|v| !v.pass).count();
     if failed > 0 {
         return Err(Error::GatesFailed {
             failed,
-            total: verdicts.len(),
+            total,
             where_: where_.to_string(),
         }
         .into());
@@ -869,7 +879,6 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     for (i, case) in study.cases.iter().enumerate() {
         let dir = out.join("cases").join(&case.name);
         let key = crate::study::case_key(case, &engine_key);
-        let gates = study.gates_of(case);
         match crate::study::finished(&dir, &key) {
             Ok(()) => {
                 if !args.quiet {
@@ -896,7 +905,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         // Keyed by the engine that actually flew the case: one that fell
         // back to the CPU under `auto` is recorded as CPU.
         let run = Run {
-            gates,
+            gates: study.gates_of(case),
             ..case.run.clone()
         };
         let summary = execute(engine.as_ref(), &run, &dir, &how, &|d, s| {
@@ -931,24 +940,13 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         let prefix = format!("{}/", out.display());
         append_text(file, &report::markdown::study_md(&compared, &prefix))?;
     }
-    let mut failed = 0;
-    let mut total = 0;
-    for c in &compared.cases {
-        for v in &c.gates {
-            eprintln!("{}: {}", c.name, report::gates::describe(v));
-        }
-        failed += c.gates.iter().filter(|v| !v.pass).count();
-        total += c.gates.len();
-    }
-    if failed > 0 {
-        return Err(Error::GatesFailed {
-            failed,
-            total,
-            where_: out.display().to_string(),
-        }
-        .into());
-    }
-    Ok(())
+    judge(
+        compared
+            .cases
+            .iter()
+            .flat_map(|c| c.gates.iter().map(|v| (c.name.as_str(), v))),
+        &out.display().to_string(),
+    )
 }
 
 /// `skysail report DIR`: re-renders figures and page from a finished run.

@@ -235,41 +235,49 @@ pub fn from_file(
 }
 
 /// The gates of a run: `[require] gates` of `file`, then `--require`, each
-/// parsed and checked against the keys a summary has.
-pub fn gates(
+/// parsed and checked against the keys a summary has and by `check` (what
+/// the gate's `case:` may name), errors naming the file's field or the flag.
+pub fn parse_gates(
+    file: &str,
+    in_file: &[String],
+    flags: &[String],
+    check: impl Fn(&crate::report::gates::Gate) -> std::result::Result<(), String>,
+) -> Result<Vec<crate::report::gates::Gate>> {
+    let parse =
+        |g: &String| crate::report::gates::parse(g).and_then(|gate| check(&gate).map(|()| gate));
+    let from_file = in_file.iter().enumerate().map(|(i, g)| {
+        parse(g).map_err(|why| Error::Field {
+            file: file.to_string(),
+            field: format!("require.gates[{i}]"),
+            value: format!("\"{g}\""),
+            valid: why,
+        })
+    });
+    let from_flags = flags.iter().map(|g| {
+        parse(g).map_err(|why| Error::Flag {
+            flag: "--require".into(),
+            value: format!("'{g}'"),
+            valid: why,
+        })
+    });
+    from_file.chain(from_flags).collect()
+}
+
+/// The gates of a scenario's run, which may not name a study case.
+fn gates(
     file: &str,
     in_file: &[String],
     flags: &[String],
 ) -> Result<Vec<crate::report::gates::Gate>> {
-    let single = |g: crate::report::gates::Gate| {
+    parse_gates(file, in_file, flags, |g| {
         match g.case {
         Some(_) => Err(format!(
             "requirement `{}`: `case:` names a case of a study; a scenario's gates apply to its run",
             g.text
         )),
-        None => Ok(g),
+        None => Ok(()),
     }
-    };
-    let from_file = in_file.iter().enumerate().map(|(i, g)| {
-        crate::report::gates::parse(g)
-            .and_then(single)
-            .map_err(|why| Error::Field {
-                file: file.to_string(),
-                field: format!("require.gates[{i}]"),
-                value: format!("\"{g}\""),
-                valid: why,
-            })
-    });
-    let from_flags = flags.iter().map(|g| {
-        crate::report::gates::parse(g)
-            .and_then(single)
-            .map_err(|why| Error::Flag {
-                flag: "--require".into(),
-                value: format!("'{g}'"),
-                valid: why,
-            })
-    });
-    from_file.chain(from_flags).collect()
+    })
 }
 
 /// The built-in default scenario (the paper's aerostat on the default survey).

@@ -412,38 +412,18 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
             run,
         });
     }
-    let mut gates = Vec::new();
-    let sources = s
-        .require
-        .gates
-        .iter()
-        .enumerate()
-        .map(|(i, g)| (g, format!("require.gates[{i}]")))
-        .chain(require.iter().map(|g| (g, String::new())));
-    for (text, field) in sources {
-        let fail = |why: String| {
-            if field.is_empty() {
-                Error::Flag {
-                    flag: "--require".into(),
-                    value: format!("'{text}'"),
-                    valid: why,
-                }
-            } else {
-                err(&file, &field, format!("\"{text}\""), &why)
-            }
-        };
-        let g = crate::report::gates::parse(text).map_err(fail)?;
-        if let Some(c) = &g.case {
-            if !cases.iter().any(|k| k.name == *c) {
+    let gates =
+        crate::scenario::parse_gates(&file, &s.require.gates, require, |g| match &g.case {
+            Some(c) if !cases.iter().any(|k| k.name == *c) => {
                 let names: Vec<&str> = cases.iter().map(|k| k.name.as_str()).collect();
-                return Err(fail(format!(
-                    "requirement `{text}`: the study has no case `{c}`; cases: {}",
+                Err(format!(
+                    "requirement `{}`: the study has no case `{c}`; cases: {}",
+                    g.text,
                     names.join(", ")
-                )));
+                ))
             }
-        }
-        gates.push(g);
-    }
+            _ => Ok(()),
+        })?;
     Ok(Study {
         name: study_name,
         description: s.description,
