@@ -54,7 +54,7 @@ struct Params {
     max_yaw_rate: f32,
     max_yaw_accel: f32,
     abandon_steps: u32,
-    pad0: f32,
+    record_len: u32,
 }
 
 // Per-trajectory constants (TrajectoryConsts in src/model/flight.rs).
@@ -91,6 +91,10 @@ struct TrajIn {
     drag_scale: f32,
     control_mass: f32,
     force_ref: f32,
+    record_start: u32,
+    record_offset: f32,
+    pad0: f32,
+    pad1: f32,
 }
 
 // The evolving state of one trajectory (Flight in src/model/flight.rs).
@@ -135,6 +139,7 @@ struct TrajState {
     flags: u32,
     stall_mark: f32,
     stall_steps: u32,
+    record_j: u32,
 }
 
 struct Segment {
@@ -158,6 +163,9 @@ struct Segment {
 @group(0) @binding(3) var<storage, read> segments: array<Segment>;
 @group(0) @binding(4) var table_tex: texture_3d<f32>;
 @group(0) @binding(5) var<storage, read_write> traces: array<f32>;
+// The measured record: (time hi, time lo, wind x, wind y) per point
+// (RecordPoint in src/model/wind/generator.rs).
+@group(0) @binding(7) var<storage, read> wind_record: array<vec4<f32>>;
 
 const PI: f32 = 3.1415927;
 const TWO_PI: f32 = 6.2831855;

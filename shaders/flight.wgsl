@@ -67,7 +67,8 @@ fn rates(s: State, c: Controls, w: vec2<f32>) -> vec2<f32> {
 
 fn flight_init(p: TrajIn, id: u32) -> TrajState {
     let ws = wind_init(p, id);
-    let w0 = wind_vector(p, ws);
+    var record_j = p.record_start;
+    let w0 = wind_vector(p, ws, mean_wind(p, &record_j, 0u));
     let first = segments[0];
     var heading = angle2(vec2<f32>(first.tx, first.ty));
     if (norm2(w0) > 0.1) {
@@ -102,6 +103,7 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.flags = 0u;
     t.stall_mark = near.arc;
     t.stall_steps = 0u;
+    t.record_j = record_j;
     return t;
 }
 
@@ -126,7 +128,9 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
         t.f2 = c.f2;
     }
     let ws = wind_step(p, load_wind(t), id, k + 1u);
-    let w1 = wind_vector(p, ws);
+    var record_j = t.record_j;
+    let w1 = wind_vector(p, ws, mean_wind(p, &record_j, k + 1u));
+    t.record_j = record_j;
     let step = rk4_step(p, s, c, w0, w1, dt);
     var next = step.s;
     next.heading = wrap_pi(next.heading);

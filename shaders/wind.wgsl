@@ -71,10 +71,43 @@ fn gust(p: TrajIn, s: WindState) -> f32 {
     return 0.5 * s.gust_amp * (1.0 - cos(phase));
 }
 
-fn wind_vector(p: TrajIn, s: WindState) -> vec2<f32> {
-    let along = max(p.mean_speed + s.drift_speed, 0.0) + s.turb_u + gust(p, s);
+const NO_RECORD: u32 = 0xffffffffu;
+
+fn record_since(i: u32, j: u32) -> f32 {
+    return (wind_record[j].x - wind_record[i].x) + (wind_record[j].y - wind_record[i].y);
+}
+
+// The mean wind (speed, from-direction) at step boundary k; *j is the record
+// point at or before the time, carried along the trajectory.
+fn mean_wind(p: TrajIn, j: ptr<function, u32>, k: u32) -> vec2<f32> {
+    if (p.record_start == NO_RECORD) {
+        return vec2<f32>(p.mean_speed, p.from_rad);
+    }
+    let i0 = p.record_start;
+    let t = p.record_offset + f32(k) * P.dt;
+    var i = max(*j, i0);
+    while (i + 2u < P.record_len && record_since(i0, i + 1u) <= t) {
+        i = i + 1u;
+    }
+    *j = i;
+    let a = wind_record[i];
+    let b = wind_record[i + 1u];
+    let t_a = record_since(i0, i);
+    let span = record_since(i0, i + 1u) - t_a;
+    let f = min(max((t - t_a) / span, 0.0), 1.0);
+    let vx = a.z + (b.z - a.z) * f;
+    let vy = a.w + (b.w - a.w) * f;
+    let speed = sqrt(vx * vx + vy * vy);
+    if (speed < 1e-3) {
+        return vec2<f32>(speed, p.from_rad);
+    }
+    return vec2<f32>(speed, atan2(-vx, -vy));
+}
+
+fn wind_vector(p: TrajIn, s: WindState, mean: vec2<f32>) -> vec2<f32> {
+    let along = max(mean.x + s.drift_speed, 0.0) + s.turb_u + gust(p, s);
     let lateral = turb_v(p, s);
-    let f = p.from_rad + s.drift_dir;
+    let f = mean.y + s.drift_dir;
     let to = vec2<f32>(-sin(f), -cos(f));
     return to * along + perp(to) * lateral;
 }

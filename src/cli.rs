@@ -197,12 +197,24 @@ pub enum Command {
         #[command(subcommand)]
         action: TableAction,
     },
+    /// Sample a scenario's wind, or fit a measured record.
+    #[command(after_help = "Examples:\n  \
+        skysail wind sample scenarios/crop-survey.toml --trajectories 5 --stride 20 --out wind.csv\n  \
+        skysail wind fit scenarios/climates/synthetic-farm-2025.csv --months 4-9 --hours 6-18")]
+    Wind {
+        #[command(subcommand)]
+        action: WindAction,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub enum WindAction {
     /// Write sampled wind histories to CSV, exactly as the engines see them.
     #[command(
         after_help = "Writes t_s, trajectory, wind_east_mps, wind_north_mps, speed_mps, from_deg per sample.\n\n\
-        Example:\n  skysail wind scenarios/crop-survey.toml --trajectories 5 --stride 20 --out wind.csv"
+        Example:\n  skysail wind sample scenarios/crop-survey.toml --trajectories 5 --stride 20 --out wind.csv"
     )]
-    Wind {
+    Sample {
         /// Scenario file (TOML) whose climate is sampled.
         scenario: PathBuf,
         /// Number of trajectories to sample (ids 0 to N-1).
@@ -218,6 +230,57 @@ pub enum Command {
         #[arg(long)]
         seed: Option<u64>,
     },
+    /// Fit a measured record: calm fraction, Weibull by maximum likelihood,
+    /// 12 sectors; prints the equivalent parametric climate as TOML.
+    #[command(
+        after_help = "Prints the record's statistics and the parametric climate block (or, with --json,\n\
+        the statistics as JSON: k, c, calm_frac, mean_mps, sectors, ...); --out writes the block to a file.\n\n\
+        Example:\n  skysail wind fit scenarios/climates/synthetic-farm-2025.csv --months 4-9 --hours 6-18 --out fitted.toml"
+    )]
+    Fit(FitArgs),
+}
+
+/// Options of `skysail wind fit`.
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    /// The record: CSV (time_s or time, speed_mps, from_deg) or EPW.
+    pub file: PathBuf,
+    /// Record format: csv or epw (default: .epw files are EPW, others CSV).
+    #[arg(long)]
+    pub format: Option<String>,
+    /// Measurement height of the record, m.
+    #[arg(long, default_value_t = 10.0)]
+    pub height: f64,
+    /// Flight altitude the parametric block is for, m.
+    #[arg(long, default_value_t = 100.0)]
+    pub altitude: f64,
+    /// Log-law roughness length, m (default 0.03, open farmland).
+    #[arg(long, conflicts_with = "shear_exponent")]
+    pub roughness: Option<f64>,
+    /// Power-law shear exponent, instead of the log law.
+    #[arg(long)]
+    pub shear_exponent: Option<f64>,
+    /// Months to fit (local clock), e.g. 4-9 or 1,2,12.
+    #[arg(long)]
+    pub months: Option<String>,
+    /// Hours of day to fit (local clock, start hours 0-23), e.g. 6-18.
+    #[arg(long)]
+    pub hours: Option<String>,
+    /// Speed below which a sample is calm, m/s.
+    #[arg(long, default_value_t = 0.5)]
+    pub calm_below: f64,
+    /// Local time of time_s = 0, for a CSV with time_s.
+    #[arg(long)]
+    pub record_start: Option<String>,
+    /// TOML table the block is written under (wind, or axis.options.NAME for a study).
+    #[arg(long, default_value = "wind")]
+    pub under: String,
+    /// Print the statistics as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the parametric climate block to this file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]

@@ -8,7 +8,9 @@ use crate::engine::{Engine, Precision};
 use crate::error::Error;
 use crate::model::aero::{self, AeroTable};
 use crate::model::flight::trajectory_wind;
-use crate::model::wind::generator::{from_deg, wind_init, wind_step, wind_vector, WindParams};
+use crate::model::wind::generator::{
+    from_deg, mean_wind, record_points, wind_init, wind_step, wind_vector, WindParams,
+};
 use crate::report::{self, Summary};
 use crate::scenario::{self, Overrides, Run};
 use anyhow::{Context, Result};
@@ -563,6 +565,18 @@ fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
         s.wall_s,
         s.throughput_traj_steps_per_s
     );
+    if let Some(r) = &s.record {
+        say!(
+            "  measured climate: {}; starts {} ({:.1} days allowed), wind carried from {} m to {} m by the {} (x {:.3})",
+            r.description,
+            r.window,
+            r.allowed_start_days,
+            r.height_m,
+            r.altitude_m,
+            r.shear,
+            r.height_factor
+        );
+    }
     let st = &s.stats;
     let o = &st.outcomes;
     say!(
@@ -1063,15 +1077,22 @@ pub fn wind(
     let key = plan.key();
     let dt = plan.mission.step_s;
     let mut text = String::from("t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg\n");
+    let record = plan
+        .climate
+        .measured
+        .as_ref()
+        .map_or_else(Vec::new, |m| record_points::<f64>(m));
     for id in 0..trajectories {
         let p = WindParams::<f64>::new(&trajectory_wind(plan, id), dt);
         let mut s = wind_init(&p, key, id);
+        let mut j = p.record_start;
         for k in 0..=plan.steps() {
             if k > 0 {
                 s = wind_step(&p, &s, key, id, k);
             }
+            let mean = mean_wind(&p, &record, &mut j, k);
             if k % stride == 0 {
-                let w = wind_vector(&p, &s);
+                let w = wind_vector(&p, &s, mean);
                 text += &format!(
                     "{:.3},{id},{},{},{},{}\n",
                     k as f64 * dt,
@@ -1090,5 +1111,116 @@ pub fn wind(
         trajectories,
         plan.mission.duration_s
     );
+    Ok(())
+}
+
+/// `skysail wind fit`: a record's wind-atlas statistics and the equivalent
+/// parametric climate.
+pub fn wind_fit(a: &crate::cli::FitArgs) -> Result<()> {
+    use crate::model::wind::measured::{
+        Shear, Window, DEFAULT_ROUGHNESS_M, MAX_HEIGHT_M, ROUGHNESS_RANGE_M, SHEAR_EXPONENT_RANGE,
+    };
+    use crate::model::wind::record::{self, Format, ReadOptions};
+    let flag = |flag: &str, value: String, valid: &str| Error::Flag {
+        flag: flag.into(),
+        value,
+        valid: valid.into(),
+    };
+    let format = match a.format.as_deref() {
+        None => None,
+        Some("csv") => Some(Format::Csv),
+        Some("epw") => Some(Format::Epw),
+        Some(other) => return Err(flag("--format", other.into(), "must be csv or epw").into()),
+    };
+    let inside = |v: f64, r: (f64, f64)| v.is_finite() && (r.0..=r.1).contains(&v);
+    let shear = match (a.roughness, a.shear_exponent) {
+        (Some(z0), _) if !inside(z0, ROUGHNESS_RANGE_M) => {
+            let valid = format!(
+                "must be in [{}, {}] m",
+                ROUGHNESS_RANGE_M.0, ROUGHNESS_RANGE_M.1
+            );
+            return Err(flag("--roughness", z0.to_string(), &valid).into());
+        }
+        (Some(z0), _) => Shear::Log { roughness_m: z0 },
+        (None, Some(e)) if !inside(e, SHEAR_EXPONENT_RANGE) => {
+            let valid = format!(
+                "must be in [{}, {}]",
+                SHEAR_EXPONENT_RANGE.0, SHEAR_EXPONENT_RANGE.1
+            );
+            return Err(flag("--shear-exponent", e.to_string(), &valid).into());
+        }
+        (None, Some(e)) => Shear::Power { exponent: e },
+        (None, None) => Shear::Log {
+            roughness_m: DEFAULT_ROUGHNESS_M,
+        },
+    };
+    let lo = shear.min_height_m();
+    for (name, v) in [("--height", a.height), ("--altitude", a.altitude)] {
+        if !inside(v, (lo, MAX_HEIGHT_M)) {
+            let valid = format!("must be in [{lo}, {MAX_HEIGHT_M}] m");
+            return Err(flag(name, v.to_string(), &valid).into());
+        }
+    }
+    if !(a.calm_below.is_finite() && (0.0..=5.0).contains(&a.calm_below)) {
+        return Err(flag(
+            "--calm-below",
+            a.calm_below.to_string(),
+            "must be in [0, 5] m/s",
+        )
+        .into());
+    }
+    let bare_key = |k: &str| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    };
+    if !a.under.split('.').all(bare_key) {
+        return Err(flag(
+            "--under",
+            a.under.clone(),
+            "must be a dotted TOML table name such as wind or axis.options.fitted",
+        )
+        .into());
+    }
+    let window = Window::parse(a.months.as_deref(), a.hours.as_deref()).map_err(|(f, why)| {
+        let v = if f == "months" { &a.months } else { &a.hours };
+        flag(&format!("--{f}"), v.clone().unwrap_or_default(), &why)
+    })?;
+    let rec = record::read(
+        &a.file,
+        &a.file.display().to_string(),
+        format,
+        &ReadOptions {
+            bridge_gap_s: None,
+            record_start: a.record_start.clone(),
+        },
+    )?;
+    if !window.is_all() && !rec.calendar {
+        return Err(flag(
+            if a.months.is_some() { "--months" } else { "--hours" },
+            a.months.clone().or(a.hours.clone()).unwrap_or_default(),
+            &format!(
+                "{} gives times in seconds without a calendar; give --record-start to select months or hours",
+                a.file.display()
+            ),
+        )
+        .into());
+    }
+    let fit =
+        crate::model::wind::fit::fit(&rec, &window, a.calm_below, a.height, a.altitude, shear)
+            .map_err(|m| Error::record(a.file.display().to_string(), m))?;
+    let block = fit.toml(&a.under);
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&fit).expect("fit serialises")
+        );
+    } else {
+        println!("{}\n{block}", fit.text());
+    }
+    if let Some(out) = &a.out {
+        report::write_atomic(out, block.as_bytes())?;
+        eprintln!("wrote {}", out.display());
+    }
     Ok(())
 }

@@ -22,6 +22,10 @@ pub enum Error {
     /// An aerodynamic table that is malformed or inconsistent.
     #[error("{file}: {message}")]
     Table { file: String, message: String },
+    /// A measured wind record that is malformed: the message names the
+    /// line, the column and the value.
+    #[error("{file}: {message}")]
+    Record { file: String, message: String },
     /// A run's or study's output file that is missing a part or malformed.
     #[error("{file}: {message}")]
     Malformed { file: String, message: String },
@@ -67,6 +71,12 @@ impl Error {
         Self::Io {
             path: path.into(),
             source,
+        }
+    }
+    pub fn record(file: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Record {
+            file: file.into(),
+            message: message.into(),
         }
     }
     pub fn table(file: impl Into<String>, message: impl Into<String>) -> Self {

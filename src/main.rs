@@ -1,7 +1,7 @@
 //! The `skysail` command: parse flags, run the command, report errors once.
 
 use clap::Parser;
-use skysail::cli::{Cli, Command, TableAction};
+use skysail::cli::{Cli, Command, TableAction, WindAction};
 use skysail::commands;
 
 fn main() {
@@ -88,13 +88,16 @@ fn main() {
             TableAction::Check { file } => commands::table_check(&file),
             TableAction::Plot { scenario, out } => commands::table_plot(scenario.as_deref(), &out),
         },
-        Command::Wind {
-            scenario,
-            trajectories,
-            out,
-            stride,
-            seed,
-        } => commands::wind(&scenario, trajectories, &out, stride, seed),
+        Command::Wind { action } => match action {
+            WindAction::Sample {
+                scenario,
+                trajectories,
+                out,
+                stride,
+                seed,
+            } => commands::wind(&scenario, trajectories, &out, stride, seed),
+            WindAction::Fit(args) => commands::wind_fit(&args),
+        },
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -12,7 +12,9 @@ use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
 use crate::model::wind::generator::WindState;
-use crate::model::wind::generator::{wind_init, wind_step, wind_vector, WindParams};
+use crate::model::wind::generator::{
+    mean_wind, record_points, wind_init, wind_step, wind_vector, RecordPoint, WindParams,
+};
 use crate::model::wind::TrajectoryWind;
 use crate::model::Plan;
 
@@ -91,6 +93,8 @@ pub struct FlightResult {
     pub flight_time_s: f64,
     pub mass_scale: f64,
     pub drag_scale: f64,
+    /// Measured climate: where in the record the trajectory started.
+    pub start: Option<RecordStartInfo>,
 }
 
 /// One sample of a trace (the row of `traces/trace-<id>.csv`).
@@ -130,6 +134,8 @@ pub struct Context<'a, R> {
     /// wherever the survey is (1e6 m from the global origin an f32 position
     /// would resolve only 6 cm).
     pub origin: [f64; 2],
+    /// The measured record's points (empty for a parametric climate).
+    pub record: Vec<RecordPoint<R>>,
 }
 
 impl<'a, R: Real> Context<'a, R> {
@@ -172,6 +178,11 @@ impl<'a, R: Real> Context<'a, R> {
                 R::c(b[2] + margin),
                 R::c(b[3] + margin),
             ],
+            record: plan
+                .climate
+                .measured
+                .as_ref()
+                .map_or_else(Vec::new, |m| record_points(m)),
         }
     }
 }
@@ -231,6 +242,8 @@ pub fn trajectory_wind(plan: &Plan, id: u32) -> TrajectoryWind {
 pub struct Flight<R> {
     pub s: State<R>,
     pub ws: WindState<R>,
+    /// Measured climate: the record point at or before the current time.
+    pub record_j: u32,
     /// Wind at the current step boundary.
     pub w0: V2<R>,
     pub c: Controls<R>,
@@ -314,7 +327,12 @@ impl<R: Real> TrajectoryConsts<R> {
 /// nose into the initial wind.
 pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32) -> Flight<R> {
     let ws = wind_init(&tc.wind, ctx.plan.key(), id);
-    let w0 = wind_vector(&tc.wind, &ws);
+    let mut record_j = tc.wind.record_start;
+    let w0 = wind_vector(
+        &tc.wind,
+        &ws,
+        mean_wind(&tc.wind, &ctx.record, &mut record_j, 0),
+    );
     let start = ctx.path.segments[0].start;
     let heading = if w0.norm() > R::c(0.1) {
         (-w0).angle()
@@ -332,6 +350,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     Flight {
         s,
         ws,
+        record_j,
         w0,
         c: Controls::default(),
         seg: 0,
@@ -385,7 +404,11 @@ pub fn flight_step<R: Real>(
         (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
     }
     f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
-    let w1 = wind_vector(&tc.wind, &f.ws);
+    let w1 = wind_vector(
+        &tc.wind,
+        &f.ws,
+        mean_wind(&tc.wind, &ctx.record, &mut f.record_j, k + 1),
+    );
     let (mut next, mask) = rk4_step(&ctx.table, body, &f.s, &f.c, f.w0, w1, dt);
     next.heading = wrap_pi(next.heading);
     if !finite(&next) {
@@ -525,7 +548,35 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         flight_time_s: a.flown as f64 * plan.mission.step_s,
         mass_scale: draws.mass_scale,
         drag_scale: draws.drag_scale,
+        start: start_of(plan, draws),
     }
+}
+
+/// Where in a measured record a trajectory started (`None` for a
+/// parametric climate).
+fn start_of(plan: &Plan, draws: &TrajectoryWind) -> Option<RecordStartInfo> {
+    let (m, r) = (plan.climate.measured.as_ref()?, draws.record?);
+    let w = m.wind_at(r.start_s);
+    Some(RecordStartInfo {
+        start_s: r.start_s,
+        local_s: m.record.calendar.then(|| m.record.local_at(r.start_s)),
+        speed_mps: w[0].hypot(w[1]),
+        from_deg: crate::model::wind::generator::from_deg(V2::new(w[0], w[1])),
+    })
+}
+
+/// A trajectory's start in a measured record.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RecordStartInfo {
+    /// Start time, s from the record's first sample.
+    pub start_s: f64,
+    /// The start on the local clock, s since 1970-01-01 00:00 local (`None`
+    /// without a calendar).
+    pub local_s: Option<f64>,
+    /// The record's mean wind at the start at the flight altitude, m/s and
+    /// deg from.
+    pub speed_mps: f64,
+    pub from_deg: f64,
 }
 
 /// Flies trajectory `id`; appends every `stride`-th step (and the last) to

@@ -3,7 +3,7 @@
 use crate::model::flight::{FlightResult, TraceRow};
 
 /// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
-pub const TRAJECTORY_COLUMNS: [&str; 18] = [
+pub const TRAJECTORY_COLUMNS: [&str; 22] = [
     "id",
     "outcome",
     "energy_j",
@@ -22,7 +22,21 @@ pub const TRAJECTORY_COLUMNS: [&str; 18] = [
     "saturated_frac",
     "mass_scale",
     "drag_scale",
+    "start_time",
+    "start_s",
+    "start_speed_mps",
+    "start_from_deg",
 ];
+
+/// Local wall-clock seconds as ISO 8601 (`2025-06-01T10:00:00`), empty when none.
+pub fn local_iso(local_s: Option<f64>) -> String {
+    match local_s {
+        Some(t) if t.is_finite() => crate::model::wind::record::local_time(t)
+            .format("%Y-%m-%dT%H:%M:%S")
+            .to_string(),
+        _ => String::new(),
+    }
+}
 
 /// A number for a CSV cell: empty when it is not finite (undefined).
 pub fn num(x: f64) -> String {
@@ -80,6 +94,10 @@ pub fn trajectories(results: &[FlightResult]) -> String {
                 num(r.saturated_frac),
                 num(r.mass_scale),
                 num(r.drag_scale),
+                local_iso(r.start.and_then(|s| s.local_s)),
+                num(r.start.map_or(f64::NAN, |s| s.start_s)),
+                num(r.start.map_or(f64::NAN, |s| s.speed_mps)),
+                num(r.start.map_or(f64::NAN, |s| s.from_deg)),
             ],
         );
     }

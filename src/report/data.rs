@@ -102,7 +102,7 @@ impl Cell {
 
 /// Reads `trajectories.csv`.
 pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
-    let rows = table_csv(path, &TRAJECTORY_COLUMNS, &["outcome"])?;
+    let rows = table_csv(path, &TRAJECTORY_COLUMNS, &["outcome", "start_time"])?;
     rows.into_iter()
         .enumerate()
         .map(|(i, v)| {
@@ -138,6 +138,31 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
                 saturated_frac: v[15].x(),
                 mass_scale: v[16].x(),
                 drag_scale: v[17].x(),
+                start: if v[19].x().is_finite() {
+                    Some(crate::model::flight::RecordStartInfo {
+                        start_s: v[19].x(),
+                        local_s: match &v[18] {
+                            Cell::Text(t) if !t.is_empty() => Some(
+                                crate::model::wind::record::csv::parse_iso(t)
+                                    .map(|p| p.local_s)
+                                    .ok_or_else(|| {
+                                        malformed(
+                                            path,
+                                            format!(
+                                                "row {}: start_time = `{t}` is not an ISO 8601 time",
+                                                i + 1
+                                            ),
+                                        )
+                                    })?,
+                            ),
+                            _ => None,
+                        },
+                        speed_mps: v[20].x(),
+                        from_deg: v[21].x(),
+                    })
+                } else {
+                    None
+                },
             })
         })
         .collect()

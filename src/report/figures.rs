@@ -761,9 +761,9 @@ pub fn corridor(d: &RunData) -> Plot<String> {
 }
 
 /// Success with its Wilson interval per bin: (x, p, lo, hi, n).
-type Rate = (f64, f64, f64, f64, usize);
+pub type Rate = (f64, f64, f64, f64, usize);
 
-fn rates(groups: &[(f64, usize, usize)]) -> Vec<Rate> {
+pub fn rates(groups: &[(f64, usize, usize)]) -> Vec<Rate> {
     groups
         .iter()
         .filter(|g| g.2 > 0)
@@ -774,7 +774,7 @@ fn rates(groups: &[(f64, usize, usize)]) -> Vec<Rate> {
         .collect()
 }
 
-fn draw_rates<CT>(
+pub fn draw_rates<CT>(
     chart: &mut ChartContext<'_, SVGBackend<'_>, CT>,
     r: &[Rate],
     half_width: f64,
@@ -1200,10 +1200,21 @@ pub fn wind_speed(d: &RunData) -> Plot<String> {
         density[((x / width) as usize).min(bins - 1)] += 1.0 / (v.len().max(1) as f64 * width);
     }
     let pdf = |u: f64| match d.summary.wind_speed {
-        SpeedDistribution::Weibull { k, c_mps } => {
-            k / c_mps * (u / c_mps).powf(k - 1.0) * (-(u / c_mps).powf(k)).exp()
+        SpeedDistribution::Weibull {
+            k,
+            c_mps,
+            calm_frac,
+            calm_below_mps,
+        } => {
+            let calm = if u < calm_below_mps {
+                calm_frac / calm_below_mps
+            } else {
+                0.0
+            };
+            calm + (1.0 - calm_frac)
+                * (k / c_mps * (u / c_mps).powf(k - 1.0) * (-(u / c_mps).powf(k)).exp())
         }
-        SpeedDistribution::Fixed { .. } => 0.0,
+        SpeedDistribution::Fixed { .. } | SpeedDistribution::Measured { .. } => 0.0,
     };
     let curve: Vec<(f64, f64)> = (1..=300)
         .map(|i| i as f64 * hi / 300.0)
@@ -1241,10 +1252,35 @@ pub fn wind_speed(d: &RunData) -> Plot<String> {
                 Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLUE.mix(0.45).filled())
             });
         match d.summary.wind_speed {
-            SpeedDistribution::Weibull { k, c_mps } => {
+            SpeedDistribution::Measured { mean_mps } => {
+                chart
+                    .draw_series(LineSeries::new(
+                        vec![(mean_mps, 0.0), (mean_mps, top)],
+                        RED_.stroke_width(2),
+                    ))?
+                    .label(format!(
+                        "record mean over the allowed starts: {mean_mps:.2} m/s"
+                    ))
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2))
+                    });
+            }
+            SpeedDistribution::Weibull {
+                k,
+                c_mps,
+                calm_frac,
+                ..
+            } => {
+                let calms = if calm_frac > 0.0 {
+                    format!(", {:.1} % calm", 100.0 * calm_frac)
+                } else {
+                    String::new()
+                };
                 chart
                     .draw_series(LineSeries::new(curve, RED_.stroke_width(2)))?
-                    .label(format!("climate: Weibull k = {k:.2}, c = {c_mps:.2} m/s"))
+                    .label(format!(
+                        "climate: Weibull k = {k:.2}, c = {c_mps:.2} m/s{calms}"
+                    ))
                     .legend(|(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2))
                     });

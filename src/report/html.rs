@@ -231,6 +231,29 @@ pub fn page(d: &RunData) -> String {
     for (file, caption) in FIGURES {
         h += &figure(file, caption);
     }
+    if let Some(r) = &s.record {
+        h += &format!(
+            "<h2>Measured climate</h2>\n<p id=\"record\">Record {}. Each trajectory starts at a time drawn uniformly over the allowed starts ({}, {} days, every mission inside the record and clear of excluded gaps) and follows the record from there, its mean wind carried from {} m to {} m by the {} (x {}); turbulence and gusts on top. SHA-256 of the record: <code>{}</code>.</p>\n",
+            escape(&r.description),
+            escape(&r.window),
+            number(r.allowed_start_days),
+            number(r.height_m),
+            number(r.altitude_m),
+            escape(&r.shear),
+            number(r.height_factor),
+            escape(&r.sha256),
+        );
+        h += &figure(
+            "record_wind.svg",
+            "The record's wind rose and speed distribution over the allowed start times (at the flight altitude) beside those of the sampled starts: the resampling is faithful when they agree within sampling noise.",
+        );
+        if r.calendar {
+            h += &figure(
+                "success_calendar.svg",
+                "Mission success probability by the start's month and hour of day (local clock of the record), with 95 % Wilson intervals; bars: trajectories started.",
+            );
+        }
+    }
     h += "<h2>Representative trajectories</h2>\n";
     let reps = super::representative_traces(s);
     if reps.is_empty() {

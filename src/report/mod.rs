@@ -9,6 +9,7 @@ pub mod files;
 pub mod gates;
 pub mod html;
 pub mod markdown;
+pub mod record_figures;
 pub mod summary;
 
 use crate::engine::RunOutput;
@@ -178,6 +179,15 @@ pub fn render(dir: &Path) -> Result<()> {
         ("wind_speed.svg".into(), figures::wind_speed(&d)),
         ("convergence.svg".into(), figures::convergence(&d)),
     ];
+    if let Some(r) = &d.summary.record {
+        svgs.push(("record_wind.svg".into(), record_figures::record_wind(&d, r)));
+        if r.calendar {
+            svgs.push((
+                "success_calendar.svg".into(),
+                record_figures::success_calendar(&d),
+            ));
+        }
+    }
     for (file, role, id) in representative_traces(&d.summary) {
         if let Some((_, rows)) = d.traces.iter().find(|t| t.0 == id) {
             svgs.push((file.into(), figures::trace(id, role, rows)));

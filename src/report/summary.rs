@@ -250,8 +250,109 @@ impl Statistics {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "distribution", rename_all = "snake_case")]
 pub enum SpeedDistribution {
-    Fixed { speed_mps: f64 },
-    Weibull { k: f64, c_mps: f64 },
+    Fixed {
+        speed_mps: f64,
+    },
+    Weibull {
+        k: f64,
+        c_mps: f64,
+        #[serde(default)]
+        calm_frac: f64,
+        #[serde(default)]
+        calm_below_mps: f64,
+    },
+    /// A measured record (`Summary::record` describes it).
+    Measured {
+        mean_mps: f64,
+    },
+}
+
+/// Bins of the record's speed distribution in `RecordSummary`, m/s.
+pub const RECORD_SPEED_BIN_MPS: f64 = 0.5;
+
+/// What `summary.json` says about a measured climate's record: where it
+/// came from, how it was read, and the distribution of the mean wind at the
+/// flight altitude over the allowed start times (the distribution the
+/// sampled starts should reproduce).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecordSummary {
+    pub file: String,
+    pub sha256: String,
+    pub format: String,
+    /// One line on rows, samples, missing values and gaps.
+    pub description: String,
+    pub samples: usize,
+    pub missing_rows: usize,
+    pub gaps_bridged: usize,
+    pub gaps_excluded: usize,
+    pub height_m: f64,
+    pub altitude_m: f64,
+    pub shear: String,
+    pub height_factor: f64,
+    /// The start windows, and the time they allow, days.
+    pub window: String,
+    pub allowed_start_days: f64,
+    /// Whether local times are known (months and hours are reported).
+    pub calendar: bool,
+    /// Fraction of the allowed start time with the mean wind at the flight
+    /// altitude in [i, i + 1) x `RECORD_SPEED_BIN_MPS` m/s.
+    pub speed_frac: Vec<f64>,
+    /// Fraction of the allowed start time with the wind from each of 12
+    /// sectors (centred on 0, 30, ... deg), and calm (below 0.5 m/s at the
+    /// flight altitude; calm time is in no sector).
+    pub sector_frac: Vec<f64>,
+    pub calm_frac: f64,
+}
+
+/// Speed below which a wind has no direction in the reports, m/s.
+pub const CALM_MPS: f64 = 0.5;
+
+impl RecordSummary {
+    pub fn of(m: &crate::model::wind::measured::Measured) -> Self {
+        let r = &m.record;
+        let winds = m.reference_winds();
+        let mut speed_frac = Vec::new();
+        let mut sector_frac = vec![0.0; crate::model::wind::fit::SECTORS];
+        let mut calm = 0.0;
+        let w = 1.0 / winds.len().max(1) as f64;
+        for v in &winds {
+            let u = v[0].hypot(v[1]);
+            let bin = (u / RECORD_SPEED_BIN_MPS) as usize;
+            if speed_frac.len() <= bin {
+                speed_frac.resize(bin + 1, 0.0);
+            }
+            speed_frac[bin] += w;
+            if u < CALM_MPS {
+                calm += w;
+            } else {
+                let from = crate::model::wind::generator::from_deg(crate::model::real::V2::new(
+                    v[0], v[1],
+                ));
+                sector_frac[crate::model::wind::fit::sector_of(from)] += w;
+            }
+        }
+        let bridged = r.gaps.iter().filter(|g| g.bridged).count();
+        Self {
+            file: r.file.clone(),
+            sha256: r.sha256.clone(),
+            format: r.format.name().to_string(),
+            description: r.describe(),
+            samples: r.samples.len(),
+            missing_rows: r.missing_rows,
+            gaps_bridged: bridged,
+            gaps_excluded: r.gaps.len() - bridged,
+            height_m: m.height_m,
+            altitude_m: m.altitude_m,
+            shear: m.shear.describe(),
+            height_factor: m.factor,
+            window: m.window.describe(),
+            allowed_start_days: m.allowed_s() / 86_400.0,
+            calendar: r.calendar,
+            speed_frac,
+            sector_frac,
+            calm_frac: calm,
+        }
+    }
 }
 
 /// The contents of `summary.json`.
@@ -280,6 +381,9 @@ pub struct Summary {
     pub path_m: Vec<[f64; 2]>,
     pub corridor_half_width_m: f64,
     pub wind_speed: SpeedDistribution,
+    /// The measured record of the climate, if it has one.
+    #[serde(default)]
+    pub record: Option<RecordSummary>,
     /// The command that produced the run, and the skysail commit when known.
     pub command_line: String,
     pub git_commit: Option<String>,
@@ -326,14 +430,29 @@ impl Summary {
             table_filled_cell_frac: plan.table.filled_fraction(),
             path_m: plan.path.waypoints.clone(),
             corridor_half_width_m: plan.path.corridor_half_width_m,
-            wind_speed: match plan.climate.speed {
-                crate::model::wind::MeanSpeed::Fixed(u) => {
-                    SpeedDistribution::Fixed { speed_mps: u }
+            wind_speed: match (&plan.climate.measured, &plan.climate.speed) {
+                (Some(_), _) => SpeedDistribution::Measured {
+                    mean_mps: plan.climate.mean_speed_mps(),
+                },
+                (None, crate::model::wind::MeanSpeed::Fixed(u)) => {
+                    SpeedDistribution::Fixed { speed_mps: *u }
                 }
-                crate::model::wind::MeanSpeed::Weibull { k, c_mps } => {
-                    SpeedDistribution::Weibull { k, c_mps }
-                }
+                (
+                    None,
+                    &crate::model::wind::MeanSpeed::Weibull {
+                        k,
+                        c_mps,
+                        calm_frac,
+                        calm_below_mps,
+                    },
+                ) => SpeedDistribution::Weibull {
+                    k,
+                    c_mps,
+                    calm_frac,
+                    calm_below_mps,
+                },
             },
+            record: plan.climate.measured.as_deref().map(RecordSummary::of),
             command_line: std::env::args().collect::<Vec<_>>().join(" "),
             git_commit: option_env!("SKYSAIL_GIT_COMMIT")
                 .filter(|c| !c.is_empty())

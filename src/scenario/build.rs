@@ -10,6 +10,11 @@ use crate::model::aero::{self, GridSpec, OutOfRange, TableSpec};
 use crate::model::control::{Gains, Mode};
 use crate::model::design::{Design, Engines, Hull, Sails};
 use crate::model::path::{Path, Survey};
+use crate::model::wind::measured::{
+    Measured, Shear, Window, DEFAULT_ROUGHNESS_M, MAX_HEIGHT_M, ROUGHNESS_RANGE_M,
+    SHEAR_EXPONENT_RANGE,
+};
+use crate::model::wind::record::{Format, ReadOptions};
 use crate::model::wind::{
     Climate, Direction, Drift, Gusts, MeanSpeed, Sigma, Turbulence, Uncertainty,
 };
@@ -311,41 +316,221 @@ fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<Tab
     }
 }
 
-fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
-    let speed = match &w.speed {
-        SpeedFile::Fixed { speed_mps } => MeanSpeed::Fixed(c.range(
-            "wind.speed.speed_mps",
-            *speed_mps,
-            0.0,
-            60.0,
-            false,
-            "m/s",
-        )?),
-        SpeedFile::Weibull { k, c_mps, mean_mps } => {
-            let k = c.range("wind.speed.k", *k, 0.5, 20.0, false, "(Weibull shape)")?;
-            let scale = match (c_mps, mean_mps) {
-                (Some(s), None) => c.positive("wind.speed.c_mps", *s, 0.01, 60.0, "m/s")?,
-                (None, Some(m)) => {
-                    c.positive("wind.speed.mean_mps", *m, 0.01, 60.0, "m/s")?
-                        / crate::model::wind::climate::gamma_fn(1.0 + 1.0 / k)
-                }
-                _ => {
+/// IEC 61400-1 wind classes: reference speed V_ref, m/s (the annual mean at
+/// hub height is 0.2 V_ref, Rayleigh distributed).
+pub const IEC_CLASSES: [(&str, f64); 3] = [("I", 50.0), ("II", 42.5), ("III", 37.5)];
+/// IEC 61400-1 turbulence categories: reference intensity I_ref at 15 m/s.
+pub const IEC_CATEGORIES: [(&str, f64); 4] = [("A+", 0.18), ("A", 0.16), ("B", 0.14), ("C", 0.12)];
+
+/// The wind profile of `[wind]`: log law by default.
+fn shear(c: &Check, w: &WindFile) -> Result<Shear> {
+    match (w.roughness_m, w.shear_exponent) {
+        (Some(_), Some(_)) => Err(c.fail(
+            "wind.roughness_m, wind.shear_exponent",
+            "both",
+            "give one: roughness_m for the log law or shear_exponent for the power law",
+        )),
+        (Some(z0), None) => Ok(Shear::Log {
+            roughness_m: c.positive(
+                "wind.roughness_m",
+                z0,
+                ROUGHNESS_RANGE_M.0,
+                ROUGHNESS_RANGE_M.1,
+                "m",
+            )?,
+        }),
+        (None, Some(a)) => Ok(Shear::Power {
+            exponent: c.range(
+                "wind.shear_exponent",
+                a,
+                SHEAR_EXPONENT_RANGE.0,
+                SHEAR_EXPONENT_RANGE.1,
+                false,
+                "",
+            )?,
+        }),
+        (None, None) => Ok(Shear::Log {
+            roughness_m: DEFAULT_ROUGHNESS_M,
+        }),
+    }
+}
+
+/// A height of `[wind]` (the record's or the class's), which must lie above
+/// the roughness length.
+fn height(c: &Check, v: f64, shear: &Shear) -> Result<f64> {
+    c.positive("wind.height_m", v, shear.min_height_m(), MAX_HEIGHT_M, "m")
+}
+
+fn climate(
+    c: &Check,
+    w: &WindFile,
+    altitude_m: f64,
+    mission_s: f64,
+    base_dir: &std::path::Path,
+) -> Result<Climate> {
+    let source = w.source.as_deref().unwrap_or("parametric");
+    let measured_only = [
+        ("file", w.file.is_some()),
+        ("format", w.format.is_some()),
+        ("months", w.months.is_some()),
+        ("hours", w.hours.is_some()),
+        ("bridge_gap_s", w.bridge_gap_s.is_some()),
+        ("record_start", w.record_start.is_some()),
+    ];
+    let measured = match source {
+        "parametric" => {
+            if let Some((f, _)) = measured_only.iter().find(|m| m.1) {
+                return Err(c.fail(
+                    &format!("wind.{f}"),
+                    "given",
+                    "only a measured climate (wind.source = \"measured\") reads a record",
+                ));
+            }
+            None
+        }
+        "measured" => {
+            for (field, given) in [
+                ("wind.speed", w.speed.is_some()),
+                ("wind.direction", w.direction.is_some()),
+                ("wind.class", w.class.is_some()),
+            ] {
+                if given {
                     return Err(c.fail(
-                        "wind.speed",
-                        "both or neither of c_mps and mean_mps",
-                        "give exactly one of c_mps (scale) or mean_mps",
-                    ))
+                        field,
+                        "given",
+                        "a measured climate takes its speed and direction from the record; remove it",
+                    ));
                 }
-            };
-            MeanSpeed::Weibull { k, c_mps: scale }
+            }
+            Some(measured(c, w, altitude_m, mission_s, base_dir)?)
+        }
+        other => {
+            return Err(c.fail(
+                "wind.source",
+                format!("\"{other}\""),
+                "must be \"parametric\" or \"measured\"",
+            ))
         }
     };
-    let direction = match &w.direction {
+    if source == "parametric" && w.class.is_none() {
+        for (f, given) in [
+            ("height_m", w.height_m.is_some()),
+            ("roughness_m", w.roughness_m.is_some()),
+            ("shear_exponent", w.shear_exponent.is_some()),
+        ] {
+            if given {
+                return Err(c.fail(
+                    &format!("wind.{f}"),
+                    "given",
+                    "a parametric climate's speeds are at the flight altitude; heights and shear apply to a wind class or a measured record",
+                ));
+            }
+        }
+    }
+    let speed = match (&w.class, &w.speed) {
+        (Some(_), Some(_)) => {
+            return Err(c.fail(
+                "wind.class",
+                "given with [wind.speed]",
+                "a wind class sets the speed distribution; give one of class or [wind.speed]",
+            ))
+        }
+        (Some(class), None) => {
+            let Some(&(_, v_ref)) = IEC_CLASSES.iter().find(|(n, _)| n == class) else {
+                return Err(c.fail(
+                    "wind.class",
+                    format!("\"{class}\""),
+                    "must be \"I\", \"II\" or \"III\" (IEC 61400-1)",
+                ));
+            };
+            let profile = shear(c, w)?;
+            let h = match w.height_m {
+                Some(h) => height(c, h, &profile)?,
+                None => altitude_m,
+            };
+            let mean = 0.2 * v_ref * profile.factor(h, altitude_m);
+            MeanSpeed::Weibull {
+                k: 2.0,
+                c_mps: mean / crate::model::wind::climate::gamma_fn(1.5),
+                calm_frac: 0.0,
+                calm_below_mps: 0.5,
+            }
+        }
+        (None, speed) => match speed.clone().unwrap_or_else(WindFile::default_speed) {
+            SpeedFile::Fixed { speed_mps } => MeanSpeed::Fixed(c.range(
+                "wind.speed.speed_mps",
+                speed_mps,
+                0.0,
+                60.0,
+                false,
+                "m/s",
+            )?),
+            SpeedFile::Weibull {
+                k,
+                c_mps,
+                mean_mps,
+                calm_frac,
+                calm_below_mps,
+            } => {
+                let k = c.range("wind.speed.k", k, 0.5, 20.0, false, "(Weibull shape)")?;
+                let calm_frac = c.range(
+                    "wind.speed.calm_frac",
+                    calm_frac.unwrap_or(0.0),
+                    0.0,
+                    0.99,
+                    false,
+                    "",
+                )?;
+                let calm_below_mps = c.positive(
+                    "wind.speed.calm_below_mps",
+                    calm_below_mps.unwrap_or(0.5),
+                    0.01,
+                    3.0,
+                    "m/s",
+                )?;
+                let scale = match (c_mps, mean_mps) {
+                    (Some(s), None) => c.positive("wind.speed.c_mps", s, 0.01, 60.0, "m/s")?,
+                    (None, Some(m)) => {
+                        // The mean of the mixture: calms average half
+                        // their bound.
+                        let m = c.positive("wind.speed.mean_mps", m, 0.01, 60.0, "m/s")?;
+                        let rest = (m - calm_frac * 0.5 * calm_below_mps) / (1.0 - calm_frac);
+                        if rest <= 0.0 {
+                            return Err(c.fail(
+                                "wind.speed.mean_mps",
+                                m,
+                                "must exceed the calms' share, calm_frac * calm_below_mps / 2",
+                            ));
+                        }
+                        rest / crate::model::wind::climate::gamma_fn(1.0 + 1.0 / k)
+                    }
+                    _ => {
+                        return Err(c.fail(
+                            "wind.speed",
+                            "both or neither of c_mps and mean_mps",
+                            "give exactly one of c_mps (scale) or mean_mps",
+                        ))
+                    }
+                };
+                MeanSpeed::Weibull {
+                    k,
+                    c_mps: scale,
+                    calm_frac,
+                    calm_below_mps,
+                }
+            }
+        },
+    };
+    let direction = match w
+        .direction
+        .clone()
+        .unwrap_or_else(WindFile::default_direction)
+    {
         DirectionFile::Fixed { from_deg } => Direction::Fixed {
             from_rad: c
                 .range(
                     "wind.direction.from_deg",
-                    *from_deg,
+                    from_deg,
                     0.0,
                     360.0,
                     false,
@@ -360,14 +545,14 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
             mean_from_rad: c
                 .range(
                     "wind.direction.mean_from_deg",
-                    *mean_from_deg,
+                    mean_from_deg,
                     0.0,
                     360.0,
                     false,
                     "deg",
                 )?
                 .to_radians(),
-            kappa: c.range("wind.direction.kappa", *kappa, 0.0, 1000.0, false, "")?,
+            kappa: c.range("wind.direction.kappa", kappa, 0.0, 1000.0, false, "")?,
         },
         DirectionFile::Sectors { weights } => {
             if weights.is_empty() || weights.len() > 360 {
@@ -394,12 +579,20 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
                     "at least one weight must be positive",
                 ));
             }
-            Direction::Sectors {
-                weights: weights.clone(),
-            }
+            Direction::Sectors { weights }
         }
     };
-    let d = &w.drift;
+    // A record carries its own slow changes: no drift unless asked for.
+    let d = match (&w.drift, &measured) {
+        (Some(d), _) => d.clone(),
+        (None, None) => DriftFile::default(),
+        (None, Some(_)) => DriftFile {
+            speed_sigma_mps: 0.0,
+            direction_sigma_deg: 0.0,
+            ..DriftFile::default()
+        },
+    };
+    let d = &d;
     let drift = Drift {
         speed_sigma_mps: c.range(
             "wind.drift.speed_sigma_mps",
@@ -428,21 +621,25 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
             "s",
         )?,
     };
-    let turbulence = match &w.turbulence {
+    let turbulence = match &w
+        .turbulence
+        .clone()
+        .unwrap_or_else(WindFile::default_turbulence)
+    {
         TurbulenceFile::None => None,
         TurbulenceFile::Dryden {
             intensity,
             severity,
-            iec_class,
+            iec_category,
             length_scale_m,
         } => {
             let given =
-                intensity.is_some() as u8 + severity.is_some() as u8 + iec_class.is_some() as u8;
+                intensity.is_some() as u8 + severity.is_some() as u8 + iec_category.is_some() as u8;
             if given != 1 {
                 return Err(c.fail(
                     "wind.turbulence",
-                    format!("{given} of intensity, severity, iec_class"),
-                    "give exactly one of intensity, severity or iec_class",
+                    format!("{given} of intensity, severity, iec_category"),
+                    "give exactly one of intensity, severity or iec_category",
                 ));
             }
             let sigma = if let Some(i) = intensity {
@@ -469,18 +666,13 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
                 };
                 Sigma::W20(kt * 0.514444)
             } else {
-                let s = iec_class.as_deref().unwrap_or("");
-                let i_ref = match s {
-                    "A" => 0.16,
-                    "B" => 0.14,
-                    "C" => 0.12,
-                    _ => {
-                        return Err(c.fail(
-                            "wind.turbulence.iec_class",
-                            format!("\"{s}\""),
-                            "must be \"A\", \"B\" or \"C\"",
-                        ))
-                    }
+                let s = iec_category.as_deref().unwrap_or("");
+                let Some(&(_, i_ref)) = IEC_CATEGORIES.iter().find(|(n, _)| *n == s) else {
+                    return Err(c.fail(
+                        "wind.turbulence.iec_category",
+                        format!("\"{s}\""),
+                        "must be \"A+\", \"A\", \"B\" or \"C\" (IEC 61400-1)",
+                    ));
                 };
                 Sigma::Iec { i_ref }
             };
@@ -536,12 +728,98 @@ fn climate(c: &Check, w: &WindFile) -> Result<Climate> {
         }
     }
     Ok(Climate {
+        measured: measured.map(std::sync::Arc::new),
         speed,
         direction,
         drift,
         turbulence,
         gusts,
     })
+}
+
+/// Default measurement height of a record, m (the standard 10 m of
+/// meteorological stations and of EPW files).
+pub const RECORD_HEIGHT_DEFAULT_M: f64 = 10.0;
+
+/// Reads and checks the record of a measured climate.
+fn measured(
+    c: &Check,
+    w: &WindFile,
+    altitude_m: f64,
+    mission_s: f64,
+    base_dir: &std::path::Path,
+) -> Result<Measured> {
+    let Some(file) = &w.file else {
+        return Err(c.fail(
+            "wind.file",
+            "missing",
+            "a measured climate needs the record's file (CSV or EPW), relative to the scenario or absolute",
+        ));
+    };
+    let format = match w.format.as_deref() {
+        None => None,
+        Some("csv") => Some(Format::Csv),
+        Some("epw") => Some(Format::Epw),
+        Some(other) => {
+            return Err(c.fail(
+                "wind.format",
+                format!("\"{other}\""),
+                "must be \"csv\" or \"epw\"",
+            ))
+        }
+    };
+    let profile = shear(c, w)?;
+    let h = height(c, w.height_m.unwrap_or(RECORD_HEIGHT_DEFAULT_M), &profile)?;
+    let bridge_gap_s = match w.bridge_gap_s {
+        Some(g) => Some(c.range("wind.bridge_gap_s", g, 0.0, 1e7, false, "s")?),
+        None => None,
+    };
+    let window =
+        Window::parse(w.months.as_deref(), w.hours.as_deref()).map_err(|(field, why)| {
+            let value = if field == "months" {
+                &w.months
+            } else {
+                &w.hours
+            };
+            c.fail(
+                &format!("wind.{field}"),
+                format!("\"{}\"", value.as_deref().unwrap_or("")),
+                why,
+            )
+        })?;
+    let path = base_dir.join(file);
+    let record = crate::model::wind::record::read(
+        &path,
+        &path.display().to_string(),
+        format,
+        &ReadOptions {
+            bridge_gap_s,
+            record_start: w.record_start.clone(),
+        },
+    )
+    .map_err(|e| match e {
+        Error::Io { path, source } => c.fail(
+            "wind.file",
+            format!("\"{file}\""),
+            format!("cannot read {}: {source}", path.display()),
+        ),
+        other => other,
+    })?;
+    if !window.is_all() && !record.calendar {
+        return Err(c.fail(
+            if w.months.is_some() { "wind.months" } else { "wind.hours" },
+            format!(
+                "\"{}\"",
+                w.months.as_deref().or(w.hours.as_deref()).unwrap_or("")
+            ),
+            format!(
+                "{} gives times in seconds without a calendar; give wind.record_start (the local time of time_s = 0) to select months or hours",
+                path.display()
+            ),
+        ));
+    }
+    Measured::new(record, h, altitude_m, profile, window, mission_s)
+        .map_err(|why| c.fail("wind.file", format!("\"{file}\""), why))
 }
 
 fn path(c: &Check, p: &PathFile) -> Result<Path> {
@@ -841,9 +1119,10 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
             format!("must be in [0, {}]", super::MAX_TRACES),
         ));
     }
+    let mission = mission(c, &f.mission)?;
     Ok(Model {
         table: table_spec(c, &f.aero, base_dir)?,
-        climate: climate(c, &f.wind)?,
+        climate: climate(c, &f.wind, design.altitude_m, mission.duration_s, base_dir)?,
         uncertainty: Uncertainty {
             mass_sigma: c.range(
                 "monte_carlo.mass_sigma_frac",
@@ -864,7 +1143,7 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
         },
         path: path(c, &f.path)?,
         gains: gains(c, &f.control, &design)?,
-        mission: mission(c, &f.mission)?,
+        mission,
         trajectories: mc.trajectories,
         seed: mc.seed,
         traces: f.output.traces,

@@ -168,36 +168,63 @@ impl Default for AeroFile {
     }
 }
 
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// `[wind]`: a parametric climate (the default: `[wind.speed]`,
+/// `[wind.direction]`, `[wind.drift]`, or an IEC 61400-1 `class`), or a
+/// measured record (`source = "measured"`, `file`); turbulence and gusts on
+/// top of either. `docs/climates.md` documents every field.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WindFile {
-    pub speed: SpeedFile,
-    pub direction: DirectionFile,
-    pub drift: DriftFile,
-    pub turbulence: TurbulenceFile,
+    /// `"parametric"` (default) or `"measured"`.
+    pub source: Option<String>,
+    /// The record (CSV or EPW), relative to the scenario file or absolute.
+    pub file: Option<String>,
+    /// `"csv"` or `"epw"` (default: `.epw` files are EPW, others CSV).
+    pub format: Option<String>,
+    /// Height of the record's (or the IEC class's) mean wind, m.
+    pub height_m: Option<f64>,
+    /// Log-law roughness length, m, or power-law exponent (give one).
+    pub roughness_m: Option<f64>,
+    pub shear_exponent: Option<f64>,
+    /// Start windows on the record's local clock: `"4-9"`, `"6-18"`.
+    pub months: Option<String>,
+    pub hours: Option<String>,
+    /// Gaps up to this long are interpolated across, s.
+    pub bridge_gap_s: Option<f64>,
+    /// Local time of `time_s = 0` of a CSV record with `time_s`.
+    pub record_start: Option<String>,
+    /// IEC 61400-1 wind class `"I"`, `"II"` or `"III"`.
+    pub class: Option<String>,
+    pub speed: Option<SpeedFile>,
+    pub direction: Option<DirectionFile>,
+    pub drift: Option<DriftFile>,
+    pub turbulence: Option<TurbulenceFile>,
     pub gusts: Option<GustsFile>,
 }
 
-impl Default for WindFile {
-    fn default() -> Self {
-        Self {
-            speed: SpeedFile::Weibull {
-                k: 2.0,
-                c_mps: None,
-                mean_mps: Some(4.0),
-            },
-            direction: DirectionFile::VonMises {
-                mean_from_deg: 270.0,
-                kappa: 4.0,
-            },
-            drift: DriftFile::default(),
-            turbulence: TurbulenceFile::Dryden {
-                intensity: Some(0.15),
-                severity: None,
-                iec_class: None,
-                length_scale_m: None,
-            },
-            gusts: None,
+impl WindFile {
+    /// The default parametric climate's speed, direction and turbulence.
+    pub fn default_speed() -> SpeedFile {
+        SpeedFile::Weibull {
+            k: 2.0,
+            c_mps: None,
+            mean_mps: Some(4.0),
+            calm_frac: None,
+            calm_below_mps: None,
+        }
+    }
+    pub fn default_direction() -> DirectionFile {
+        DirectionFile::VonMises {
+            mean_from_deg: 270.0,
+            kappa: 4.0,
+        }
+    }
+    pub fn default_turbulence() -> TurbulenceFile {
+        TurbulenceFile::Dryden {
+            intensity: Some(0.15),
+            severity: None,
+            iec_category: None,
+            length_scale_m: None,
         }
     }
 }
@@ -212,6 +239,10 @@ pub enum SpeedFile {
         k: f64,
         c_mps: Option<f64>,
         mean_mps: Option<f64>,
+        /// Fraction of calm trajectories and the speed below which a wind
+        /// is calm, m/s (default 0.5).
+        calm_frac: Option<f64>,
+        calm_below_mps: Option<f64>,
     },
 }
 
@@ -250,7 +281,9 @@ pub enum TurbulenceFile {
     Dryden {
         intensity: Option<f64>,
         severity: Option<String>,
-        iec_class: Option<String>,
+        /// IEC 61400-1 turbulence category `"A+"`, `"A"`, `"B"` or `"C"`.
+        #[serde(alias = "iec_class")]
+        iec_category: Option<String>,
         length_scale_m: Option<f64>,
     },
 }

@@ -107,6 +107,8 @@ const TAGGED_FIELDS: &[(&str, &str, &str)] = &[
     ("wind.speed", "k", "a number"),
     ("wind.speed", "c_mps", "a number"),
     ("wind.speed", "mean_mps", "a number"),
+    ("wind.speed", "calm_frac", "a number"),
+    ("wind.speed", "calm_below_mps", "a number"),
     ("wind.direction", "distribution", "a string"),
     ("wind.direction", "from_deg", "a number"),
     ("wind.direction", "mean_from_deg", "a number"),
@@ -115,6 +117,7 @@ const TAGGED_FIELDS: &[(&str, &str, &str)] = &[
     ("wind.turbulence", "model", "a string"),
     ("wind.turbulence", "intensity", "a number"),
     ("wind.turbulence", "severity", "a string"),
+    ("wind.turbulence", "iec_category", "a string"),
     ("wind.turbulence", "iec_class", "a string"),
     ("wind.turbulence", "length_scale_m", "a number"),
 ];

@@ -166,6 +166,46 @@ fn merge(into: &mut toml::Table, from: &toml::Table) {
     }
 }
 
+/// The scenario fields that name input files.
+const FILE_FIELDS: [(&str, &str); 2] = [("wind", "file"), ("aero", "source")];
+
+/// Makes the input files named in `root` (a scenario table) absolute,
+/// resolving relative ones against `dir`, the folder of the file that
+/// wrote them: a case's scenario then reads the same files from wherever
+/// it is run, and a study's option names files relative to the study.
+fn resolve_files(root: &mut toml::Table, dir: &Path) {
+    for (table, key) in FILE_FIELDS {
+        let Some(toml::Value::String(v)) = root
+            .get_mut(table)
+            .and_then(|t| t.as_table_mut())
+            .and_then(|t| t.get_mut(key))
+        else {
+            continue;
+        };
+        if (table, v.as_str()) == ("aero", "builtin") || Path::new(v.as_str()).is_absolute() {
+            continue;
+        }
+        let joined = dir.join(v.as_str());
+        *v = std::path::absolute(&joined)
+            .unwrap_or(joined)
+            .display()
+            .to_string();
+    }
+}
+
+/// `value` as it is to be set at `path`, its file fields resolved against `dir`.
+fn resolve_level(path: &str, value: &toml::Value, dir: &Path) -> toml::Value {
+    let mut root = toml::Table::new();
+    if apply(&mut root, path, value, true).is_err() {
+        return value.clone();
+    }
+    resolve_files(&mut root, dir);
+    path.split('.')
+        .try_fold(&toml::Value::Table(root.clone()), |v, p| v.get(p))
+        .cloned()
+        .unwrap_or_else(|| value.clone())
+}
+
 pub fn folder(s: &str) -> String {
     crate::report::files::safe_chars(s)
 }
@@ -181,10 +221,11 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
     let dir = path.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&s.base);
     let base_text = crate::input::read_text(&base_path, crate::input::MAX_SCENARIO_BYTES)?;
-    let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Syntax {
+    let mut base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Syntax {
         file: base_path.display().to_string(),
         message: e.to_string().trim_end().to_string(),
     })?;
+    resolve_files(&mut base, base_path.parent().unwrap_or(Path::new(".")));
 
     let mut axes = Vec::new();
     for (i, a) in s.axis.iter().enumerate() {
@@ -198,7 +239,10 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
             ));
         }
         let levels: Vec<(String, toml::Value)> = match (&a.values, &a.options) {
-            (Some(v), None) => v.iter().map(|x| (label(x), x.clone())).collect(),
+            (Some(v), None) => v
+                .iter()
+                .map(|x| (label(x), resolve_level(&a.path, x, dir)))
+                .collect(),
             (None, Some(o)) => {
                 for (k, v) in o {
                     if !v.is_table() {
@@ -210,7 +254,9 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
                         ));
                     }
                 }
-                o.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+                o.iter()
+                    .map(|(k, v)| (k.clone(), resolve_level(&a.path, v, dir)))
+                    .collect()
             }
             _ => {
                 return Err(err(

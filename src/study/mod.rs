@@ -25,10 +25,18 @@ pub fn fingerprint(text: &str) -> String {
     format!("{h:016x}")
 }
 
-/// What identifies a finished case: its scenario, size, seed and how it was run.
+/// What identifies a finished case: its scenario, the contents of the
+/// record it reads, its size, seed and how it was run.
 pub fn case_key(case: &Case, how: &str) -> String {
+    let record = case
+        .run
+        .plan
+        .climate
+        .measured
+        .as_ref()
+        .map_or("", |m| m.record.sha256.as_str());
     fingerprint(&format!(
-        "{}\n{}\n{}\n{}\n{}",
+        "{}\n{record}\n{}\n{}\n{}\n{}",
         case.toml,
         case.run.plan.trajectories,
         case.run.plan.seed,

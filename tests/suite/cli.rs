@@ -336,6 +336,7 @@ fn wind_and_table_commands() {
         dir.path(),
         &[
             "wind",
+            "sample",
             &p,
             "--trajectories",
             "3",
@@ -349,6 +350,28 @@ fn wind_and_table_commands() {
     let w = std::fs::read_to_string(dir.path().join("wind.csv")).unwrap();
     assert!(w.starts_with("t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg"));
     assert_eq!(w.lines().count(), 1 + 3 * 121);
+    // The fit of the bundled record: JSON keys, and the block as a file.
+    let record = root().join("scenarios/climates/synthetic-farm-2025.csv");
+    let record = record.to_str().unwrap();
+    let ok = run_in(
+        dir.path(),
+        &[
+            "wind", "fit", record, "--months", "4-9", "--json", "--out", "fit.toml",
+        ],
+    );
+    crate::assert_success(&ok);
+    let j: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    for key in ["k", "c", "calm_frac", "mean_mps", "sectors"] {
+        assert!(!j[key].is_null(), "wind fit --json has no `{key}`");
+    }
+    assert_eq!(j["sectors"].as_array().unwrap().len(), 12);
+    assert!(j["k"].as_f64().unwrap() > 1.5 && j["k"].as_f64().unwrap() < 2.5);
+    let block = std::fs::read_to_string(dir.path().join("fit.toml")).unwrap();
+    assert!(block.contains("[wind.speed]") && block.contains("distribution = \"sectors\""));
+    let bad = run_in(dir.path(), &["wind", "fit", record, "--hours", "25"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(e.contains("--hours") && e.contains("25"), "{e}");
     let crop = root().join("scenarios/crop-survey.toml");
     let ok = run_in(
         dir.path(),

@@ -81,16 +81,40 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-9)
 }
 
-/// Mean over completed missions (the reports' headline set): a drifting
-/// trajectory that timed out far from the path would dominate any mean of
-/// tracking error that included it.
-fn mean(r: &[FlightResult], f: fn(&FlightResult) -> f64) -> f64 {
-    let ok: Vec<f64> = r
+/// Relative difference of the means of `f` between two runs of the same
+/// trajectories, over those that flew the same mission in both: both
+/// completed, in flight times within 2 %. A trajectory near the wind limit
+/// whose path diverged (it completes in one run and times out in the other,
+/// or finishes 30 s later) would otherwise move the mean of a small set;
+/// such pairs are counted and bounded instead (at most 1 + 10 %).
+fn same_mission_mean_difference(
+    name: &str,
+    a: &[FlightResult],
+    b: &[FlightResult],
+    f: MetricOf,
+) -> f64 {
+    let same = |x: &FlightResult, y: &FlightResult| {
+        x.outcome == Outcome::Completed
+            && y.outcome == Outcome::Completed
+            && rel(x.flight_time_s, y.flight_time_s) < 0.02
+    };
+    let pairs: Vec<_> = a.iter().zip(b).filter(|(x, y)| same(x, y)).collect();
+    let diverged = a
         .iter()
-        .filter(|x| x.outcome == Outcome::Completed)
-        .map(f)
-        .collect();
-    ok.iter().sum::<f64>() / ok.len() as f64
+        .zip(b)
+        .filter(|(x, y)| {
+            (x.outcome == Outcome::Completed || y.outcome == Outcome::Completed) && !same(x, y)
+        })
+        .count();
+    assert!(
+        diverged <= 1 + a.len() / 10,
+        "{name}: {diverged} of {} trajectories flew different missions",
+        a.len()
+    );
+    let n = pairs.len() as f64;
+    let mean_a = pairs.iter().map(|p| f(p.0)).sum::<f64>() / n;
+    let mean_b = pairs.iter().map(|p| f(p.1)).sum::<f64>() / n;
+    rel(mean_b, mean_a)
 }
 
 fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
@@ -137,10 +161,10 @@ fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
             p90 < 2e-2,
             "{name} {metric}: 90th percentile relative difference {p90}"
         );
-        let (mc, mg) = (mean(&cpu.results, f), mean(&gpu.results, f));
+        let e = same_mission_mean_difference(name, &cpu.results, &gpu.results, f);
         assert!(
-            rel(mg, mc) < 0.02,
-            "{name} {metric}: means {mg} (GPU) vs {mc} (CPU)"
+            e < 0.02,
+            "{name} {metric}: means differ by {e} (GPU vs CPU)"
         );
     }
     let completed = |o: &RunOutput| {
@@ -175,7 +199,11 @@ fn assert_agrees(name: &str, cpu: &RunOutput, gpu: &RunOutput) {
 #[test]
 fn every_backend_thread_count_and_chunking_agrees() {
     let gpu_engine = gpu();
-    for (name, n) in [("crop-survey", 48u32), ("forest-transect", 32)] {
+    for (name, n) in [
+        ("crop-survey", 48u32),
+        ("forest-transect", 32),
+        ("crop-survey-measured", 32),
+    ] {
         let run = bundled(name, n);
         let plan = &run.plan;
         let cpu = |threads: usize, chunk: usize, precision: Precision| {
@@ -213,7 +241,7 @@ fn every_backend_thread_count_and_chunking_agrees() {
                 .map(|(a, b)| rel(f(a), f(b)))
                 .collect();
             let p50 = quantile(d, 0.5);
-            let e = rel(mean(&reference.results, f), mean(&f64_run.results, f));
+            let e = same_mission_mean_difference(name, &reference.results, &f64_run.results, f);
             eprintln!("{name} {metric}: f32 vs f64 reference, median per trajectory {p50:.1e}, mean {e:.1e}");
             assert!(
                 p50 < 0.02 && e < 0.05,

@@ -2,6 +2,7 @@
 
 mod answers;
 mod cli;
+mod climates;
 mod controller;
 mod determinism;
 mod fuzz;

@@ -210,7 +210,7 @@ fn malformed_studies_fail_before_anything_runs() {
 
 #[test]
 fn bundled_studies_load() {
-    for name in ["sail-size", "q-tradeoff"] {
+    for name in ["sail-size", "q-tradeoff", "climates"] {
         let s = skysail::study::load(
             &root().join(format!("scenarios/studies/{name}.toml")),
             Some(10),
@@ -295,4 +295,72 @@ fn resume_recomputes_a_case_whose_files_changed() {
             "cases.csv restored after {file} was tampered with"
         );
     }
+}
+
+#[test]
+fn a_measured_case_reads_its_record_from_the_study_and_reproduces_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The record beside the study, named relative to it.
+    let data = tmp.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    std::fs::copy(
+        root().join("scenarios/climates/synthetic-farm-2025.csv"),
+        data.join("farm.csv"),
+    )
+    .unwrap();
+    let study = write_study(
+        tmp.path(),
+        "[[axis]]\nname = \"climate\"\npath = \"wind\"\nreplace = true\n\
+         [axis.options.record]\nsource = \"measured\"\nfile = \"data/farm.csv\"\nmonths = \"6\"\n\
+         [axis.options.breeze]\nspeed = { distribution = \"fixed\", speed_mps = 3.0 }\n",
+    );
+    let ok = sweep(tmp.path(), &study, "out");
+    crate::assert_success(&ok);
+    let case = tmp.path().join("out/cases/c00-climate=record");
+    let rows = std::fs::read_to_string(case.join("trajectories.csv")).unwrap();
+    let starts: Vec<&str> = rows
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(18).unwrap())
+        .collect();
+    assert_eq!(starts.len(), 24);
+    assert!(
+        starts.iter().all(|s| s.starts_with("2025-06-")),
+        "{starts:?}"
+    );
+    // The case's own scenario runs from anywhere and gives the same rows.
+    let elsewhere = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        case.join("scenario.toml"),
+        elsewhere.path().join("case.toml"),
+    )
+    .unwrap();
+    let alone = skysail()
+        .current_dir(elsewhere.path())
+        .args([
+            "run",
+            "case.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "alone",
+            "--quiet",
+            "--no-report",
+        ])
+        .output()
+        .unwrap();
+    crate::assert_success(&alone);
+    assert_eq!(
+        std::fs::read_to_string(elsewhere.path().join("alone/trajectories.csv")).unwrap(),
+        rows
+    );
+    // A changed record changes the case's key: resume flies it again.
+    let mut text = std::fs::read_to_string(data.join("farm.csv")).unwrap();
+    text = text.replacen("2025-06-01T12:00+01:00,", "2025-06-01T12:00+01:00,1", 1);
+    std::fs::write(data.join("farm.csv"), text).unwrap();
+    let again = sweep(tmp.path(), &study, "out");
+    crate::assert_success(&again);
+    let s = json(&tmp.path().join("out/study.json"));
+    assert_eq!(s["cases"][0]["reused"], false);
+    assert_eq!(s["cases"][1]["reused"], true);
 }

@@ -6,6 +6,7 @@ use skysail::model::wind::{Climate, Direction, Drift, MeanSpeed, Sigma, Turbulen
 
 fn turbulent_climate(length_m: f64) -> Climate {
     Climate {
+        measured: None,
         speed: MeanSpeed::Fixed(5.0),
         direction: Direction::Fixed { from_rad: 0.0 },
         drift: Drift {
@@ -95,7 +96,12 @@ fn dryden_matches_sigma_and_filter_autocorrelation() {
 fn weibull_mean_speed_passes_kolmogorov_smirnov() {
     let (k, c) = (1.8, 6.0);
     let climate = Climate {
-        speed: MeanSpeed::Weibull { k, c_mps: c },
+        speed: MeanSpeed::Weibull {
+            k,
+            c_mps: c,
+            calm_frac: 0.0,
+            calm_below_mps: 0.5,
+        },
         ..turbulent_climate(100.0)
     };
     let key = key_for_seed(5);

@@ -64,7 +64,8 @@ pub struct Params {
     pub max_yaw_rate: f32,
     pub max_yaw_accel: f32,
     pub abandon_steps: u32,
-    pub pad: f32,
+    /// Points of the measured record (0 for a parametric climate).
+    pub record_len: u32,
 }
 const _: () = assert!(std::mem::size_of::<Params>() == 208);
 
@@ -76,8 +77,13 @@ pub struct TrajIn {
     pub body: [f32; 8],
     pub control_mass: f32,
     pub force_ref: f32,
+    /// Measured climate: the record point at or before the start
+    /// (`NO_RECORD` for none) and the start's offset from it, s.
+    pub record_start: u32,
+    pub record_offset: f32,
+    pub pad: [f32; 2],
 }
-const _: () = assert!(std::mem::size_of::<TrajIn>() == 128);
+const _: () = assert!(std::mem::size_of::<TrajIn>() == 144);
 
 /// Per-trajectory evolving state, read back at the end of a chunk.
 #[repr(C)]
@@ -105,8 +111,10 @@ pub struct TrajState {
     pub flags: u32,
     pub stall_mark: f32,
     pub stall_steps: u32,
+    /// Measured climate: the record point at or before the current time.
+    pub record_j: u32,
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 160);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 164);
 
 pub const FLAG_COMPLETED: u32 = 1;
 pub const FLAG_BLOWN_OFF: u32 = 2;
@@ -172,6 +180,7 @@ impl Params {
             max_yaw_rate: cp.max_yaw_rate,
             max_yaw_accel: cp.max_yaw_accel,
             abandon_steps: ctx.abandon_steps,
+            record_len: ctx.record.len() as u32,
             window: ctx.path.window,
             total_length: ctx.path.total_length,
             bound_x0: ctx.bounds[0],
@@ -249,6 +258,9 @@ impl TrajIn {
             ],
             control_mass: tc.control.mass,
             force_ref: tc.control.force_ref,
+            record_start: w.record_start,
+            record_offset: w.record_offset,
+            pad: [0.0; 2],
         }
     }
 }

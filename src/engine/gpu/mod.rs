@@ -117,6 +117,7 @@ impl Kernels {
                 count: None,
             },
             storage(5, false),
+            storage(7, true),
         ];
         if filtered {
             entries.push(wgpu::BindGroupLayoutEntry {
@@ -202,6 +203,8 @@ struct Buffers {
     segments: wgpu::Buffer,
     texture: wgpu::TextureView,
     traces: wgpu::Buffer,
+    /// The measured record's points (`RecordPoint`), or one unused point.
+    record: wgpu::Buffer,
 }
 
 impl GpuEngine {
@@ -319,6 +322,7 @@ impl GpuEngine {
                 resource: wgpu::BindingResource::TextureView(&b.texture),
             },
             entry(5, &b.traces),
+            entry(7, &b.record),
         ];
         if let Some(sampler) = &self.kernels.sampler {
             entries.push(wgpu::BindGroupEntry {
@@ -420,11 +424,12 @@ impl GpuEngine {
                 bytemuck::bytes_of(params),
                 wgpu::BufferUsages::UNIFORM,
             ),
-            traj_in: self.empty("traj_in", 128, storage),
-            state: self.empty("state", 144, storage),
+            traj_in: self.empty("traj_in", std::mem::size_of::<TrajIn>() as u64, storage),
+            state: self.empty("state", std::mem::size_of::<TrajState>() as u64, storage),
             segments: self.empty("segments", 48, storage),
             texture,
             traces: self.buffer_init("io", bytemuck::cast_slice(io), storage),
+            record: self.empty("record", 16, storage),
         };
         let bind = self.bind_group(&b);
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
@@ -542,6 +547,11 @@ impl GpuEngine {
             });
         }
         let traces_buf = self.empty("traces", trace_bytes, storage);
+        let record_buf = if ctx.record.is_empty() {
+            self.empty("record", 16, storage)
+        } else {
+            self.buffer_init("record", bytemuck::cast_slice(&ctx.record), storage)
+        };
         let params_buf = self.empty(
             "params",
             std::mem::size_of::<Params>() as u64,
@@ -582,6 +592,7 @@ impl GpuEngine {
                 segments: segments.clone(),
                 texture: texture.clone(),
                 traces: traces_buf.clone(),
+                record: record_buf.clone(),
             };
             let bind = self.bind_group(&b);
             timings.upload_s += t_up.elapsed().as_secs_f64();

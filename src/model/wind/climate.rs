@@ -8,6 +8,7 @@
 //! here, once, in f64 ([`TrajectoryWind`]); both engines receive the same
 //! numbers, the GPU as f32.
 
+use super::measured::{Measured, RecordStart};
 use super::philox::{self, stream};
 use std::f64::consts::PI;
 
@@ -17,7 +18,15 @@ pub enum MeanSpeed {
     /// Every trajectory sees this speed, m/s.
     Fixed(f64),
     /// Weibull with shape `k` and scale `c` (m/s): mean = c Gamma(1 + 1/k).
-    Weibull { k: f64, c_mps: f64 },
+    /// A fraction `calm_frac` of trajectories is calm instead, with a speed
+    /// uniform below `calm_below_mps` (as a wind atlas separates calms
+    /// before fitting the Weibull to the rest).
+    Weibull {
+        k: f64,
+        c_mps: f64,
+        calm_frac: f64,
+        calm_below_mps: f64,
+    },
 }
 
 /// Distribution of the per-trajectory mean wind direction (meteorological:
@@ -82,6 +91,9 @@ pub struct Gusts {
 /// A wind climate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Climate {
+    /// A measured record, which replaces `speed` and `direction`: each
+    /// trajectory starts at a time drawn in the record and follows it.
+    pub measured: Option<std::sync::Arc<Measured>>,
     pub speed: MeanSpeed,
     pub direction: Direction,
     pub drift: Drift,
@@ -120,6 +132,8 @@ pub struct TrajectoryWind {
     /// Parameter uncertainty: mass and drag scale factors.
     pub mass_scale: f64,
     pub drag_scale: f64,
+    /// Where the trajectory starts in a measured record.
+    pub record: Option<RecordStart>,
 }
 
 /// MIL-F-8785C low-altitude length scale and sigma factor at `h_m`.
@@ -193,8 +207,18 @@ impl Climate {
         let r = philox::draw(key, trajectory, stream::TRAJECTORY, 0);
         match self.speed {
             MeanSpeed::Fixed(u) => u,
-            MeanSpeed::Weibull { k, c_mps } => {
-                c_mps * (-philox::uniform_open0(r[0]).ln()).powf(1.0 / k)
+            MeanSpeed::Weibull {
+                k,
+                c_mps,
+                calm_frac,
+                calm_below_mps,
+            } => {
+                let u = philox::uniform_open0(r[0]);
+                if u <= calm_frac {
+                    calm_below_mps * u / calm_frac
+                } else {
+                    c_mps * (-((u - calm_frac) / (1.0 - calm_frac)).ln()).powf(1.0 / k)
+                }
             }
         }
     }
@@ -238,8 +262,19 @@ impl Climate {
         altitude_m: f64,
         uncertainty: &Uncertainty,
     ) -> TrajectoryWind {
-        let u = self.sample_speed(key, trajectory);
-        let from = self.sample_direction(key, trajectory);
+        // A measured climate's trajectory mean is the record's time-mean
+        // over the mission from its drawn start.
+        let start = self
+            .measured
+            .as_ref()
+            .map(|m| (m.draw_start(key, trajectory), m));
+        let (u, from) = match start {
+            Some((s, m)) => m.mean_over(s.start_s, m.mission_s),
+            None => (
+                self.sample_speed(key, trajectory),
+                self.sample_direction(key, trajectory),
+            ),
+        };
         let r = philox::draw(key, trajectory, stream::TRAJECTORY, 0);
         let (n_mass, n_drag) = philox::normal_pair::<f64>(r[2], r[3]);
         let factor = |sigma: f64, n: f64| 1.0 + sigma * n.clamp(-3.0, 3.0);
@@ -276,6 +311,7 @@ impl Climate {
             turb_v_phi: [1.0, 0.0, 0.0, 1.0],
             mass_scale: factor(uncertainty.mass_sigma, n_mass),
             drag_scale: factor(uncertainty.drag_sigma, n_drag),
+            record: start.map(|(s, _)| s),
             ..Default::default()
         };
         if let Some(t) = &self.turbulence {
@@ -306,11 +342,23 @@ impl Climate {
         w
     }
 
-    /// Mean of the mean-speed distribution, m/s.
+    /// Mean of the mean-speed distribution (of the record inside its
+    /// windows, for a measured climate), m/s.
     pub fn mean_speed_mps(&self) -> f64 {
+        if let Some(m) = &self.measured {
+            return m.mean_speed_mps();
+        }
         match self.speed {
             MeanSpeed::Fixed(u) => u,
-            MeanSpeed::Weibull { k, c_mps } => c_mps * gamma_fn(1.0 + 1.0 / k),
+            MeanSpeed::Weibull {
+                k,
+                c_mps,
+                calm_frac,
+                calm_below_mps,
+            } => {
+                calm_frac * 0.5 * calm_below_mps
+                    + (1.0 - calm_frac) * c_mps * gamma_fn(1.0 + 1.0 / k)
+            }
         }
     }
 }
@@ -364,7 +412,13 @@ mod tests {
 
     fn climate(direction: Direction) -> Climate {
         Climate {
-            speed: MeanSpeed::Weibull { k: 2.0, c_mps: 5.0 },
+            measured: None,
+            speed: MeanSpeed::Weibull {
+                k: 2.0,
+                c_mps: 5.0,
+                calm_frac: 0.0,
+                calm_below_mps: 0.5,
+            },
             direction,
             drift: Drift {
                 speed_sigma_mps: 0.5,

@@ -32,7 +32,15 @@ pub struct WindParams<R> {
     pub gust_amplitude: R,
     pub gust_duration: R,
     pub dt: R,
+    /// Measured climate: the record point at or before the start
+    /// (`NO_RECORD` for a parametric climate) and the start's offset from
+    /// it, s.
+    pub record_start: u32,
+    pub record_offset: R,
 }
+
+/// `WindParams::record_start` of a parametric climate.
+pub const NO_RECORD: u32 = u32::MAX;
 
 impl<R: Real> WindParams<R> {
     pub fn new(w: &TrajectoryWind, dt: f64) -> Self {
@@ -56,6 +64,8 @@ impl<R: Real> WindParams<R> {
             gust_amplitude: c(w.gust_amplitude_mps),
             gust_duration: c(w.gust_duration_s),
             dt: c(dt),
+            record_start: w.record.map_or(NO_RECORD, |r| r.index),
+            record_offset: c(w.record.map_or(0.0, |r| r.offset_s)),
         }
     }
 }
@@ -159,14 +169,76 @@ pub fn gust<R: Real>(p: &WindParams<R>, s: &WindState<R>) -> R {
     R::c(0.5) * s.gust_amp * (R::one() - phase.cos())
 }
 
-/// The wind vector (x east, y north, m/s) of state `s`.
+/// One point of a measured record as the engines read it: its time, s from
+/// the record start, split into a leading and a trailing part (`hi + lo`,
+/// so that differences keep their precision in f32 a year into a record),
+/// and the mean wind at the flight altitude, where it blows towards
+/// (x east, y north), m/s.
+pub type RecordPoint<R> = [R; 4];
+
+/// The points of a measured climate's record in the working precision.
+pub fn record_points<R: Real>(m: &crate::model::wind::measured::Measured) -> Vec<RecordPoint<R>> {
+    (0..m.record.samples.len())
+        .map(|i| {
+            let t = m.record.samples[i].t_s;
+            let hi = R::c(t);
+            let lo = R::c(t - hi.f64());
+            let v = m.record.vector(i);
+            [hi, lo, R::c(v[0] * m.factor), R::c(v[1] * m.factor)]
+        })
+        .collect()
+}
+
+/// Time of record point `j` after point `i`, s.
+#[inline(always)]
+fn record_since<R: Real>(rec: &[RecordPoint<R>], i: usize, j: usize) -> R {
+    (rec[j][0] - rec[i][0]) + (rec[j][1] - rec[i][1])
+}
+
+/// The mean wind at step boundary `k`: (speed, from-direction in rad).
+/// A parametric climate's is the trajectory's; a measured one's is the
+/// record's, linear in the wind vector between points, `j` (the point at
+/// or before the time, carried along the trajectory) advanced as time
+/// passes. A calm gives the trajectory's mean direction to the turbulence.
 #[inline]
-pub fn wind_vector<R: Real>(p: &WindParams<R>, s: &WindState<R>) -> V2<R> {
-    let along = (p.mean_speed + s.drift_speed).max(R::zero()) + s.turb_u + gust(p, s);
+pub fn mean_wind<R: Real>(
+    p: &WindParams<R>,
+    rec: &[RecordPoint<R>],
+    j: &mut u32,
+    k: u32,
+) -> (R, R) {
+    if p.record_start == NO_RECORD {
+        return (p.mean_speed, p.from_rad);
+    }
+    let i0 = p.record_start as usize;
+    let t = p.record_offset + R::c(k as f64) * p.dt;
+    let mut i = (*j).max(p.record_start) as usize;
+    while i + 2 < rec.len() && record_since(rec, i0, i + 1) <= t {
+        i += 1;
+    }
+    *j = i as u32;
+    let (a, b) = (rec[i], rec[i + 1]);
+    let t_a = record_since(rec, i0, i);
+    let span = record_since(rec, i0, i + 1) - t_a;
+    let f = ((t - t_a) / span).max(R::zero()).min(R::one());
+    let vx = a[2] + (b[2] - a[2]) * f;
+    let vy = a[3] + (b[3] - a[3]) * f;
+    let speed = (vx * vx + vy * vy).sqrt();
+    if speed < R::c(1e-3) {
+        return (speed, p.from_rad);
+    }
+    (speed, (-vx).atan2(-vy))
+}
+
+/// The wind vector (x east, y north, m/s) of state `s` about the mean wind
+/// `mean` = (speed, from-direction) of `mean_wind`.
+#[inline]
+pub fn wind_vector<R: Real>(p: &WindParams<R>, s: &WindState<R>, mean: (R, R)) -> V2<R> {
+    let along = (mean.0 + s.drift_speed).max(R::zero()) + s.turb_u + gust(p, s);
     let lateral = turb_v(p, s);
     // Meteorological from-direction phi (clockwise from north): the wind
     // blows towards (-sin phi, -cos phi).
-    let (sf, cf) = (p.from_rad + s.drift_dir).sin_cos();
+    let (sf, cf) = (mean.1 + s.drift_dir).sin_cos();
     let to = V2::new(-sf, -cf);
     to.scale(along) + to.perp().scale(lateral)
 }
