@@ -291,23 +291,20 @@ pub enum TableAction {
         /// Scenario file whose design's table is shown (default: the built-in default scenario).
         scenario: Option<PathBuf>,
     },
-    /// Write the table of a scenario's design (or of the default design) as CSV.
+    /// Write the table of a scenario's design (or of the default design) as CSV, in any declared form.
     #[command(
-        after_help = "Example:\n  skysail table export scenarios/crop-survey.toml --out table.csv"
+        after_help = "Writes the engine's table (wind-axis forces, moments about G) by default; the options write it as a\n\
+        CFD campaign would: body axes, coefficients, moments about a point of the hull axis, at chosen breakpoints.\n\n\
+        Examples:\n  skysail table export scenarios/crop-survey.toml --out table.csv\n  \
+        skysail table export --out campaign.csv --force-axes body --values coefficients --reference-area-m2 36 \\\n    \
+        --reference-length-m 12 --moment-reference-from-nose-m 0 --beta-deg=-30,-10,0,10,30 --gamma-deg=-15,0,15 --speed-mps 2.5,5,10"
     )]
-    Export {
-        /// Scenario file whose design's table is written (default: the built-in default scenario).
-        scenario: Option<PathBuf>,
-        /// Output CSV file (docs/table-format.md).
-        #[arg(long)]
-        out: PathBuf,
-    },
-    /// Validate a table file and summarise it.
-    #[command(after_help = "Example:\n  skysail table check table.csv")]
-    Check {
-        /// Table CSV file (docs/table-format.md).
-        file: PathBuf,
-    },
+    Export(ExportArgs),
+    /// Validate a table file and summarise it, with the error of its resampling onto the engine's grid.
+    #[command(
+        after_help = "Example:\n  skysail table check scenarios/cfd-example/campaign.csv --scenario scenarios/cfd-example/scenario.toml"
+    )]
+    Check(CheckArgs),
     /// Draw the table of a scenario's design (or of the default design) as SVG.
     #[command(
         after_help = "Example:\n  skysail table plot scenarios/crop-survey.toml --out table.svg"
@@ -319,6 +316,60 @@ pub enum TableAction {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// Options of `skysail table export`.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// Scenario file whose design's table is written (default: the built-in default scenario).
+    pub scenario: Option<PathBuf>,
+    /// Output CSV file (docs/table-format.md).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Force axes: wind (P1, P2) or body (Fx towards the nose, Fy to its left).
+    #[arg(long, default_value = "wind")]
+    pub force_axes: String,
+    /// Values: dimensional (N, N m) or coefficients (with the reference area and length).
+    #[arg(long, default_value = "dimensional")]
+    pub values: String,
+    /// Reference area of coefficients, m^2.
+    #[arg(long)]
+    pub reference_area_m2: Option<f64>,
+    /// Reference length of the moment coefficient, m.
+    #[arg(long)]
+    pub reference_length_m: Option<f64>,
+    /// Write moments about this point of the hull axis (m aft of the nose) instead of G.
+    #[arg(long)]
+    pub moment_reference_from_nose_m: Option<f64>,
+    /// Hull-angle breakpoints, deg, comma-separated (default: the table's grid).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub beta_deg: Vec<f64>,
+    /// Sail-angle breakpoints, deg, comma-separated (default: the table's grid).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub gamma_deg: Vec<f64>,
+    /// Speed breakpoints, m/s, comma-separated (default: the table's grid).
+    #[arg(long, value_delimiter = ',')]
+    pub speed_mps: Vec<f64>,
+}
+
+/// Options of `skysail table check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// Table CSV file (docs/table-format.md).
+    pub file: PathBuf,
+    /// Scenario whose design (G, for moments about another point; the model, for filling) is used
+    /// (default: the built-in default scenario).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Hull-angle step of the resampled grid, deg (default: chosen).
+    #[arg(long)]
+    pub beta_step_deg: Option<f64>,
+    /// Sail-angle step of the resampled grid, deg (default: chosen).
+    #[arg(long)]
+    pub gamma_step_deg: Option<f64>,
+    /// Speed step of the resampled grid, m/s (default: chosen).
+    #[arg(long)]
+    pub speed_step_mps: Option<f64>,
 }
 
 #[cfg(test)]

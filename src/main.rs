@@ -82,10 +82,8 @@ fn main() {
         }),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),
-            TableAction::Export { scenario, out } => {
-                commands::table_export(scenario.as_deref(), &out)
-            }
-            TableAction::Check { file } => commands::table_check(&file),
+            TableAction::Export(args) => commands::table_export(&args),
+            TableAction::Check(args) => commands::table_check(&args),
             TableAction::Plot { scenario, out } => commands::table_plot(scenario.as_deref(), &out),
         },
         Command::Wind { action } => match action {

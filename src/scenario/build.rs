@@ -309,9 +309,33 @@ fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<Tab
             "must be \"builtin\" or the path of a CSV table",
         ))
     } else {
+        let step = |field: &str, v: Option<f64>, hi: f64, unit: &str| -> Result<Option<f64>> {
+            v.map(|x| c.range(field, x, 0.0, hi, true, unit))
+                .transpose()
+        };
         Ok(TableSpec::Csv {
             path: base_dir.join(&a.source),
             policy,
+            steps: crate::model::aero::campaign::ResampleSteps {
+                beta_deg: step(
+                    "aero.resample_beta_step_deg",
+                    a.resample_beta_step_deg,
+                    90.0,
+                    "deg",
+                )?,
+                gamma_deg: step(
+                    "aero.resample_gamma_step_deg",
+                    a.resample_gamma_step_deg,
+                    90.0,
+                    "deg",
+                )?,
+                speed_mps: step(
+                    "aero.resample_speed_step_mps",
+                    a.resample_speed_step_mps,
+                    50.0,
+                    "m/s",
+                )?,
+            },
         })
     }
 }

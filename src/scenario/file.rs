@@ -152,6 +152,11 @@ pub struct AeroFile {
     pub speed_min_mps: f64,
     pub speed_max_mps: f64,
     pub speed_step_mps: f64,
+    /// Steps of the uniform grid an imported file is resampled onto
+    /// (default: chosen to put every breakpoint on the grid).
+    pub resample_beta_step_deg: Option<f64>,
+    pub resample_gamma_step_deg: Option<f64>,
+    pub resample_speed_step_mps: Option<f64>,
 }
 
 impl Default for AeroFile {
@@ -164,6 +169,9 @@ impl Default for AeroFile {
             speed_min_mps: 1.0,
             speed_max_mps: 15.0,
             speed_step_mps: 1.0,
+            resample_beta_step_deg: None,
+            resample_gamma_step_deg: None,
+            resample_speed_step_mps: None,
         }
     }
 }

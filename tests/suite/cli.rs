@@ -132,26 +132,29 @@ fn grid(skip: Option<(i32, i32, i32)>, nan_at: Option<(i32, i32, i32)>, swap_bet
 #[test]
 fn inconsistent_tables() {
     let dir = tempfile::tempdir().unwrap();
+    let good = grid(None, None, false);
+    let with_header = |extra: &str| good.replacen("beta_a_deg,", &format!("{extra}beta_a_deg,"), 1);
     let cases = [
+        ("nan.csv", grid(None, Some((30, 0, 2)), false), vec!["nan.csv", "line 8", "p1_n", "not finite"]),
+        ("nodensity.csv", good.replace("# rho_ref_kg_m3 = 1.225\n", ""), vec!["nodensity.csv", "rho_ref_kg_m3"]),
+        ("key.csv", with_header("# force_axis = body\n"), vec!["key.csv", "line 2", "unknown header key `force_axis`"]),
+        ("axes.csv", with_header("# force_axes = stability\n"), vec!["axes.csv", "line 2", "force_axes = stability", "`wind` or `body`"]),
+        ("coef.csv", with_header("# values = coefficients\n# reference_area_m2 = 14.7\n"), vec!["coef.csv", "line 2", "reference_length_m"]),
+        ("area.csv", with_header("# reference_area_m2 = 14.7\n"), vec!["area.csv", "line 2", "the values are dimensional"]),
+        ("negative.csv", with_header("# values = coefficients\n# reference_area_m2 = -3\n# reference_length_m = 12\n"), vec!["negative.csv", "line 3", "reference_area_m2 = -3", "outside"]),
+        ("twice.csv", with_header("# rho_ref_kg_m3 = 1.2\n"), vec!["twice.csv", "line 2", "contradicts 1.225 on line 1"]),
+        ("columns.csv", with_header("# force_axes = body\n"), vec!["columns.csv", "missing column `fx_n`", "in body axes"]),
+        ("moment.csv", with_header("# moment_reference_from_nose_m = far\n"), vec!["moment.csv", "line 2", "is not a number"]),
+        ("repeat.csv", format!("{good}30,10,4,1,1,1\n"), vec!["repeat.csv", "line 21", "repeats line 20"]),
+        ("speed.csv", good.replacen(",2,4,", ",0,4,", 1), vec!["speed.csv", "line 3", "speed_mps = 0 must be > 0"]),
+        ("sparse.csv", format!("{HEADER}0,0,2,1,1,1\n1,1,3,1,1,1\n2,2,4,1,1,1\n3,3,5,1,1,1\n4,4,6,1,1,1\n5,5,7,1,1,1\n6,6,8,1,1,1\n7,7,9,1,1,1\n"), vec!["sparse.csv", "do not form a grid", "8 of the 8 x 8 x 8"]),
         (
-            "order.csv",
-            grid(None, None, true),
-            vec!["order.csv", "beta_a_deg", "not strictly increasing"],
-        ),
-        (
-            "missing.csv",
-            grid(Some((0, 10, 4)), None, false),
-            vec!["missing.csv", "missing"],
-        ),
-        (
-            "nan.csv",
-            grid(None, Some((30, 0, 2)), false),
-            vec!["nan.csv", "p1_n", "not finite"],
-        ),
-        (
-            "nodensity.csv",
-            grid(None, None, false).replace("# rho_ref_kg_m3 = 1.225\n", ""),
-            vec!["nodensity.csv", "rho_ref_kg_m3"],
+            "flat.csv",
+            format!(
+                "{HEADER}{}",
+                (0..9).map(|i| format!("0,{},{},1,1,1\n", 10 * (i % 3), 2 + i / 3)).collect::<String>()
+            ),
+            vec!["flat.csv", "axis beta_a_deg has 1 distinct value(s) (0)"],
         ),
     ];
     for (name, text, needles) in cases {
@@ -164,9 +167,26 @@ fn inconsistent_tables() {
         );
         assert_fails(&run_in(dir.path(), &["run", &p]), &needles);
     }
-    std::fs::write(dir.path().join("good.csv"), grid(None, None, false)).unwrap();
-    let ok = run_in(dir.path(), &["table", "check", "good.csv"]);
-    crate::assert_success(&ok);
+    // Rows in any order, and a missing interior combination, are accepted:
+    // the combination is interpolated and reported.
+    for (name, text, says) in [
+        ("good.csv", good.clone(), "0 interpolated"),
+        ("order.csv", grid(None, None, true), "0 interpolated"),
+        (
+            "missing.csv",
+            grid(Some((0, 10, 4)), None, false),
+            "1 interpolated",
+        ),
+    ] {
+        std::fs::write(dir.path().join(name), text).unwrap();
+        let ok = run_in(dir.path(), &["table", "check", name]);
+        crate::assert_success(&ok);
+        let out = String::from_utf8_lossy(&ok.stdout);
+        assert!(
+            out.contains(says) && out.contains("every breakpoint on the grid"),
+            "{name}: {out}"
+        );
+    }
 }
 
 #[test]
@@ -382,12 +402,76 @@ fn wind_and_table_commands() {
     assert!(ok.status.success());
     let ok = run_in(dir.path(), &["table", "show"]);
     assert!(String::from_utf8_lossy(&ok.stdout).contains("builtin"));
+    // A campaign-shaped export, checked back; a bad form flag is refused.
+    let ok = run_in(
+        dir.path(),
+        &[
+            "table",
+            "export",
+            "--out",
+            "c.csv",
+            "--force-axes",
+            "body",
+            "--values",
+            "coefficients",
+            "--reference-area-m2",
+            "14.72",
+            "--reference-length-m",
+            "12",
+            "--moment-reference-from-nose-m",
+            "0",
+            "--beta-deg=-30,-10,0,10,30",
+            "--gamma-deg=-15,0,15",
+            "--speed-mps",
+            "2.5,5,10",
+        ],
+    );
+    crate::assert_success(&ok);
+    let c = std::fs::read_to_string(dir.path().join("c.csv")).unwrap();
+    assert!(
+        c.contains("# force_axes = body")
+            && c.contains("beta_a_deg,gamma_s_deg,speed_mps,c_x,c_y,c_n")
+    );
+    assert_eq!(
+        c.lines().filter(|l| !l.starts_with('#')).count(),
+        1 + 5 * 3 * 3
+    );
+    let ok = run_in(dir.path(), &["table", "check", "c.csv"]);
+    crate::assert_success(&ok);
+    assert!(String::from_utf8_lossy(&ok.stdout).contains("resampling error at the file's 45 rows"));
+    let bad = run_in(
+        dir.path(),
+        &[
+            "table",
+            "export",
+            "--out",
+            "x.csv",
+            "--values",
+            "coefficients",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--reference-area-m2"));
+    // The bundled campaign drawn with its own rows over the curves.
+    let cfd = root().join("scenarios/cfd-example/scenario.toml");
+    let ok = run_in(
+        dir.path(),
+        &["table", "plot", cfd.to_str().unwrap(), "--out", "cfd.svg"],
+    );
+    crate::assert_success(&ok);
+    let svg = std::fs::read_to_string(dir.path().join("cfd.svg")).unwrap();
+    assert!(svg.contains("file&apos;s rows") || svg.contains("file's rows"));
 }
 
 #[test]
 fn bundled_scenarios_load() {
-    for name in ["crop-survey", "forest-transect"] {
-        let path = root().join(format!("scenarios/{name}.toml"));
+    for (name, file) in [
+        ("crop-survey", "crop-survey.toml"),
+        ("forest-transect", "forest-transect.toml"),
+        ("crop-survey-measured", "crop-survey-measured.toml"),
+        ("cfd-example", "cfd-example/scenario.toml"),
+    ] {
+        let path = root().join(format!("scenarios/{file}"));
         let run = skysail::scenario::load(&path, &Default::default()).unwrap();
         assert_eq!(run.name, name);
     }

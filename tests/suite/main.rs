@@ -1,6 +1,7 @@
 //! The integration suite: one test binary, one module per concern.
 
 mod answers;
+mod cfd;
 mod cli;
 mod climates;
 mod controller;

@@ -7,12 +7,21 @@ use skysail::model::aero::{self, csv, GridSpec, OutOfRange};
 use skysail::model::design::Design;
 use skysail::scenario::{self, Overrides};
 
+/// A table file as the engines' table for `d` (no extension).
+fn import(text: &str, file: &str, d: &Design) -> aero::AeroTable<f64> {
+    csv::parse(text, file)
+        .unwrap()
+        .to_table(d, OutOfRange::Fill, &Default::default())
+        .unwrap()
+        .0
+}
+
 #[test]
 fn export_then_import_round_trips() {
     let d = Design::reference();
     let t = aero::builtin_table(&d, 1.225, &GridSpec::default());
-    let text = csv::to_string(&t);
-    let back = csv::parse(&text, "roundtrip.csv").unwrap();
+    let text = csv::to_string(&t, &Default::default(), d.hull.cg_from_nose_m, None);
+    let back = import(&text, "roundtrip.csv", &d);
     assert_eq!(
         (back.beta, back.gamma, back.speed),
         (t.beta, t.gamma, t.speed)
@@ -47,7 +56,7 @@ fn partial_table_text() -> String {
 #[test]
 fn partial_table_is_filled_clamped_or_refused() {
     let d = Design::reference();
-    let partial = csv::parse(&partial_table_text(), "cfd.csv").unwrap();
+    let partial = import(&partial_table_text(), "cfd.csv", &d);
     let filled = aero::extend(&d, partial.clone(), OutOfRange::Fill, "cfd.csv").unwrap();
     assert!((filled.beta.start + std::f64::consts::PI).abs() < 1e-9);
     let f = filled.filled_fraction();

@@ -1,34 +1,35 @@
 //! CSV import and export of aerodynamic tables (`docs/table-format.md`).
 //!
-//! Header lines start with `#` and carry `key = value` metadata
-//! (`rho_ref_kg_m3` is required, `symmetric` optional). The data columns are
-//! `beta_a_deg, gamma_s_deg, speed_mps, p1_n, p2_n, mp_nm`, one row per grid
-//! point in grid order: hull angle fastest, then sail angle, then speed. The
-//! loader checks that every axis is strictly increasing and uniform, that
-//! every grid point is present exactly once, that values are finite, and
-//! that a table declaring `symmetric = true` is.
+//! Header lines start with `#`; those of the form `# key = value` (a bare
+//! identifier before the `=`) declare the file: `rho_ref_kg_m3` (required),
+//! `symmetric`, and the form of its values: `force_axes` (`wind` or `body`),
+//! `values` (`dimensional` or `coefficients`, with `reference_area_m2` and
+//! `reference_length_m`) and `moment_reference_from_nose_m`. The columns are
+//! `beta_a_deg, gamma_s_deg, speed_mps` and the three of the form
+//! (`Form::columns`), rows in any order, one per combination of the axes'
+//! breakpoints, some of which may be missing (`campaign`).
 
-use super::table::{AeroTable, Axis, Source};
+use super::campaign::{fmt, Campaign, ForceAxes, Form, Point, Values};
+use super::table::AeroTable;
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
 
-const COLUMNS: [&str; 6] = [
-    "beta_a_deg",
-    "gamma_s_deg",
-    "speed_mps",
-    "p1_n",
-    "p2_n",
-    "mp_nm",
+const AXES: [&str; 3] = ["beta_a_deg", "gamma_s_deg", "speed_mps"];
+
+/// The header keys a table file may declare.
+pub const KEYS: [&str; 7] = [
+    "rho_ref_kg_m3",
+    "symmetric",
+    "force_axes",
+    "values",
+    "reference_area_m2",
+    "reference_length_m",
+    "moment_reference_from_nose_m",
 ];
 
-struct Row {
-    line: u64,
-    v: [f64; 6],
-}
-
-/// Reads and validates a table file.
-pub fn read(path: &Path) -> Result<AeroTable<f64>> {
+/// Reads a table file.
+pub fn read(path: &Path) -> Result<Campaign> {
     let file = path.display().to_string();
     let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES)?;
     parse(&text, &file)
@@ -39,9 +40,8 @@ fn err(file: &str, msg: impl Into<String>) -> Error {
 }
 
 /// Parses table text; `file` names it in errors.
-pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
-    let mut rho_ref = None;
-    let mut symmetric = false;
+pub fn parse(text: &str, file: &str) -> Result<Campaign> {
+    let mut keys: std::collections::BTreeMap<&str, (usize, &str)> = Default::default();
     for (i, line) in text.lines().enumerate() {
         let Some(meta) = line.trim().strip_prefix('#') else {
             continue;
@@ -50,54 +50,113 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
             continue;
         };
         let (k, v) = (k.trim(), v.trim());
-        match k {
-            "rho_ref_kg_m3" => {
-                let rho: f64 = v.parse().map_err(|_| {
-                    err(
-                        file,
-                        format!("line {}: rho_ref_kg_m3 = {v} is not a number", i + 1),
-                    )
-                })?;
-                // From a high-altitude balloon (about 0.01 kg/m^3 at 30 km)
-                // to cold air at sea level (1.5 kg/m^3), with margin.
-                if !(rho.is_finite() && (0.005..=2.0).contains(&rho)) {
-                    return Err(err(
-                        file,
-                        format!(
-                            "line {}: rho_ref_kg_m3 = {v} is outside [0.005, 2] kg/m^3",
-                            i + 1
-                        ),
-                    ));
-                }
-                if let Some(earlier) = rho_ref.filter(|r: &f64| *r != rho) {
-                    return Err(err(
-                        file,
-                        format!(
-                            "line {}: rho_ref_kg_m3 = {v} contradicts the earlier {earlier}; give it once",
-                            i + 1
-                        ),
-                    ));
-                }
-                rho_ref = Some(rho);
-            }
-            "symmetric" => {
-                symmetric = match v {
-                    "true" => true,
-                    "false" => false,
-                    _ => {
-                        return Err(err(
-                            file,
-                            format!("line {}: symmetric = {v} must be true or false", i + 1),
-                        ))
-                    }
-                }
-            }
-            _ => {}
+        if k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            continue;
         }
+        if !KEYS.contains(&k) {
+            return Err(err(
+                file,
+                format!(
+                    "line {}: unknown header key `{k}`; the keys are {}",
+                    i + 1,
+                    KEYS.join(", ")
+                ),
+            ));
+        }
+        if let Some((first, earlier)) = keys.get(k) {
+            if *earlier != v {
+                return Err(err(
+                    file,
+                    format!(
+                        "line {}: {k} = {v} contradicts {earlier} on line {first}; give it once",
+                        i + 1
+                    ),
+                ));
+            }
+        }
+        keys.insert(k, (i + 1, v));
     }
-    let rho_ref = rho_ref.ok_or_else(|| {
-        err(file, "missing header line `# rho_ref_kg_m3 = <density>` (the density the forces are given at)")
+    let number = |k: &str, lo: f64, hi: f64, unit: &str| -> Result<Option<f64>> {
+        let Some(&(line, v)) = keys.get(k) else {
+            return Ok(None);
+        };
+        let x: f64 = v
+            .parse()
+            .map_err(|_| err(file, format!("line {line}: {k} = {v} is not a number")))?;
+        if !(x.is_finite() && x >= lo && x <= hi) {
+            return Err(err(
+                file,
+                format!("line {line}: {k} = {v} is outside [{lo}, {hi}] {unit}"),
+            ));
+        }
+        Ok(Some(x))
+    };
+    // From a high-altitude balloon (about 0.01 kg/m^3 at 30 km) to cold air
+    // at sea level (1.5 kg/m^3), with margin.
+    let rho_ref = number("rho_ref_kg_m3", 0.005, 2.0, "kg/m^3")?.ok_or_else(|| {
+        err(
+            file,
+            "missing header line `# rho_ref_kg_m3 = <density>` (the density the forces are given at)",
+        )
     })?;
+    let choice = |k: &str, options: &[&str], default: &str| -> Result<String> {
+        match keys.get(k) {
+            None => Ok(default.to_string()),
+            Some(&(_, v)) if options.contains(&v) => Ok(v.to_string()),
+            Some(&(line, v)) => Err(err(
+                file,
+                format!(
+                    "line {line}: {k} = {v} must be {}",
+                    options
+                        .iter()
+                        .map(|o| format!("`{o}`"))
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            )),
+        }
+    };
+    let symmetric = choice("symmetric", &["true", "false"], "false")? == "true";
+    let axes = match choice("force_axes", &["wind", "body"], "wind")?.as_str() {
+        "body" => ForceAxes::Body,
+        _ => ForceAxes::Wind,
+    };
+    let area = number("reference_area_m2", 1e-6, 1e6, "m^2")?;
+    let length = number("reference_length_m", 1e-6, 1e4, "m")?;
+    let values = match choice("values", &["dimensional", "coefficients"], "dimensional")?.as_str() {
+        "coefficients" => match (area, length) {
+            (Some(area_m2), Some(length_m)) => Values::Coefficients { area_m2, length_m },
+            _ => {
+                return Err(err(
+                    file,
+                    format!(
+                        "line {}: values = coefficients needs `# reference_area_m2 = <m^2>` and `# reference_length_m = <m>` (F = C q S, M = C_n q S L)",
+                        keys["values"].0
+                    ),
+                ))
+            }
+        },
+        _ => {
+            if let Some(k) = ["reference_area_m2", "reference_length_m"]
+                .into_iter()
+                .find(|k| keys.contains_key(k))
+            {
+                return Err(err(
+                    file,
+                    format!(
+                        "line {}: {k} is given but the values are dimensional; declare `# values = coefficients` or remove it",
+                        keys[k].0
+                    ),
+                ));
+            }
+            Values::Dimensional
+        }
+    };
+    let form = Form {
+        axes,
+        values,
+        moment_reference_from_nose_m: number("moment_reference_from_nose_m", -1e4, 1e4, "m")?,
+    };
 
     let mut reader = ::csv::ReaderBuilder::new()
         .comment(Some(b'#'))
@@ -115,19 +174,21 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
             ));
         }
     }
+    let names: Vec<&str> = AXES.iter().chain(form.columns().iter()).copied().collect();
     let mut col = [0usize; 6];
-    for (j, name) in COLUMNS.iter().enumerate() {
+    for (j, name) in names.iter().enumerate() {
         col[j] = headers.iter().position(|h| h == *name).ok_or_else(|| {
             err(
                 file,
                 format!(
-                    "missing column `{name}`; the columns are {}",
-                    COLUMNS.join(", ")
+                    "missing column `{name}`; a table {} has the columns {}",
+                    describe(&form),
+                    names.join(", ")
                 ),
             )
         })?;
     }
-    let mut rows = Vec::new();
+    let mut points = Vec::new();
     for rec in reader.records() {
         let rec = rec.map_err(|e| err(file, format!("malformed CSV: {e}")))?;
         let line = rec.position().map_or(0, |p| p.line());
@@ -137,7 +198,7 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
             let x: f64 = s.parse().map_err(|_| {
                 err(
                     file,
-                    format!("line {line}: {} = `{s}` is not a number", COLUMNS[j]),
+                    format!("line {line}: {} = `{s}` is not a number", names[j]),
                 )
             })?;
             if !x.is_finite() {
@@ -145,222 +206,139 @@ pub fn parse(text: &str, file: &str) -> Result<AeroTable<f64>> {
                     file,
                     format!(
                         "line {line}: {} = {s} is not finite (values must be finite numbers)",
-                        COLUMNS[j]
+                        names[j]
                     ),
                 ));
             }
             v[j] = x;
         }
-        rows.push(Row { line, v });
+        if v[2] <= 0.0 {
+            return Err(err(
+                file,
+                format!("line {line}: speed_mps = {} must be > 0", v[2]),
+            ));
+        }
+        if v[0].abs() > 180.0 || v[1].abs() > 180.0 {
+            return Err(err(
+                file,
+                format!(
+                    "line {line}: beta_a_deg = {}, gamma_s_deg = {}: angles must be within -180..180 deg",
+                    v[0], v[1]
+                ),
+            ));
+        }
+        points.push(Point {
+            line,
+            beta_deg: v[0],
+            gamma_deg: v[1],
+            speed_mps: v[2],
+            values: [v[3], v[4], v[5]],
+        });
     }
-    if rows.len() < 8 {
+    if points.len() < 8 {
         return Err(err(
             file,
             format!(
                 "{} data rows; a table needs at least 2 points on each of its 3 axes",
-                rows.len()
+                points.len()
             ),
         ));
     }
-
-    // Hull-angle axis: the leading rows sharing the first (gamma, speed).
-    let first = &rows[0];
-    let nb = rows
-        .iter()
-        .take_while(|r| r.v[1] == first.v[1] && r.v[2] == first.v[2])
-        .count();
-    let beta = axis_from(file, "beta_a_deg", rows.iter().take(nb), 0)?;
-    let ng = rows
-        .iter()
-        .step_by(nb)
-        .take_while(|r| r.v[2] == first.v[2])
-        .count();
-    let gamma = axis_from(file, "gamma_s_deg", rows.iter().step_by(nb).take(ng), 1)?;
-    let plane = nb * ng;
-    if rows.len() % plane != 0 {
-        return Err(err(
-            file,
-            format!(
-                "incomplete grid: {} rows is not a whole number of {nb} hull angles x {ng} sail angles; \
-                 a grid point is missing or repeated",
-                rows.len()
-            ),
-        ));
-    }
-    let nv = rows.len() / plane;
-    let speed = axis_from(file, "speed_mps", rows.iter().step_by(plane), 2)?;
-    if speed.start <= 0.0 {
-        return Err(err(
-            file,
-            format!(
-                "speed_mps axis starts at {}; speeds must be > 0",
-                speed.start
-            ),
-        ));
-    }
-    let mut cells = Vec::with_capacity(rows.len());
-    for (i, r) in rows.iter().enumerate() {
-        let (ib, ig, iv) = (i % nb, (i / nb) % ng, i / plane);
-        let want = [beta.value(ib), gamma.value(ig), speed.value(iv)];
-        let got = [r.v[0].to_radians(), r.v[1].to_radians(), r.v[2]];
-        if (0..3).any(|k| (want[k] - got[k]).abs() > 1e-6 * (1.0 + want[k].abs())) {
-            return Err(err(
-                file,
-                format!(
-                    "line {}: expected grid point beta_a_deg = {}, gamma_s_deg = {}, speed_mps = {} \
-                     but found {}, {}, {}: a grid point is missing or out of order \
-                     (hull angle fastest, then sail angle, then speed)",
-                    r.line,
-                    fmt(want[0].to_degrees()),
-                    fmt(want[1].to_degrees()),
-                    fmt(want[2]),
-                    r.v[0],
-                    r.v[1],
-                    r.v[2]
-                ),
-            ));
-        }
-        cells.push([r.v[3], r.v[4], r.v[5], 0.0]);
-    }
-    let _ = nv;
-    let table = AeroTable {
-        beta,
-        gamma,
-        speed,
+    Ok(Campaign {
+        file: file.to_string(),
         rho_ref_kg_m3: rho_ref,
-        cells,
-        source: Source::Imported {
-            path: file.to_string(),
-            policy: "none".into(),
-        },
         symmetric,
-    };
-    if symmetric {
-        check_symmetry(&table, file)?;
-    }
-    Ok(table)
+        form,
+        points,
+    })
 }
 
-fn fmt(x: f64) -> String {
-    let r = (x * 1e6).round() / 1e6;
-    format!("{r}")
-}
-
-/// A uniform, strictly increasing axis from the `k`-th column of `rows`
-/// (angles converted to radians).
-fn axis_from<'a>(
-    file: &str,
-    name: &str,
-    rows: impl Iterator<Item = &'a Row>,
-    k: usize,
-) -> Result<Axis> {
-    let pts: Vec<(u64, f64)> = rows.map(|r| (r.line, r.v[k])).collect();
-    if pts.len() < 2 {
-        return Err(err(
-            file,
-            format!(
-                "axis {name} has {} value(s); at least 2 are needed",
-                pts.len()
-            ),
-        ));
-    }
-    for w in pts.windows(2) {
-        if w[1].1 <= w[0].1 {
-            return Err(err(
-                file,
-                format!(
-                    "line {}: axis {name} is not strictly increasing ({} after {})",
-                    w[1].0, w[1].1, w[0].1
-                ),
-            ));
+/// "in wind axes, dimensional, moments about G" and the like.
+pub fn describe(form: &Form) -> String {
+    format!(
+        "in {} axes, {}, moments about {}",
+        match form.axes {
+            ForceAxes::Wind => "wind",
+            ForceAxes::Body => "body",
+        },
+        match form.values {
+            Values::Dimensional => "dimensional".to_string(),
+            Values::Coefficients { area_m2, length_m } =>
+                format!("as coefficients (S = {area_m2} m^2, L = {length_m} m)"),
+        },
+        match form.moment_reference_from_nose_m {
+            Some(d) => format!("the point {d} m aft of the nose"),
+            None => "G".to_string(),
         }
-    }
-    let (x0, x1) = (pts[0].1, pts[pts.len() - 1].1);
-    let step = (x1 - x0) / (pts.len() - 1) as f64;
-    for (i, &(line, x)) in pts.iter().enumerate() {
-        let want = x0 + step * i as f64;
-        if (x - want).abs() > 1e-6 * step.abs().max(1e-9) * 1e3 {
-            return Err(err(
-                file,
-                format!(
-                    "line {line}: axis {name} is not uniform: {x} where a uniform axis has {} \
-                     (lookups need equal spacing)",
-                    fmt(want)
-                ),
-            ));
-        }
-    }
-    let conv = if k < 2 { f64::to_radians } else { |x: f64| x };
-    Ok(Axis::new(conv(x0), conv(step), pts.len()))
+    )
 }
 
-fn check_symmetry(t: &AeroTable<f64>, file: &str) -> Result<()> {
-    for iv in 0..t.speed.n {
-        let scale = (0..t.beta.n * t.gamma.n)
-            .map(|i| t.cells[iv * t.beta.n * t.gamma.n + i])
-            .flat_map(|c| [c[0].abs(), c[1].abs(), c[2].abs()])
-            .fold(1e-9, f64::max);
-        for ig in 0..t.gamma.n {
-            for ib in 0..t.beta.n {
-                let (b, g) = (t.beta.value(ib), t.gamma.value(ig));
-                let (Some(mb), Some(mg)) = (t.beta.index_of(-b), t.gamma.index_of(-g)) else {
-                    continue;
-                };
-                let c = t.cell(ib, ig, iv);
-                let m = t.cell(mb, mg, iv);
-                let bad = [(c[0] - m[0]), (c[1] + m[1]), (c[2] + m[2])]
-                    .iter()
-                    .any(|d| d.abs() > 1e-3 * scale);
-                if bad {
-                    return Err(err(
-                        file,
-                        format!(
-                            "declared symmetric, but at beta_a_deg = {}, gamma_s_deg = {}, speed_mps = {} \
-                             (P1, P2, M_P) = ({}, {}, {}) does not mirror ({}, {}, {}) at the opposite angles \
-                             (expected P1 equal, P2 and M_P opposite)",
-                            fmt(b.to_degrees()),
-                            fmt(g.to_degrees()),
-                            fmt(t.speed.value(iv)),
-                            c[0], c[1], c[2], m[0], m[1], m[2]
-                        ),
-                    ));
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Writes `table` in the import format; returns the text.
-pub fn to_string(table: &AeroTable<f64>) -> String {
+/// Writes `table` in `form` at the table's grid points, or at the given
+/// breakpoints (deg, deg, m/s; values by the engine's lookup at rho_ref),
+/// for a design with G `cg_from_nose_m` aft of the nose; returns the text.
+pub fn to_string(
+    table: &AeroTable<f64>,
+    form: &Form,
+    cg_from_nose_m: f64,
+    at: Option<&[Vec<f64>; 3]>,
+) -> String {
     let mut out = Vec::new();
     let source = match &table.source {
-        Source::Builtin => "builtin semi-empirical model".to_string(),
-        Source::Imported { path, policy } => {
+        super::Source::Builtin => "builtin semi-empirical model".to_string(),
+        super::Source::Imported { path, policy } => {
             format!("imported from {path}, out_of_range = {policy}")
         }
     };
     let _ = writeln!(
         out,
-        "# skysail aerodynamic table, format 1 (docs/table-format.md)"
+        "# skysail aerodynamic table, format 2 (docs/table-format.md)"
     );
-    let _ = writeln!(out, "# source: {source}");
+    let _ = writeln!(out, "# source: {source}; {}", describe(form));
     let _ = writeln!(out, "# rho_ref_kg_m3 = {}", table.rho_ref_kg_m3);
     let _ = writeln!(out, "# symmetric = {}", table.symmetric);
-    let _ = writeln!(out, "{}", COLUMNS.join(","));
-    for iv in 0..table.speed.n {
-        for ig in 0..table.gamma.n {
-            for ib in 0..table.beta.n {
-                let c = table.cell(ib, ig, iv);
+    let _ = write!(out, "{}", form.header());
+    let _ = writeln!(out, "{},{}", AXES.join(","), form.columns().join(","));
+    let grid = match at {
+        Some(a) => a.clone(),
+        None => [
+            table.beta.values().map(f64::to_degrees).collect(),
+            table.gamma.values().map(f64::to_degrees).collect(),
+            table.speed.values().collect(),
+        ],
+    };
+    let lookup = table.lookup_at_density(table.rho_ref_kg_m3);
+    // Converted at the angles as written, so that reading the file back
+    // inverts the conversion exactly.
+    let written = |x: f64| fmt(x).parse::<f64>().unwrap_or(x);
+    for &v in &grid[2] {
+        for &g in &grid[1] {
+            for &b in &grid[0] {
+                let (b, g, v) = (written(b), written(g), written(v));
+                let w = match at {
+                    None => {
+                        let c = table.cell(
+                            table.beta.index_of(b.to_radians()).unwrap_or(0),
+                            table.gamma.index_of(g.to_radians()).unwrap_or(0),
+                            table.speed.index_of(v).unwrap_or(0),
+                        );
+                        [c[0], c[1], c[2]]
+                    }
+                    Some(_) => {
+                        let c = lookup.table_lookup(b.to_radians(), g.to_radians(), v);
+                        [c[0], c[1], c[2]]
+                    }
+                };
+                let x =
+                    form.from_wind_at_g(w, b.to_radians(), v, table.rho_ref_kg_m3, cg_from_nose_m);
                 let _ = writeln!(
                     out,
                     "{},{},{},{},{},{}",
-                    fmt(table.beta.value(ib).to_degrees()),
-                    fmt(table.gamma.value(ig).to_degrees()),
-                    fmt(table.speed.value(iv)),
-                    c[0],
-                    c[1],
-                    c[2]
+                    fmt(b),
+                    fmt(g),
+                    fmt(v),
+                    x[0],
+                    x[1],
+                    x[2]
                 );
             }
         }

@@ -5,6 +5,7 @@
 //! would interpolate a CFD table.
 
 pub mod builtin;
+pub mod campaign;
 pub mod csv;
 pub mod table;
 
@@ -68,6 +69,8 @@ pub enum TableSpec {
     Csv {
         path: std::path::PathBuf,
         policy: OutOfRange,
+        /// Steps of the uniform grid the file is resampled onto.
+        steps: campaign::ResampleSteps,
     },
 }
 
@@ -118,8 +121,12 @@ pub fn builtin_cells(design: &Design, grid: &GridSpec) -> f64 {
 pub fn build(design: &Design, spec: &TableSpec) -> Result<AeroTable<f64>> {
     match spec {
         TableSpec::Builtin(grid) => Ok(builtin_table(design, 1.225, grid)),
-        TableSpec::Csv { path, policy } => {
-            let imported = csv::read(path)?;
+        TableSpec::Csv {
+            path,
+            policy,
+            steps,
+        } => {
+            let (imported, _) = csv::read(path)?.to_table(design, *policy, steps)?;
             extend(design, imported, *policy, &path.display().to_string())
         }
     }
