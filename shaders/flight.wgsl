@@ -3,7 +3,7 @@
 // between dispatches. Twin of flight_init / flight_step in
 // src/model/flight.rs.
 
-const TRACE_WIDTH: u32 = 12u;
+const TRACE_WIDTH: u32 = 14u;
 
 fn load_state(t: TrajState) -> State {
     return State(vec2<f32>(t.px, t.py), t.heading, vec2<f32>(t.vx, t.vy), t.yaw_rate);
@@ -55,6 +55,8 @@ fn write_trace(i: u32, t: TrajState) {
     traces[base + 9u] = t.f1;
     traces[base + 10u] = t.f2;
     traces[base + 11u] = t.path_error;
+    traces[base + 12u] = t.tension;
+    traces[base + 13u] = t.l0;
 }
 
 fn rates(s: State, c: Controls, w: vec2<f32>) -> vec2<f32> {

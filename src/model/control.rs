@@ -201,6 +201,7 @@ pub fn control_update<R: Real>(
     track: &Tracking<R>,
     prev: &Controls<R>,
     abandoned: bool,
+    line: &crate::model::tether::TetherLoad<R>,
 ) -> (Controls<R>, bool) {
     let zero = R::zero();
     let one = R::one();
@@ -248,6 +249,16 @@ pub fn control_update<R: Real>(
     } else {
         force_for(one)
     };
+    // A taut tether holds the radial position (the winch sets it) and takes
+    // whatever radial force acts: the sail and engines answer only for the
+    // force across the line. Without a tether, or slack, nothing is dropped.
+    let across = |v: V2<R>| {
+        if line.tension > zero {
+            v - line.radial.scale(v.dot(line.radial))
+        } else {
+            v
+        }
+    };
 
     // 2. Heading reference. The engines push along the hull, so the nose is
     // tilted from the relative wind towards the lateral part of what the
@@ -260,7 +271,9 @@ pub fn control_update<R: Real>(
     // continuous: along a leg, round an arc, or from one leg to the next at
     // a pivot.
     let drag = table.table_lookup(zero, zero, air.speed)[0] * body.drag_scale;
-    let need = f_req + upwind.scale(drag);
+    // A tether's pull is part of what acts: the sail and engines supply the
+    // rest (zero without one).
+    let need = across(f_req - line.force + upwind.scale(drag));
     let need_axial = need.dot(upwind);
     // With the sail in use, its lift takes the lateral need first; the hull
     // tilts only for the rest.
@@ -374,10 +387,10 @@ pub fn control_update<R: Real>(
             zero
         };
         let (f_aero, m_aero, _) = aero_force(table, body, &air, sail);
-        let rest = f_req - f_aero;
+        let rest = across(f_req - line.force - f_aero);
         let (mut f1, mut f2) = (zero, zero);
         let mut limited = false;
-        let m_req = body.inertia * yaw_accel - m_aero;
+        let m_req = body.inertia * yaw_accel - m_aero - line.moment;
         if engines_on {
             let wish = m_req / body.arm;
             let diff = clamp(wish, lo2 - hi1, hi2 - lo1);
@@ -393,7 +406,7 @@ pub fn control_update<R: Real>(
                 || (f2 - f1 - diff).abs() > tol
                 || (f1 + f2 - sum).abs() > tol;
         }
-        let residual = rest - axis.scale(f1 + f2);
+        let residual = across(rest - axis.scale(f1 + f2));
         let power = engine_power(ep, f1, axial_airspeed) + engine_power(ep, f2, axial_airspeed);
         let m_left = (m_req - (f2 - f1) * body.arm) / body.arm;
         let cost = (residual.dot(residual) + m_left * m_left) * inv_ref2 + cp.q * power;

@@ -12,6 +12,7 @@
 
 use crate::model::aero::Lookup;
 use crate::model::real::{fast_atan2, Real, V2};
+use crate::model::tether::{tether_force, TetherParams, TetherStep};
 
 /// State of one aerostat.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -129,8 +130,10 @@ pub fn aero_force<R: Real>(
     (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)
 }
 
-/// State derivative under controls `c`, wind `w` and wind rate `dw` (m/s^2).
-/// Returns the derivative and the table's fallback mask at this evaluation.
+/// State derivative under controls `c`, wind `w` and wind rate `dw` (m/s^2),
+/// with the tether (if any) `tau` seconds into the step. Returns the
+/// derivative and the table's fallback mask at this evaluation.
+#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn derivative<R: Real>(
     table: &Lookup<R>,
@@ -139,14 +142,18 @@ pub fn derivative<R: Real>(
     c: &Controls<R>,
     w: V2<R>,
     dw: V2<R>,
+    tp: &TetherParams<R>,
+    ts: &TetherStep<R>,
+    tau: R,
 ) -> (Deriv<R>, R) {
     let air = airflow(s.heading, w - s.vel);
     let (f_aero, m_aero, mask) = aero_force(table, body, &air, c.sail);
+    let line = tether_force(tp, ts, s, w, tau);
     let axis = V2::from_angle(s.heading);
     let left = axis.perp();
     let ur = s.vel - w;
     let (y1, y2) = (ur.dot(axis), ur.dot(left));
-    let rhs = f_aero + axis.scale(c.f1 + c.f2);
+    let rhs = f_aero + axis.scale(c.f1 + c.f2) + line.force;
     let r = s.yaw_rate;
     let b1 = rhs.dot(axis) + body.wind_axial * dw.dot(axis) - r * body.added_diff * y2;
     let b2 = rhs.dot(left) + body.wind_lateral * dw.dot(left) - r * body.added_diff * y1;
@@ -157,7 +164,7 @@ pub fn derivative<R: Real>(
             vel: s.vel,
             yaw_rate: r,
             acc,
-            yaw_acc: (m_aero + m_thrust) / body.inertia,
+            yaw_acc: (m_aero + m_thrust + line.moment) / body.inertia,
         },
         mask,
     )
@@ -174,8 +181,9 @@ fn advance<R: Real>(s: &State<R>, d: &Deriv<R>, h: R) -> State<R> {
 }
 
 /// One classical RK4 step of length `dt` with the wind linear from `w0` to
-/// `w1` over the step and controls held. Returns the new state and the
-/// fallback mask of the first stage.
+/// `w1` over the step, controls held and the tether `ts` moving over it.
+/// Returns the new state and the fallback mask of the first stage.
+#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn rk4_step<R: Real>(
     table: &Lookup<R>,
@@ -185,14 +193,17 @@ pub fn rk4_step<R: Real>(
     w0: V2<R>,
     w1: V2<R>,
     dt: R,
+    tp: &TetherParams<R>,
+    ts: &TetherStep<R>,
 ) -> (State<R>, R) {
     let half = R::c(0.5) * dt;
     let dw = (w1 - w0).scale(R::one() / dt);
     let wm = (w0 + w1).scale(R::c(0.5));
-    let (k1, mask) = derivative(table, body, s, c, w0, dw);
-    let (k2, _) = derivative(table, body, &advance(s, &k1, half), c, wm, dw);
-    let (k3, _) = derivative(table, body, &advance(s, &k2, half), c, wm, dw);
-    let (k4, _) = derivative(table, body, &advance(s, &k3, dt), c, w1, dw);
+    let z = R::zero();
+    let (k1, mask) = derivative(table, body, s, c, w0, dw, tp, ts, z);
+    let (k2, _) = derivative(table, body, &advance(s, &k1, half), c, wm, dw, tp, ts, half);
+    let (k3, _) = derivative(table, body, &advance(s, &k2, half), c, wm, dw, tp, ts, half);
+    let (k4, _) = derivative(table, body, &advance(s, &k3, dt), c, w1, dw, tp, ts, dt);
     let sixth = dt / R::c(6.0);
     let two = R::c(2.0);
     let comb = |a: R, b: R, c: R, d: R| (a + two * (b + c) + d) * sixth;

@@ -11,6 +11,10 @@ use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
+use crate::model::tether::{
+    anchor_at, tension_bin, tension_quantile, tether_force, winch_command, winch_power,
+    winch_reel, TetherParams, TetherStep, TENSION_BINS,
+};
 use crate::model::wind::generator::WindState;
 use crate::model::wind::generator::{
     mean_wind, record_points, wind_init, wind_step, wind_vector, RecordPoint, WindParams,
@@ -31,15 +35,19 @@ pub enum Outcome {
     BlownOff,
     /// The state became non-finite.
     Numerical,
+    /// The tether's downward pull exceeded the aerostat's free lift: it
+    /// cannot hold its altitude.
+    PulledDown,
 }
 
 impl Outcome {
     /// Every outcome, in the order reports list them.
-    pub const ALL: [Outcome; 4] = [
+    pub const ALL: [Outcome; 5] = [
         Self::Completed,
         Self::TimedOut,
         Self::BlownOff,
         Self::Numerical,
+        Self::PulledDown,
     ];
     /// The name written to `trajectories.csv` and `summary.json`.
     pub fn name(self) -> &'static str {
@@ -48,6 +56,7 @@ impl Outcome {
             Self::TimedOut => "timed_out",
             Self::BlownOff => "blown_off",
             Self::Numerical => "numerical",
+            Self::PulledDown => "pulled_down",
         }
     }
     pub fn parse(s: &str) -> Option<Self> {
@@ -95,6 +104,23 @@ pub struct FlightResult {
     pub drag_scale: f64,
     /// Measured climate: where in the record the trajectory started.
     pub start: Option<RecordStartInfo>,
+    /// Tethered flight: the line's loads and the winch's energy.
+    pub tether: Option<TetherResult>,
+}
+
+/// The tether columns of a tethered trajectory.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TetherResult {
+    /// Largest line tension, N, and the tension exceeded 1 % of the
+    /// flight time (from a histogram of 20 % wide bins), N.
+    pub max_tension_n: f64,
+    pub p99_tension_n: f64,
+    /// Fraction of the flight time the line was slack.
+    pub slack_frac: f64,
+    /// The winch's electrical energy (included in `energy_j`), J.
+    pub winch_energy_j: f64,
+    /// Smallest free lift less the line's downward pull, N.
+    pub min_lift_margin_n: f64,
 }
 
 /// One sample of a trace (the row of `traces/trace-<id>.csv`).
@@ -112,6 +138,10 @@ pub struct TraceRow {
     pub f1_n: f64,
     pub f2_n: f64,
     pub cross_track_m: f64,
+    /// Tethered flight: the line's tension, N, and the unstretched length
+    /// paid out, m (NaN for a free aerostat).
+    pub tension_n: f64,
+    pub line_length_m: f64,
 }
 
 /// Everything the step loop reads, in the working precision.
@@ -136,6 +166,8 @@ pub struct Context<'a, R> {
     pub origin: [f64; 2],
     /// The measured record's points (empty for a parametric climate).
     pub record: Vec<RecordPoint<R>>,
+    /// The tether (`on` false for a free aerostat).
+    pub tether: TetherParams<R>,
 }
 
 impl<'a, R: Real> Context<'a, R> {
@@ -183,6 +215,7 @@ impl<'a, R: Real> Context<'a, R> {
                 .measured
                 .as_ref()
                 .map_or_else(Vec::new, |m| record_points(m)),
+            tether: TetherParams::new(plan, origin),
         }
     }
 }
@@ -201,6 +234,7 @@ fn rates<R: Real>(ep: &EngineParams<R>, s: &State<R>, c: &Controls<R>, w: V2<R>)
     (power, work)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn trace_row<R: Real>(
     t: f64,
     origin: [f64; 2],
@@ -208,6 +242,7 @@ fn trace_row<R: Real>(
     w: V2<R>,
     c: &Controls<R>,
     e: R,
+    tether: Option<(R, R)>,
 ) -> TraceRow {
     TraceRow {
         t_s: t,
@@ -222,6 +257,8 @@ fn trace_row<R: Real>(
         f1_n: c.f1.f64(),
         f2_n: c.f2.f64(),
         cross_track_m: e.f64(),
+        tension_n: tether.map_or(f64::NAN, |t| t.0.f64()),
+        line_length_m: tether.map_or(f64::NAN, |t| t.1.f64()),
     }
 }
 
@@ -278,6 +315,20 @@ pub struct Flight<R> {
     pub flown: u32,
     /// How the trajectory ended, once it has.
     pub ended: Option<Outcome>,
+    /// Tether: unstretched length, m, reel speed and its command, m/s.
+    pub l0: R,
+    pub reel: R,
+    pub reel_cmd: R,
+    /// Largest tension, N, smallest free-lift margin, N, steps slack, the
+    /// winch's electrical energy, J, and the tension histogram (steps per
+    /// bin, `tether::TENSION_BINS`).
+    pub max_tension: R,
+    /// Tension at the current step boundary, N.
+    pub tension: R,
+    pub min_margin: R,
+    pub slack_steps: u32,
+    pub winch_energy: Kahan<R>,
+    pub tension_hist: [u32; TENSION_BINS],
 }
 
 impl<R: Real> Flight<R> {
@@ -347,6 +398,22 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     };
     let mut mseg = 0usize;
     let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos);
+    // The winch starts with the line just taut.
+    let tp = &ctx.tether;
+    let l0 = if tp.on {
+        let at_rest = TetherStep {
+            anchor: anchor_at(tp, R::zero()),
+            anchor_vel: V2::zero(),
+            l0: R::one(),
+            reel: R::zero(),
+        };
+        tether_force(tp, &at_rest, &s, w0, R::zero())
+            .length
+            .max(tp.l_min)
+            .min(tp.l_max)
+    } else {
+        R::zero()
+    };
     Flight {
         s,
         ws,
@@ -373,6 +440,15 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         fallback: 0,
         flown: 0,
         ended: None,
+        l0,
+        reel: R::zero(),
+        reel_cmd: R::zero(),
+        max_tension: R::zero(),
+        tension: R::zero(),
+        min_margin: tp.free_lift,
+        slack_steps: 0,
+        winch_energy: Kahan::default(),
+        tension_hist: [0; TENSION_BINS],
     }
 }
 
@@ -388,8 +464,19 @@ pub fn flight_step<R: Real>(
     let dt = ctx.dt;
     let half_dt = R::c(0.5) * dt;
     let body = &tc.body;
+    let tp = &ctx.tether;
+    // The tether over this step: the anchor's chord and the winch's length.
+    let t_k = R::c(k as f64) * dt;
+    let a0 = anchor_at(tp, t_k);
+    let mut ts = TetherStep {
+        anchor: a0,
+        anchor_vel: (anchor_at(tp, t_k + dt) - a0).scale(R::one() / dt),
+        l0: f.l0,
+        reel: f.reel,
+    };
     if k.is_multiple_of(ctx.control_every) {
         let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm());
+        let line = tether_force(tp, &ts, &f.s, f.w0, R::zero());
         (f.c, f.saturated) = control_update(
             &tc.control,
             &ctx.engines,
@@ -400,8 +487,14 @@ pub fn flight_step<R: Real>(
             &track,
             &f.c,
             f.abandoned,
+            &line,
         );
+        f.reel_cmd = winch_command(tp, &ts, &f.s, &track, &line, f.abandoned);
         (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
+    }
+    if tp.on {
+        f.reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, dt);
+        ts.reel = f.reel;
     }
     f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
     let w1 = wind_vector(
@@ -409,7 +502,7 @@ pub fn flight_step<R: Real>(
         &f.ws,
         mean_wind(&tc.wind, &ctx.record, &mut f.record_j, k + 1),
     );
-    let (mut next, mask) = rk4_step(&ctx.table, body, &f.s, &f.c, f.w0, w1, dt);
+    let (mut next, mask) = rk4_step(&ctx.table, body, &f.s, &f.c, f.w0, w1, dt, tp, &ts);
     next.heading = wrap_pi(next.heading);
     if !finite(&next) {
         f.ended = Some(Outcome::Numerical);
@@ -421,6 +514,29 @@ pub fn flight_step<R: Real>(
         return;
     }
     let (p1, wr1) = rates(&ctx.engines, &next, &f.c, w1);
+    if tp.on {
+        // The winch's energy joins the engines' (and its work, tension
+        // times reel-in speed, the paper's work term).
+        let t0 = tether_force(tp, &ts, &f.s, f.w0, R::zero()).tension;
+        let end = tether_force(tp, &ts, &next, w1, dt);
+        if end.pull_down > tp.free_lift {
+            f.ended = Some(Outcome::PulledDown);
+            return;
+        }
+        let e_w = half_dt * (winch_power(tp, t0, ts.reel) + winch_power(tp, end.tension, ts.reel));
+        f.winch_energy.add(e_w);
+        f.energy.add(e_w);
+        f.work.add(-half_dt * (t0 + end.tension) * ts.reel);
+        f.l0 = f.l0 + ts.reel * dt;
+        f.max_tension = f.max_tension.max(end.tension);
+        f.tension = end.tension;
+        f.min_margin = f.min_margin.min(tp.free_lift - end.pull_down);
+        if end.tension > R::zero() {
+            f.tension_hist[tension_bin(end.tension)] += 1;
+        } else {
+            f.slack_steps += 1;
+        }
+    }
     f.energy.add(half_dt * (f.p0 + p1));
     f.work.add(half_dt * (f.wr0 + wr1));
     f.distance.add(half_dt * (f.s.vel.norm() + next.vel.norm()));
@@ -473,6 +589,7 @@ pub fn flight_trace_row<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> TraceRow {
         f.w0,
         &f.c,
         f.path_error,
+        ctx.tether.on.then_some((f.tension, f.l0)),
     )
 }
 
@@ -499,8 +616,26 @@ pub fn flight_result<R: Real>(
             saturated_steps: f.saturated_steps,
             flown: f.flown,
             outcome: f.ended.unwrap_or(Outcome::TimedOut),
+            tether: ctx.tether.on.then(|| TetherAccumulated {
+                winch_energy_j: f.winch_energy.sum.f64(),
+                max_tension_n: f.max_tension.f64(),
+                p99_tension_n: tension_quantile(&f.tension_hist, f.flown, 0.99),
+                slack_steps: f.slack_steps,
+                min_margin_n: f.min_margin.f64(),
+            }),
         },
     )
+}
+
+/// Tether accumulators at the end of a flight.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TetherAccumulated {
+    pub winch_energy_j: f64,
+    pub max_tension_n: f64,
+    /// From the tension histogram (`tether::tension_quantile`).
+    pub p99_tension_n: f64,
+    pub slack_steps: u32,
+    pub min_margin_n: f64,
 }
 
 /// Raw end-of-flight accumulators, as both backends deliver them.
@@ -520,6 +655,7 @@ pub struct Accumulated {
     pub saturated_steps: u32,
     pub flown: u32,
     pub outcome: Outcome,
+    pub tether: Option<TetherAccumulated>,
 }
 
 /// Turns accumulators into the reported metrics (in f64, for every backend).
@@ -549,6 +685,13 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         mass_scale: draws.mass_scale,
         drag_scale: draws.drag_scale,
         start: start_of(plan, draws),
+        tether: a.tether.map(|t| TetherResult {
+            max_tension_n: t.max_tension_n,
+            p99_tension_n: t.p99_tension_n,
+            slack_frac: t.slack_steps as f64 / a.flown.max(1) as f64,
+            winch_energy_j: t.winch_energy_j,
+            min_lift_margin_n: t.min_margin_n,
+        }),
     }
 }
 

@@ -15,6 +15,7 @@ pub mod ideal;
 pub mod mass;
 pub mod path;
 pub mod real;
+pub mod tether;
 pub mod wind;
 
 use aero::AeroTable;
@@ -50,6 +51,8 @@ pub struct Plan {
     pub mission: Mission,
     pub seed: u64,
     pub trajectories: u32,
+    /// The tether, for a tethered design.
+    pub tether: Option<tether::Tether>,
 }
 
 impl Plan {
@@ -80,6 +83,7 @@ impl Plan {
             mission,
             seed,
             trajectories,
+            tether: None,
         }
     }
     pub fn key(&self) -> [u32; 2] {

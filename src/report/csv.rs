@@ -3,7 +3,7 @@
 use crate::model::flight::{FlightResult, TraceRow};
 
 /// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
-pub const TRAJECTORY_COLUMNS: [&str; 22] = [
+pub const TRAJECTORY_COLUMNS: [&str; 27] = [
     "id",
     "outcome",
     "energy_j",
@@ -26,6 +26,11 @@ pub const TRAJECTORY_COLUMNS: [&str; 22] = [
     "start_s",
     "start_speed_mps",
     "start_from_deg",
+    "max_tension_n",
+    "p99_tension_n",
+    "slack_frac",
+    "winch_energy_j",
+    "min_lift_margin_n",
 ];
 
 /// Local wall-clock seconds as ISO 8601 (`2025-06-01T10:00:00`), empty when none.
@@ -48,7 +53,7 @@ pub fn num(x: f64) -> String {
 }
 
 /// Columns of `traces/trace-<id>.csv`.
-pub const TRACE_COLUMNS: [&str; 12] = [
+pub const TRACE_COLUMNS: [&str; 14] = [
     "t_s",
     "x_m",
     "y_m",
@@ -61,6 +66,8 @@ pub const TRACE_COLUMNS: [&str; 12] = [
     "f1_n",
     "f2_n",
     "cross_track_m",
+    "tension_n",
+    "line_length_m",
 ];
 
 fn line(out: &mut String, values: &[String]) {
@@ -98,6 +105,11 @@ pub fn trajectories(results: &[FlightResult]) -> String {
                 num(r.start.map_or(f64::NAN, |s| s.start_s)),
                 num(r.start.map_or(f64::NAN, |s| s.speed_mps)),
                 num(r.start.map_or(f64::NAN, |s| s.from_deg)),
+                num(r.tether.map_or(f64::NAN, |t| t.max_tension_n)),
+                num(r.tether.map_or(f64::NAN, |t| t.p99_tension_n)),
+                num(r.tether.map_or(f64::NAN, |t| t.slack_frac)),
+                num(r.tether.map_or(f64::NAN, |t| t.winch_energy_j)),
+                num(r.tether.map_or(f64::NAN, |t| t.min_lift_margin_n)),
             ],
         );
     }
@@ -124,6 +136,8 @@ pub fn trace(rows: &[TraceRow]) -> String {
                 num(r.f1_n),
                 num(r.f2_n),
                 num(r.cross_track_m),
+                num(r.tension_n),
+                num(r.line_length_m),
             ],
         );
     }

@@ -163,6 +163,13 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
                 } else {
                     None
                 },
+                tether: v[22].x().is_finite().then(|| crate::model::flight::TetherResult {
+                    max_tension_n: v[22].x(),
+                    p99_tension_n: v[23].x(),
+                    slack_frac: v[24].x(),
+                    winch_energy_j: v[25].x(),
+                    min_lift_margin_n: v[26].x(),
+                }),
             })
         })
         .collect()
@@ -187,6 +194,8 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
             f1_n: v[9],
             f2_n: v[10],
             cross_track_m: v[11],
+            tension_n: v[12],
+            line_length_m: v[13],
         })
         .collect())
 }

@@ -35,6 +35,7 @@ pub fn outcome_color(o: Outcome) -> RGBColor {
         Outcome::TimedOut => ORANGE,
         Outcome::BlownOff => RED_,
         Outcome::Numerical => PURPLE,
+        Outcome::PulledDown => GREY,
     }
 }
 
@@ -45,6 +46,7 @@ pub fn outcome_label(o: Outcome) -> &'static str {
         Outcome::TimedOut => "timed out",
         Outcome::BlownOff => "blown off",
         Outcome::Numerical => "numerical failure",
+        Outcome::PulledDown => "pulled down by the tether",
     }
 }
 
@@ -934,12 +936,17 @@ pub fn outcomes(d: &RunData) -> Plot<String> {
         }
     }
     let o = &d.summary.stats.outcomes;
-    let failed = o.timed_out + o.blown_off + o.numerical;
+    let failed = o.timed_out + o.blown_off + o.numerical + o.pulled_down;
     let (u0, u1) = bins_span(&bins);
+    let pulled = if o.pulled_down > 0 {
+        format!(", {} pulled down", o.pulled_down)
+    } else {
+        String::new()
+    };
     svg(W, 520, |root| {
         let root = root.titled(
             &format!(
-                "Failure breakdown: {failed} of {} trajectories failed ({} timed out, {} blown off, {} numerical)",
+                "Failure breakdown: {failed} of {} trajectories failed ({} timed out, {} blown off, {} numerical{pulled})",
                 d.results.len(),
                 o.timed_out,
                 o.blown_off,

@@ -213,6 +213,11 @@ pub fn page(d: &RunData) -> String {
             "numerical (non-finite state)",
             o.numerical,
         ),
+        (
+            "count-pulled_down",
+            "pulled down (the tether's pull beat the free lift)",
+            o.pulled_down,
+        ),
     ] {
         h += &format!("<tr><th scope=\"row\">{label}</th><td id=\"{id}\">{count}</td></tr>\n");
     }

@@ -17,7 +17,7 @@ pub fn summary_md(s: &Summary, prefix: &str) -> String {
         m += &format!("{}\n\n", s.description);
     }
     m += &format!(
-        "- **Mission success** {} of {} trajectories ({} %, 95 % Wilson interval {} .. {} %): completed {}, timed out {}, blown off {}, numerical {}\n",
+        "- **Mission success** {} of {} trajectories ({} %, 95 % Wilson interval {} .. {} %): completed {}, timed out {}, blown off {}, numerical {}, pulled down {}\n",
         o.completed,
         s.trajectories,
         number(100.0 * st.success.p),
@@ -26,7 +26,8 @@ pub fn summary_md(s: &Summary, prefix: &str) -> String {
         o.completed,
         o.timed_out,
         o.blown_off,
-        o.numerical
+        o.numerical,
+        o.pulled_down
     );
     let w = &st.wind_limit_mps;
     m += &match (w.p90, w.p90_ci95) {

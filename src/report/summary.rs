@@ -143,6 +143,9 @@ pub struct Outcomes {
     pub timed_out: usize,
     pub blown_off: usize,
     pub numerical: usize,
+    /// Tethered flight: the line's downward pull exceeded the free lift.
+    #[serde(default)]
+    pub pulled_down: usize,
 }
 
 impl Outcomes {
@@ -153,6 +156,7 @@ impl Outcomes {
             timed_out: count(Outcome::TimedOut),
             blown_off: count(Outcome::BlownOff),
             numerical: count(Outcome::Numerical),
+            pulled_down: count(Outcome::PulledDown),
         }
     }
     pub fn get(&self, o: Outcome) -> usize {
@@ -161,10 +165,11 @@ impl Outcomes {
             Outcome::TimedOut => self.timed_out,
             Outcome::BlownOff => self.blown_off,
             Outcome::Numerical => self.numerical,
+            Outcome::PulledDown => self.pulled_down,
         }
     }
     pub fn total(&self) -> usize {
-        self.completed + self.timed_out + self.blown_off + self.numerical
+        self.completed + self.timed_out + self.blown_off + self.numerical + self.pulled_down
     }
 }
 

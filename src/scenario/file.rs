@@ -30,6 +30,51 @@ pub struct ScenarioFile {
     pub output: OutputFile,
     #[serde(default)]
     pub require: RequireFile,
+    /// `[tether]`: present for a tethered design.
+    pub tether: Option<TetherFile>,
+}
+
+/// `[tether]`: the line, its winch and its anchor (docs/tether.md). Give
+/// `anchor_m` for a fixed anchor or `anchor_path_m` with `anchor_speed_mps`
+/// for a towed one.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TetherFile {
+    pub anchor_m: Option<[f64; 2]>,
+    pub anchor_path_m: Option<Vec<[f64; 2]>>,
+    pub anchor_speed_mps: Option<f64>,
+    pub attach_from_nose_m: f64,
+    pub max_length_m: f64,
+    pub ea_n: f64,
+    pub damping_n_s_per_m: f64,
+    pub diameter_m: f64,
+    pub drag_coefficient: f64,
+    pub free_lift_n: f64,
+    pub reel_speed_mps: f64,
+    pub reel_accel_mps2: f64,
+    pub winch_efficiency: f64,
+    pub regenerative: bool,
+}
+
+impl Default for TetherFile {
+    fn default() -> Self {
+        Self {
+            anchor_m: None,
+            anchor_path_m: None,
+            anchor_speed_mps: None,
+            attach_from_nose_m: 2.0,
+            max_length_m: 500.0,
+            ea_n: 3e5,
+            damping_n_s_per_m: 100.0,
+            diameter_m: 0.002,
+            drag_coefficient: 1.1,
+            free_lift_n: 150.0,
+            reel_speed_mps: 1.0,
+            reel_accel_mps2: 0.5,
+            winch_efficiency: 0.7,
+            regenerative: false,
+        }
+    }
 }
 
 /// `[require]`: acceptance gates on the run's summary (docs/ci.md).

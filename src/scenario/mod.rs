@@ -214,7 +214,7 @@ pub fn from_file(
     if !crate::report::files::is_slug(&name) {
         return Err(check.fail("name", format!("\"{name}\""), crate::report::files::SLUG));
     }
-    let plan = Plan::new(
+    let mut plan = Plan::new(
         model.design,
         table,
         model.climate,
@@ -225,6 +225,8 @@ pub fn from_file(
         model.seed,
         model.trajectories,
     );
+    plan.tether = model.tether;
+    build::check_tether(&check, &plan)?;
     Ok(Run {
         name,
         description: parsed.description.clone(),

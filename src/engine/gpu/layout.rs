@@ -140,8 +140,8 @@ pub struct Segment {
 const _: () = assert!(std::mem::size_of::<Segment>() == 48);
 
 /// Floats per trace row: step, x, y, heading (rad), vx, vy, wind x, wind y,
-/// sail (rad), F1, F2, cross-track.
-pub const TRACE_WIDTH: usize = 12;
+/// sail (rad), F1, F2, cross-track, tether tension, unstretched length.
+pub const TRACE_WIDTH: usize = 14;
 
 impl Params {
     /// The parameters shared by every dispatch of a run.
@@ -288,6 +288,7 @@ impl TrajState {
             } else {
                 Outcome::TimedOut
             },
+            tether: None,
         }
     }
 }

@@ -666,6 +666,7 @@ impl GpuEngine {
         if traces > 0 {
             // The kernel works in the path's local frame (Context::origin).
             let origin = plan.path.waypoints[0];
+            let tethered = plan.tether.is_some();
             let bytes = self.read_back(&traces_buf, trace_bytes)?;
             let f: &[f32] = bytemuck::cast_slice(&bytes);
             for id in 0..traces {
@@ -689,6 +690,8 @@ impl GpuEngine {
                             f1_n: v[9] as f64,
                             f2_n: v[10] as f64,
                             cross_track_m: v[11] as f64,
+                            tension_n: if tethered { v[12] as f64 } else { f64::NAN },
+                            line_length_m: if tethered { v[13] as f64 } else { f64::NAN },
                         }
                     })
                     .collect();
