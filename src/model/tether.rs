@@ -360,7 +360,11 @@ pub fn winch_command<R: Real>(
     let r = target - ts.anchor;
     let to_path = (r.dot(r) + tp.height * tp.height).sqrt() / (R::one() + line.tension / tp.ea);
     let taut = line.length / (R::one() + R::c(WINCH_PRETENSION_N) / tp.ea);
-    (line.length_rate + R::c(WINCH_GAIN_PER_S) * (to_path.min(taut) - ts.l0))
+    // Tension control on top: a line pulling down with more than half the
+    // free lift is paid out by its excess stretch.
+    let limit = R::c(0.5) * tp.free_lift * line.length / tp.height;
+    let excess = (line.tension - limit).max(R::zero()) * ts.l0 / tp.ea;
+    (line.length_rate + R::c(WINCH_GAIN_PER_S) * (to_path.min(taut) - ts.l0) + R::c(4.0) * excess)
         .max(-tp.reel_max)
         .min(tp.reel_max)
 }
