@@ -290,7 +290,10 @@ pub fn control_update<R: Real>(
     // but the yawed hull's own lift then points the other way and grows
     // faster than the thrust's share: braking into a corner, that tilt ran
     // away (the aerostat drifted off while the hull turned ever further).
-    let offset = if need_axial >= zero {
+    // On a taut tether the hull holds the relative wind: the line takes the
+    // pull, the sail the lateral need (a hull tilted against the line's
+    // lateral pull would walk the aerostat round the anchor).
+    let offset = if need_axial >= zero && line.tension <= zero {
         fast_atan2(need_lateral, need_axial + cp.soft_force)
     } else {
         zero
