@@ -107,6 +107,36 @@ pub enum Command {
         /// named by GITHUB_STEP_SUMMARY).
         #[arg(long, value_name = "FILE")]
         summary_to: Option<PathBuf>,
+        /// Fly only shard I of N (0 <= I < N): a contiguous block of the run's
+        /// trajectory ids, each with its own random streams; `skysail merge`
+        /// joins the shards into the whole run (docs/scale-out.md).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+    },
+    /// Join the shards of a run (`skysail run --shard I/N`) into the whole run.
+    #[command(
+        after_help = "Checks that the shards belong to one run (scenario, seed, version, engine) and that none is
+        missing or repeated, then writes trajectories.csv and summary.json as the unsharded run would, and
+        its report (docs/scale-out.md).
+
+        Example:
+  skysail merge reports/crop-survey reports/crop-survey-shard-0-of-3 reports/crop-survey-shard-1-of-3 \\\n            reports/crop-survey-shard-2-of-3"
+    )]
+    Merge {
+        /// Output folder of the merged run.
+        out: PathBuf,
+        /// The shards' folders, in any order.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Skip the report (figures and index.html).
+        #[arg(long)]
+        no_report: bool,
+        /// Print only errors.
+        #[arg(long)]
+        quiet: bool,
+        /// A gate on the merged run's summary (repeatable; added to the scenario's [require]).
+        #[arg(long, value_name = "EXPR")]
+        require: Vec<String>,
     },
     /// List the GPU adapters wgpu finds, with the limits that matter.
     #[command(after_help = "Example:\n  skysail devices")]
@@ -180,6 +210,14 @@ pub enum Command {
         /// Append the study's summary.md to this file.
         #[arg(long, value_name = "FILE")]
         summary_to: Option<PathBuf>,
+        /// Fly only this case (its name, or its index from 0) into its folder and stop: one
+        /// job-array task per case; a later sweep without --case reuses it (docs/scale-out.md).
+        #[arg(long, value_name = "CASE")]
+        case: Option<String>,
+        /// With --case: fly only shard I of N of the case; a later sweep merges the case's
+        /// shards once all are there.
+        #[arg(long, value_name = "I/N", requires = "case")]
+        shard: Option<String>,
     },
     /// Re-render the figures and index.html of a finished run from its files.
     #[command(after_help = "Example:\n  skysail report reports/crop-survey")]

@@ -47,6 +47,8 @@ pub struct RunArgs {
     pub no_report: bool,
     /// Fly only these trajectory ids (replay).
     pub only: Option<Vec<u32>>,
+    /// Fly only this shard, `I/N`.
+    pub shard: Option<String>,
     /// Memory a run may need, GiB (default: half the machine's).
     pub max_memory_gib: Option<f64>,
     /// Gates from the command line.
@@ -80,15 +82,33 @@ pub fn run(args: &RunArgs) -> Result<()> {
         traces: args.trace,
         require: args.require.clone(),
     };
-    let run = scenario::load(&args.scenario, &overrides)?;
+    let mut run = scenario::load(&args.scenario, &overrides)?;
     if let Some(ids) = &args.only {
+        if args.shard.is_some() {
+            return Err(Error::Flag {
+                flag: "--shard".into(),
+                value: "with --only".into(),
+                valid: "a replay flies the ids it names; give one of --only or --shard".into(),
+            }
+            .into());
+        }
         return replay(args, &run, ids);
+    }
+    if let Some(text) = &args.shard {
+        let (i, n) = parse_shard(text)?;
+        run = run.sharded(i, n)?;
     }
     let dir = args
         .out
         .clone()
         .or_else(|| run.output_dir.clone())
-        .unwrap_or_else(|| Path::new("reports").join(&run.name));
+        .unwrap_or_else(|| {
+            let name = match run.shard {
+                Some(s) => format!("{}-shard-{}-of-{}", run.name, s.index, s.shards),
+                None => run.name.clone(),
+            };
+            Path::new("reports").join(name)
+        });
     let engine = choose_engine(
         args.backend,
         args.threads,
@@ -115,6 +135,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
         summary.gates.iter().map(|v| ("", v)),
         &dir.display().to_string(),
     )
+}
+
+/// `I/N` of `--shard`.
+fn parse_shard(text: &str) -> crate::error::Result<(u32, u32)> {
+    let bad = || Error::Flag {
+        flag: "--shard".into(),
+        value: text.to_string(),
+        valid: "must be I/N with whole numbers 0 <= I < N, for example 0/4".into(),
+    };
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n) = (
+        i.trim().parse::<u32>().map_err(|_| bad())?,
+        n.trim().parse::<u32>().map_err(|_| bad())?,
+    );
+    Ok((i, n))
 }
 
 /// Appends the Markdown summary of the run in `dir` to `file` (created if
@@ -243,7 +278,12 @@ fn write_and_render(
     tracks: &[(u32, &[crate::model::flight::TraceRow])],
     no_report: bool,
 ) -> Result<()> {
-    let toml = scenario::effective_toml(&run.toml, run.plan.seed, run.plan.trajectories);
+    let toml = scenario::effective_toml(
+        &run.toml,
+        run.plan.seed,
+        run.total_trajectories(),
+        &run.base_dir,
+    );
     report::write_run(dir, out, summary, traces, tracks, &toml)
         .with_context(|| format!("writing the results of {}", run.name))?;
     if !no_report {
@@ -292,13 +332,36 @@ pub fn execute(
     )?;
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
-    let summary = Summary::new(run, &out, wall);
+    let summary = complete_run(run, staged.dir(), &out, wall, how)?;
+    finish(staged.dir(), &summary)?;
+    staged.commit()?;
+    Ok(summary)
+}
+
+/// Writes the data files and report of a flown (or merged) run into `dir`:
+/// its summary, the track sample and the representative trajectories flown
+/// again on the CPU at their resolution. Returns the summary.
+pub fn complete_run(
+    run: &Run,
+    dir: &Path,
+    out: &crate::engine::RunOutput,
+    wall: f64,
+    how: &Execution,
+) -> Result<Summary> {
+    let mut summary = Summary::new(run, out, wall);
+    if let Some(s) = run.shard {
+        // A shard's trajectories are not the run's population: its gates
+        // are judged on the merged run.
+        summary = summary.judged(&[]);
+        summary.shard = Some(s);
+    }
     // The track sample (the first trajectories and some failures) at one
     // point a second and the representative trajectories at up to
     // REPRESENTATIVE_ROWS rows, re-flown on the CPU (the same model,
     // deterministic) unless already traced in full.
     let reps = &summary.stats.representatives;
-    let first = report::TRACK_SAMPLE.min(run.plan.trajectories);
+    let lo = run.plan.first_id;
+    let first = lo + report::TRACK_SAMPLE.min(run.plan.trajectories);
     let failed = report::failed_sample(&out.results);
     let new = |ids: Vec<u32>| -> Vec<u32> {
         let mut v: Vec<u32> = ids.into_iter().filter(|id| *id >= run.traces).collect();
@@ -314,7 +377,7 @@ pub fn execute(
     let step_s = run.plan.mission.step_s;
     let track_stride = ((1.0 / step_s).round() as u32).max(1);
     let rep_stride = run.plan.steps().div_ceil(REPRESENTATIVE_ROWS).max(1);
-    let track_ids = new((0..first).chain(failed.iter().cloned()).collect());
+    let track_ids = new((lo..first).chain(failed.iter().cloned()).collect());
     let rep_ids = new(reps
         .median_energy
         .iter()
@@ -340,20 +403,10 @@ pub fn execute(
     let tracks: Vec<(u32, &[crate::model::flight::TraceRow])> = full
         .iter()
         .cloned()
-        .filter(|(id, _)| *id < first || failed.contains(id))
+        .filter(|(id, _)| (lo..first).contains(id) || failed.contains(id))
         .chain(tracked.iter().map(|(id, t)| (*id, t.as_slice())))
         .collect();
-    write_and_render(
-        run,
-        staged.dir(),
-        &out,
-        &summary,
-        &traces,
-        &tracks,
-        how.no_report,
-    )?;
-    finish(staged.dir(), &summary)?;
-    staged.commit()?;
+    write_and_render(run, dir, out, &summary, &traces, &tracks, how.no_report)?;
     Ok(summary)
 }
 
@@ -861,6 +914,132 @@ pub struct SweepArgs {
     pub require: Vec<String>,
     /// File to append the study's summary.md to.
     pub summary_to: Option<PathBuf>,
+    /// Fly only this case (name or index), or a shard `I/N` of it.
+    pub case: Option<String>,
+    pub shard: Option<String>,
+}
+
+/// Folder of the shards of a study case.
+fn case_shards_dir(out: &Path, case: &crate::study::Case) -> PathBuf {
+    out.join("cases").join(format!("{}.shards", case.name))
+}
+
+/// Flies one case of a study (or one shard of it) into its folder: one
+/// job-array task. A whole case leaves its manifest, so that a later sweep
+/// reuses it.
+fn sweep_one(
+    study: &crate::study::Study,
+    out: &Path,
+    engine: &dyn Engine,
+    how: &Execution,
+    which: &str,
+    shard: Option<&str>,
+) -> Result<()> {
+    let index = which
+        .parse::<usize>()
+        .ok()
+        .filter(|i| *i < study.cases.len());
+    let case = index
+        .map(|i| &study.cases[i])
+        .or_else(|| study.cases.iter().find(|c| c.name == which))
+        .ok_or_else(|| Error::Flag {
+            flag: "--case".into(),
+            value: which.to_string(),
+            valid: format!(
+                "a case name or an index 0 to {}; the cases: {}",
+                study.cases.len() - 1,
+                study
+                    .cases
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?;
+    let run = Run {
+        gates: study.gates_of(case),
+        ..case.run.clone()
+    };
+    let summary = match shard {
+        Some(text) => {
+            let (i, n) = parse_shard(text)?;
+            let run = run.sharded(i, n)?;
+            let dir = case_shards_dir(out, case).join(format!("{i}-of-{n}"));
+            execute(engine, &run, &dir, how, &|_, _| Ok(()))?
+        }
+        None => {
+            let dir = out.join("cases").join(&case.name);
+            execute(engine, &run, &dir, how, &|d, s| {
+                let ran = format!("{} {}", s.backend, s.precision);
+                crate::study::Manifest::write(d, &crate::study::case_key(case, &ran), &ran)
+            })?
+        }
+    };
+    if !how.quiet {
+        say!(
+            "{}{}: success {:.1} % ({} of {}) in {:.1} s",
+            case.name,
+            summary.shard.map_or(String::new(), |s| format!(
+                " shard {}/{}",
+                s.index, s.shards
+            )),
+            100.0 * summary.stats.success.p,
+            summary.stats.outcomes.completed,
+            summary.trajectories,
+            summary.wall_s
+        );
+    }
+    Ok(())
+}
+
+/// Merges the shards of `case` into its folder when every shard is there
+/// and was flown from this case's settings; `Ok(false)` when there are none
+/// (or not all yet).
+fn merge_case_shards(
+    case: &crate::study::Case,
+    run: &Run,
+    out: &Path,
+    dir: &Path,
+    how: &Execution,
+) -> Result<bool> {
+    let shards = case_shards_dir(out, case);
+    let Ok(entries) = std::fs::read_dir(&shards) else {
+        return Ok(false);
+    };
+    let mut dirs: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.join("summary.json").exists())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        return Ok(false);
+    }
+    let (joined, output, wall, _) = match join_shards(&dirs, &[]) {
+        Ok(j) => j,
+        // Incomplete or mixed: the case is flown whole instead.
+        Err(_) => return Ok(false),
+    };
+    let want = scenario::effective_toml(
+        &run.toml,
+        run.plan.seed,
+        run.plan.trajectories,
+        &run.base_dir,
+    );
+    if joined.toml != want {
+        return Ok(false);
+    }
+    let how = Execution {
+        precision: output.precision,
+        ..*how
+    };
+    let staged = report::Staged::begin(dir)?;
+    let summary = complete_run(run, staged.dir(), &output, wall, &how)?;
+    let ran = format!("{} {}", output.backend, output.precision.name());
+    crate::study::Manifest::write(staged.dir(), &crate::study::case_key(case, &ran), &ran)?;
+    staged.commit()?;
+    let _ = summary;
+    Ok(true)
 }
 
 /// `skysail sweep`: every case into its own folder (finished cases with the
@@ -886,6 +1065,16 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         no_report: false,
         max_memory_gib: args.max_memory_gib,
     };
+    if let Some(which) = &args.case {
+        return sweep_one(
+            &study,
+            &out,
+            engine.as_ref(),
+            &how,
+            which,
+            args.shard.as_deref(),
+        );
+    }
     // Held for the whole study: a second sweep into the same folder fails at once.
     let staged = report::Staged::begin(&out)?;
     let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
@@ -922,6 +1111,18 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             gates: study.gates_of(case),
             ..case.run.clone()
         };
+        if merge_case_shards(case, &run, &out, &dir, &how)? {
+            if !args.quiet {
+                say!(
+                    "[{}/{}] {}: merged from its shards",
+                    i + 1,
+                    study.cases.len(),
+                    case.name
+                );
+            }
+            reused.push(false);
+            continue;
+        }
         let summary = execute(engine.as_ref(), &run, &dir, &how, &|d, s| {
             let ran = format!("{} {}", s.backend, s.precision);
             crate::study::Manifest::write(d, &crate::study::case_key(case, &ran), &ran)
@@ -1393,4 +1594,194 @@ pub fn wind_fit(a: &crate::cli::FitArgs) -> Result<()> {
         eprintln!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// The shards in `dirs`, checked to belong to one run and to cover it
+/// exactly once, joined: the run (from the shards' scenario, with
+/// `require` added to its gates), its flown output and the shards' summed
+/// flying time.
+pub fn join_shards(
+    dirs: &[PathBuf],
+    require: &[String],
+) -> Result<(Run, crate::engine::RunOutput, f64, u32)> {
+    use crate::report::data::{read_trace, RunData};
+    let malformed = |dir: &Path, message: String| Error::Malformed {
+        file: dir.display().to_string(),
+        message,
+    };
+    let mut parts: Vec<(PathBuf, RunData, scenario::Shard)> = Vec::new();
+    for dir in dirs {
+        let data = RunData::load(dir)?;
+        let shard = data.summary.shard.ok_or_else(|| {
+            malformed(
+                dir,
+                "is not a shard: its summary.json has no `shard` (merge joins the folders of `skysail run --shard I/N`)".into(),
+            )
+        })?;
+        if let Some((first, d0, s0)) = parts.first() {
+            let (a, b) = (&d0.summary, &data.summary);
+            for (field, x, y) in [
+                ("scenario", a.scenario.clone(), b.scenario.clone()),
+                ("seed", a.seed.to_string(), b.seed.to_string()),
+                (
+                    "skysail_version",
+                    a.skysail_version.clone(),
+                    b.skysail_version.clone(),
+                ),
+                ("backend", a.backend.clone(), b.backend.clone()),
+                ("precision", a.precision.clone(), b.precision.clone()),
+                (
+                    "shard.shards",
+                    s0.shards.to_string(),
+                    shard.shards.to_string(),
+                ),
+                ("shard.total", s0.total.to_string(), shard.total.to_string()),
+            ] {
+                if x != y {
+                    return Err(malformed(
+                        dir,
+                        format!(
+                            "belongs to another run: its {field} is {y}, but {} has {x}",
+                            first.display()
+                        ),
+                    )
+                    .into());
+                }
+            }
+            if d0.scenario_toml != data.scenario_toml {
+                return Err(malformed(
+                    dir,
+                    format!(
+                        "belongs to another run: its scenario.toml differs from that of {}",
+                        first.display()
+                    ),
+                )
+                .into());
+            }
+        }
+        if let Some((other, _, _)) = parts.iter().find(|p| p.2.index == shard.index) {
+            return Err(malformed(
+                dir,
+                format!(
+                    "repeats shard {}/{} of {}; give each shard once",
+                    shard.index,
+                    shard.shards,
+                    other.display()
+                ),
+            )
+            .into());
+        }
+        let want = shard.first_id..shard.first_id + shard.count;
+        let ids: Vec<u32> = data.results.iter().map(|r| r.id).collect();
+        if ids.len() != shard.count as usize || !ids.iter().copied().eq(want.clone()) {
+            return Err(malformed(
+                &dir.join("trajectories.csv"),
+                format!(
+                    "shard {}/{} should hold trajectories {} to {}, one row each in order",
+                    shard.index,
+                    shard.shards,
+                    want.start,
+                    want.end.saturating_sub(1)
+                ),
+            )
+            .into());
+        }
+        parts.push((dir.clone(), data, shard));
+    }
+    let n = parts[0].2.shards;
+    let missing: Vec<String> = (0..n)
+        .filter(|i| !parts.iter().any(|p| p.2.index == *i))
+        .map(|i| format!("{i}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::Flag {
+            flag: "SHARD_DIR".into(),
+            value: format!("{} folders", parts.len()),
+            valid: format!(
+                "the run has {n} shards; missing: {} (run them with `skysail run ... --shard I/{n}`)",
+                missing.join(", ")
+            ),
+        }
+        .into());
+    }
+    parts.sort_by_key(|p| p.2.index);
+    let (dir0, d0, _) = &parts[0];
+    let run = scenario::from_str(
+        &d0.scenario_toml,
+        &dir0.join("scenario.toml").display().to_string(),
+        dir0,
+        &Overrides {
+            require: require.to_vec(),
+            ..Default::default()
+        },
+    )?;
+    let total = parts[0].2.total;
+    if run.plan.trajectories != total {
+        return Err(malformed(
+            &dir0.join("scenario.toml"),
+            format!(
+                "has {} trajectories, but the shards cover {total}",
+                run.plan.trajectories
+            ),
+        )
+        .into());
+    }
+    let mut results = Vec::with_capacity(total as usize);
+    let mut traces = Vec::new();
+    for (dir, data, shard) in &parts {
+        results.extend(data.results.iter().cloned());
+        for id in shard.first_id..(shard.first_id + shard.count).min(run.traces) {
+            let p = dir.join("traces").join(format!("trace-{id}.csv"));
+            traces.push((id, read_trace(&p)?));
+        }
+    }
+    let precision = if d0.summary.precision == "f64" {
+        Precision::F64
+    } else {
+        Precision::F32
+    };
+    let output = crate::engine::RunOutput {
+        results,
+        traces,
+        backend: d0.summary.backend.clone(),
+        adapter: d0.summary.adapter.clone(),
+        precision,
+        timings: Default::default(),
+    };
+    let wall: f64 = parts.iter().map(|p| p.1.summary.wall_s).sum();
+    Ok((run, output, wall, n))
+}
+
+/// `skysail merge`: the shards of a run joined into the whole run, checked
+/// to belong together and to cover it exactly once.
+pub fn merge(
+    out: &Path,
+    dirs: &[PathBuf],
+    no_report: bool,
+    quiet: bool,
+    require: &[String],
+) -> Result<()> {
+    let (run, output, wall, n) = join_shards(dirs, require)?;
+    let how = Execution {
+        backend: Backend::Cpu,
+        threads: None,
+        precision: output.precision,
+        quiet,
+        no_report,
+        max_memory_gib: None,
+    };
+    let staged = report::Staged::begin(out)?;
+    let summary = complete_run(&run, staged.dir(), &output, wall, &how)?;
+    staged.commit()?;
+    if !quiet {
+        say!(
+            "merged {n} shards of {} trajectories",
+            run.plan.trajectories
+        );
+        print_summary(&summary, out)?;
+    }
+    judge(
+        summary.gates.iter().map(|v| ("", v)),
+        &out.display().to_string(),
+    )
 }

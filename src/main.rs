@@ -23,7 +23,9 @@ fn main() {
             max_memory_gib,
             require,
             summary_to,
+            shard,
         } => commands::run(&commands::RunArgs {
+            shard,
             only,
             max_memory_gib,
             require,
@@ -41,6 +43,13 @@ fn main() {
             quiet,
         }),
         Command::Devices => commands::devices(),
+        Command::Merge {
+            out,
+            shards,
+            no_report,
+            quiet,
+            require,
+        } => commands::merge(&out, &shards, no_report, quiet, &require),
         Command::Report { dir } => commands::report_dir(&dir),
         Command::Sweep {
             study,
@@ -52,7 +61,11 @@ fn main() {
             max_memory_gib,
             require,
             summary_to,
+            case,
+            shard,
         } => commands::sweep(&commands::SweepArgs {
+            case,
+            shard,
             study,
             trajectories,
             backend,

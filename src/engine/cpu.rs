@@ -125,7 +125,7 @@ impl Engine for CpuEngine {
     }
 
     fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
-        let ids: Vec<u32> = (0..plan.trajectories).collect();
+        let ids: Vec<u32> = (plan.first_id..plan.first_id + plan.trajectories).collect();
         self.run_selected(plan, &ids, &|id| id < traces, 1, progress)
     }
 }

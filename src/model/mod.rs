@@ -49,7 +49,10 @@ pub struct Plan {
     pub gains: Gains,
     pub mission: Mission,
     pub seed: u64,
+    /// Trajectories flown: ids `first_id .. first_id + trajectories` (a
+    /// shard flies a block of a run's ids, each with its own random streams).
     pub trajectories: u32,
+    pub first_id: u32,
 }
 
 impl Plan {
@@ -80,6 +83,7 @@ impl Plan {
             mission,
             seed,
             trajectories,
+            first_id: 0,
         }
     }
     pub fn key(&self) -> [u32; 2] {

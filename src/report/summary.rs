@@ -393,6 +393,10 @@ pub struct Summary {
     /// The run's acceptance gates and their verdicts (docs/ci.md).
     #[serde(default)]
     pub gates: Vec<crate::report::gates::Verdict>,
+    /// The shard of a run this is (`skysail run --shard`); absent for a
+    /// whole run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<crate::scenario::Shard>,
     #[serde(flatten)]
     pub stats: Statistics,
 }
@@ -459,6 +463,7 @@ impl Summary {
                 .map(String::from),
             replayed_ids: None,
             gates: Vec::new(),
+            shard: None,
             stats: Statistics::of(&out.results, plan.seed),
         }
         .judged(&run.gates)

@@ -42,6 +42,61 @@ pub struct Run {
     pub output_dir: Option<PathBuf>,
     /// Acceptance gates: the file's `[require]` and `--require`.
     pub gates: Vec<crate::report::gates::Gate>,
+    /// The folder relative input paths (a record, a table) resolve against.
+    pub base_dir: PathBuf,
+    /// The part of the run this is, when it is one shard of it.
+    pub shard: Option<Shard>,
+}
+
+/// One shard of a run: the trajectories `first_id .. first_id + count` of
+/// `total`, shard `index` (from 0) of `shards`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    pub index: u32,
+    pub shards: u32,
+    pub first_id: u32,
+    pub count: u32,
+    pub total: u32,
+}
+
+impl Shard {
+    /// Shard `index` of `shards` of a run of `total` trajectories: the
+    /// contiguous block [index total / shards, (index + 1) total / shards).
+    pub fn of(index: u32, shards: u32, total: u32) -> Self {
+        let bound = |i: u32| (i as u64 * total as u64 / shards as u64) as u32;
+        Self {
+            index,
+            shards,
+            first_id: bound(index),
+            count: bound(index + 1) - bound(index),
+            total,
+        }
+    }
+}
+
+impl Run {
+    /// This run cut down to `shard` of it.
+    pub fn sharded(mut self, index: u32, shards: u32) -> Result<Self> {
+        let total = self.plan.trajectories;
+        if shards == 0 || index >= shards || shards > total {
+            return Err(Error::Flag {
+                flag: "--shard".into(),
+                value: format!("{index}/{shards}"),
+                valid: format!(
+                    "must be I/N with 0 <= I < N and 1 <= N <= {total} (the run's trajectories)"
+                ),
+            });
+        }
+        let s = Shard::of(index, shards, total);
+        self.plan.first_id = s.first_id;
+        self.plan.trajectories = s.count;
+        self.shard = Some(s);
+        Ok(self)
+    }
+    /// Trajectories of the whole run (of every shard together).
+    pub fn total_trajectories(&self) -> u32 {
+        self.shard.map_or(self.plan.trajectories, |s| s.total)
+    }
 }
 
 /// Parses scenario text; `file` names it in errors.
@@ -234,6 +289,8 @@ pub fn from_file(
         traces: model.traces.min(model.trajectories),
         output_dir: parsed.output.dir.as_ref().map(PathBuf::from),
         gates,
+        base_dir: base.to_path_buf(),
+        shard: None,
     })
 }
 
@@ -303,12 +360,29 @@ pub fn from_str(text: &str, file: &str, base: &Path, overrides: &Overrides) -> R
 }
 
 /// The scenario text with the seed and trajectory count a run actually used
-/// (command-line overrides included), comments and layout kept, so that
-/// running the written file reproduces the run.
-pub fn effective_toml(text: &str, seed: u64, trajectories: u32) -> String {
+/// (command-line overrides included) and its input files (a record, a
+/// table) made absolute against `base`, comments and layout kept, so that
+/// running the written file from anywhere reproduces the run.
+pub fn effective_toml(text: &str, seed: u64, trajectories: u32, base: &Path) -> String {
     let Ok(mut doc) = text.parse::<toml_edit::DocumentMut>() else {
         return text.to_string();
     };
+    for (table, key) in [("wind", "file"), ("aero", "source")] {
+        let Some(v) = doc
+            .get(table)
+            .and_then(|t| t.get(key))
+            .and_then(|v| v.as_str())
+            .map(str::to_string)
+        else {
+            continue;
+        };
+        if (table, v.as_str()) == ("aero", "builtin") || Path::new(&v).is_absolute() {
+            continue;
+        }
+        let joined = base.join(&v);
+        let abs = std::path::absolute(&joined).unwrap_or(joined);
+        doc[table][key] = toml_edit::value(abs.display().to_string());
+    }
     if !doc.contains_key("monte_carlo") {
         doc["monte_carlo"] = toml_edit::table();
     }

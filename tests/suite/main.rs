@@ -12,6 +12,7 @@ mod gpu;
 mod outputs;
 mod physics;
 mod report;
+mod scale;
 mod study;
 mod table_io;
 mod wind_stats;

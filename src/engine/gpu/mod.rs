@@ -576,7 +576,9 @@ impl GpuEngine {
         while start < plan.trajectories {
             let n = chunk.min(plan.trajectories - start);
             let t_up = Instant::now();
-            let consts: Vec<TrajectoryConsts<f32>> = (start..start + n)
+            // Global ids: a shard flies a block of the run's ids.
+            let first = plan.first_id + start;
+            let consts: Vec<TrajectoryConsts<f32>> = (first..first + n)
                 .into_par_iter()
                 .map(|id| TrajectoryConsts::new(plan, id))
                 .collect();
@@ -611,7 +613,7 @@ impl GpuEngine {
                 let k1 = (k + per).min(steps);
                 let params = Params {
                     n_traj: n,
-                    traj_offset: start,
+                    traj_offset: first,
                     step_begin: k,
                     step_end: k1,
                     ..base
@@ -648,7 +650,7 @@ impl GpuEngine {
                 self.read_back(&b.state, n as u64 * std::mem::size_of::<TrajState>() as u64)?;
             let states: &[TrajState] = bytemuck::cast_slice(&bytes);
             for (i, st) in states.iter().enumerate() {
-                let id = start + i as u32;
+                let id = first + i as u32;
                 results.push(summarize(plan, id, &consts[i].draws, &st.accumulated()));
             }
             timings.readback_s += t_read.elapsed().as_secs_f64();
@@ -668,8 +670,11 @@ impl GpuEngine {
             let origin = plan.path.waypoints[0];
             let bytes = self.read_back(&traces_buf, trace_bytes)?;
             let f: &[f32] = bytemuck::cast_slice(&bytes);
-            for id in 0..traces {
-                let r = &results[id as usize];
+            // Traced ids are global (below `traces`), so only a shard that
+            // holds some of them has any.
+            let end = traces.min(plan.first_id + plan.trajectories);
+            for id in plan.first_id.min(end)..end {
+                let r = &results[(id - plan.first_id) as usize];
                 let n_rows = (r.flight_time_s / plan.mission.step_s).round() as usize + 1;
                 let rows = (0..n_rows)
                     .map(|k| {
