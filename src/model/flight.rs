@@ -12,8 +12,8 @@ use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
 use crate::model::tether::{
-    anchor_at, tension_bin, tension_quantile, tether_force, winch_command, winch_power,
-    winch_reel, TetherParams, TetherStep, TENSION_BINS,
+    anchor_at, tension_bin, tension_quantile, tether_force, winch_command, winch_power, winch_reel,
+    TetherParams, TetherStep, TENSION_BINS,
 };
 use crate::model::wind::generator::WindState;
 use crate::model::wind::generator::{
@@ -398,9 +398,11 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     };
     let mut mseg = 0usize;
     let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos);
-    // The winch starts with the line just taut.
+    // The winch starts with the length given, or the line just taut.
     let tp = &ctx.tether;
-    let l0 = if tp.on {
+    let l0 = if tp.on && tp.l_start > R::zero() {
+        tp.l_start
+    } else if tp.on {
         let at_rest = TetherStep {
             anchor: anchor_at(tp, R::zero()),
             anchor_vel: V2::zero(),

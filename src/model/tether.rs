@@ -45,8 +45,9 @@ pub struct Tether {
     pub anchor: Anchor,
     /// Attachment point on the hull axis, m aft of the nose.
     pub attach_from_nose_m: f64,
-    /// The most line the drum holds, m (the winch starts with the line just
-    /// taut).
+    /// Unstretched length paid out at the start, m (`None`: the line just
+    /// taut), and the most the drum holds, m.
+    pub length_m: Option<f64>,
     pub max_length_m: f64,
     /// Axial stiffness E A, N, and damping c, N s/m.
     pub ea_n: f64,
@@ -138,6 +139,8 @@ pub struct TetherParams<R> {
     pub reel_step: R,
     pub l_min: R,
     pub l_max: R,
+    /// Unstretched length at the start (0: just taut), m.
+    pub l_start: R,
     pub efficiency: R,
     /// 1 when reeling out recovers energy, else 0.
     pub regen: R,
@@ -192,6 +195,7 @@ impl<R: Real> TetherParams<R> {
             reel_step: R::c(t.reel_accel_mps2 * dt),
             l_min: R::c(MIN_LENGTH_M),
             l_max: R::c(t.max_length_m),
+            l_start: R::c(t.length_m.unwrap_or(0.0)),
             efficiency: R::c(t.winch_efficiency),
             regen: if t.regenerative { R::one() } else { R::zero() },
             anchor,
@@ -216,6 +220,7 @@ impl<R: Real> TetherParams<R> {
             reel_step: R::zero(),
             l_min: R::zero(),
             l_max: R::zero(),
+            l_start: R::zero(),
             efficiency: R::one(),
             regen: R::zero(),
             anchor: vec![AnchorSegment::default()],

@@ -10,6 +10,7 @@ use crate::model::aero::{self, GridSpec, OutOfRange, TableSpec};
 use crate::model::control::{Gains, Mode};
 use crate::model::design::{Design, Engines, Hull, Sails};
 use crate::model::path::{Path, Survey};
+use crate::model::tether::{Anchor, Tether};
 use crate::model::wind::measured::{
     Measured, Shear, Window, DEFAULT_ROUGHNESS_M, MAX_HEIGHT_M, ROUGHNESS_RANGE_M,
     SHEAR_EXPONENT_RANGE,
@@ -18,7 +19,6 @@ use crate::model::wind::record::{Format, ReadOptions};
 use crate::model::wind::{
     Climate, Direction, Drift, Gusts, MeanSpeed, Sigma, Turbulence, Uncertainty,
 };
-use crate::model::tether::{Anchor, Tether};
 use crate::model::Mission;
 
 /// Checks fields of one file.
@@ -803,7 +803,25 @@ pub fn tether(c: &Check, t: &Option<TetherFile>, design: &Design) -> Result<Opti
     let hull_len = 2.0 * design.hull.semi_length_m;
     Ok(Some(Tether {
         anchor,
-        attach_from_nose_m: c.range("tether.attach_from_nose_m", t.attach_from_nose_m, 0.0, hull_len, false, "m (on the hull)")?,
+        attach_from_nose_m: c.range(
+            "tether.attach_from_nose_m",
+            t.attach_from_nose_m,
+            0.0,
+            hull_len,
+            false,
+            "m (on the hull)",
+        )?,
+        length_m: match t.length_m {
+            Some(l) => Some(c.range(
+                "tether.length_m",
+                l,
+                crate::model::tether::MIN_LENGTH_M,
+                t.max_length_m,
+                false,
+                "m (within the drum, max_length_m)",
+            )?),
+            None => None,
+        },
         max_length_m: c.range(
             "tether.max_length_m",
             t.max_length_m,
@@ -813,13 +831,48 @@ pub fn tether(c: &Check, t: &Option<TetherFile>, design: &Design) -> Result<Opti
             "m (longer than the altitude)",
         )?,
         ea_n: c.positive("tether.ea_n", t.ea_n, 1.0, 1e9, "N")?,
-        damping_n_s_per_m: c.range("tether.damping_n_s_per_m", t.damping_n_s_per_m, 0.0, 1e7, false, "N s/m")?,
+        damping_n_s_per_m: c.range(
+            "tether.damping_n_s_per_m",
+            t.damping_n_s_per_m,
+            0.0,
+            1e7,
+            false,
+            "N s/m",
+        )?,
         diameter_m: c.range("tether.diameter_m", t.diameter_m, 0.0, 0.1, false, "m")?,
-        drag_coefficient: c.range("tether.drag_coefficient", t.drag_coefficient, 0.0, 3.0, false, "")?,
+        drag_coefficient: c.range(
+            "tether.drag_coefficient",
+            t.drag_coefficient,
+            0.0,
+            3.0,
+            false,
+            "",
+        )?,
         free_lift_n: c.positive("tether.free_lift_n", t.free_lift_n, 0.1, 1e6, "N")?,
-        reel_speed_mps: c.range("tether.reel_speed_mps", t.reel_speed_mps, 0.0, 20.0, false, "m/s")?,
-        reel_accel_mps2: c.range("tether.reel_accel_mps2", t.reel_accel_mps2, 0.0, 20.0, false, "m/s^2")?,
-        winch_efficiency: c.range("tether.winch_efficiency", t.winch_efficiency, 0.0, 1.0, true, "")?,
+        reel_speed_mps: c.range(
+            "tether.reel_speed_mps",
+            t.reel_speed_mps,
+            0.0,
+            20.0,
+            false,
+            "m/s",
+        )?,
+        reel_accel_mps2: c.range(
+            "tether.reel_accel_mps2",
+            t.reel_accel_mps2,
+            0.0,
+            20.0,
+            false,
+            "m/s^2",
+        )?,
+        winch_efficiency: c.range(
+            "tether.winch_efficiency",
+            t.winch_efficiency,
+            0.0,
+            1.0,
+            true,
+            "",
+        )?,
         regenerative: t.regenerative,
     }))
 }
@@ -839,7 +892,11 @@ pub fn check_tether(c: &Check, plan: &crate::model::Plan) -> Result<()> {
     let lateral = (m.mass_kg + m.added_lateral_kg).min(m.mass_kg + m.added_axial_kg);
     let arm = plan.design.hull.cg_from_nose_m - t.attach_from_nose_m;
     let m_eff = 1.0 / (1.0 / lateral + arm * arm / (m.inertia_kg_m2 + m.added_inertia_kg_m2));
-    let k = t.ea_n / plan.design.altitude_m.max(crate::model::tether::MIN_LENGTH_M);
+    let k = t.ea_n
+        / plan
+            .design
+            .altitude_m
+            .max(crate::model::tether::MIN_LENGTH_M);
     let dt = plan.mission.step_s;
     let omega = (k / m_eff).sqrt();
     if omega * dt > TETHER_MAX_OMEGA_DT {

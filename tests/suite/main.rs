@@ -15,6 +15,7 @@ mod report;
 mod scale;
 mod study;
 mod table_io;
+mod tether;
 mod wind_stats;
 
 /// A short scenario used where the bundled ones would be slow.

@@ -5,6 +5,7 @@ use skysail::model::design::Design;
 use skysail::model::dynamics::{rk4_step, Body, Controls, State};
 use skysail::model::mass::MassProps;
 use skysail::model::real::V2;
+use skysail::model::tether::{TetherParams, TetherStep};
 
 fn reference_body(rho: f64) -> (Design, MassProps, Body<f64>) {
     let d = Design::reference();
@@ -28,7 +29,18 @@ fn drifting_aerostat_reaches_wind_speed() {
     let c = Controls::default();
     let dt = 0.05;
     for _ in 0..(1200.0 / dt) as usize {
-        s = rk4_step(&table, &body, &s, &c, w, w, dt).0;
+        s = rk4_step(
+            &table,
+            &body,
+            &s,
+            &c,
+            w,
+            w,
+            dt,
+            &TetherParams::off(),
+            &TetherStep::default(),
+        )
+        .0;
     }
     let rel = (s.vel - w).norm() / w.norm();
     assert!(rel < 0.01, "relative speed difference {rel}");
@@ -62,7 +74,18 @@ fn terminal_speed_matches_table_drag_balance() {
         f2: thrust,
     };
     for _ in 0..(1500.0 / 0.05) as usize {
-        s = rk4_step(&table, &body, &s, &c, V2::zero(), V2::zero(), 0.05).0;
+        s = rk4_step(
+            &table,
+            &body,
+            &s,
+            &c,
+            V2::zero(),
+            V2::zero(),
+            0.05,
+            &TetherParams::off(),
+            &TetherStep::default(),
+        )
+        .0;
     }
     assert!(
         s.vel.y.abs() < 1e-6 && s.heading == 0.0,
@@ -108,7 +131,18 @@ fn fly_smooth(dt: f64) -> State<f64> {
         ..Default::default()
     };
     for _ in 0..(8.0 / dt).round() as usize {
-        s = rk4_step(&table, &body, &s, &c, w, w, dt).0;
+        s = rk4_step(
+            &table,
+            &body,
+            &s,
+            &c,
+            w,
+            w,
+            dt,
+            &TetherParams::off(),
+            &TetherStep::default(),
+        )
+        .0;
     }
     s
 }
@@ -155,8 +189,17 @@ fn added_mass_off_is_paper_equation_6() {
         f2: 20.0,
     };
     let w = V2::new(3.0, 0.0);
-    let (deriv, _) =
-        skysail::model::dynamics::derivative(&table, &body, &s, &c, w, V2::new(0.3, 0.1));
+    let (deriv, _) = skysail::model::dynamics::derivative(
+        &table,
+        &body,
+        &s,
+        &c,
+        w,
+        V2::new(0.3, 0.1),
+        &TetherParams::off(),
+        &TetherStep::default(),
+        0.0,
+    );
     let air = skysail::model::dynamics::airflow(s.heading, w - s.vel);
     let (p, mp, _) = skysail::model::dynamics::aero_force(&table, &body, &air, c.sail);
     let thrust = V2::from_angle(s.heading).scale(30.0);

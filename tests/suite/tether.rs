@@ -1,0 +1,369 @@
+//! The tether against physics computed here: the static blow-down in steady
+//! wind, the lateral equilibrium with the sail set, the line's oscillation
+//! frequency, a slack line leaving the free aerostat, the winch's energy,
+//! a moving anchor and the step's stability check.
+
+use crate::SMALL;
+use skysail::model::aero::{self, GridSpec};
+use skysail::model::design::Design;
+use skysail::model::dynamics::{rk4_step, Body, Controls, State};
+use skysail::model::mass::MassProps;
+use skysail::model::real::V2;
+use skysail::model::tether::{anchor_at, tether_force, AnchorSegment, TetherParams, TetherStep};
+use skysail::scenario::{self, Overrides};
+use std::path::Path;
+
+const RHO: f64 = 1.2;
+
+fn body() -> (Design, MassProps, Body<f64>) {
+    let d = Design::reference();
+    let m = MassProps::new(&d, RHO);
+    let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0);
+    (d, m, b)
+}
+
+/// A fixed anchor at the origin, the line attached `arm` m ahead of G at
+/// `h` m, with stiffness `ea` (N), damping `c` (N s/m) and drag `drag_k`
+/// (0.5 rho C_d d).
+fn line(arm: f64, h: f64, ea: f64, c: f64, drag_k: f64) -> TetherParams<f64> {
+    TetherParams {
+        on: true,
+        arm,
+        height: h,
+        ea,
+        damping: c,
+        drag_k,
+        free_lift: 1e9,
+        reel_max: 0.0,
+        reel_step: 0.0,
+        l_min: 1.0,
+        l_max: 1e4,
+        l_start: 0.0,
+        efficiency: 1.0,
+        regen: 0.0,
+        anchor: vec![AnchorSegment::default()],
+        anchor_speed: 0.0,
+    }
+}
+
+/// Flies `steps` steps with the heading held at `heading` (the test holds
+/// the yaw; the hull alone is unstable in yaw) and the controls `c`.
+#[allow(clippy::too_many_arguments)]
+fn settle(
+    tp: &TetherParams<f64>,
+    l0: f64,
+    start: V2<f64>,
+    heading: f64,
+    c: &Controls<f64>,
+    w: V2<f64>,
+    steps: usize,
+) -> State<f64> {
+    let (d, _, b) = body();
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let ts = TetherStep {
+        anchor: V2::zero(),
+        anchor_vel: V2::zero(),
+        l0,
+        reel: 0.0,
+    };
+    let mut s = State {
+        pos: start,
+        heading,
+        ..Default::default()
+    };
+    for _ in 0..steps {
+        s = rk4_step(&table, &b, &s, c, w, w, 0.02, tp, &ts).0;
+        s.heading = heading;
+        s.yaw_rate = 0.0;
+    }
+    s
+}
+
+#[test]
+fn static_blow_down_balances_the_tables_drag() {
+    let (d, _, _) = body();
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let (u, h, l0, ea) = (5.0, 100.0, 150.0, 2e4);
+    let tp = line(3.75, h, ea, 300.0, 0.0);
+    // Wind from the west, the nose into it: the aerostat hangs east of the anchor.
+    let w = V2::new(u, 0.0);
+    let s = settle(
+        &tp,
+        l0,
+        V2::new(100.0, 0.0),
+        std::f64::consts::PI,
+        &Controls::default(),
+        w,
+        60_000,
+    );
+    // Independently: the horizontal tension is the drag at beta = 0, and the
+    // line's length L = L0 (1 + T / EA) with T = T_h L / r_h.
+    let drag = table.table_lookup(0.0, 0.0, u)[0];
+    let mut r = 100.0;
+    for _ in 0..200 {
+        let len = (r * r + h * h).sqrt();
+        let t = drag * len / r;
+        let l = l0 * (1.0 + t / ea);
+        r = (l * l - h * h).sqrt();
+    }
+    let attach = s.pos + V2::from_angle(s.heading).scale(3.75);
+    assert!(
+        (attach.x - r).abs() < 1e-3 && attach.y.abs() < 1e-6,
+        "{attach:?} vs r = {r}"
+    );
+    let ts = TetherStep {
+        anchor: V2::zero(),
+        anchor_vel: V2::zero(),
+        l0,
+        reel: 0.0,
+    };
+    let load = tether_force(&tp, &ts, &s, w, 0.0);
+    let len = (r * r + h * h).sqrt();
+    assert!(
+        (load.tension - drag * len / r).abs() < 1e-3 * drag,
+        "T = {}",
+        load.tension
+    );
+    assert!((load.pull_down - load.tension * h / len).abs() < 1e-9);
+    assert!(s.vel.norm() < 1e-6);
+}
+
+#[test]
+fn a_set_sail_moves_the_aerostat_across_the_wind_by_p2_over_p1() {
+    let (d, _, _) = body();
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let (u, gamma) = (6.0, 20f64.to_radians());
+    let tp = line(0.0, 100.0, 2e4, 300.0, 0.0);
+    let w = V2::new(u, 0.0);
+    let c = Controls {
+        sail: gamma,
+        f1: 0.0,
+        f2: 0.0,
+    };
+    let s = settle(
+        &tp,
+        150.0,
+        V2::new(100.0, 0.0),
+        std::f64::consts::PI,
+        &c,
+        w,
+        60_000,
+    );
+    // Stationary with the nose into the wind: beta = 0, and the line lies
+    // along the aerodynamic force (P1 downstream, P2 to the left of the flow).
+    let [p1, p2, _, _] = table.table_lookup(0.0, gamma, u);
+    let want = p2.atan2(p1);
+    let got = s.pos.y.atan2(s.pos.x);
+    assert!(p2.abs() > 10.0, "the sail should lift: P2 = {p2}");
+    assert!(
+        (got - want).abs() < 1e-3,
+        "azimuth {got} vs atan(P2/P1) {want}"
+    );
+}
+
+#[test]
+fn a_stiff_line_oscillates_at_sqrt_k_over_m() {
+    let (_, m, _) = body();
+    let (h, l0, ea, thrust) = (100.0, 150.0, 3e5, 40.0);
+    let tp = line(0.0, h, ea, 0.0, 0.0);
+    // Still air, the engines pushing the nose away from the anchor: the
+    // line holds the thrust; displaced along it, the aerostat oscillates.
+    let c = Controls {
+        sail: 0.0,
+        f1: 0.5 * thrust,
+        f2: 0.5 * thrust,
+    };
+    let mut r = 110.0;
+    for _ in 0..200 {
+        let len = (r * r + h * h).sqrt();
+        let t = thrust * len / r;
+        r = ((l0 * (1.0 + t / ea)).powi(2) - h * h).sqrt();
+    }
+    let len = (r * r + h * h).sqrt();
+    let t = thrust * len / r;
+    // Horizontal stiffness of the line along its own direction.
+    let k = ea / l0 * (r / len).powi(2) + t * h * h / len.powi(3);
+    let omega = (k / (m.mass_kg + m.added_axial_kg)).sqrt();
+    let (d, _, b) = body();
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let ts = TetherStep {
+        anchor: V2::zero(),
+        anchor_vel: V2::zero(),
+        l0,
+        reel: 0.0,
+    };
+    let mut s = State {
+        pos: V2::new(r + 0.01, 0.0),
+        heading: 0.0,
+        ..Default::default()
+    };
+    let dt = 0.002;
+    let (mut crossings, mut first, mut last) = (0, 0.0, 0.0);
+    let mut prev = s.pos.x - r;
+    for i in 1..200_000 {
+        s = rk4_step(&table, &b, &s, &c, V2::zero(), V2::zero(), dt, &tp, &ts).0;
+        s.heading = 0.0;
+        s.yaw_rate = 0.0;
+        let x = s.pos.x - r;
+        if prev > 0.0 && x <= 0.0 {
+            let t = i as f64 * dt;
+            if crossings == 0 {
+                first = t;
+            }
+            last = t;
+            crossings += 1;
+            if crossings == 11 {
+                break;
+            }
+        }
+        prev = x;
+    }
+    let period = (last - first) / 10.0;
+    let measured = 2.0 * std::f64::consts::PI / period;
+    assert!(
+        (measured / omega - 1.0).abs() < 0.01,
+        "omega {measured} vs {omega}"
+    );
+}
+
+fn with_tether(extra: &str) -> String {
+    format!("{SMALL}\n[tether]\nanchor_m = [-120.0, 30.0]\n{extra}")
+}
+
+#[test]
+fn a_slack_line_without_drag_leaves_the_free_aerostat() {
+    let free = scenario::from_str(SMALL, "s.toml", Path::new("."), &Overrides::default()).unwrap();
+    // 5 km of line paid out, never reeled: never taut; no line drag.
+    let cpu = skysail::engine::cpu::CpuEngine::default();
+    use skysail::engine::Engine;
+    let a = cpu.run(&free.plan, 0, &|_| {}).unwrap();
+    let mut plan = free.plan.clone();
+    plan.tether = Some(slack_tether());
+    let b = cpu.run(&plan, 0, &|_| {}).unwrap();
+    for (x, y) in a.results.iter().zip(&b.results) {
+        assert_eq!(x.energy_j, y.energy_j);
+        assert_eq!(x.rms_cross_track_m, y.rms_cross_track_m);
+        assert_eq!(x.outcome, y.outcome);
+    }
+}
+
+/// A line whose unstretched length starts at the longest the drum holds.
+fn slack_tether() -> skysail::model::tether::Tether {
+    skysail::model::tether::Tether {
+        anchor: skysail::model::tether::Anchor::Fixed([-120.0, 30.0]),
+        attach_from_nose_m: 2.0,
+        length_m: Some(5000.0),
+        max_length_m: 5000.0,
+        ea_n: 3e5,
+        damping_n_s_per_m: 100.0,
+        diameter_m: 0.0,
+        drag_coefficient: 1.1,
+        free_lift_n: 150.0,
+        reel_speed_mps: 0.0,
+        reel_accel_mps2: 0.0,
+        winch_efficiency: 0.7,
+        regenerative: false,
+    }
+}
+
+#[test]
+fn a_towed_anchor_follows_its_polyline() {
+    let mut tp = line(0.0, 100.0, 1e5, 0.0, 0.0);
+    tp.anchor = vec![
+        AnchorSegment {
+            start: V2::new(0.0, 0.0),
+            tangent: V2::new(1.0, 0.0),
+            length: 100.0,
+            s0: 0.0,
+        },
+        AnchorSegment {
+            start: V2::new(100.0, 0.0),
+            tangent: V2::new(0.0, 1.0),
+            length: 50.0,
+            s0: 100.0,
+        },
+    ];
+    tp.anchor_speed = 2.0;
+    for (t, want) in [
+        (0.0, (0.0, 0.0)),
+        (25.0, (50.0, 0.0)),
+        (50.0, (100.0, 0.0)),
+        (60.0, (100.0, 20.0)),
+        (500.0, (100.0, 50.0)),
+    ] {
+        let a = anchor_at(&tp, t);
+        assert!(
+            (a.x - want.0).abs() < 1e-12 && (a.y - want.1).abs() < 1e-12,
+            "t = {t}: {a:?}"
+        );
+    }
+}
+
+#[test]
+fn the_step_check_refuses_a_line_too_stiff_for_the_step() {
+    let e = scenario::from_str(
+        &with_tether("ea_n = 1e8\n"),
+        "stiff.toml",
+        Path::new("."),
+        &Overrides::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("stiff.toml") && e.contains("step_s") && e.contains("ea_n"),
+        "{e}"
+    );
+    assert!(scenario::from_str(
+        &with_tether(""),
+        "ok.toml",
+        Path::new("."),
+        &Overrides::default()
+    )
+    .is_ok());
+}
+
+#[test]
+fn winch_energy_is_the_integral_of_tension_times_reel_in_speed() {
+    use skysail::engine::{cpu::CpuEngine, Precision};
+    let run = scenario::from_str(
+        &with_tether("damping_n_s_per_m = 0.0\nwinch_efficiency = 0.6\nreel_speed_mps = 2.0\nreel_accel_mps2 = 1.0\n"),
+        "w.toml",
+        Path::new("."),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let cpu = CpuEngine {
+        precision: Precision::F64,
+        ..Default::default()
+    };
+    let out = cpu.run_ids(&run.plan, &[0, 1, 2], 1, &|_| {}).unwrap();
+    let dt = run.plan.mission.step_s;
+    let mut checked = 0;
+    for ((id, rows), r) in out.traces.iter().zip(&out.results) {
+        let t = r.tether.unwrap();
+        // Trapezoid over each step of T times the reel-in speed over the
+        // efficiency (the winch is not regenerative: paying out is free).
+        let mut e = 0.0;
+        for w in rows.windows(2) {
+            let reel = (w[1].line_length_m - w[0].line_length_m) / dt;
+            let p = |tension: f64| {
+                if reel < 0.0 {
+                    -tension * reel / 0.6
+                } else {
+                    0.0
+                }
+            };
+            e += 0.5 * dt * (p(w[0].tension_n) + p(w[1].tension_n));
+        }
+        let scale = t.winch_energy_j.abs().max(1.0);
+        assert!(
+            (e - t.winch_energy_j).abs() < 1e-6 * scale,
+            "trajectory {id}: {e} vs {}",
+            t.winch_energy_j
+        );
+        if t.winch_energy_j > 1.0 {
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "no trajectory reeled in under tension");
+}
