@@ -360,16 +360,27 @@ pub fn winch_command<R: Real>(
     if !tp.on || abandoned {
         return R::zero();
     }
+    // The path point abreast of the aerostat, and how fast its radius
+    // changes as the profile moves along the path (fed forward).
     let nearest = s.pos - track.tangent.perp().scale(track.cross_track);
-    let target = nearest + track.tangent.scale(track.speed * R::c(WINCH_LEAD_S));
-    let r = target - ts.anchor;
-    let to_path = (r.dot(r) + tp.height * tp.height).sqrt() / (R::one() + line.tension / tp.ea);
+    let r = nearest - ts.anchor;
+    let r_h = r.dot(r).sqrt().max(R::c(1e-6));
+    let path_len = (r.dot(r) + tp.height * tp.height).sqrt();
+    let path_rate = track.tangent.scale(track.speed).dot(r) / path_len;
+    let stretch = R::one() + line.tension / tp.ea;
+    let to_path = path_len / stretch;
     let taut = line.length / (R::one() + R::c(WINCH_PRETENSION_N) / tp.ea);
     // Tension control on top: a line pulling down with more than half the
     // free lift is paid out by its excess stretch.
     let limit = R::c(0.5) * tp.free_lift * line.length / tp.height;
     let excess = (line.tension - limit).max(R::zero()) * ts.l0 / tp.ea;
-    (line.length_rate + R::c(WINCH_GAIN_PER_S) * (to_path.min(taut) - ts.l0) + R::c(4.0) * excess)
+    let _ = r_h;
+    let (target, rate) = if to_path < taut {
+        (to_path, path_rate / stretch)
+    } else {
+        (taut, line.length_rate)
+    };
+    (rate + R::c(WINCH_GAIN_PER_S) * (target - ts.l0) + R::c(4.0) * excess)
         .max(-tp.reel_max)
         .min(tp.reel_max)
 }
