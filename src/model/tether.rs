@@ -334,6 +334,9 @@ pub fn winch_power<R: Real>(tp: &TetherParams<R>, t: R, reel: R) -> R {
 
 /// Seconds ahead on the path the winch aims the radius at.
 pub const WINCH_LEAD_S: f64 = 5.0;
+/// Fastest the winch reels in beyond the path's own rate to pull the
+/// aerostat towards the path, m/s.
+pub const WINCH_PULL_MPS: f64 = 0.3;
 /// Gain of the winch's length loop, 1/s.
 pub const WINCH_GAIN_PER_S: f64 = 0.5;
 /// Tension the winch keeps in a line it would otherwise let go slack, N:
@@ -375,14 +378,18 @@ pub fn winch_command<R: Real>(
     let limit = R::c(0.5) * tp.free_lift * line.length / tp.height;
     let excess = (line.tension - limit).max(R::zero()) * ts.l0 / tp.ea;
     let _ = r_h;
-    let (target, rate) = if to_path < taut {
-        (to_path, path_rate / stretch)
+    if to_path < taut {
+        // Pulling the aerostat in towards the path: gently, the line
+        // already taut (a jump of the target at a corner must not snatch).
+        let pull = (R::c(WINCH_GAIN_PER_S) * (to_path - ts.l0)).max(-R::c(WINCH_PULL_MPS));
+        (path_rate / stretch + pull + R::c(4.0) * excess)
+            .max(-tp.reel_max)
+            .min(tp.reel_max)
     } else {
-        (taut, line.length_rate)
-    };
-    (rate + R::c(WINCH_GAIN_PER_S) * (target - ts.l0) + R::c(4.0) * excess)
-        .max(-tp.reel_max)
-        .min(tp.reel_max)
+        (line.length_rate + R::c(WINCH_GAIN_PER_S) * (taut - ts.l0) + R::c(4.0) * excess)
+            .max(-tp.reel_max)
+            .min(tp.reel_max)
+    }
 }
 
 /// The reel speed of the next step (m/s): towards the command within the
