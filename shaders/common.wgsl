@@ -55,6 +55,26 @@ struct Params {
     max_yaw_accel: f32,
     abandon_steps: u32,
     record_len: u32,
+    tether_on: u32,
+    t_arm: f32,
+    t_height: f32,
+    t_ea: f32,
+    t_damping: f32,
+    t_drag_k: f32,
+    t_free_lift: f32,
+    t_reel_max: f32,
+    t_reel_step: f32,
+    t_l_min: f32,
+    t_l_max: f32,
+    t_l_start: f32,
+    t_efficiency: f32,
+    t_regen: f32,
+    anchor_first: u32,
+    anchor_count: u32,
+    anchor_speed: f32,
+    pad1: f32,
+    pad2: f32,
+    pad3: f32,
 }
 
 // Per-trajectory constants (TrajectoryConsts in src/model/flight.rs).
@@ -140,6 +160,15 @@ struct TrajState {
     stall_mark: f32,
     stall_steps: u32,
     record_j: u32,
+    l0: f32,
+    reel: f32,
+    reel_cmd: f32,
+    tension: f32,
+    max_tension: f32,
+    min_margin: f32,
+    slack_steps: u32,
+    winch_energy: f32,
+    winch_energy_c: f32,
 }
 
 struct Segment {
@@ -166,6 +195,9 @@ struct Segment {
 // The measured record: (time hi, time lo, wind x, wind y) per point
 // (RecordPoint in src/model/wind/generator.rs).
 @group(0) @binding(7) var<storage, read> wind_record: array<vec4<f32>>;
+// Tethered flight: each trajectory's tension histogram (TENSION_BINS steps
+// counts, invocation i at i * TENSION_BINS).
+@group(0) @binding(8) var<storage, read_write> tension_hist: array<u32>;
 
 const PI: f32 = 3.1415927;
 const TWO_PI: f32 = 6.2831855;
@@ -179,11 +211,13 @@ const FLAG_NUMERICAL: u32 = 4u;
 const FLAG_SATURATED: u32 = 8u;
 // Not an ending: the mission has been abandoned (the aerostat drifts).
 const FLAG_ABANDONED: u32 = 16u;
+// The tether's pull exceeded the free lift (an ending, stopped like a blow-off).
+const FLAG_PULLED_DOWN: u32 = 32u;
 // Any ending.
-const FLAG_ENDED: u32 = 7u;
+const FLAG_ENDED: u32 = 39u;
 const ABANDON_GAIN_M: f32 = 10.0;
 // A trajectory that stopped before its last step (not traced further).
-const FLAG_STOPPED: u32 = 6u;
+const FLAG_STOPPED: u32 = 38u;
 
 const MODE_ENGINES: u32 = 0u;
 const MODE_SAIL: u32 = 1u;

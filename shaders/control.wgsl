@@ -36,7 +36,15 @@ fn force_for(b: TrajIn, s: State, course: vec2<f32>, track: Tracking, scale: f32
     return f;
 }
 
-fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool) -> Command {
+// A taut tether's radial part dropped from a force (the line takes it).
+fn across(v: vec2<f32>, line: TetherLoad) -> vec2<f32> {
+    if (line.tension > 0.0) {
+        return v - line.radial * dot2(v, line.radial);
+    }
+    return v;
+}
+
+fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool, line: TetherLoad) -> Command {
     // 1. Guidance.
     let course_angle = angle2(track.tangent) + fast_atan2(-track.cross_track, P.lookahead);
     let course = from_angle(course_angle);
@@ -58,7 +66,7 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
 
     // 2. Heading reference.
     let drag = table_lookup(0.0, 0.0, air.speed).x * b.drag_scale;
-    let need = f_req + upwind * drag;
+    let need = across(f_req - line.force + upwind * drag, line);
     let need_axial = dot2(need, upwind);
     let sail_on = P.mode != MODE_ENGINES;
     var sail_lift = 0.0;
@@ -68,7 +76,7 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     let lateral = dot2(need, perp(upwind));
     let need_lateral = lateral - clampf(lateral, -sail_lift, sail_lift);
     var offset = 0.0;
-    if (need_axial >= 0.0) {
+    if (need_axial >= 0.0 && line.tension <= 0.0) {
         offset = fast_atan2(need_lateral, need_axial + P.soft_force);
     }
     let munk = abs(table_lookup(P.max_hull_angle, 0.0, air.speed).z);
@@ -123,11 +131,11 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
             sail = clampf(prev.sail + frac * P.sail_step, -P.sail_max, P.sail_max);
         }
         let a = aero_force(b, air, sail);
-        let rest = f_req - a.force;
+        let rest = across(f_req - line.force - a.force, line);
         var f1 = 0.0;
         var f2 = 0.0;
         var limited = false;
-        let m_req = b.inertia * yaw_accel - a.moment;
+        let m_req = b.inertia * yaw_accel - a.moment - line.moment;
         if (engines_on) {
             let wish = m_req / b.arm;
             let diff = clampf(wish, lo2 - hi1, hi2 - lo1);
@@ -146,7 +154,7 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
                 || abs(f2 - f1 - diff) > tol
                 || abs(f1 + f2 - sum) > tol;
         }
-        let residual = rest - axis * (f1 + f2);
+        let residual = across(rest - axis * (f1 + f2), line);
         let power = engine_power(f1, axial_airspeed) + engine_power(f2, axial_airspeed);
         let m_left = (m_req - (f2 - f1) * b.arm) / b.arm;
         let cost = (dot2(residual, residual) + m_left * m_left) * inv_ref2 + P.q * power;

@@ -50,21 +50,22 @@ fn aero_force(b: TrajIn, air: Airflow, sail: f32) -> Aero {
     return Aero(air.flow * p1 + perp(air.flow) * t.y, t.z, t.w);
 }
 
-fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>) -> Deriv {
+fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>, ts: TetherStep, tau: f32) -> Deriv {
     let air = airflow(s.heading, w - s.vel);
     let a = aero_force(b, air, c.sail);
+    let line = tether_force(ts, s, w, tau);
     let axis = from_angle(s.heading);
     let left = perp(axis);
     let ur = s.vel - w;
     let y1 = dot2(ur, axis);
     let y2 = dot2(ur, left);
-    let rhs = a.force + axis * (c.f1 + c.f2);
+    let rhs = a.force + axis * (c.f1 + c.f2) + line.force;
     let r = s.yaw_rate;
     let b1 = dot2(rhs, axis) + b.wind_axial * dot2(dw, axis) - r * b.added_diff * y2;
     let b2 = dot2(rhs, left) + b.wind_lateral * dot2(dw, left) - r * b.added_diff * y1;
     let acc = axis * (b1 / b.mass_axial) + left * (b2 / b.mass_lateral);
     let m_thrust = (c.f2 - c.f1) * b.arm;
-    return Deriv(s.vel, r, acc, (a.moment + m_thrust) / b.inertia, a.mask);
+    return Deriv(s.vel, r, acc, (a.moment + m_thrust + line.moment) / b.inertia, a.mask);
 }
 
 fn advance(s: State, d: Deriv, h: f32) -> State {
@@ -80,14 +81,14 @@ struct Step {
     mask: f32,
 }
 
-fn rk4_step(b: TrajIn, s: State, c: Controls, w0: vec2<f32>, w1: vec2<f32>, dt: f32) -> Step {
+fn rk4_step(b: TrajIn, s: State, c: Controls, w0: vec2<f32>, w1: vec2<f32>, dt: f32, ts: TetherStep) -> Step {
     let half = 0.5 * dt;
     let dw = (w1 - w0) * (1.0 / dt);
     let wm = (w0 + w1) * 0.5;
-    let k1 = derivative(b, s, c, w0, dw);
-    let k2 = derivative(b, advance(s, k1, half), c, wm, dw);
-    let k3 = derivative(b, advance(s, k2, half), c, wm, dw);
-    let k4 = derivative(b, advance(s, k3, dt), c, w1, dw);
+    let k1 = derivative(b, s, c, w0, dw, ts, 0.0);
+    let k2 = derivative(b, advance(s, k1, half), c, wm, dw, ts, half);
+    let k3 = derivative(b, advance(s, k2, half), c, wm, dw, ts, half);
+    let k4 = derivative(b, advance(s, k3, dt), c, w1, dw, ts, dt);
     let sixth = dt / 6.0;
     let pos = s.pos + vec2<f32>(
         comb(k1.vel.x, k2.vel.x, k3.vel.x, k4.vel.x, sixth),

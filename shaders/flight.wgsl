@@ -78,6 +78,14 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     }
     let pos = vec2<f32>(first.sx, first.sy);
     let near = path_nearest(0u, 0.0, pos);
+    // The winch starts with the length given, or the line just taut.
+    var l0 = 0.0;
+    if (P.tether_on != 0u && P.t_l_start > 0.0) {
+        l0 = P.t_l_start;
+    } else if (P.tether_on != 0u) {
+        let at_rest = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), 1.0, 0.0);
+        l0 = min(max(tether_force(at_rest, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), w0, 0.0).length, P.t_l_min), P.t_l_max);
+    }
     var t: TrajState;
     store_motion(&t, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), ws, w0);
     t.sail = 0.0;
@@ -106,20 +114,36 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.stall_mark = near.arc;
     t.stall_steps = 0u;
     t.record_j = record_j;
+    t.l0 = l0;
+    t.reel = 0.0;
+    t.reel_cmd = 0.0;
+    t.tension = 0.0;
+    t.max_tension = 0.0;
+    t.min_margin = P.t_free_lift;
+    t.slack_steps = 0u;
+    t.winch_energy = 0.0;
+    t.winch_energy_c = 0.0;
     return t;
 }
 
-fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
+fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32) {
     let dt = P.dt;
     let half_dt = 0.5 * dt;
     var t = *st;
     var s = load_state(t);
     var c = Controls(t.sail, t.f1, t.f2);
     let w0 = vec2<f32>(t.w0x, t.w0y);
+    // The tether over this step: the anchor's chord and the winch's length.
+    let t_k = f32(k) * dt;
+    let a0 = anchor_at(t_k);
+    var ts = TetherStep(a0, (anchor_at(t_k + dt) - a0) * (1.0 / dt), t.l0, t.reel);
     if (k % P.control_every == 0u) {
         let track = path_track(t.seg, s.pos, norm2(w0));
         t.seg = track.seg;
-        let cmd = control_update(p, s, w0, track, c, (t.flags & FLAG_ABANDONED) != 0u);
+        let line = tether_force(ts, s, w0, 0.0);
+        let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
+        let cmd = control_update(p, s, w0, track, c, abandoned, line);
+        t.reel_cmd = winch_command(ts, s, track, line, abandoned);
         c = cmd.c;
         t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);
         let r0 = rates(s, c, w0);
@@ -129,11 +153,15 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
         t.f1 = c.f1;
         t.f2 = c.f2;
     }
+    if (P.tether_on != 0u) {
+        t.reel = winch_reel(t.reel, t.reel_cmd, t.l0, dt);
+        ts.reel = t.reel;
+    }
     let ws = wind_step(p, load_wind(t), id, k + 1u);
     var record_j = t.record_j;
     let w1 = wind_vector(p, ws, mean_wind(p, &record_j, k + 1u));
     t.record_j = record_j;
-    let step = rk4_step(p, s, c, w0, w1, dt);
+    let step = rk4_step(p, s, c, w0, w1, dt, ts);
     var next = step.s;
     next.heading = wrap_pi(next.heading);
     if (!is_finite(next.pos.x + next.pos.y + next.heading + next.vel.x + next.vel.y + next.yaw_rate)) {
@@ -148,6 +176,37 @@ fn flight_step(p: TrajIn, id: u32, st: ptr<function, TrajState>, k: u32) {
         return;
     }
     let r1 = rates(next, c, w1);
+    if (P.tether_on != 0u) {
+        // The winch's energy joins the engines' (and its work the paper's
+        // work term).
+        let t0 = tether_force(ts, s, w0, 0.0).tension;
+        let end = tether_force(ts, next, w1, dt);
+        if (end.pull_down > P.t_free_lift) {
+            t.flags = t.flags | FLAG_PULLED_DOWN;
+            *st = t;
+            return;
+        }
+        let e_w = half_dt * (winch_power(t0, ts.reel) + winch_power(end.tension, ts.reel));
+        let we = kahan_add(t.winch_energy, t.winch_energy_c, e_w);
+        t.winch_energy = we.x;
+        t.winch_energy_c = we.y;
+        let en_w = kahan_add(t.energy, t.energy_c, e_w);
+        t.energy = en_w.x;
+        t.energy_c = en_w.y;
+        let wk_w = kahan_add(t.work, t.work_c, -half_dt * (t0 + end.tension) * ts.reel);
+        t.work = wk_w.x;
+        t.work_c = wk_w.y;
+        t.l0 = t.l0 + ts.reel * dt;
+        t.max_tension = max(t.max_tension, end.tension);
+        t.tension = end.tension;
+        t.min_margin = min(t.min_margin, P.t_free_lift - end.pull_down);
+        if (end.tension > 0.0) {
+            let slot = i * TENSION_BINS + tension_bin(end.tension);
+            tension_hist[slot] = tension_hist[slot] + 1u;
+        } else {
+            t.slack_steps = t.slack_steps + 1u;
+        }
+    }
     let en = kahan_add(t.energy, t.energy_c, half_dt * (t.p0 + r1.x));
     t.energy = en.x;
     t.energy_c = en.y;
@@ -218,7 +277,7 @@ fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) g
         if ((t.flags & FLAG_ENDED) != 0u) {
             break;
         }
-        flight_step(p, id, &t, k);
+        flight_step(p, id, i, &t, k);
         if ((t.flags & FLAG_STOPPED) == 0u) {
             write_trace(i, t);
         }

@@ -139,9 +139,9 @@ pub struct TraceRow {
     pub f2_n: f64,
     pub cross_track_m: f64,
     /// Tethered flight: the line's tension, N, and the unstretched length
-    /// paid out, m (NaN for a free aerostat).
-    pub tension_n: f64,
-    pub line_length_m: f64,
+    /// paid out, m.
+    pub tension_n: Option<f64>,
+    pub line_length_m: Option<f64>,
 }
 
 /// Everything the step loop reads, in the working precision.
@@ -257,8 +257,8 @@ fn trace_row<R: Real>(
         f1_n: c.f1.f64(),
         f2_n: c.f2.f64(),
         cross_track_m: e.f64(),
-        tension_n: tether.map_or(f64::NAN, |t| t.0.f64()),
-        line_length_m: tether.map_or(f64::NAN, |t| t.1.f64()),
+        tension_n: tether.map(|t| t.0.f64()),
+        line_length_m: tether.map(|t| t.1.f64()),
     }
 }
 

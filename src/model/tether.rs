@@ -79,8 +79,8 @@ pub const TENSION_HI_N: f64 = 1e5;
 /// Bin of a tension `t` > 0.
 #[inline]
 pub fn tension_bin<R: Real>(t: R) -> usize {
-    let per = R::c(TENSION_BINS as f64 / (TENSION_HI_N / TENSION_LO_N).log10());
-    let x = (t.max(R::c(TENSION_LO_N)) / R::c(TENSION_LO_N)).log10() * per;
+    let per = R::c(TENSION_BINS as f64 / (TENSION_HI_N / TENSION_LO_N).log2());
+    let x = (t.max(R::c(TENSION_LO_N)) / R::c(TENSION_LO_N)).log2() * per;
     (x.max(R::zero()).index()).min(TENSION_BINS - 1)
 }
 
@@ -92,8 +92,9 @@ pub fn tension_quantile(hist: &[u32], steps: u32, q: f64) -> f64 {
         return f64::NAN;
     }
     let taut: f64 = hist.iter().map(|&c| c as f64).sum();
-    // Slack steps sit below every bin.
-    let target = (1.0 - q) * total - (total - taut);
+    // Slack steps (tension 0) sit below every bin: the quantile's rank
+    // among the taut steps.
+    let target = q * total - (total - taut);
     if target <= 0.0 {
         return 0.0;
     }
@@ -367,7 +368,6 @@ pub fn winch_command<R: Real>(
     // changes as the profile moves along the path (fed forward).
     let nearest = s.pos - track.tangent.perp().scale(track.cross_track);
     let r = nearest - ts.anchor;
-    let r_h = r.dot(r).sqrt().max(R::c(1e-6));
     let path_len = (r.dot(r) + tp.height * tp.height).sqrt();
     let path_rate = track.tangent.scale(track.speed).dot(r) / path_len;
     let stretch = R::one() + line.tension / tp.ea;
@@ -377,7 +377,6 @@ pub fn winch_command<R: Real>(
     // free lift is paid out by its excess stretch.
     let limit = R::c(0.5) * tp.free_lift * line.length / tp.height;
     let excess = (line.tension - limit).max(R::zero()) * ts.l0 / tp.ea;
-    let _ = r_h;
     if to_path < taut {
         // Pulling the aerostat in towards the path: gently, the line
         // already taut (a jump of the target at a corner must not snatch).

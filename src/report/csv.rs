@@ -136,8 +136,8 @@ pub fn trace(rows: &[TraceRow]) -> String {
                 num(r.f1_n),
                 num(r.f2_n),
                 num(r.cross_track_m),
-                num(r.tension_n),
-                num(r.line_length_m),
+                num(r.tension_n.unwrap_or(f64::NAN)),
+                num(r.line_length_m.unwrap_or(f64::NAN)),
             ],
         );
     }

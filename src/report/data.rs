@@ -194,8 +194,8 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
             f1_n: v[9],
             f2_n: v[10],
             cross_track_m: v[11],
-            tension_n: v[12],
-            line_length_m: v[13],
+            tension_n: v[12].is_finite().then_some(v[12]),
+            line_length_m: v[13].is_finite().then_some(v[13]),
         })
         .collect())
 }

@@ -920,8 +920,8 @@ pub fn envelope(d: &RunData) -> Plot<String> {
 /// failed trajectories ended (stacked counts).
 pub fn outcomes(d: &RunData) -> Plot<String> {
     let bins = wind_bins(&d.results);
-    let mut counts = vec![[0usize; 4]; bins.len()];
-    let mut progress = vec![[0usize; 4]; 20];
+    let mut counts = vec![[0usize; Outcome::ALL.len()]; bins.len()];
+    let mut progress = vec![[0usize; Outcome::ALL.len()]; 20];
     for r in &d.results {
         let k = Outcome::ALL
             .iter()

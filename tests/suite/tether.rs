@@ -345,7 +345,7 @@ fn winch_energy_is_the_integral_of_tension_times_reel_in_speed() {
         // efficiency (the winch is not regenerative: paying out is free).
         let mut e = 0.0;
         for w in rows.windows(2) {
-            let reel = (w[1].line_length_m - w[0].line_length_m) / dt;
+            let reel = (w[1].line_length_m.unwrap() - w[0].line_length_m.unwrap()) / dt;
             let p = |tension: f64| {
                 if reel < 0.0 {
                     -tension * reel / 0.6
@@ -353,7 +353,7 @@ fn winch_energy_is_the_integral_of_tension_times_reel_in_speed() {
                     0.0
                 }
             };
-            e += 0.5 * dt * (p(w[0].tension_n) + p(w[1].tension_n));
+            e += 0.5 * dt * (p(w[0].tension_n.unwrap()) + p(w[1].tension_n.unwrap()));
         }
         let scale = t.winch_energy_j.abs().max(1.0);
         assert!(
@@ -366,4 +366,20 @@ fn winch_energy_is_the_integral_of_tension_times_reel_in_speed() {
         }
     }
     assert!(checked > 0, "no trajectory reeled in under tension");
+}
+
+#[test]
+fn the_tension_quantile_reads_the_histogram() {
+    use skysail::model::tether::{tension_bin, tension_quantile, TENSION_BINS};
+    let mut hist = vec![0u32; TENSION_BINS];
+    // 900 steps at 10 N, 90 at 100 N, 10 at 1000 N; 1000 more slack.
+    for (t, n) in [(10.0f64, 900u32), (100.0, 90), (1000.0, 10)] {
+        hist[tension_bin(t)] += n;
+    }
+    let q = |p| tension_quantile(&hist, 2000, p);
+    // Bins are 20 % wide: each quantile lands in its tension's bin.
+    assert!((q(0.99) / 100.0 - 1.0).abs() < 0.2, "P99 {}", q(0.99));
+    assert!((q(0.9) / 10.0 - 1.0).abs() < 0.2, "P90 {}", q(0.9));
+    assert!((q(0.999) / 1000.0 - 1.0).abs() < 0.2, "P99.9 {}", q(0.999));
+    assert_eq!(q(0.4), 0.0, "below the slack share the line is slack");
 }

@@ -66,8 +66,28 @@ pub struct Params {
     pub abandon_steps: u32,
     /// Points of the measured record (0 for a parametric climate).
     pub record_len: u32,
+    /// The tether (`TetherParams`; `tether_on` 0 for a free aerostat), its
+    /// anchor's path in the segments buffer after the mission path's.
+    pub tether_on: u32,
+    pub t_arm: f32,
+    pub t_height: f32,
+    pub t_ea: f32,
+    pub t_damping: f32,
+    pub t_drag_k: f32,
+    pub t_free_lift: f32,
+    pub t_reel_max: f32,
+    pub t_reel_step: f32,
+    pub t_l_min: f32,
+    pub t_l_max: f32,
+    pub t_l_start: f32,
+    pub t_efficiency: f32,
+    pub t_regen: f32,
+    pub anchor_first: u32,
+    pub anchor_count: u32,
+    pub anchor_speed: f32,
+    pub pad_t: [f32; 3],
 }
-const _: () = assert!(std::mem::size_of::<Params>() == 208);
+const _: () = assert!(std::mem::size_of::<Params>() == 288);
 
 /// Per-trajectory constants.
 #[repr(C)]
@@ -113,8 +133,18 @@ pub struct TrajState {
     pub stall_steps: u32,
     /// Measured climate: the record point at or before the current time.
     pub record_j: u32,
+    /// Tether: unstretched length, reel speed and command, tension, largest
+    /// tension, smallest free-lift margin, slack steps, winch energy (Kahan).
+    pub l0: f32,
+    pub reel: f32,
+    pub reel_cmd: f32,
+    pub tension: f32,
+    pub max_tension: f32,
+    pub min_margin: f32,
+    pub slack_steps: u32,
+    pub winch_energy: [f32; 2],
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 164);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 200);
 
 pub const FLAG_COMPLETED: u32 = 1;
 pub const FLAG_BLOWN_OFF: u32 = 2;
@@ -123,6 +153,8 @@ pub const FLAG_NUMERICAL: u32 = 4;
 pub const FLAG_SATURATED: u32 = 8;
 /// Not an ending: the mission has been abandoned (the aerostat drifts).
 pub const FLAG_ABANDONED: u32 = 16;
+/// The tether's pull exceeded the free lift.
+pub const FLAG_PULLED_DOWN: u32 = 32;
 
 /// One path segment.
 #[repr(C)]
@@ -181,6 +213,23 @@ impl Params {
             max_yaw_accel: cp.max_yaw_accel,
             abandon_steps: ctx.abandon_steps,
             record_len: ctx.record.len() as u32,
+            tether_on: ctx.tether.on as u32,
+            t_arm: ctx.tether.arm,
+            t_height: ctx.tether.height,
+            t_ea: ctx.tether.ea,
+            t_damping: ctx.tether.damping,
+            t_drag_k: ctx.tether.drag_k,
+            t_free_lift: ctx.tether.free_lift,
+            t_reel_max: ctx.tether.reel_max,
+            t_reel_step: ctx.tether.reel_step,
+            t_l_min: ctx.tether.l_min,
+            t_l_max: ctx.tether.l_max,
+            t_l_start: ctx.tether.l_start,
+            t_efficiency: ctx.tether.efficiency,
+            t_regen: ctx.tether.regen,
+            anchor_first: ctx.path.segments.len() as u32,
+            anchor_count: ctx.tether.anchor.len() as u32,
+            anchor_speed: ctx.tether.anchor_speed,
             window: ctx.path.window,
             total_length: ctx.path.total_length,
             bound_x0: ctx.bounds[0],
@@ -266,8 +315,9 @@ impl TrajIn {
 }
 
 impl TrajState {
-    /// The accumulators the CPU turns into metrics.
-    pub fn accumulated(&self) -> Accumulated {
+    /// The accumulators the CPU turns into metrics; `hist` is the
+    /// trajectory's tension histogram when the design is tethered.
+    pub fn accumulated(&self, hist: Option<&[u32]>) -> Accumulated {
         Accumulated {
             energy_j: self.energy[0] as f64,
             work_j: self.work[0] as f64,
@@ -281,6 +331,8 @@ impl TrajState {
             flown: self.flown,
             outcome: if self.flags & FLAG_NUMERICAL != 0 {
                 Outcome::Numerical
+            } else if self.flags & FLAG_PULLED_DOWN != 0 {
+                Outcome::PulledDown
             } else if self.flags & FLAG_BLOWN_OFF != 0 {
                 Outcome::BlownOff
             } else if self.flags & FLAG_COMPLETED != 0 {
@@ -288,25 +340,36 @@ impl TrajState {
             } else {
                 Outcome::TimedOut
             },
-            tether: None,
+            tether: hist.map(|h| crate::model::flight::TetherAccumulated {
+                winch_energy_j: self.winch_energy[0] as f64,
+                max_tension_n: self.max_tension as f64,
+                p99_tension_n: crate::model::tether::tension_quantile(h, self.flown, 0.99),
+                slack_steps: self.slack_steps,
+                min_margin_n: self.min_margin as f64,
+            }),
         }
     }
 }
 
 /// The path segments for the storage buffer.
+/// The mission path's segments, then the tether anchor's.
 pub fn segments(ctx: &Context<f32>) -> Vec<Segment> {
-    ctx.path
-        .segments
-        .iter()
-        .map(|s| Segment {
-            start: [s.start.x, s.start.y],
-            tangent: [s.tangent.x, s.tangent.y],
-            length: s.length,
-            s0: s.s0,
-            turn_tangent: s.turn_tangent,
-            turn_speed: s.turn_speed,
-            turn_curvature: s.turn_curvature,
-            pad: [0.0; 3],
-        })
-        .collect()
+    let path = ctx.path.segments.iter().map(|s| Segment {
+        start: [s.start.x, s.start.y],
+        tangent: [s.tangent.x, s.tangent.y],
+        length: s.length,
+        s0: s.s0,
+        turn_tangent: s.turn_tangent,
+        turn_speed: s.turn_speed,
+        turn_curvature: s.turn_curvature,
+        pad: [0.0; 3],
+    });
+    let anchor = ctx.tether.anchor.iter().map(|a| Segment {
+        start: [a.start.x, a.start.y],
+        tangent: [a.tangent.x, a.tangent.y],
+        length: a.length,
+        s0: a.s0,
+        ..Default::default()
+    });
+    path.chain(anchor).collect()
 }

@@ -31,6 +31,7 @@ macro_rules! kernel_source {
             include_str!($table),
             include_str!("../../../shaders/dynamics.wgsl"),
             include_str!("../../../shaders/path.wgsl"),
+            include_str!("../../../shaders/tether.wgsl"),
             include_str!("../../../shaders/control.wgsl"),
             include_str!("../../../shaders/flight.wgsl"),
         )
@@ -118,6 +119,7 @@ impl Kernels {
             },
             storage(5, false),
             storage(7, true),
+            storage(8, false),
         ];
         if filtered {
             entries.push(wgpu::BindGroupLayoutEntry {
@@ -205,6 +207,8 @@ struct Buffers {
     traces: wgpu::Buffer,
     /// The measured record's points (`RecordPoint`), or one unused point.
     record: wgpu::Buffer,
+    /// The chunk's tension histograms (tethered flight), or one unused word.
+    tension_hist: wgpu::Buffer,
 }
 
 impl GpuEngine {
@@ -240,7 +244,9 @@ impl GpuEngine {
     /// Largest chunk the adapter's limits allow.
     pub fn max_chunk(&self) -> u32 {
         let l = &self.gpu.limits;
-        let per = std::mem::size_of::<TrajState>().max(std::mem::size_of::<TrajIn>()) as u64;
+        let per = std::mem::size_of::<TrajState>()
+            .max(std::mem::size_of::<TrajIn>())
+            .max(4 * crate::model::tether::TENSION_BINS) as u64;
         let by_binding = l.max_storage_buffer_binding_size / per;
         let by_buffer = l.max_buffer_size / per;
         let by_groups = l.max_compute_workgroups_per_dimension as u64
@@ -323,6 +329,7 @@ impl GpuEngine {
             },
             entry(5, &b.traces),
             entry(7, &b.record),
+            entry(8, &b.tension_hist),
         ];
         if let Some(sampler) = &self.kernels.sampler {
             entries.push(wgpu::BindGroupEntry {
@@ -430,6 +437,7 @@ impl GpuEngine {
             texture,
             traces: self.buffer_init("io", bytemuck::cast_slice(io), storage),
             record: self.empty("record", 16, storage),
+            tension_hist: self.empty("tension_hist", 16, storage),
         };
         let bind = self.bind_group(&b);
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
@@ -547,6 +555,11 @@ impl GpuEngine {
             });
         }
         let traces_buf = self.empty("traces", trace_bytes, storage);
+        let hist_words = if ctx.tether.on {
+            crate::model::tether::TENSION_BINS
+        } else {
+            0
+        };
         let record_buf = if ctx.record.is_empty() {
             self.empty("record", 16, storage)
         } else {
@@ -595,6 +608,11 @@ impl GpuEngine {
                 texture: texture.clone(),
                 traces: traces_buf.clone(),
                 record: record_buf.clone(),
+                tension_hist: self.empty(
+                    "tension_hist",
+                    hist_words as u64 * n as u64 * 4 + 16,
+                    storage,
+                ),
             };
             let bind = self.bind_group(&b);
             timings.upload_s += t_up.elapsed().as_secs_f64();
@@ -649,9 +667,17 @@ impl GpuEngine {
             let bytes =
                 self.read_back(&b.state, n as u64 * std::mem::size_of::<TrajState>() as u64)?;
             let states: &[TrajState] = bytemuck::cast_slice(&bytes);
+            let hist: Vec<u32> = if hist_words > 0 {
+                bytemuck::pod_collect_to_vec(
+                    &self.read_back(&b.tension_hist, hist_words as u64 * n as u64 * 4)?,
+                )
+            } else {
+                Vec::new()
+            };
             for (i, st) in states.iter().enumerate() {
                 let id = first + i as u32;
-                results.push(summarize(plan, id, &consts[i].draws, &st.accumulated()));
+                let h = (hist_words > 0).then(|| &hist[i * hist_words..(i + 1) * hist_words]);
+                results.push(summarize(plan, id, &consts[i].draws, &st.accumulated(h)));
             }
             timings.readback_s += t_read.elapsed().as_secs_f64();
             progress(n as u64 - reported);
@@ -695,8 +721,8 @@ impl GpuEngine {
                             f1_n: v[9] as f64,
                             f2_n: v[10] as f64,
                             cross_track_m: v[11] as f64,
-                            tension_n: if tethered { v[12] as f64 } else { f64::NAN },
-                            line_length_m: if tethered { v[13] as f64 } else { f64::NAN },
+                            tension_n: tethered.then_some(v[12] as f64),
+                            line_length_m: tethered.then_some(v[13] as f64),
                         }
                     })
                     .collect();
