@@ -383,3 +383,75 @@ fn the_tension_quantile_reads_the_histogram() {
     assert!((q(0.999) / 1000.0 - 1.0).abs() < 0.2, "P99.9 {}", q(0.999));
     assert_eq!(q(0.4), 0.0, "below the slack share the line is slack");
 }
+
+#[test]
+fn the_gpu_flies_the_tether_as_the_cpu() {
+    use skysail::engine::{cpu::CpuEngine, gpu::GpuEngine, gpu::Want, Engine};
+    let Ok(g) = GpuEngine::open(Want::Any) else {
+        assert!(
+            std::env::var("SKYSAIL_REQUIRE_GPU").as_deref() != Ok("1"),
+            "no GPU adapter"
+        );
+        eprintln!("SKIPPED: no GPU adapter");
+        return;
+    };
+    let run = scenario::from_str(
+        &with_tether("")
+            .replace("[control]", "[control]\nmode = \"engines\"")
+            .replace(
+                "[monte_carlo]",
+                "[control]\nmode = \"engines\"\n[monte_carlo]",
+            ),
+        "t.toml",
+        Path::new("."),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let cpu = CpuEngine::default().run(&run.plan, 2, &|_| {}).unwrap();
+    let gpu = g.run(&run.plan, 2, &|_| {}).unwrap();
+    // Step by step along the traced trajectories for 10 s, while both fly:
+    // the same flight and line, f32 rounding apart. (Tensions are compared
+    // through the motion they cause: a tension is EA / L0 = 2000 N/m times a
+    // stretch of centimetres, and a line at the edge of slack is 0 N in one
+    // and 0.5 N in the other; past 10 s the snatches of a line at the edge
+    // of slack make the two diverge, as near a wind limit in free flight.)
+    for ((_, a), (_, b)) in cpu.traces.iter().zip(&gpu.traces) {
+        for (x, y) in a.iter().zip(b).take(200) {
+            let dp = (x.x_m - y.x_m).hypot(x.y_m - y.y_m);
+            let dl = (x.line_length_m.unwrap() - y.line_length_m.unwrap()).abs();
+            assert!(
+                dp < 1e-2 && dl < 1e-2,
+                "t = {}: positions {dp} m, line lengths {dl} m apart",
+                x.t_s
+            );
+        }
+    }
+    let same = cpu
+        .results
+        .iter()
+        .zip(&gpu.results)
+        .filter(|(a, b)| a.outcome == b.outcome)
+        .count();
+    assert!(
+        same * 10 >= cpu.results.len() * 8,
+        "{same} of {} outcomes agree",
+        cpu.results.len()
+    );
+    let both: Vec<f64> = cpu
+        .results
+        .iter()
+        .zip(&gpu.results)
+        .filter_map(|(a, b)| {
+            let (x, y) = (a.tether?, b.tether?);
+            Some((x.winch_energy_j - y.winch_energy_j).abs() / x.winch_energy_j.abs().max(1.0))
+        })
+        .collect();
+    let mut sorted = both.clone();
+    sorted.sort_by(f64::total_cmp);
+    eprintln!(
+        "tethered GPU vs CPU: {same} of {} outcomes agree; winch energy median difference {:.1e}",
+        cpu.results.len(),
+        sorted[sorted.len() / 2]
+    );
+    assert!(sorted[sorted.len() / 2] < 1e-2);
+}
