@@ -1381,7 +1381,7 @@ pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Pl
     let t1 = rows.last().map_or(1.0, |r| r.t_s).max(1e-3);
     type Get = fn(&crate::model::flight::TraceRow) -> f64;
     type Panel<'a> = (&'a str, &'a str, Vec<(&'a str, Get, RGBColor)>);
-    let panels: [Panel; 4] = [
+    let mut panels: Vec<Panel> = vec![
         (
             "cross-track error to the path",
             "m",
@@ -1406,10 +1406,28 @@ pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Pl
             )],
         ),
     ];
+    // Tethered flight: the line's tension and the length paid out.
+    if rows.iter().any(|r| r.tension_n.is_some()) {
+        panels.push((
+            "tether tension",
+            "N",
+            vec![("tension", |r| r.tension_n.unwrap_or(f64::NAN), ORANGE)],
+        ));
+        panels.push((
+            "tether length paid out",
+            "m",
+            vec![(
+                "unstretched length",
+                |r| r.line_length_m.unwrap_or(f64::NAN),
+                BLACK,
+            )],
+        ));
+    }
     let stride = (rows.len() / 2000).max(1);
-    svg(W, 900, |root| {
+    let height = 225 * panels.len() as u32;
+    svg(W, height, |root| {
         let root = root.titled(&format!("Trajectory {id}, {role}"), (FONT, 20))?;
-        let areas = root.split_evenly((4, 1));
+        let areas = root.split_evenly((panels.len(), 1));
         for (area, (title, unit, series)) in areas.iter().zip(panels.iter()) {
             let vals: Vec<f64> = series
                 .iter()
@@ -1601,6 +1619,92 @@ pub fn table(
             }
             legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
         }
+        Ok(())
+    })
+}
+
+/// Tethered flight: the fraction of trajectories whose largest tension
+/// (and whose tension exceeded 1 % of the time) is above T, against T on a
+/// log axis, with the free lift marked.
+pub fn tension(d: &RunData) -> Plot<String> {
+    let mut max: Vec<f64> = finite(
+        d.results
+            .iter()
+            .filter_map(|r| r.tether.map(|t| t.max_tension_n)),
+    );
+    let mut p99: Vec<f64> = finite(
+        d.results
+            .iter()
+            .filter_map(|r| r.tether.map(|t| t.p99_tension_n)),
+    );
+    max.retain(|x| *x > 0.0);
+    p99.retain(|x| *x > 0.0);
+    max.sort_by(f64::total_cmp);
+    p99.sort_by(f64::total_cmp);
+    let lift = d.summary.free_lift_n.unwrap_or(f64::NAN);
+    let lo = max
+        .first()
+        .copied()
+        .unwrap_or(1.0)
+        .min(p99.first().copied().unwrap_or(1.0))
+        .max(0.1)
+        * 0.8;
+    let hi = max
+        .last()
+        .copied()
+        .unwrap_or(10.0)
+        .max(if lift.is_finite() { lift } else { 0.0 })
+        * 1.25;
+    let n = d.results.len().max(1) as f64;
+    svg(W, 480, |root| {
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "Tether tension over {} trajectories (exceedance)",
+                    d.results.len()
+                ),
+                (FONT, 20),
+            )
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(log_axis(lo, hi), 0.0..1.05)?;
+        chart
+            .configure_mesh()
+            .x_label_formatter(&log_label)
+            .x_desc("tension (N, log scale)")
+            .y_desc("fraction of trajectories above")
+            .draw()?;
+        for (v, label, color) in [
+            (&max, "largest tension", RED_),
+            (&p99, "tension exceeded 1 % of the time", BLUE),
+        ] {
+            let pts: Vec<(f64, f64)> = v
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| (x, (v.len() - i) as f64 / n))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        if lift.is_finite() {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(lift, 0.0), (lift, 1.05)],
+                    6,
+                    4,
+                    BLACK.stroke_width(2),
+                ))?
+                .label(format!("free lift {lift} N"))
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         Ok(())
     })
 }

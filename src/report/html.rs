@@ -65,6 +65,11 @@ pub fn metric_label(key: &str) -> &'static str {
         "mean_wind_speed_mps" => "mean wind speed (m/s)",
         "table_fallback_frac" => "table fallback (fraction of steps)",
         "saturated_frac" => "thrust or slew saturated (fraction of time)",
+        "max_tension_n" => "largest tether tension (N)",
+        "p99_tension_n" => "tether tension exceeded 1 % of the time (N)",
+        "slack_frac" => "tether slack (fraction of time)",
+        "winch_energy_j" => "winch energy (J)",
+        "min_lift_margin_n" => "smallest free-lift margin (N)",
         _ => "",
     }
 }
@@ -232,6 +237,18 @@ pub fn page(d: &RunData) -> String {
         st.metrics_flown.n
     );
     h += &metric_table("f", &st.metrics_flown);
+    if let Some(t) = &st.metrics_tether {
+        h += &format!(
+            "<h2>Tether over every trajectory (n = {})</h2>\n<p>The line's loads and the winch's energy of every trajectory, failures included (a pulled-down trajectory ends at the load that ended it). The free lift is {} N.</p>\n",
+            t.n,
+            s.free_lift_n.map_or("unknown".into(), number)
+        );
+        h += &metric_table("t", t);
+        h += &figure(
+            "tension.svg",
+            "Exceedance of the largest and the 1 %-of-the-time tether tension over every trajectory, against the free lift.",
+        );
+    }
     h += "<h2>Figures</h2>\n";
     for (file, caption) in FIGURES {
         h += &figure(file, caption);

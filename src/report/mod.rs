@@ -179,6 +179,9 @@ pub fn render(dir: &Path) -> Result<()> {
         ("wind_speed.svg".into(), figures::wind_speed(&d)),
         ("convergence.svg".into(), figures::convergence(&d)),
     ];
+    if d.summary.stats.metrics_tether.is_some() {
+        svgs.push(("tension.svg".into(), figures::tension(&d)));
+    }
     if let Some(r) = &d.summary.record {
         svgs.push(("record_wind.svg".into(), record_figures::record_wind(&d, r)));
         if r.calendar {

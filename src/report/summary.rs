@@ -38,6 +38,26 @@ pub const FLOWN_METRICS: [Column; 6] = [
     ("saturated_frac", |r| r.saturated_frac),
 ];
 
+/// Tethered flight: the line's metrics, summarised over every trajectory
+/// (a failure's loads are what a design must be told about).
+pub const TETHER_METRICS: [Column; 5] = [
+    ("max_tension_n", |r| {
+        r.tether.map_or(f64::NAN, |t| t.max_tension_n)
+    }),
+    ("p99_tension_n", |r| {
+        r.tether.map_or(f64::NAN, |t| t.p99_tension_n)
+    }),
+    ("slack_frac", |r| {
+        r.tether.map_or(f64::NAN, |t| t.slack_frac)
+    }),
+    ("winch_energy_j", |r| {
+        r.tether.map_or(f64::NAN, |t| t.winch_energy_j)
+    }),
+    ("min_lift_margin_n", |r| {
+        r.tether.map_or(f64::NAN, |t| t.min_lift_margin_n)
+    }),
+];
+
 /// Statistics of a set of metrics over one set of trajectories. In JSON an
 /// object: `over`, `n`, then one key per metric (its `trajectories.csv`
 /// column) in column order.
@@ -216,6 +236,9 @@ pub struct Statistics {
     pub metrics: MetricSet,
     /// Energy, time and distance over every trajectory flown to its end.
     pub metrics_flown: MetricSet,
+    /// Tethered flight: the line's metrics over every trajectory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics_tether: Option<MetricSet>,
     /// Mean wind speed at 90 % and 50 % success.
     pub wind_limit_mps: WindLimit,
     pub representatives: Representatives,
@@ -245,6 +268,10 @@ impl Statistics {
             success: Proportion::new(outcomes.completed, results.len()),
             metrics: MetricSet::of("completed", &completed, &COMPLETED_METRICS, seed ^ 1),
             metrics_flown: MetricSet::of("flown_to_end", &flown, &FLOWN_METRICS, seed ^ 2),
+            metrics_tether: results.iter().any(|r| r.tether.is_some()).then(|| {
+                let all: Vec<&FlightResult> = results.iter().collect();
+                MetricSet::of("all", &all, &TETHER_METRICS, seed ^ 4)
+            }),
             wind_limit_mps: logistic::wind_limit(&u, &ok, seed ^ 3),
             representatives: Representatives::of(results),
         }
@@ -389,6 +416,9 @@ pub struct Summary {
     /// The measured record of the climate, if it has one.
     #[serde(default)]
     pub record: Option<RecordSummary>,
+    /// Tethered flight: the aerostat's free lift, N.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_lift_n: Option<f64>,
     /// The command that produced the run, and the skysail commit when known.
     pub command_line: String,
     pub git_commit: Option<String>,
@@ -462,6 +492,7 @@ impl Summary {
                 },
             },
             record: plan.climate.measured.as_deref().map(RecordSummary::of),
+            free_lift_n: plan.tether.as_ref().map(|t| t.free_lift_n),
             command_line: std::env::args().collect::<Vec<_>>().join(" "),
             git_commit: option_env!("SKYSAIL_GIT_COMMIT")
                 .filter(|c| !c.is_empty())

@@ -455,3 +455,50 @@ fn the_gpu_flies_the_tether_as_the_cpu() {
     );
     assert!(sorted[sorted.len() / 2] < 1e-2);
 }
+
+#[test]
+fn a_tethered_run_reports_its_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(
+        d.join("t.toml"),
+        with_tether("").replace("trajectories = 64", "trajectories = 16"),
+    )
+    .unwrap();
+    let out = crate::skysail()
+        .current_dir(d)
+        .args([
+            "run",
+            "t.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "out",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    crate::assert_success(&out);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["metrics_tether"]["over"], "all");
+    assert_eq!(s["metrics_tether"]["n"], 16);
+    assert!(
+        s["metrics_tether"]["max_tension_n"]["max"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    assert_eq!(s["free_lift_n"], 150.0);
+    assert!(d.join("out/tension.svg").exists());
+    let page = std::fs::read_to_string(d.join("out/index.html")).unwrap();
+    assert!(page.contains("Tether over every trajectory") && page.contains("tension.svg"));
+    let rows = std::fs::read_to_string(d.join("out/trajectories.csv")).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|c| *c == "max_tension_n").unwrap();
+    assert!(rows
+        .lines()
+        .skip(1)
+        .all(|l| !l.split(',').nth(col).unwrap().is_empty()));
+}
