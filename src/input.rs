@@ -18,7 +18,23 @@ pub fn read_text(path: &Path, limit: u64) -> Result<String> {
     file.take(limit + 1)
         .read_to_string(&mut text)
         .map_err(|e| Error::io(path, e))?;
-    if text.len() as u64 > limit {
+    check_size(path, text.len(), limit)?;
+    Ok(text)
+}
+
+/// Reads `path` as bytes, at most `limit` of them.
+pub fn read_bytes(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    check_size(path, bytes.len(), limit)?;
+    Ok(bytes)
+}
+
+fn check_size(path: &Path, len: usize, limit: u64) -> Result<()> {
+    if len as u64 > limit {
         return Err(Error::Syntax {
             file: path.display().to_string(),
             message: format!(
@@ -27,5 +43,14 @@ pub fn read_text(path: &Path, limit: u64) -> Result<String> {
             ),
         });
     }
-    Ok(text)
+    Ok(())
+}
+
+/// SHA-256 of `bytes`, hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }

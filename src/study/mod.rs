@@ -58,14 +58,6 @@ pub struct Manifest {
     pub files: std::collections::BTreeMap<String, (u64, String)>,
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
-
 fn files_below(dir: &Path, rel: &Path, out: &mut Vec<std::path::PathBuf>) -> Result<()> {
     for e in std::fs::read_dir(dir.join(rel)).map_err(|e| Error::io(dir, e))? {
         let e = e.map_err(|err| Error::io(dir, err))?;
@@ -89,7 +81,7 @@ impl Manifest {
             let bytes = std::fs::read(dir.join(&rel)).map_err(|e| Error::io(dir.join(&rel), e))?;
             files.insert(
                 rel.to_string_lossy().replace('\\', "/"),
-                (bytes.len() as u64, sha256_hex(&bytes)),
+                (bytes.len() as u64, crate::input::sha256_hex(&bytes)),
             );
         }
         Ok(Self {
@@ -128,7 +120,7 @@ pub fn finished(dir: &Path, key: &str) -> std::result::Result<(), String> {
     }
     for (rel, (size, hash)) in &m.files {
         let bytes = std::fs::read(dir.join(rel)).map_err(|_| format!("{rel} is missing"))?;
-        if bytes.len() as u64 != *size || sha256_hex(&bytes) != *hash {
+        if bytes.len() as u64 != *size || crate::input::sha256_hex(&bytes) != *hash {
             return Err(format!("{rel} changed since the case finished"));
         }
     }

@@ -121,7 +121,7 @@ pub fn read(
     format: Option<Format>,
     opts: &ReadOptions,
 ) -> Result<Record> {
-    let bytes = read_bytes(path)?;
+    let bytes = crate::input::read_bytes(path, MAX_RECORD_BYTES)?;
     let format = format.unwrap_or_else(|| match path.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("epw") => Format::Epw,
         _ => Format::Csv,
@@ -139,34 +139,14 @@ pub fn read(
         Format::Csv => csv::parse(&text, name, opts.record_start.as_deref())?,
         Format::Epw => (epw::parse(&text, name)?, true),
     };
-    Record::new(name, format, &rows, calendar, sha256_hex(&bytes), opts)
-}
-
-fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_RECORD_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| Error::io(path, e))?;
-    if bytes.len() as u64 > MAX_RECORD_BYTES {
-        return Err(Error::record(
-            path.display().to_string(),
-            format!(
-                "is larger than {} MiB, the most a wind record may have",
-                MAX_RECORD_BYTES >> 20
-            ),
-        ));
-    }
-    Ok(bytes)
-}
-
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    Record::new(
+        name,
+        format,
+        &rows,
+        calendar,
+        crate::input::sha256_hex(&bytes),
+        opts,
+    )
 }
 
 /// Checks a speed and a direction of one row (`what` names the columns).
