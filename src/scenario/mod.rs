@@ -361,6 +361,25 @@ pub fn from_str(text: &str, file: &str, base: &Path, overrides: &Overrides) -> R
     from_file(parsed, file, base, None, text.to_string(), None, overrides)
 }
 
+/// The scenario fields that name input files: (table, key).
+pub const INPUT_FILES: [(&str, &str); 2] = [("wind", "file"), ("aero", "source")];
+
+/// The value of input field `table` (of `INPUT_FILES`) made absolute against
+/// `base`; `None` when it stays as it is (absolute already, or the built-in
+/// table).
+pub fn absolute_input(table: &str, value: &str, base: &Path) -> Option<String> {
+    if (table, value) == ("aero", "builtin") || Path::new(value).is_absolute() {
+        return None;
+    }
+    let joined = base.join(value);
+    Some(
+        std::path::absolute(&joined)
+            .unwrap_or(joined)
+            .display()
+            .to_string(),
+    )
+}
+
 /// The scenario text with the seed and trajectory count a run actually used
 /// (command-line overrides included) and its input files (a record, a
 /// table) made absolute against `base`, comments and layout kept, so that
@@ -369,21 +388,15 @@ pub fn effective_toml(text: &str, seed: u64, trajectories: u32, base: &Path) -> 
     let Ok(mut doc) = text.parse::<toml_edit::DocumentMut>() else {
         return text.to_string();
     };
-    for (table, key) in [("wind", "file"), ("aero", "source")] {
-        let Some(v) = doc
+    for (table, key) in INPUT_FILES {
+        let abs = doc
             .get(table)
             .and_then(|t| t.get(key))
             .and_then(|v| v.as_str())
-            .map(str::to_string)
-        else {
-            continue;
-        };
-        if (table, v.as_str()) == ("aero", "builtin") || Path::new(&v).is_absolute() {
-            continue;
+            .and_then(|v| absolute_input(table, v, base));
+        if let Some(abs) = abs {
+            doc[table][key] = toml_edit::value(abs);
         }
-        let joined = base.join(&v);
-        let abs = std::path::absolute(&joined).unwrap_or(joined);
-        doc[table][key] = toml_edit::value(abs.display().to_string());
     }
     if !doc.contains_key("monte_carlo") {
         doc["monte_carlo"] = toml_edit::table();

@@ -166,15 +166,12 @@ fn merge(into: &mut toml::Table, from: &toml::Table) {
     }
 }
 
-/// The scenario fields that name input files.
-const FILE_FIELDS: [(&str, &str); 2] = [("wind", "file"), ("aero", "source")];
-
 /// Makes the input files named in `root` (a scenario table) absolute,
 /// resolving relative ones against `dir`, the folder of the file that
 /// wrote them: a case's scenario then reads the same files from wherever
 /// it is run, and a study's option names files relative to the study.
 fn resolve_files(root: &mut toml::Table, dir: &Path) {
-    for (table, key) in FILE_FIELDS {
+    for (table, key) in scenario::INPUT_FILES {
         let Some(toml::Value::String(v)) = root
             .get_mut(table)
             .and_then(|t| t.as_table_mut())
@@ -182,14 +179,9 @@ fn resolve_files(root: &mut toml::Table, dir: &Path) {
         else {
             continue;
         };
-        if (table, v.as_str()) == ("aero", "builtin") || Path::new(v.as_str()).is_absolute() {
-            continue;
+        if let Some(abs) = scenario::absolute_input(table, v, dir) {
+            *v = abs;
         }
-        let joined = dir.join(v.as_str());
-        *v = std::path::absolute(&joined)
-            .unwrap_or(joined)
-            .display()
-            .to_string();
     }
 }
 
