@@ -1034,11 +1034,10 @@ fn merge_case_shards(
         ..*how
     };
     let staged = report::Staged::begin(dir)?;
-    let summary = complete_run(run, staged.dir(), &output, wall, &how)?;
+    complete_run(run, staged.dir(), &output, wall, &how)?;
     let ran = format!("{} {}", output.backend, output.precision.name());
     crate::study::Manifest::write(staged.dir(), &crate::study::case_key(case, &ran), &ran)?;
     staged.commit()?;
-    let _ = summary;
     Ok(true)
 }
 

@@ -333,8 +333,6 @@ pub fn winch_power<R: Real>(tp: &TetherParams<R>, t: R, reel: R) -> R {
     }
 }
 
-/// Seconds ahead on the path the winch aims the radius at.
-pub const WINCH_LEAD_S: f64 = 5.0;
 /// Fastest the winch reels in beyond the path's own rate to pull the
 /// aerostat towards the path, m/s.
 pub const WINCH_PULL_MPS: f64 = 0.3;
@@ -346,12 +344,13 @@ pub const WINCH_PRETENSION_N: f64 = 5.0;
 
 /// The winch's reel-speed command (m/s, positive paying out), towards the
 /// shorter of two unstretched lengths: the one that puts the line, at its
-/// present strain, at the radius of the path point `WINCH_LEAD_S` ahead of
-/// the nearest one (reeling in an aerostat beyond the path), and the one
-/// that keeps `WINCH_PRETENSION_N` in the line where it is (paying out while
-/// the aerostat flies out to the path); the line's own rate of change fed
-/// forward, the error closed at `WINCH_GAIN_PER_S`; held (zero) once the
-/// mission is abandoned.
+/// present strain, at the radius of the path point abreast of the aerostat
+/// (that radius's rate along the path fed forward, pulling in at most
+/// `WINCH_PULL_MPS` faster), and the one that keeps `WINCH_PRETENSION_N` in
+/// the line where it is (the line's own rate fed forward), the error closed
+/// at `WINCH_GAIN_PER_S`; a line pulling down with more than half the free
+/// lift is paid out by its excess stretch; held (zero) once the mission is
+/// abandoned.
 #[inline]
 pub fn winch_command<R: Real>(
     tp: &TetherParams<R>,
