@@ -109,12 +109,12 @@ struct TrajIn {
     inertia: f32,
     arm: f32,
     drag_scale: f32,
+    yaw_damping: f32,
     control_mass: f32,
     force_ref: f32,
     record_start: u32,
     record_offset: f32,
     pad0: f32,
-    pad1: f32,
 }
 
 // The evolving state of one trajectory (Flight in src/model/flight.rs).

@@ -36,12 +36,11 @@ fn force_for(b: TrajIn, s: State, course: vec2<f32>, track: Tracking, scale: f32
     return f;
 }
 
-// A taut tether's radial part dropped from a force (the line takes it).
-fn across(v: vec2<f32>, line: TetherLoad) -> vec2<f32> {
-    if (line.tension > 0.0) {
-        return v - line.radial * dot2(v, line.radial);
-    }
-    return v;
+// What is left of a force v wanted from the line, sail and engines once the
+// line takes its part towards the anchor within the winch's tension band.
+fn line_rest(v: vec2<f32>, line: TetherLoad) -> vec2<f32> {
+    let wanted = -dot2(v, line.radial);
+    return v + line.radial * clampf(wanted, line.hold_min, line.hold_max);
 }
 
 fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool, line: TetherLoad) -> Command {
@@ -66,7 +65,8 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
 
     // 2. Heading reference.
     let drag = table_lookup(0.0, 0.0, air.speed).x * b.drag_scale;
-    let need = across(f_req - line.force + upwind * drag, line);
+    let line_across = line.force - line.radial * dot2(line.force, line.radial);
+    let need = line_rest(f_req - line_across + upwind * drag, line);
     let need_axial = dot2(need, upwind);
     let sail_on = P.mode != MODE_ENGINES;
     var sail_lift = 0.0;
@@ -120,6 +120,7 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     let inv_ref2 = 1.0 / (b.force_ref * b.force_ref);
     let tol = 1e-3 * P.max_thrust;
 
+    let m_damp = b.yaw_damping * air.speed * s.yaw_rate;
     var best = Controls(0.0, 0.0, 0.0);
     var best_limited = false;
     var best_cost = 3.4028235e38;
@@ -131,11 +132,12 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
             sail = clampf(prev.sail + frac * P.sail_step, -P.sail_max, P.sail_max);
         }
         let a = aero_force(b, air, sail);
-        let rest = across(f_req - line.force - a.force, line);
+        let wanted = f_req - line_across - a.force;
+        let rest = line_rest(wanted, line);
         var f1 = 0.0;
         var f2 = 0.0;
         var limited = false;
-        let m_req = b.inertia * yaw_accel - a.moment - line.moment;
+        let m_req = b.inertia * yaw_accel - a.moment - line.moment + m_damp;
         if (engines_on) {
             let wish = m_req / b.arm;
             let diff = clampf(wish, lo2 - hi1, hi2 - lo1);
@@ -154,7 +156,7 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
                 || abs(f2 - f1 - diff) > tol
                 || abs(f1 + f2 - sum) > tol;
         }
-        let residual = across(rest - axis * (f1 + f2), line);
+        let residual = line_rest(wanted - axis * (f1 + f2), line);
         let power = engine_power(f1, axial_airspeed) + engine_power(f2, axial_airspeed);
         let m_left = (m_req - (f2 - f1) * b.arm) / b.arm;
         let cost = (dot2(residual, residual) + m_left * m_left) * inv_ref2 + P.q * power;

@@ -65,7 +65,8 @@ fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>, ts:
     let b2 = dot2(rhs, left) + b.wind_lateral * dot2(dw, left) - r * b.added_diff * y1;
     let acc = axis * (b1 / b.mass_axial) + left * (b2 / b.mass_lateral);
     let m_thrust = (c.f2 - c.f1) * b.arm;
-    return Deriv(s.vel, r, acc, (a.moment + m_thrust + line.moment) / b.inertia, a.mask);
+    let m_damp = b.yaw_damping * air.speed * r;
+    return Deriv(s.vel, r, acc, (a.moment + m_thrust + line.moment - m_damp) / b.inertia, a.mask);
 }
 
 fn advance(s: State, d: Deriv, h: f32) -> State {

@@ -6,8 +6,11 @@ const TENSION_LO_N: f32 = 1.0;
 // TENSION_BINS / log2(1e5 / 1).
 const TENSION_PER_LOG2: f32 = 3.853184;
 const WINCH_PULL_MPS: f32 = 0.3;
-const WINCH_GAIN_PER_S: f32 = 0.5;
+const WINCH_RADIUS_GAIN_PER_S: f32 = 0.5;
+const WINCH_TENSION_GAIN_PER_S: f32 = 2.0;
 const WINCH_PRETENSION_N: f32 = 5.0;
+const WINCH_CEILING_LIFT_FRAC: f32 = 0.5;
+const CONTROL_FLOOR_FACTOR: f32 = 1.0;
 
 struct TetherStep {
     anchor: vec2<f32>,
@@ -24,6 +27,8 @@ struct TetherLoad {
     length: f32,
     length_rate: f32,
     radial: vec2<f32>,
+    hold_min: f32,
+    hold_max: f32,
 }
 
 fn tension_bin(t: f32) -> u32 {
@@ -44,7 +49,7 @@ fn anchor_at(t: f32) -> vec2<f32> {
 }
 
 fn no_load() -> TetherLoad {
-    return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0));
+    return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0), 0.0, 0.0);
 }
 
 fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad {
@@ -72,6 +77,11 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
     let vn_abs = sqrt(dot2(vn, vn) + vn_z * vn_z);
     let drag = 0.5 * P.t_drag_k * length * vn_abs;
     let force = vn * drag - rel * (tension * inv_l);
+    let horizontal = sqrt(dot2(rel, rel));
+    var taut = 0.0;
+    if (tension > 0.0) {
+        taut = 1.0;
+    }
     return TetherLoad(
         force,
         P.t_arm * (axis.x * force.y - axis.y * force.x),
@@ -79,7 +89,9 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         tension * h * inv_l - drag * vn_z,
         length,
         l_dot,
-        rel * (1.0 / (sqrt(dot2(rel, rel)) + 1e-9)),
+        rel * (1.0 / (horizontal + 1e-9)),
+        CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N * horizontal * inv_l * taut,
+        tension_ceiling(length) * horizontal * inv_l * taut,
     );
 }
 
@@ -90,24 +102,26 @@ fn winch_power(t: f32, reel: f32) -> f32 {
     return -t * reel * P.t_efficiency * P.t_regen;
 }
 
+fn tension_ceiling(length: f32) -> f32 {
+    return WINCH_CEILING_LIFT_FRAC * P.t_free_lift * length / P.t_height;
+}
+
 fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, abandoned: bool) -> f32 {
     if (P.tether_on == 0u || abandoned) {
         return 0.0;
     }
     let nearest = s.pos - perp(track.tangent) * track.cross_track;
-    let r = nearest - ts.anchor;
+    let r = nearest + from_angle(s.heading) * P.t_arm - ts.anchor;
     let path_len = sqrt(dot2(r, r) + P.t_height * P.t_height);
     let path_rate = dot2(track.tangent * track.speed, r) / path_len;
     let stretch = 1.0 + line.tension / P.t_ea;
     let to_path = path_len / stretch;
-    let taut = line.length / (1.0 + WINCH_PRETENSION_N / P.t_ea);
-    let limit = 0.5 * P.t_free_lift * line.length / P.t_height;
-    let excess = max(line.tension - limit, 0.0) * ts.l0 / P.t_ea;
-    if (to_path < taut) {
-        let pull = max(WINCH_GAIN_PER_S * (to_path - ts.l0), -WINCH_PULL_MPS);
-        return min(max(path_rate / stretch + pull + 4.0 * excess, -P.t_reel_max), P.t_reel_max);
-    }
-    return min(max(line.length_rate + WINCH_GAIN_PER_S * (taut - ts.l0) + 4.0 * excess, -P.t_reel_max), P.t_reel_max);
+    let radius = path_rate / stretch + max(WINCH_RADIUS_GAIN_PER_S * (to_path - ts.l0), -WINCH_PULL_MPS);
+    let floor = line.length / (1.0 + WINCH_PRETENSION_N / P.t_ea);
+    let ceiling = line.length / (1.0 + tension_ceiling(line.length) / P.t_ea);
+    let fastest_out = line.length_rate + WINCH_TENSION_GAIN_PER_S * (floor - ts.l0);
+    let fastest_in = line.length_rate + WINCH_TENSION_GAIN_PER_S * (ceiling - ts.l0);
+    return min(max(max(min(radius, fastest_out), fastest_in), -P.t_reel_max), P.t_reel_max);
 }
 
 fn winch_reel(reel: f32, cmd: f32, l0: f32, dt: f32) -> f32 {

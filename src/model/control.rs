@@ -249,16 +249,22 @@ pub fn control_update<R: Real>(
     } else {
         force_for(one)
     };
-    // A taut tether holds the radial position (the winch sets it) and takes
-    // whatever radial force acts: the sail and engines answer only for the
-    // force across the line. Without a tether, or slack, nothing is dropped.
-    let across = |v: V2<R>| {
-        if line.tension > zero {
-            v - line.radial.scale(v.dot(line.radial))
-        } else {
-            v
-        }
+    // A tether holds the radius (the winch sets it) and pulls towards the
+    // anchor with whatever its winch's tension band allows: of a force v
+    // still wanted from the line, sail and engines, the line takes the part
+    // towards the anchor within the band, and the sail and engines answer
+    // for the rest (across the line, and outward when the line would
+    // otherwise go slack, or inward beyond the ceiling). Without a tether
+    // the band is empty and nothing is taken.
+    let line_rest = |v: V2<R>| {
+        let wanted = -v.dot(line.radial);
+        v + line
+            .radial
+            .scale(clamp(wanted, line.hold_min, line.hold_max))
     };
+    // The line's force across itself (its drag), which acts whatever the
+    // winch does.
+    let line_across = line.force - line.radial.scale(line.force.dot(line.radial));
 
     // 2. Heading reference. The engines push along the hull, so the nose is
     // tilted from the relative wind towards the lateral part of what the
@@ -273,7 +279,7 @@ pub fn control_update<R: Real>(
     let drag = table.table_lookup(zero, zero, air.speed)[0] * body.drag_scale;
     // A tether's pull is part of what acts: the sail and engines supply the
     // rest (zero without one).
-    let need = across(f_req - line.force + upwind.scale(drag));
+    let need = line_rest(f_req - line_across + upwind.scale(drag));
     let need_axial = need.dot(upwind);
     // With the sail in use, its lift takes the lateral need first; the hull
     // tilts only for the rest.
@@ -374,6 +380,9 @@ pub fn control_update<R: Real>(
     // A thrust differing by more than this from what was asked is limited, N.
     let tol = R::c(1e-3) * ep.max_thrust;
 
+    // The fins' damping of the current yaw rate, which the engines' moment
+    // makes up (zero without fins).
+    let m_damp = body.yaw_damping * air.speed * s.yaw_rate;
     let mut best = Controls {
         sail: zero,
         f1: zero,
@@ -390,10 +399,11 @@ pub fn control_update<R: Real>(
             zero
         };
         let (f_aero, m_aero, _) = aero_force(table, body, &air, sail);
-        let rest = across(f_req - line.force - f_aero);
+        let wanted = f_req - line_across - f_aero;
+        let rest = line_rest(wanted);
         let (mut f1, mut f2) = (zero, zero);
         let mut limited = false;
-        let m_req = body.inertia * yaw_accel - m_aero - line.moment;
+        let m_req = body.inertia * yaw_accel - m_aero - line.moment + m_damp;
         if engines_on {
             let wish = m_req / body.arm;
             let diff = clamp(wish, lo2 - hi1, hi2 - lo1);
@@ -409,7 +419,7 @@ pub fn control_update<R: Real>(
                 || (f2 - f1 - diff).abs() > tol
                 || (f1 + f2 - sum).abs() > tol;
         }
-        let residual = across(rest - axis.scale(f1 + f2));
+        let residual = line_rest(wanted - axis.scale(f1 + f2));
         let power = engine_power(ep, f1, axial_airspeed) + engine_power(ep, f2, axial_airspeed);
         let m_left = (m_req - (f2 - f1) * body.arm) / body.arm;
         let cost = (residual.dot(residual) + m_left * m_left) * inv_ref2 + cp.q * power;

@@ -66,6 +66,47 @@ impl Sails {
     }
 }
 
+/// Fixed vertical tail fins, all alike, aligned with the hull axis (a
+/// tethered aerostat's weathervane: without them the hull's Munk moment
+/// turns it broadside to the wind). Their aerodynamics are part of the
+/// design's table; their yaw damping enters the equations of motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fins {
+    /// Number of fins in the yaw plane (upper and lower: two); 0 for none.
+    pub count: u32,
+    /// Chord and span of one fin, m.
+    pub chord_m: f64,
+    pub span_m: f64,
+    /// Maximum thickness, m.
+    pub thickness_m: f64,
+    /// Leading edge of the fin root from the nose, m.
+    pub le_from_nose_m: f64,
+    /// Stall angle of attack, rad.
+    pub stall_rad: f64,
+}
+
+impl Fins {
+    /// No fins (the paper's aerostat).
+    pub fn none() -> Self {
+        Self {
+            count: 0,
+            chord_m: 2.5,
+            span_m: 2.2,
+            thickness_m: 0.15,
+            le_from_nose_m: 9.3,
+            stall_rad: 25f64.to_radians(),
+        }
+    }
+    /// Planform area of all fins together, m^2.
+    pub fn area_m2(&self) -> f64 {
+        self.count as f64 * self.chord_m * self.span_m
+    }
+    /// Distance from G aft to the fins' quarter chord, m.
+    pub fn arm_m(&self, hull: &Hull) -> f64 {
+        self.le_from_nose_m + 0.25 * self.chord_m - hull.cg_from_nose_m
+    }
+}
+
 /// The two lateral engines, left (F1) and right (F2).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Engines {
@@ -99,6 +140,7 @@ impl Engines {
 pub struct Design {
     pub hull: Hull,
     pub sails: Sails,
+    pub fins: Fins,
     pub engines: Engines,
     /// Flight altitude, m (sets density and turbulence scales).
     pub altitude_m: f64,
@@ -130,6 +172,7 @@ impl Design {
                 max_rate_rad_s: 40f64.to_radians(),
                 stall_rad: 25f64.to_radians(),
             },
+            fins: Fins::none(),
             engines: Engines {
                 arm_m: 2.5,
                 max_thrust_n: 80.0,

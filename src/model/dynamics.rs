@@ -55,15 +55,20 @@ pub struct Body<R> {
     pub arm: R,
     /// Multiplier on P1 (parameter uncertainty).
     pub drag_scale: R,
+    /// Fin yaw damping, kg m: the moment -yaw_damping V r at airspeed V
+    /// and yaw rate r (zero without fins).
+    pub yaw_damping: R,
 }
 
 impl<R: Real> Body<R> {
-    /// From mass properties, scaling the rigid mass and inertia by `mass_scale`.
+    /// From mass properties, scaling the rigid mass and inertia by
+    /// `mass_scale`; `yaw_damping` in kg m (`SemiEmpirical::fin_yaw_damping`).
     pub fn new(
         m: &crate::model::mass::MassProps,
         arm_m: f64,
         mass_scale: f64,
         drag_scale: f64,
+        yaw_damping: f64,
     ) -> Self {
         let mass = m.mass_kg * mass_scale;
         Self {
@@ -75,6 +80,7 @@ impl<R: Real> Body<R> {
             inertia: R::c(m.inertia_kg_m2 * mass_scale + m.added_inertia_kg_m2),
             arm: R::c(arm_m),
             drag_scale: R::c(drag_scale),
+            yaw_damping: R::c(yaw_damping),
         }
     }
 }
@@ -159,12 +165,13 @@ pub fn derivative<R: Real>(
     let b2 = rhs.dot(left) + body.wind_lateral * dw.dot(left) - r * body.added_diff * y1;
     let acc = axis.scale(b1 / body.mass_axial) + left.scale(b2 / body.mass_lateral);
     let m_thrust = (c.f2 - c.f1) * body.arm;
+    let m_damp = body.yaw_damping * air.speed * r;
     (
         Deriv {
             vel: s.vel,
             yaw_rate: r,
             acc,
-            yaw_acc: (m_aero + m_thrust + line.moment) / body.inertia,
+            yaw_acc: (m_aero + m_thrust + line.moment - m_damp) / body.inertia,
         },
         mask,
     )

@@ -355,6 +355,7 @@ impl<R: Real> TrajectoryConsts<R> {
             plan.design.engines.arm_m,
             tw.mass_scale,
             tw.drag_scale,
+            plan.fin_yaw_damping(),
         );
         let sails = &plan.design.sails;
         let control = ControlParams::new(

@@ -93,6 +93,10 @@ impl Plan {
     pub fn key(&self) -> [u32; 2] {
         wind::philox::key_for_seed(self.seed)
     }
+    /// The fins' yaw damping coefficient at the flight altitude, kg m.
+    pub fn fin_yaw_damping(&self) -> f64 {
+        aero::SemiEmpirical::new(&self.design).fin_yaw_damping(self.rho_kg_m3)
+    }
     /// Integration steps in the mission duration.
     pub fn steps(&self) -> u32 {
         (self.mission.duration_s / self.mission.step_s).round() as u32

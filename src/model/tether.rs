@@ -273,6 +273,11 @@ pub struct TetherLoad<R> {
     pub length_rate: R,
     /// Horizontal unit vector from the anchor to the attachment point.
     pub radial: V2<R>,
+    /// The horizontal pull towards the anchor the winch's tension band
+    /// holds, N: from `CONTROL_FLOOR_FACTOR` times its floor to its
+    /// ceiling while the line is taut (zero when slack or untethered).
+    pub hold_min: R,
+    pub hold_max: R,
 }
 
 /// The line's load on state `s` in wind `w`, `tau` seconds into the step.
@@ -311,6 +316,13 @@ pub fn tether_force<R: Real>(
     let vn_abs = (vn.dot(vn) + vn_z * vn_z).sqrt();
     let drag = R::c(0.5) * tp.drag_k * length * vn_abs;
     let force = vn.scale(drag) - rel.scale(tension * inv_l);
+    let horizontal = rel.dot(rel).sqrt();
+    // A slack line holds nothing.
+    let taut = if tension > R::zero() {
+        R::one()
+    } else {
+        R::zero()
+    };
     TetherLoad {
         force,
         moment: tp.arm * (axis.x * force.y - axis.y * force.x),
@@ -318,7 +330,9 @@ pub fn tether_force<R: Real>(
         pull_down: tension * h * inv_l - drag * vn_z,
         length,
         length_rate: l_dot,
-        radial: rel.scale(R::one() / (rel.dot(rel).sqrt() + R::c(1e-9))),
+        radial: rel.scale(R::one() / (horizontal + R::c(1e-9))),
+        hold_min: R::c(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N) * horizontal * inv_l * taut,
+        hold_max: tension_ceiling(tp, length) * horizontal * inv_l * taut,
     }
 }
 
@@ -336,21 +350,40 @@ pub fn winch_power<R: Real>(tp: &TetherParams<R>, t: R, reel: R) -> R {
 /// Fastest the winch reels in beyond the path's own rate to pull the
 /// aerostat towards the path, m/s.
 pub const WINCH_PULL_MPS: f64 = 0.3;
-/// Gain of the winch's length loop, 1/s.
-pub const WINCH_GAIN_PER_S: f64 = 0.5;
-/// Tension the winch keeps in a line it would otherwise let go slack, N:
-/// a slack line that snaps taut again loads it many times over.
+/// Gain of the winch's radius loop, 1/s.
+pub const WINCH_RADIUS_GAIN_PER_S: f64 = 0.5;
+/// Gain of the winch's tension band, 1/s: a tension outside the band
+/// returns into it with this rate.
+pub const WINCH_TENSION_GAIN_PER_S: f64 = 2.0;
+/// Floor of the tension band, N: a slack line that snaps taut again loads
+/// it many times over, so the winch never lets the line go slack.
 pub const WINCH_PRETENSION_N: f64 = 5.0;
+/// The controller plans on the line holding at least this multiple of the
+/// winch's floor: below it the sail and engines supply the outward pull.
+pub const CONTROL_FLOOR_FACTOR: f64 = 1.0;
+/// Ceiling of the tension band, as the fraction of the free lift the line's
+/// downward pull may take.
+pub const WINCH_CEILING_LIFT_FRAC: f64 = 0.5;
 
-/// The winch's reel-speed command (m/s, positive paying out), towards the
-/// shorter of two unstretched lengths: the one that puts the line, at its
-/// present strain, at the radius of the path point abreast of the aerostat
-/// (that radius's rate along the path fed forward, pulling in at most
-/// `WINCH_PULL_MPS` faster), and the one that keeps `WINCH_PRETENSION_N` in
-/// the line where it is (the line's own rate fed forward), the error closed
-/// at `WINCH_GAIN_PER_S`; a line pulling down with more than half the free
-/// lift is paid out by its excess stretch; held (zero) once the mission is
-/// abandoned.
+/// The tension ceiling of the winch's band at stretched length `length`, N.
+#[inline(always)]
+pub fn tension_ceiling<R: Real>(tp: &TetherParams<R>, length: R) -> R {
+    R::c(WINCH_CEILING_LIFT_FRAC) * tp.free_lift * length / tp.height
+}
+
+/// The winch's reel-speed command (m/s, positive paying out): a tension
+/// servo with a radius loop inside its band. The radius loop reels towards
+/// the unstretched length that puts the line, at its present strain, at the
+/// radius the attachment point has when G is on the path point abreast of
+/// the aerostat (that radius's rate
+/// along the path fed forward, pulling in at most `WINCH_PULL_MPS` faster).
+/// The band keeps the tension between `WINCH_PRETENSION_N` and
+/// `tension_ceiling`: with the line's own rate fed forward, the reel speed
+/// stays between the two speeds that bring the unstretched length to the
+/// one giving the floor's and the ceiling's tension at the present geometry
+/// at `WINCH_TENSION_GAIN_PER_S` (so a slack line is taken in, and taut
+/// again at the line's own rate, and an overloaded one paid out). Held
+/// (zero) once the mission is abandoned.
 #[inline]
 pub fn winch_command<R: Real>(
     tp: &TetherParams<R>,
@@ -363,31 +396,28 @@ pub fn winch_command<R: Real>(
     if !tp.on || abandoned {
         return R::zero();
     }
-    // The path point abreast of the aerostat, and how fast its radius
-    // changes as the profile moves along the path (fed forward).
+    let one = R::one();
+    // Where the attachment point is when G is on the path point abreast of
+    // it, and how fast its radius changes as the profile moves along the
+    // path (fed forward).
     let nearest = s.pos - track.tangent.perp().scale(track.cross_track);
-    let r = nearest - ts.anchor;
+    let r = nearest + V2::from_angle(s.heading).scale(tp.arm) - ts.anchor;
     let path_len = (r.dot(r) + tp.height * tp.height).sqrt();
     let path_rate = track.tangent.scale(track.speed).dot(r) / path_len;
-    let stretch = R::one() + line.tension / tp.ea;
+    let stretch = one + line.tension / tp.ea;
     let to_path = path_len / stretch;
-    let taut = line.length / (R::one() + R::c(WINCH_PRETENSION_N) / tp.ea);
-    // Tension control on top: a line pulling down with more than half the
-    // free lift is paid out by its excess stretch.
-    let limit = R::c(0.5) * tp.free_lift * line.length / tp.height;
-    let excess = (line.tension - limit).max(R::zero()) * ts.l0 / tp.ea;
-    if to_path < taut {
-        // Pulling the aerostat in towards the path: gently, the line
-        // already taut (a jump of the target at a corner must not snatch).
-        let pull = (R::c(WINCH_GAIN_PER_S) * (to_path - ts.l0)).max(-R::c(WINCH_PULL_MPS));
-        (path_rate / stretch + pull + R::c(4.0) * excess)
-            .max(-tp.reel_max)
-            .min(tp.reel_max)
-    } else {
-        (line.length_rate + R::c(WINCH_GAIN_PER_S) * (taut - ts.l0) + R::c(4.0) * excess)
-            .max(-tp.reel_max)
-            .min(tp.reel_max)
-    }
+    let radius = path_rate / stretch
+        + (R::c(WINCH_RADIUS_GAIN_PER_S) * (to_path - ts.l0)).max(-R::c(WINCH_PULL_MPS));
+    let floor = line.length / (one + R::c(WINCH_PRETENSION_N) / tp.ea);
+    let ceiling = line.length / (one + tension_ceiling(tp, line.length) / tp.ea);
+    let k = R::c(WINCH_TENSION_GAIN_PER_S);
+    let fastest_out = line.length_rate + k * (floor - ts.l0);
+    let fastest_in = line.length_rate + k * (ceiling - ts.l0);
+    radius
+        .min(fastest_out)
+        .max(fastest_in)
+        .max(-tp.reel_max)
+        .min(tp.reel_max)
 }
 
 /// The reel speed of the next step (m/s): towards the command within the

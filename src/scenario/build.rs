@@ -8,7 +8,7 @@ use super::file::*;
 use crate::error::{Error, Result};
 use crate::model::aero::{self, GridSpec, OutOfRange, TableSpec};
 use crate::model::control::{Gains, Mode};
-use crate::model::design::{Design, Engines, Hull, Sails};
+use crate::model::design::{Design, Engines, Fins, Hull, Sails};
 use crate::model::path::{Path, Survey};
 use crate::model::tether::{Anchor, Tether};
 use crate::model::wind::measured::{
@@ -189,6 +189,42 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
             )?
             .to_radians(),
     };
+    let f = &a.fins;
+    if f.count > 4 {
+        return Err(c.fail("aerostat.fins.count", f.count, "must be in [0, 4]"));
+    }
+    let fin_chord = c.positive("aerostat.fins.chord_m", f.chord_m, 0.01, 50.0, "m")?;
+    let fins = Fins {
+        count: f.count,
+        chord_m: fin_chord,
+        span_m: c.positive("aerostat.fins.span_m", f.span_m, 0.01, 50.0, "m")?,
+        thickness_m: c.range(
+            "aerostat.fins.thickness_m",
+            f.thickness_m,
+            0.0,
+            fin_chord,
+            false,
+            "m (at most the chord)",
+        )?,
+        le_from_nose_m: c.range(
+            "aerostat.fins.le_from_nose_m",
+            f.le_from_nose_m,
+            0.0,
+            len,
+            false,
+            "m (on the hull, nose = 0)",
+        )?,
+        stall_rad: c
+            .range(
+                "aerostat.fins.stall_deg",
+                f.stall_deg,
+                5.0,
+                45.0,
+                false,
+                "deg",
+            )?
+            .to_radians(),
+    };
     let e = &a.engines;
     let engines = Engines {
         arm_m: c.positive("aerostat.engines.arm_m", e.arm_m, 0.05, 50.0, "m")?,
@@ -223,6 +259,7 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
             cg_from_nose_m: cg,
         },
         sails,
+        fins,
         engines,
         altitude_m: c.range(
             "aerostat.altitude_m",

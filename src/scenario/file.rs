@@ -115,6 +115,7 @@ pub struct AerostatFile {
     pub payload_kg: f64,
     pub added_mass: bool,
     pub sails: SailsFile,
+    pub fins: FinsFile,
     pub engines: EnginesFile,
 }
 
@@ -129,6 +130,7 @@ impl Default for AerostatFile {
             payload_kg: 10.0,
             added_mass: true,
             sails: SailsFile::default(),
+            fins: FinsFile::default(),
             engines: EnginesFile::default(),
         }
     }
@@ -160,6 +162,31 @@ impl Default for SailsFile {
             max_rate_deg_s: 40.0,
             stall_deg: 25.0,
             scale: 1.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FinsFile {
+    pub count: u32,
+    pub chord_m: f64,
+    pub span_m: f64,
+    pub thickness_m: f64,
+    pub le_from_nose_m: f64,
+    pub stall_deg: f64,
+}
+
+impl Default for FinsFile {
+    fn default() -> Self {
+        let f = crate::model::design::Fins::none();
+        Self {
+            count: f.count,
+            chord_m: f.chord_m,
+            span_m: f.span_m,
+            thickness_m: f.thickness_m,
+            le_from_nose_m: f.le_from_nose_m,
+            stall_deg: f.stall_rad.to_degrees(),
         }
     }
 }

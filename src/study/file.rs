@@ -145,6 +145,11 @@ fn apply(
     }
     let last = parts[parts.len() - 1].to_string();
     match (value, t.get_mut(&last)) {
+        // Replacing a table by an empty one removes it (a free-flight case
+        // of a tethered base: `[axis.options.free]` with nothing in it).
+        (toml::Value::Table(v), _) if replace && v.is_empty() => {
+            t.remove(&last);
+        }
         (toml::Value::Table(v), Some(toml::Value::Table(existing))) if !replace => {
             merge(existing, v);
         }

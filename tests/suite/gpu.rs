@@ -31,7 +31,7 @@ fn shader_validates() {
     }
 }
 
-fn gpu() -> Option<GpuEngine> {
+pub fn gpu() -> Option<GpuEngine> {
     match GpuEngine::open(Want::Any) {
         Ok(g) => Some(g),
         Err(e) if std::env::var("SKYSAIL_REQUIRE_GPU").as_deref() == Ok("1") => {

@@ -10,7 +10,7 @@ use skysail::model::tether::{TetherParams, TetherStep};
 fn reference_body(rho: f64) -> (Design, MassProps, Body<f64>) {
     let d = Design::reference();
     let m = MassProps::new(&d, rho);
-    let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0);
+    let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
     (d, m, b)
 }
 
@@ -175,7 +175,7 @@ fn added_mass_off_is_paper_equation_6() {
     let mut d = Design::reference();
     d.added_mass = false;
     let m = MassProps::new(&d, 1.2);
-    let body = Body::<f64>::new(&m, d.engines.arm_m, 1.0, 1.0);
+    let body = Body::<f64>::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
     let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(1.2);
     let s = State {
         heading: 0.4,

@@ -210,7 +210,7 @@ fn malformed_studies_fail_before_anything_runs() {
 
 #[test]
 fn bundled_studies_load() {
-    for name in ["sail-size", "q-tradeoff", "climates"] {
+    for name in ["sail-size", "q-tradeoff", "climates", "free-vs-tethered"] {
         let s = skysail::study::load(
             &root().join(format!("scenarios/studies/{name}.toml")),
             Some(10),
@@ -218,6 +218,25 @@ fn bundled_studies_load() {
         )
         .unwrap();
         assert!(s.cases.len() >= 10, "{name}: {} cases", s.cases.len());
+    }
+}
+
+#[test]
+fn an_empty_replacing_option_removes_the_table() {
+    // free-vs-tethered's `free` option is an empty `[tether]` with replace:
+    // those cases fly free, the others on the base's line.
+    let s = skysail::study::load(
+        &root().join("scenarios/studies/free-vs-tethered.toml"),
+        Some(10),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(s.cases.len(), 12);
+    for c in &s.cases {
+        let free = c.labels.iter().any(|(a, l)| a == "flight" && l == "free");
+        assert_eq!(c.run.plan.tether.is_none(), free, "{}", c.name);
+        assert_eq!(c.toml.contains("[tether]"), !free, "{}", c.name);
+        assert_eq!(c.run.plan.design.fins.count, 2, "{}", c.name);
     }
 }
 

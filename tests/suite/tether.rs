@@ -1,7 +1,9 @@
 //! The tether against physics computed here: the static blow-down in steady
 //! wind, the lateral equilibrium with the sail set, the line's oscillation
 //! frequency, a slack line leaving the free aerostat, the winch's energy,
-//! a moving anchor and the step's stability check.
+//! a moving anchor and the step's stability check; the fins that make the
+//! hull a weathervane; the bundled tethered missions flown in every mode and
+//! on the GPU as on the CPU.
 
 use crate::SMALL;
 use skysail::model::aero::{self, GridSpec};
@@ -18,7 +20,7 @@ const RHO: f64 = 1.2;
 fn body() -> (Design, MassProps, Body<f64>) {
     let d = Design::reference();
     let m = MassProps::new(&d, RHO);
-    let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0);
+    let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
     (d, m, b)
 }
 
@@ -386,13 +388,8 @@ fn the_tension_quantile_reads_the_histogram() {
 
 #[test]
 fn the_gpu_flies_the_tether_as_the_cpu() {
-    use skysail::engine::{cpu::CpuEngine, gpu::GpuEngine, gpu::Want, Engine};
-    let Ok(g) = GpuEngine::open(Want::Any) else {
-        assert!(
-            std::env::var("SKYSAIL_REQUIRE_GPU").as_deref() != Ok("1"),
-            "no GPU adapter"
-        );
-        eprintln!("SKIPPED: no GPU adapter");
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    let Some(g) = crate::gpu::gpu() else {
         return;
     };
     let run = scenario::from_str(
@@ -415,23 +412,7 @@ fn the_gpu_flies_the_tether_as_the_cpu() {
     // stretch of centimetres, and a line at the edge of slack is 0 N in one
     // and 0.5 N in the other; past 10 s the snatches of a line at the edge
     // of slack make the two diverge, as near a wind limit in free flight.)
-    for ((_, a), (_, b)) in cpu.traces.iter().zip(&gpu.traces) {
-        for (x, y) in a.iter().zip(b).take(200) {
-            let dp = (x.x_m - y.x_m).hypot(x.y_m - y.y_m);
-            let dl = (x.line_length_m.unwrap() - y.line_length_m.unwrap()).abs();
-            assert!(
-                dp < 1e-2 && dl < 1e-2,
-                "t = {}: positions {dp} m, line lengths {dl} m apart",
-                x.t_s
-            );
-        }
-    }
-    let same = cpu
-        .results
-        .iter()
-        .zip(&gpu.results)
-        .filter(|(a, b)| a.outcome == b.outcome)
-        .count();
+    let same = agree("engines", &cpu, &gpu);
     assert!(
         same * 10 >= cpu.results.len() * 8,
         "{same} of {} outcomes agree",
@@ -501,4 +482,164 @@ fn a_tethered_run_reports_its_line() {
         .lines()
         .skip(1)
         .all(|l| !l.split(',').nth(col).unwrap().is_empty()));
+}
+
+#[test]
+fn fins_make_the_hull_a_weathervane_and_damp_its_yaw() {
+    let mut d = Design::reference();
+    let bare = aero::SemiEmpirical::new(&d);
+    d.fins.count = 2;
+    let finned = aero::SemiEmpirical::new(&d);
+    let (v, db) = (5.0, 0.01);
+    let slope = |m: &aero::SemiEmpirical| {
+        (m.eval(db, 0.0, v, RHO)[2] - m.eval(-db, 0.0, v, RHO)[2]) / (2.0 * db)
+    };
+    // The bare hull turns away from the wind (Munk), the finned one back.
+    assert!(slope(&bare) > 0.0 && slope(&finned) < 0.0);
+    // The fins' part, computed here: lift q S a beta at the quarter chord,
+    // l aft of G, with Helmbold's slope at twice the geometric aspect ratio
+    // (the hull as an end plate); their drag adds about 1 %.
+    let f = &d.fins;
+    let ar = 2.0 * f.span_m / f.chord_m;
+    let a = 2.0 * std::f64::consts::PI * ar / (2.0 + (ar * ar + 4.0).sqrt());
+    let area = f.count as f64 * f.chord_m * f.span_m;
+    let l = f.le_from_nose_m + 0.25 * f.chord_m - d.hull.cg_from_nose_m;
+    let q = 0.5 * RHO * v * v;
+    let fins = slope(&finned) - slope(&bare);
+    let expected = -q * area * a * l;
+    assert!(
+        (fins - expected).abs() < 0.03 * expected.abs(),
+        "fins' moment slope {fins} vs {expected} N m/rad"
+    );
+    // Their damping coefficient, 0.5 rho S a l^2, and none without fins.
+    let c = 0.5 * RHO * area * a * l * l;
+    assert!((finned.fin_yaw_damping(RHO) - c).abs() < 1e-9 * c);
+    assert_eq!(bare.fin_yaw_damping(RHO), 0.0);
+    // In the equations of motion: the moment -c V r at airspeed V and yaw
+    // rate r, nothing else changed.
+    let m = MassProps::new(&d, RHO);
+    let (with, without) = (
+        Body::new(&m, d.engines.arm_m, 1.0, 1.0, c),
+        Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0),
+    );
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let s = State {
+        yaw_rate: 0.2,
+        ..Default::default()
+    };
+    let off = TetherParams::off();
+    let ts = TetherStep::default();
+    let w = V2::new(v, 0.0);
+    let c0 = Controls::default();
+    let d1 =
+        skysail::model::dynamics::derivative(&table, &with, &s, &c0, w, V2::zero(), &off, &ts, 0.0)
+            .0;
+    let d0 = skysail::model::dynamics::derivative(
+        &table,
+        &without,
+        &s,
+        &c0,
+        w,
+        V2::zero(),
+        &off,
+        &ts,
+        0.0,
+    )
+    .0;
+    let expected = -c * v * 0.2 / with.inertia;
+    assert!((d1.yaw_acc - d0.yaw_acc - expected).abs() < 1e-12 * expected.abs());
+    assert_eq!((d1.acc.x, d1.acc.y), (d0.acc.x, d0.acc.y));
+}
+
+/// A bundled tethered scenario, shortened to `duration` s and `n`
+/// trajectories, in control mode `mode`.
+fn bundled(name: &str, mode: &str, duration: f64, n: u32) -> skysail::scenario::Run {
+    let text = std::fs::read_to_string(crate::root().join(format!("scenarios/{name}.toml")))
+        .unwrap()
+        .replace("duration_s = 1200.0", &format!("duration_s = {duration}"))
+        .replace("mode = \"combined\"", &format!("mode = \"{mode}\""));
+    scenario::from_str(
+        &text,
+        &format!("{name}.toml"),
+        Path::new("."),
+        &Overrides {
+            trajectories: Some(n),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_bundled_tethered_missions_fly_in_every_mode() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    use skysail::model::flight::Outcome;
+    // The fixed-anchor sweep: the sails and engines together complete it
+    // on the line; the sail alone, engines off, flies lines inside the wind
+    // window on the line's reaction (docs/tethered.md gives the rates).
+    for (mode, least) in [("combined", 0.9), ("sail", 0.25)] {
+        let run = bundled("tethered-sweep", mode, 1200.0, 24);
+        let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
+        let done: Vec<_> = out
+            .results
+            .iter()
+            .filter(|r| r.outcome == Outcome::Completed)
+            .collect();
+        let frac = done.len() as f64 / out.results.len() as f64;
+        assert!(frac >= least, "{mode}: {frac} completed");
+        let mut rms: Vec<f64> = done.iter().map(|r| r.rms_cross_track_m).collect();
+        rms.sort_by(f64::total_cmp);
+        assert!(
+            rms[rms.len() / 2] < 8.0,
+            "{mode}: median RMS {}",
+            rms[rms.len() / 2]
+        );
+        // The engines are off in the sail mode: its energy is the winch's.
+        if mode == "sail" {
+            for r in &out.results {
+                let w = r.tether.unwrap().winch_energy_j;
+                assert!((r.energy_j - w).abs() <= 1e-6 * w.abs().max(1.0), "{r:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_gpu_flies_the_bundled_tethered_missions_as_the_cpu() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    let Some(g) = crate::gpu::gpu() else {
+        return;
+    };
+    for name in ["tethered-sweep", "towed-survey"] {
+        let run = bundled(name, "combined", 60.0, 16);
+        let cpu = CpuEngine::default().run(&run.plan, 2, &|_| {}).unwrap();
+        let gpu = g.run(&run.plan, 2, &|_| {}).unwrap();
+        let same = agree(name, &cpu, &gpu);
+        assert!(
+            same * 10 >= cpu.results.len() * 9,
+            "{name}: {same} outcomes agree"
+        );
+    }
+}
+
+/// Checks the first 10 s of the traced trajectories of two runs of the
+/// same tethered plan step by step (positions and line lengths within
+/// 1 cm) and returns how many outcomes agree.
+fn agree(name: &str, cpu: &skysail::engine::RunOutput, gpu: &skysail::engine::RunOutput) -> usize {
+    for ((_, a), (_, b)) in cpu.traces.iter().zip(&gpu.traces) {
+        for (x, y) in a.iter().zip(b).take(200) {
+            let dp = (x.x_m - y.x_m).hypot(x.y_m - y.y_m);
+            let dl = (x.line_length_m.unwrap() - y.line_length_m.unwrap()).abs();
+            assert!(
+                dp < 1e-2 && dl < 1e-2,
+                "{name}, t = {}: positions {dp} m, line lengths {dl} m apart",
+                x.t_s
+            );
+        }
+    }
+    cpu.results
+        .iter()
+        .zip(&gpu.results)
+        .filter(|(a, b)| a.outcome == b.outcome)
+        .count()
 }

@@ -94,14 +94,14 @@ const _: () = assert!(std::mem::size_of::<Params>() == 288);
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct TrajIn {
     pub wind: [f32; 22],
-    pub body: [f32; 8],
+    pub body: [f32; 9],
     pub control_mass: f32,
     pub force_ref: f32,
     /// Measured climate: the record point at or before the start
     /// (`NO_RECORD` for none) and the start's offset from it, s.
     pub record_start: u32,
     pub record_offset: f32,
-    pub pad: [f32; 2],
+    pub pad: [f32; 1],
 }
 const _: () = assert!(std::mem::size_of::<TrajIn>() == 144);
 
@@ -304,12 +304,13 @@ impl TrajIn {
                 b.inertia,
                 b.arm,
                 b.drag_scale,
+                b.yaw_damping,
             ],
             control_mass: tc.control.mass,
             force_ref: tc.control.force_ref,
             record_start: w.record_start,
             record_offset: w.record_offset,
-            pad: [0.0; 2],
+            pad: [0.0; 1],
         }
     }
 }

@@ -12,7 +12,9 @@
 //! - for each sail, Helmbold's low-aspect-ratio lift slope with the hull as
 //!   an end plate, profile and induced drag, and Viterna-Corrigan post-stall
 //!   coefficients (Viterna & Corrigan 1981), with the centre of pressure moving
-//!   from quarter chord to mid chord beyond stall.
+//!   from quarter chord to mid chord beyond stall;
+//! - fixed tail fins (optional) by the same surface model, aligned with the
+//!   hull, their force on the axis aft of G.
 //!
 //! Frame: the flow moves along +X of the flow frame; the nose points at
 //! beta from the upwind direction (-X), counter-clockwise positive. P1 is the
@@ -32,6 +34,44 @@ pub const CROSSFLOW_ETA: f64 = 0.65;
 /// Oswald efficiency of the sails' induced drag.
 pub const SAIL_OSWALD: f64 = 0.9;
 
+/// One set of lifting surfaces: the sails, or the fixed fins.
+#[derive(Clone, Debug)]
+struct Surface {
+    count: f64,
+    /// Planform area of one surface, m^2.
+    area_m2: f64,
+    chord_m: f64,
+    thickness_ratio: f64,
+    lift_slope: f64,
+    ar_eff: f64,
+    stall_rad: f64,
+}
+
+impl Surface {
+    fn new(count: u32, chord_m: f64, span_m: f64, thickness_m: f64, stall_rad: f64) -> Self {
+        // The hull mirrors the root: each surface sees about twice its
+        // geometric aspect ratio.
+        let ar_eff = 2.0 * (span_m / chord_m).max(1e-6);
+        Self {
+            count: count as f64,
+            area_m2: chord_m * span_m,
+            chord_m,
+            thickness_ratio: if chord_m > 0.0 {
+                thickness_m / chord_m
+            } else {
+                0.0
+            },
+            lift_slope: helmbold_slope(ar_eff),
+            ar_eff,
+            stall_rad,
+        }
+    }
+
+    fn present(&self) -> bool {
+        self.count > 0.0 && self.area_m2 > 0.0
+    }
+}
+
 /// The component model of one design.
 #[derive(Clone, Debug)]
 pub struct SemiEmpirical {
@@ -41,14 +81,11 @@ pub struct SemiEmpirical {
     side_area_m2: f64,
     centroid_aft_m: f64,
     munk_k: f64,
-    sail_count: f64,
-    sail_area_m2: f64,
-    chord_m: f64,
-    thickness_ratio: f64,
+    sails: Surface,
     pivot_frac: f64,
-    lift_slope: f64,
-    ar_eff: f64,
-    stall_rad: f64,
+    fins: Surface,
+    /// Fins' leading edge aft of G, m.
+    fin_le_aft_m: f64,
 }
 
 /// Volumetric drag coefficient of Jones & DeLaurier at Reynolds number `re`
@@ -66,10 +103,8 @@ impl SemiEmpirical {
     pub fn new(design: &Design) -> Self {
         let hull = &design.hull;
         let sails = &design.sails;
+        let fins = &design.fins;
         let l = lamb(hull.fineness());
-        // The hull mirrors the sail root: each sail sees about twice its
-        // geometric aspect ratio.
-        let ar_eff = 2.0 * sails.aspect_ratio().max(1e-6);
         Self {
             vol_m3: hull.volume_m3(),
             length_m: 2.0 * hull.semi_length_m,
@@ -77,55 +112,42 @@ impl SemiEmpirical {
             side_area_m2: hull.side_area_m2(),
             centroid_aft_m: hull.centroid_aft_of_cg_m(),
             munk_k: l.k2 - l.k1,
-            sail_count: sails.count as f64,
-            sail_area_m2: sails.chord_m * sails.span_m,
-            chord_m: sails.chord_m,
-            thickness_ratio: if sails.chord_m > 0.0 {
-                sails.thickness_m / sails.chord_m
-            } else {
-                0.0
-            },
+            sails: Surface::new(
+                sails.count,
+                sails.chord_m,
+                sails.span_m,
+                sails.thickness_m,
+                sails.stall_rad,
+            ),
             pivot_frac: sails.pivot_frac,
-            lift_slope: helmbold_slope(ar_eff),
-            ar_eff,
-            stall_rad: sails.stall_rad,
+            fins: Surface::new(
+                fins.count,
+                fins.chord_m,
+                fins.span_m,
+                fins.thickness_m,
+                fins.stall_rad,
+            ),
+            fin_le_aft_m: fins.le_from_nose_m - hull.cg_from_nose_m,
         }
+    }
+
+    /// The fins' yaw damping coefficient, kg m: a yaw rate r turns the flow
+    /// at the fins' quarter chord, a distance l aft of G, by r l / V, so
+    /// their lift adds the moment -0.5 rho S a l^2 V r (the fin part of the
+    /// airship derivative N_r; Li & Nahon 2007). Zero without fins.
+    pub fn fin_yaw_damping(&self, rho: f64) -> f64 {
+        if !self.fins.present() {
+            return 0.0;
+        }
+        let arm = self.fin_le_aft_m + 0.25 * self.fins.chord_m;
+        0.5 * rho * self.fins.count * self.fins.area_m2 * self.fins.lift_slope * arm * arm
     }
 
     /// Lift and drag coefficients of one sail at angle of attack `a` (rad,
     /// any value), and the centre of pressure from the edge facing the flow
     /// as a fraction of chord.
     pub fn sail_coefficients(&self, a: f64, speed_mps: f64) -> (f64, f64, f64) {
-        let a = crate::model::real::wrap_pi(a);
-        let sign = if a < 0.0 { -1.0 } else { 1.0 };
-        let mut t = a.abs();
-        let reversed = t > FRAC_PI_2;
-        if reversed {
-            t = PI - t;
-        }
-        let re = (speed_mps * self.chord_m / KINEMATIC_VISCOSITY_M2_S).max(1e4);
-        let cf = 0.455 / re.log10().powf(2.58);
-        let tc = self.thickness_ratio;
-        let cd0 = 2.0 * cf * (1.0 + 2.0 * tc + 60.0 * tc.powi(4));
-        let induced = 1.0 / (PI * SAIL_OSWALD * self.ar_eff);
-        let s = self.stall_rad;
-        let (cl, cd, xcp) = if t <= s {
-            let cl = self.lift_slope * t;
-            (cl, cd0 + induced * cl * cl, 0.25)
-        } else {
-            // Viterna-Corrigan, continuous at stall.
-            let cd_max = 1.11 + 0.018 * self.ar_eff;
-            let cl_s = self.lift_slope * s;
-            let cd_s = cd0 + induced * cl_s * cl_s;
-            let kl = (cl_s - cd_max * s.sin() * s.cos()) * s.sin() / s.cos().powi(2);
-            let kd = (cd_s - cd_max * s.sin().powi(2)) / s.cos();
-            let cl = 0.5 * cd_max * (2.0 * t).sin() + kl * t.cos().powi(2) / t.sin();
-            let cd = cd_max * t.sin().powi(2) + kd * t.cos();
-            let xcp = 0.25 + 0.25 * (t - s) / (FRAC_PI_2 - s);
-            (cl, cd, xcp)
-        };
-        let cl = if reversed { -cl } else { cl };
-        (sign * cl, cd, xcp)
+        surface_coefficients(&self.sails, a, speed_mps)
     }
 
     /// (P1, P2, M_P) in N, N, N m at hull angle `beta` (rad), sail angle
@@ -147,27 +169,77 @@ impl SemiEmpirical {
         let mut m = centroid.0 * fy - centroid.1 * fx;
         m += q * self.vol_m3 * self.munk_k * (2.0 * beta).sin();
 
-        if self.sail_count > 0.0 && self.sail_area_m2 > 0.0 {
+        if self.sails.present() {
             let beta_s = beta + gamma;
             let (cl, cd, xcp) = self.sail_coefficients(beta_s, speed_mps);
-            let qs = q * self.sail_area_m2 * self.sail_count;
+            let qs = q * self.sails.area_m2 * self.sails.count;
             let (dx, ly) = (qs * cd, -qs * cl);
             // Chord direction towards the leading edge.
             let (ss, cs) = beta_s.sin_cos();
             let le = (-cs, -ss);
             let reversed = crate::model::real::wrap_pi(beta_s).abs() > FRAC_PI_2;
             let arm = if reversed {
-                (xcp - 1.0 + self.pivot_frac) * self.chord_m
+                (xcp - 1.0 + self.pivot_frac) * self.sails.chord_m
             } else {
-                (self.pivot_frac - xcp) * self.chord_m
+                (self.pivot_frac - xcp) * self.sails.chord_m
             };
             let r = (arm * le.0, arm * le.1);
             fx += dx;
             fy += ly;
             m += r.0 * ly - r.1 * dx;
         }
+        if self.fins.present() {
+            // Aligned with the hull: the fins meet the flow at the hull angle,
+            // their centre of pressure on the axis aft of G.
+            let (cl, cd, xcp) = surface_coefficients(&self.fins, beta, speed_mps);
+            let qs = q * self.fins.area_m2 * self.fins.count;
+            let (dx, ly) = (qs * cd, -qs * cl);
+            let reversed = crate::model::real::wrap_pi(beta).abs() > FRAC_PI_2;
+            let aft =
+                self.fin_le_aft_m + if reversed { 1.0 - xcp } else { xcp } * self.fins.chord_m;
+            let r = (-aft * g1.0, -aft * g1.1);
+            fx += dx;
+            fy += ly;
+            m += r.0 * ly - r.1 * dx;
+        }
         [fx, fy, m]
     }
+}
+
+/// Lift and drag coefficients of one surface of `w` at angle of attack `a`
+/// (rad, any value), and the centre of pressure from the edge facing the
+/// flow as a fraction of chord.
+fn surface_coefficients(w: &Surface, a: f64, speed_mps: f64) -> (f64, f64, f64) {
+    let a = crate::model::real::wrap_pi(a);
+    let sign = if a < 0.0 { -1.0 } else { 1.0 };
+    let mut t = a.abs();
+    let reversed = t > FRAC_PI_2;
+    if reversed {
+        t = PI - t;
+    }
+    let re = (speed_mps * w.chord_m / KINEMATIC_VISCOSITY_M2_S).max(1e4);
+    let cf = 0.455 / re.log10().powf(2.58);
+    let tc = w.thickness_ratio;
+    let cd0 = 2.0 * cf * (1.0 + 2.0 * tc + 60.0 * tc.powi(4));
+    let induced = 1.0 / (PI * SAIL_OSWALD * w.ar_eff);
+    let s = w.stall_rad;
+    let (cl, cd, xcp) = if t <= s {
+        let cl = w.lift_slope * t;
+        (cl, cd0 + induced * cl * cl, 0.25)
+    } else {
+        // Viterna-Corrigan, continuous at stall.
+        let cd_max = 1.11 + 0.018 * w.ar_eff;
+        let cl_s = w.lift_slope * s;
+        let cd_s = cd0 + induced * cl_s * cl_s;
+        let kl = (cl_s - cd_max * s.sin() * s.cos()) * s.sin() / s.cos().powi(2);
+        let kd = (cd_s - cd_max * s.sin().powi(2)) / s.cos();
+        let cl = 0.5 * cd_max * (2.0 * t).sin() + kl * t.cos().powi(2) / t.sin();
+        let cd = cd_max * t.sin().powi(2) + kd * t.cos();
+        let xcp = 0.25 + 0.25 * (t - s) / (FRAC_PI_2 - s);
+        (cl, cd, xcp)
+    };
+    let cl = if reversed { -cl } else { cl };
+    (sign * cl, cd, xcp)
 }
 
 #[cfg(test)]
