@@ -1,6 +1,8 @@
 // The controller, twin of src/model/control.rs.
 
 const SAIL_CANDIDATES: u32 = 7u;
+const VANE_AIRSPEED_MPS: f32 = 2.0;
+const SLOPE_PROBE_RAD: f32 = 0.05;
 const CONFLICT_AIRSPEED_MPS: f32 = 0.5;
 // 20 and 45 degrees.
 const HOLD_FROM_RAD: f32 = 0.34906584;
@@ -76,7 +78,11 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     let lateral = dot2(need, perp(upwind));
     let need_lateral = lateral - clampf(lateral, -sail_lift, sail_lift);
     var offset = 0.0;
-    if (need_axial >= 0.0 && line.tension <= 0.0) {
+    if (line.tension > 0.0) {
+        let slope = abs(table_lookup(SLOPE_PROBE_RAD, 0.0, air.speed).y
+            - table_lookup(-SLOPE_PROBE_RAD, 0.0, air.speed).y) / (SLOPE_PROBE_RAD + SLOPE_PROBE_RAD);
+        offset = need_lateral / (slope + abs(need_axial) + P.soft_force);
+    } else if (need_axial >= 0.0) {
         offset = fast_atan2(need_lateral, need_axial + P.soft_force);
     }
     let munk = abs(table_lookup(P.max_hull_angle, 0.0, air.speed).z);
@@ -121,6 +127,10 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     let tol = 1e-3 * P.max_thrust;
 
     let m_damp = b.yaw_damping * air.speed * s.yaw_rate;
+    let w_vane = v2 / (v2 + VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS);
+    let vane = line.tension > 0.0
+        && abs(air.beta) < P.max_hull_angle
+        && table_lookup(SLOPE_PROBE_RAD, 0.0, air.speed).z < table_lookup(-SLOPE_PROBE_RAD, 0.0, air.speed).z;
     var best = Controls(0.0, 0.0, 0.0);
     var best_limited = false;
     var best_cost = 3.4028235e38;
@@ -137,7 +147,12 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
         var f1 = 0.0;
         var f2 = 0.0;
         var limited = false;
-        let m_req = b.inertia * yaw_accel - a.moment - line.moment + m_damp;
+        let held = b.inertia * yaw_accel - a.moment - line.moment + m_damp;
+        var m_req = held;
+        if (vane) {
+            let free = -b.inertia * P.k_d * s.yaw_rate;
+            m_req = held + w_vane * (free - held);
+        }
         if (engines_on) {
             let wish = m_req / b.arm;
             let diff = clampf(wish, lo2 - hi1, hi2 - lo1);

@@ -180,6 +180,15 @@ pub const CONFLICT_AIRSPEED_MPS: f64 = 0.5;
 pub const HOLD_FROM_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 pub const HOLD_AT_RAD: f64 = 45.0 * std::f64::consts::PI / 180.0;
 
+/// Relative airspeed at which a weathervaning hull on a taut line is left
+/// half to its fins and half to the heading loop, m/s: the fins' restoring
+/// moment grows as V^2, and in light air the engines hold the heading.
+pub const VANE_AIRSPEED_MPS: f64 = 2.0;
+
+/// Half the hull-angle step over which the table's slopes are taken on a
+/// taut line (side force for the tilt, yaw moment for the weathervane), rad.
+pub const SLOPE_PROBE_RAD: f64 = 0.05;
+
 /// Keeps `x` within [lo, hi] (hi wins if they cross).
 #[inline(always)]
 fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
@@ -296,10 +305,20 @@ pub fn control_update<R: Real>(
     // but the yawed hull's own lift then points the other way and grows
     // faster than the thrust's share: braking into a corner, that tilt ran
     // away (the aerostat drifted off while the hull turned ever further).
-    // On a taut tether the hull holds the relative wind: the line takes the
-    // pull, the sail the lateral need (a hull tilted against the line's
-    // lateral pull would walk the aerostat round the anchor).
-    let offset = if need_axial >= zero && line.tension <= zero {
+    // On a taut tether the line takes the pull and the sail the lateral
+    // need; what the sail cannot give tilts the hull by the small angle at
+    // which the hull's side force (the table's slope of P2, fins included)
+    // and the engines' share of their thrust supply it: the tilt of free
+    // flight, sized for engines alone, would load the line with the hull's
+    // lift many times over.
+    let offset = if line.tension > zero {
+        let d = R::c(SLOPE_PROBE_RAD);
+        let slope = (table.table_lookup(d, zero, air.speed)[1]
+            - table.table_lookup(-d, zero, air.speed)[1])
+            .abs()
+            / (d + d);
+        need_lateral / (slope + need_axial.abs() + cp.soft_force)
+    } else if need_axial >= zero {
         fast_atan2(need_lateral, need_axial + cp.soft_force)
     } else {
         zero
@@ -383,6 +402,20 @@ pub fn control_update<R: Real>(
     // The fins' damping of the current yaw rate, which the engines' moment
     // makes up (zero without fins).
     let m_damp = body.yaw_damping * air.speed * s.yaw_rate;
+    // On a taut line a hull that is stable in yaw (its table moment falls
+    // with the hull angle: fins) weathervanes to where the table's and the
+    // line's moments balance; holding the nose in the relative wind
+    // against the line's pull at the nose costs engine energy for nothing.
+    // Within the limit angle the engines' moment is blended from holding
+    // the heading towards only damping the yaw rate, by
+    // V^2 / (V^2 + V_vane^2) with V the relative airspeed: the fins' moment
+    // grows as V^2, and in light air the heading loop keeps the hull where
+    // the sail and engines need it.
+    let w_vane = v2 / (v2 + R::c(VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS));
+    let vane = line.tension > zero
+        && air.beta.abs() < cp.max_hull_angle
+        && table.table_lookup(R::c(SLOPE_PROBE_RAD), zero, air.speed)[2]
+            < table.table_lookup(R::c(-SLOPE_PROBE_RAD), zero, air.speed)[2];
     let mut best = Controls {
         sail: zero,
         f1: zero,
@@ -403,7 +436,13 @@ pub fn control_update<R: Real>(
         let rest = line_rest(wanted);
         let (mut f1, mut f2) = (zero, zero);
         let mut limited = false;
-        let m_req = body.inertia * yaw_accel - m_aero - line.moment + m_damp;
+        let held = body.inertia * yaw_accel - m_aero - line.moment + m_damp;
+        let m_req = if vane {
+            let free = -body.inertia * cp.k_d * s.yaw_rate;
+            held + w_vane * (free - held)
+        } else {
+            held
+        };
         if engines_on {
             let wish = m_req / body.arm;
             let diff = clamp(wish, lo2 - hi1, hi2 - lo1);

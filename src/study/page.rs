@@ -194,10 +194,21 @@ fn paired(s: &StudySummary) -> Plot<String> {
             s.cases
                 .iter()
                 .map(|c| {
+                    let pairs = |m: &str| {
+                        c.vs_baseline
+                            .iter()
+                            .find(|d| d.metric == m)
+                            .map_or(0, |d| d.pairs)
+                    };
                     let d = c.vs_baseline.iter().find(|d| d.metric == metric);
                     let d = d.cloned().unwrap_or_default();
                     (
-                        format!("{} ({} pairs)", c.name, d.pairs),
+                        format!(
+                            "{} ({} pairs, {} both completed)",
+                            c.name,
+                            pairs("success"),
+                            pairs("energy_j")
+                        ),
                         d.mean * k,
                         [d.paired_ci95[0] * k, d.paired_ci95[1] * k],
                         Some([d.unpaired_ci95[0] * k, d.unpaired_ci95[1] * k]),

@@ -576,8 +576,14 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
     use skysail::model::flight::Outcome;
     // The fixed-anchor sweep: the sails and engines together complete it
     // on the line; the sail alone, engines off, flies lines inside the wind
-    // window on the line's reaction (docs/tethered.md gives the rates).
-    for (mode, least) in [("combined", 0.9), ("sail", 0.25)] {
+    // window on the line's reaction; the engines alone, the hull
+    // weathervaning on the line, most of it (docs/tethered.md gives the
+    // rates over 200 trajectories: 99.5 %, 49 % and 74 %).
+    for (mode, least, rms_max) in [
+        ("combined", 0.9, 4.0),
+        ("sail", 0.25, 8.0),
+        ("engines", 0.5, 12.0),
+    ] {
         let run = bundled("tethered-sweep", mode, 1200.0, 24);
         let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
         let done: Vec<_> = out
@@ -590,7 +596,7 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
         let mut rms: Vec<f64> = done.iter().map(|r| r.rms_cross_track_m).collect();
         rms.sort_by(f64::total_cmp);
         assert!(
-            rms[rms.len() / 2] < 8.0,
+            rms[rms.len() / 2] < rms_max,
             "{mode}: median RMS {}",
             rms[rms.len() / 2]
         );
