@@ -246,7 +246,7 @@ pub fn page(d: &RunData) -> String {
         h += &metric_table("t", t);
         h += &figure(
             "tension.svg",
-            "Exceedance of the largest and the 1 %-of-the-time tether tension over every trajectory, against the free lift.",
+            "Exceedance of the largest and the 1 %-of-the-time tether tension over every trajectory, against the free lift, which the line's vertical pull T h / L (below T, h the altitude, L the line's length) must stay under.",
         );
     }
     h += "<h2>Figures</h2>\n";
