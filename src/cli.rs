@@ -171,6 +171,11 @@ pub enum Command {
         /// turns).
         #[arg(long)]
         calm: bool,
+        /// Time the integration step alone (RK4 with its table lookups and
+        /// the tether) in the scalar model and in its lane version (8 x f32),
+        /// on one thread, and print both rates.
+        #[arg(long)]
+        kernel: bool,
     },
     /// Run a study (a sweep of cases) and compare the cases.
     #[command(

@@ -757,6 +757,134 @@ pub struct BenchArgs {
     pub filtered_table: bool,
     /// Fly the scenario once in calm air and compare with the physical floor.
     pub calm: bool,
+    /// Time the integration step of the scalar and the lane model.
+    pub kernel: bool,
+}
+
+/// `skysail bench --kernel`: the RK4 step (table lookups and tether
+/// included) of the scalar model against its lane version, 8 x f32, on one
+/// thread, each lane a trajectory of the scenario in its own mean wind,
+/// restarted at rest every 2,000 steps.
+fn bench_kernel(path: &Path, json: bool) -> Result<()> {
+    use crate::model::dynamics as scalar;
+    use crate::model::flight::{Context, TrajectoryConsts};
+    use crate::model::lanes::{dynamics as lanes, L, V2 as LV2};
+    use crate::model::real::V2;
+    use crate::model::tether::TetherStep;
+    const N: usize = 8;
+    const STEPS: u32 = 400_000;
+    const RESTART: u32 = 2_000;
+    let run = scenario::load(path, &Overrides::default())?;
+    let plan = &run.plan;
+    let ctx = Context::<f32>::new(plan);
+    let tc: Vec<TrajectoryConsts<f32>> = (0..N as u32)
+        .map(|i| TrajectoryConsts::new(plan, i))
+        .collect();
+    let wind: Vec<V2<f32>> = tc
+        .iter()
+        .map(|t| {
+            let (s, c) = t.wind.from_rad.sin_cos();
+            V2::new(-s, -c).scale(t.wind.mean_speed)
+        })
+        .collect();
+    let rest = |i: usize| scalar::State {
+        heading: (-wind[i]).angle(),
+        ..Default::default()
+    };
+    let controls = scalar::Controls {
+        sail: 0.1,
+        f1: 10.0,
+        f2: 12.0,
+    };
+    let dt = ctx.dt;
+    let ts = TetherStep {
+        anchor: crate::model::tether::anchor_at(&ctx.tether, 0.0),
+        l0: 1e4,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let mut check = 0.0f64;
+    for i in 0..N {
+        let mut s = rest(i);
+        for k in 0..STEPS / N as u32 {
+            if k % RESTART == 0 {
+                s = rest(i);
+            }
+            s = scalar::rk4_step(
+                &ctx.table,
+                &tc[i].body,
+                &s,
+                &controls,
+                wind[i],
+                wind[i],
+                dt,
+                &ctx.tether,
+                &ts,
+            )
+            .0;
+        }
+        check += s.pos.x as f64;
+    }
+    let scalar_rate = STEPS as f64 / t0.elapsed().as_secs_f64();
+    let body = lanes::Body::<f32, N>::from_fn(|i| tc[i].body);
+    let c = lanes::Controls::<f32, N>::from_fn(|_| controls);
+    let w = LV2::<f32, N>::from_fn(|i| wind[i]);
+    let lts = lanes::TetherStep::<f32, N> {
+        anchor: LV2::splat(ts.anchor),
+        anchor_vel: LV2::zero(),
+        l0: L::splat(ts.l0),
+        reel: L::zero(),
+    };
+    let start = lanes::State::<f32, N>::from_fn(rest);
+    let fly = || {
+        let mut s = start;
+        for k in 0..STEPS / N as u32 {
+            if k % RESTART == 0 {
+                s = start;
+            }
+            s = lanes::rk4_step(
+                &ctx.table,
+                &body,
+                &s,
+                &c,
+                w,
+                w,
+                L::splat(dt),
+                &ctx.tether,
+                &lts,
+            )
+            .0;
+        }
+        s
+    };
+    let t0 = Instant::now();
+    let s = fly();
+    let lane_rate = STEPS as f64 / t0.elapsed().as_secs_f64();
+    let lane_check: f64 = s.pos.x.0.iter().map(|&x| x as f64).sum();
+    // Both flew the same steps: the lane version gives the scalar's bits.
+    let same = lane_check == check;
+    if json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "scenario": run.name,
+                "scalar_steps_per_s": scalar_rate,
+                "lanes": N,
+                "lane_steps_per_s": lane_rate,
+                "same_result": same,
+            })
+        );
+    } else {
+        say!(
+            "{}: RK4 step on one thread: scalar {:.3e} steps/s, lanes (8 x f32) {:.3e} steps/s ({:.1}x){}",
+            run.name,
+            scalar_rate,
+            lane_rate,
+            lane_rate / scalar_rate,
+            if same { "" } else { "; the results differ" }
+        );
+    }
+    Ok(())
 }
 
 /// `skysail bench --calm`: the scenario's mission in calm air (nominal
@@ -823,12 +951,16 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         json,
         filtered_table,
         calm,
+        kernel,
     } = *args;
     let t_build = Instant::now();
     let default = Path::new("scenarios/crop-survey.toml");
     let path = scenario.as_deref().unwrap_or(default);
     if calm {
         return bench_calm(path, json);
+    }
+    if kernel {
+        return bench_kernel(path, json);
     }
     let run = scenario::load(
         path,

@@ -84,6 +84,7 @@ fn main() {
             json,
             filtered_table,
             calm,
+            kernel,
         } => commands::bench(&commands::BenchArgs {
             scenario,
             backend,
@@ -92,6 +93,7 @@ fn main() {
             json,
             filtered_table,
             calm,
+            kernel,
         }),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),

@@ -12,6 +12,7 @@ pub mod dynamics;
 pub mod engines;
 pub mod flight;
 pub mod ideal;
+pub mod lanes;
 pub mod mass;
 pub mod path;
 pub mod real;

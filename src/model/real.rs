@@ -18,6 +18,17 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn f64(self) -> f64;
     /// Truncates a non-negative value to an index (like WGSL's `u32()`).
     fn index(self) -> usize;
+    /// Sine and cosine of each of `x` (rad): the model's own
+    /// (`sin_cos_f32`) in f32, which the lane versions compute in the same
+    /// operations and compilers vectorise; the library's in f64, the
+    /// reference precision.
+    fn sin_cos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]);
+    /// Sine and cosine of `x` (rad), as `sin_cos_lanes`.
+    #[inline(always)]
+    fn sin_cos_fast(self) -> (Self, Self) {
+        let (s, c) = Self::sin_cos_lanes([self]);
+        (s[0], c[0])
+    }
     /// `floor` for |x| < 2^31 without a library call.
     #[inline(always)]
     fn floor_fast(self) -> Self {
@@ -32,6 +43,10 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
 
 impl Real for f32 {
     const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn sin_cos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]) {
+        sin_cos_f32(x)
+    }
     #[inline(always)]
     fn index(self) -> usize {
         self as usize
@@ -58,6 +73,11 @@ impl Real for f32 {
 impl Real for f64 {
     const NAME: &'static str = "f64";
     #[inline(always)]
+    fn sin_cos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]) {
+        let sc = x.map(f64::sin_cos);
+        (sc.map(|v| v.0), sc.map(|v| v.1))
+    }
+    #[inline(always)]
     fn index(self) -> usize {
         self as usize
     }
@@ -80,6 +100,39 @@ impl Real for f64 {
     }
 }
 
+/// Sine and cosine in f32, branch-free over an array of angles: reduction
+/// to r in [-pi/4, pi/4] about the nearest multiple k pi/2 (pi/2 split in
+/// three parts, Cody & Waite, so k pi/2 is subtracted exactly for |x| up
+/// to about 2^15), Cephes' minimax polynomials for sin r and cos r, and the
+/// quadrant k mod 4 choosing and signing them. Within 2 ulp of the exact
+/// values (tested against f64 over +-100 rad).
+#[inline(always)]
+pub fn sin_cos_f32<const N: usize>(x: [f32; N]) -> ([f32; N], [f32; N]) {
+    const TWO_OVER_PI: f32 = std::f32::consts::FRAC_2_PI;
+    const PIO2_1: f32 = 1.570_312_5;
+    const PIO2_2: f32 = 4.837_513e-4;
+    const PIO2_3: f32 = 7.549_79e-8;
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    for i in 0..N {
+        let a = x[i];
+        let y = a * TWO_OVER_PI + 0.5;
+        let t = y as i32;
+        let k = if (t as f32) > y { t - 1 } else { t };
+        let kf = k as f32;
+        let r = ((a - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+        let z = r * r;
+        let sr = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+        let cr =
+            1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+        let q = k & 3;
+        let (ss, cc) = if q & 1 == 1 { (cr, sr) } else { (sr, cr) };
+        s[i] = if q & 2 == 2 { -ss } else { ss };
+        c[i] = if (q + 1) & 2 == 2 { -cc } else { cc };
+    }
+    (s, c)
+}
+
 /// A planar vector in the global frame (x east, y north) or a body frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct V2<R> {
@@ -99,7 +152,7 @@ impl<R: Real> V2<R> {
     /// Unit vector at angle `a` (rad, counter-clockwise from +x).
     #[inline(always)]
     pub fn from_angle(a: R) -> Self {
-        let (s, c) = a.sin_cos();
+        let (s, c) = a.sin_cos_fast();
         Self::new(c, s)
     }
     #[inline(always)]
@@ -233,6 +286,32 @@ mod tests {
         }
         assert!(worst < 1.2e-5, "worst error {worst} rad");
         assert_eq!(fast_atan2(0.0f64, 0.0), 0.0);
+    }
+
+    #[test]
+    fn the_f32_sine_and_cosine_are_within_2_ulp() {
+        let xs: Vec<f32> = (-200_000..=200_000).map(|i| i as f32 * 5e-4).collect();
+        let mut worst = 0.0f64;
+        for chunk in xs.chunks_exact(8) {
+            let a: [f32; 8] = chunk.try_into().unwrap();
+            let (s, c) = sin_cos_f32(a);
+            for i in 0..8 {
+                let (ws, wc) = (a[i] as f64).sin_cos();
+                for (got, want) in [(s[i], ws), (c[i], wc)] {
+                    let ulp = (want.abs().max(1e-30) as f32).to_bits();
+                    let ulp = (f32::from_bits(ulp + 1) - f32::from_bits(ulp)) as f64;
+                    worst =
+                        worst.max((got as f64 - want).abs() / ulp.max(f32::MIN_POSITIVE as f64));
+                }
+                // One lane or eight: the same bits.
+                let one = a[i].sin_cos_fast();
+                assert_eq!(
+                    (one.0.to_bits(), one.1.to_bits()),
+                    (s[i].to_bits(), c[i].to_bits())
+                );
+            }
+        }
+        assert!(worst <= 2.0, "{worst} ulp");
     }
 
     #[test]

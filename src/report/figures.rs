@@ -1699,7 +1699,9 @@ pub fn tension(d: &RunData) -> Plot<String> {
                     4,
                     BLACK.stroke_width(2),
                 ))?
-                .label(format!("free lift {lift} N (pulled down once T h / L > it)"))
+                .label(format!(
+                    "free lift {lift} N (pulled down once T h / L > it)"
+                ))
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
                 });

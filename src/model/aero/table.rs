@@ -73,26 +73,26 @@ pub struct AeroTable<R> {
 
 /// Precomputed lookup constants in the working precision.
 #[derive(Clone, Copy, Debug)]
-struct Grid<R> {
-    b0: R,
-    inv_db: R,
-    g0: R,
-    inv_dg: R,
-    v0: R,
-    inv_dv: R,
-    v_lo: R,
-    v_hi: R,
+pub(crate) struct Grid<R> {
+    pub(crate) b0: R,
+    pub(crate) inv_db: R,
+    pub(crate) g0: R,
+    pub(crate) inv_dg: R,
+    pub(crate) v0: R,
+    pub(crate) inv_dv: R,
+    pub(crate) v_lo: R,
+    pub(crate) v_hi: R,
 }
 
 /// A table ready for the step loop: cells in the working precision, already
 /// scaled to the flight density.
 #[derive(Clone, Debug)]
 pub struct Lookup<R> {
-    grid: Grid<R>,
-    nb: usize,
-    ng: usize,
-    nv: usize,
-    cells: Vec<[R; 4]>,
+    pub(crate) grid: Grid<R>,
+    pub(crate) nb: usize,
+    pub(crate) ng: usize,
+    pub(crate) nv: usize,
+    pub(crate) cells: Vec<[R; 4]>,
 }
 
 impl<R: Real> AeroTable<R> {
