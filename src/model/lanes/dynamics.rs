@@ -147,23 +147,35 @@ pub fn table_lookup<R: Real, const N: usize>(
     let scale = ratio * ratio;
     let nb = t.nb;
     let plane = nb * t.ng;
-    let base: [usize; N] = std::array::from_fn(|k| iv[k] * plane + ig[k] * nb + ib[k]);
     let c = &t.cells;
-    let at = |off: usize| -> [L<R, N>; 4] {
-        let cells: [[R; 4]; N] = std::array::from_fn(|k| c[base[k] + off]);
-        std::array::from_fn(|j| L::from_fn(|k| cells[k][j]))
+    // Each lane's eight cells interpolated as the scalar lookup does, four
+    // values at a time (the cells are stored by cell, not by value).
+    let lerp4 = |a: [R; 4], b: [R; 4], t: R| -> [R; 4] {
+        [
+            a[0] + (b[0] - a[0]) * t,
+            a[1] + (b[1] - a[1]) * t,
+            a[2] + (b[2] - a[2]) * t,
+            a[3] + (b[3] - a[3]) * t,
+        ]
     };
-    let lerp4 = |a: [L<R, N>; 4], b: [L<R, N>; 4], t: L<R, N>| -> [L<R, N>; 4] {
-        std::array::from_fn(|j| a[j] + (b[j] - a[j]) * t)
-    };
-    let c00 = lerp4(at(0), at(1), tb);
-    let c10 = lerp4(at(nb), at(nb + 1), tb);
-    let c01 = lerp4(at(plane), at(plane + 1), tb);
-    let c11 = lerp4(at(plane + nb), at(plane + nb + 1), tb);
-    let c0 = lerp4(c00, c10, tg);
-    let c1 = lerp4(c01, c11, tg);
-    let r = lerp4(c0, c1, tv);
-    [r[0] * scale, r[1] * scale, r[2] * scale, r[3]]
+    let r: [[R; 4]; N] = std::array::from_fn(|k| {
+        let base = iv[k] * plane + ig[k] * nb + ib[k];
+        let (tb, tg, tv) = (tb.0[k], tg.0[k], tv.0[k]);
+        let c00 = lerp4(c[base], c[base + 1], tb);
+        let c10 = lerp4(c[base + nb], c[base + nb + 1], tb);
+        let c01 = lerp4(c[base + plane], c[base + plane + 1], tb);
+        let c11 = lerp4(c[base + plane + nb], c[base + plane + nb + 1], tb);
+        let c0 = lerp4(c00, c10, tg);
+        let c1 = lerp4(c01, c11, tg);
+        lerp4(c0, c1, tv)
+    });
+    let value = |j: usize| L::from_fn(|k| r[k][j]);
+    [
+        value(0) * scale,
+        value(1) * scale,
+        value(2) * scale,
+        value(3),
+    ]
 }
 
 /// Twin of `dynamics::aero_force`.
