@@ -39,8 +39,11 @@ pub enum Backend {
     Auto,
     /// Any GPU adapter, software ones (Mesa's llvmpipe) included.
     Gpu,
-    /// The rayon CPU engine.
+    /// The rayon CPU engine, trajectories in SIMD lanes.
     Cpu,
+    /// The rayon CPU engine, trajectories one by one: the scalar reference
+    /// (the same bits as `cpu`, slower).
+    CpuScalar,
 }
 
 #[derive(Subcommand, Debug)]

@@ -540,7 +540,7 @@ pub fn choose_engine(
             filtered_table,
         )
     };
-    if filtered_table && backend == Backend::Cpu {
+    if filtered_table && matches!(backend, Backend::Cpu | Backend::CpuScalar) {
         return Err(Error::Flag {
             flag: "--filtered-table".into(),
             value: "with --backend cpu".into(),
@@ -557,6 +557,12 @@ pub fn choose_engine(
     };
     let engine: Box<dyn Engine> = match backend {
         Backend::Cpu => cpu(),
+        Backend::CpuScalar => Box::new(CpuEngine {
+            threads,
+            precision,
+            lanes: false,
+            ..Default::default()
+        }),
         Backend::Gpu => {
             if precision == Precision::F64 {
                 return Err(Error::Flag {

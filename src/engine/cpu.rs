@@ -2,11 +2,21 @@
 //!
 //! Each trajectory is independent and its random numbers are keyed by its
 //! index, so the thread count and chunk size change the speed, never the
-//! answers.
+//! answers. The lane engine (the default) flies each worker's trajectories
+//! N at a time (8 in f32, 4 in f64): every step runs `flight::step_begin`
+//! per lane, the lane RK4 step (`model::lanes`) for all N, and
+//! `flight::step_end` per lane, and a lane whose trajectory ends takes the
+//! next one from the worker's queue at once. Each lane computes exactly what
+//! the scalar engine (the reference, `--cpu-engine scalar`) computes for its
+//! trajectory, so the two write the same bits.
 
 use super::{Engine, Precision, RunOutput, Timings};
 use crate::error::{Error, Result};
-use crate::model::flight::{fly, Context, FlightResult, TraceRow};
+use crate::model::flight::{
+    flight_init, flight_result, flight_trace_row, fly, step_begin, step_end, Context, Flight,
+    FlightResult, Outcome, StepInput, TraceRow, TrajectoryConsts,
+};
+use crate::model::lanes::{dynamics as lanes, L};
 use crate::model::real::Real;
 use crate::model::Plan;
 use rayon::prelude::*;
@@ -17,8 +27,12 @@ pub struct CpuEngine {
     /// Worker threads; `None` for rayon's default (one per core).
     pub threads: Option<usize>,
     pub precision: Precision,
-    /// Smallest number of trajectories a worker takes at once.
+    /// Smallest number of trajectories a worker takes at once (the lane
+    /// engine: `LANES_PER_CHUNK` times as many).
     pub chunk: usize,
+    /// Fly the trajectories in lanes (the default) or one by one (the
+    /// scalar reference).
+    pub lanes: bool,
 }
 
 impl Default for CpuEngine {
@@ -27,6 +41,7 @@ impl Default for CpuEngine {
             threads: None,
             precision: Precision::F32,
             chunk: 4,
+            lanes: true,
         }
     }
 }
@@ -46,6 +61,18 @@ impl CpuEngine {
     ) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
         let ctx = Context::<R>::new(plan);
         let capacity = plan.steps() as usize / stride.max(1) as usize + 2;
+        if self.lanes {
+            return ids
+                .par_chunks(self.chunk.max(1) * LANES_PER_CHUNK)
+                .flat_map_iter(|chunk| {
+                    if R::NAME == "f32" {
+                        fly_lanes::<R, 8>(&ctx, chunk, traced, stride, capacity, progress)
+                    } else {
+                        fly_lanes::<R, 4>(&ctx, chunk, traced, stride, capacity, progress)
+                    }
+                })
+                .collect();
+        }
         ids.par_iter()
             .with_min_len(self.chunk.max(1))
             .map(|&id| {
@@ -56,6 +83,136 @@ impl CpuEngine {
             })
             .collect()
     }
+}
+
+/// A worker of the lane engine takes `LANES_PER_CHUNK` times `chunk`
+/// trajectories at once (64 by default), so that its lanes stay full.
+const LANES_PER_CHUNK: usize = 16;
+
+/// One lane's trajectory.
+struct Slot<R> {
+    /// Position of the trajectory in the worker's list.
+    at: usize,
+    id: u32,
+    tc: TrajectoryConsts<R>,
+    f: Flight<R>,
+    k: u32,
+    trace: Option<Vec<TraceRow>>,
+}
+
+/// Flies `ids` `N` at a time, each lane refilled from the queue as its
+/// trajectory ends; the results in the order of `ids`.
+fn fly_lanes<R: Real, const N: usize>(
+    ctx: &Context<R>,
+    ids: &[u32],
+    traced: &(dyn Fn(u32) -> bool + Sync),
+    stride: u32,
+    capacity: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
+    let stride = stride.max(1);
+    let mut done: Vec<Option<(FlightResult, Option<Vec<TraceRow>>)>> =
+        (0..ids.len()).map(|_| None).collect();
+    let mut queue = ids.iter().copied().enumerate();
+    let finish = |sl: Slot<R>, done: &mut Vec<_>| {
+        done[sl.at] = Some((flight_result(ctx, &sl.tc, sl.id, &sl.f), sl.trace));
+        progress(1);
+    };
+    // Starts the next trajectory of the queue (one without steps to fly
+    // ends at once, as in `fly`).
+    let mut next_slot = |done: &mut Vec<_>| -> Option<Slot<R>> {
+        for (at, id) in queue.by_ref() {
+            let tc = TrajectoryConsts::<R>::new(ctx.plan, id);
+            let f = flight_init(ctx, &tc, id);
+            let mut trace = traced(id).then(|| Vec::with_capacity(capacity));
+            if let Some(tr) = trace.as_mut() {
+                tr.push(flight_trace_row(ctx, &f));
+            }
+            let sl = Slot {
+                at,
+                id,
+                tc,
+                f,
+                k: 0,
+                trace,
+            };
+            if ctx.steps > 0 {
+                return Some(sl);
+            }
+            finish(sl, done);
+        }
+        None
+    };
+    let mut slots: [Option<Slot<R>>; N] = std::array::from_fn(|_| None);
+    for s in slots.iter_mut() {
+        *s = next_slot(&mut done);
+    }
+    let mut inputs: [Option<StepInput<R>>; N] = [None; N];
+    while let Some(first) = slots.iter().position(|s| s.is_some()) {
+        for (sl, input) in slots.iter_mut().zip(inputs.iter_mut()) {
+            *input = sl
+                .as_mut()
+                .map(|sl| step_begin(ctx, &sl.tc, sl.id, &mut sl.f, sl.k));
+        }
+        // An empty lane flies a copy of the first busy one, unused.
+        let lane = |i: usize| {
+            let j = if slots[i].is_some() { i } else { first };
+            (slots[j].as_ref().unwrap(), inputs[j].as_ref().unwrap())
+        };
+        let body = lanes::Body::<R, N>::from_fn(|i| lane(i).0.tc.body);
+        let state = lanes::State::<R, N>::from_fn(|i| lane(i).0.f.s);
+        let controls = lanes::Controls::<R, N>::from_fn(|i| lane(i).0.f.c);
+        let w0 = crate::model::lanes::V2::from_fn(|i| lane(i).0.f.w0);
+        let w1 = crate::model::lanes::V2::from_fn(|i| lane(i).1.w1);
+        let ts = lanes::TetherStep {
+            anchor: crate::model::lanes::V2::from_fn(|i| lane(i).1.ts.anchor),
+            anchor_vel: crate::model::lanes::V2::from_fn(|i| lane(i).1.ts.anchor_vel),
+            l0: L::from_fn(|i| lane(i).1.ts.l0),
+            reel: L::from_fn(|i| lane(i).1.ts.reel),
+        };
+        let (next, mask) = lanes::rk4_step(
+            &ctx.table,
+            &body,
+            &state,
+            &controls,
+            w0,
+            w1,
+            L::splat(ctx.dt),
+            &ctx.tether,
+            &ts,
+        );
+        for i in 0..N {
+            let Some(sl) = slots[i].as_mut() else {
+                continue;
+            };
+            let k = sl.k;
+            step_end(
+                ctx,
+                &mut sl.f,
+                k,
+                inputs[i].as_ref().unwrap(),
+                next.lane(i),
+                mask.0[i],
+            );
+            sl.k += 1;
+            // As `fly`: a blown-off or numerical end leaves no trace row.
+            let over = matches!(sl.f.ended, Some(Outcome::BlownOff | Outcome::Numerical));
+            if !over {
+                let last = sl.f.done() || sl.k == ctx.steps;
+                if let Some(tr) = sl.trace.as_mut() {
+                    if sl.f.flown.is_multiple_of(stride) || last {
+                        tr.push(flight_trace_row(ctx, &sl.f));
+                    }
+                }
+            }
+            if over || sl.f.done() || sl.k == ctx.steps {
+                let sl = slots[i].take().unwrap();
+                finish(sl, &mut done);
+                slots[i] = next_slot(&mut done);
+            }
+        }
+    }
+    done.into_iter().map(|d| d.unwrap()).collect()
 }
 
 impl CpuEngine {
@@ -121,7 +278,16 @@ impl Engine for CpuEngine {
     }
 
     fn adapter(&self) -> String {
-        format!("rayon, {} threads", self.thread_count())
+        if self.lanes {
+            let n = if self.precision == Precision::F32 {
+                8
+            } else {
+                4
+            };
+            format!("rayon, {} threads, {n} lanes", self.thread_count())
+        } else {
+            format!("rayon, {} threads, scalar", self.thread_count())
+        }
     }
 
     fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {

@@ -455,7 +455,16 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     }
 }
 
-/// Integrates step `k` (from t_k to t_k+1) of a trajectory that is not done.
+/// What step `k` integrates over: the tether during the step and the wind
+/// at its end (the controls and the wind at its start are in the flight).
+#[derive(Clone, Copy, Debug)]
+pub struct StepInput<R> {
+    pub ts: TetherStep<R>,
+    pub w1: V2<R>,
+}
+
+/// Integrates step `k` (from t_k to t_k+1) of a trajectory that is not done:
+/// `step_begin`, the RK4 step, `step_end`.
 #[inline]
 pub fn flight_step<R: Real>(
     ctx: &Context<R>,
@@ -464,8 +473,32 @@ pub fn flight_step<R: Real>(
     f: &mut Flight<R>,
     k: u32,
 ) {
+    let input = step_begin(ctx, tc, id, f, k);
+    let (next, mask) = rk4_step(
+        &ctx.table,
+        &tc.body,
+        &f.s,
+        &f.c,
+        f.w0,
+        input.w1,
+        ctx.dt,
+        &ctx.tether,
+        &input.ts,
+    );
+    step_end(ctx, f, k, &input, next, mask);
+}
+
+/// Step `k` up to the integration: the controls (at a control instant),
+/// the winch, the wind at the step's end.
+#[inline]
+pub fn step_begin<R: Real>(
+    ctx: &Context<R>,
+    tc: &TrajectoryConsts<R>,
+    id: u32,
+    f: &mut Flight<R>,
+    k: u32,
+) -> StepInput<R> {
     let dt = ctx.dt;
-    let half_dt = R::c(0.5) * dt;
     let body = &tc.body;
     let tp = &ctx.tether;
     // The tether over this step: the anchor's chord and the winch's length.
@@ -505,7 +538,25 @@ pub fn flight_step<R: Real>(
         &f.ws,
         mean_wind(&tc.wind, &ctx.record, &mut f.record_j, k + 1),
     );
-    let (mut next, mask) = rk4_step(&ctx.table, body, &f.s, &f.c, f.w0, w1, dt, tp, &ts);
+    StepInput { ts, w1 }
+}
+
+/// Step `k` from the integrated state `next` (and the table's fallback mask
+/// of the step) on: outcomes, metrics and the tether's accounting.
+#[inline]
+pub fn step_end<R: Real>(
+    ctx: &Context<R>,
+    f: &mut Flight<R>,
+    k: u32,
+    input: &StepInput<R>,
+    next: State<R>,
+    mask: R,
+) {
+    let dt = ctx.dt;
+    let half_dt = R::c(0.5) * dt;
+    let tp = &ctx.tether;
+    let (ts, w1) = (input.ts, input.w1);
+    let mut next = next;
     next.heading = wrap_pi(next.heading);
     if !finite(&next) {
         f.ended = Some(Outcome::Numerical);

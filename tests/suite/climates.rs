@@ -608,6 +608,7 @@ fn draws_do_not_depend_on_threads_shards_or_backend() {
             threads: Some(threads),
             chunk: 3,
             precision: Precision::F32,
+            ..Default::default()
         }
         .run(plan, 3, &|_| {})
         .unwrap()

@@ -45,6 +45,7 @@ fn chunk_size_does_not_change_results() {
         threads: Some(2),
         precision: Precision::F32,
         chunk: 1,
+        ..Default::default()
     };
     let a = base.run(&run.plan, 2, &|_| {}).unwrap();
     let b = CpuEngine { chunk: 17, ..base }

@@ -211,6 +211,7 @@ fn every_backend_thread_count_and_chunking_agrees() {
                 threads: Some(threads),
                 chunk,
                 precision,
+                ..Default::default()
             }
             .run(plan, run.traces, &|_| {})
             .unwrap()

@@ -9,6 +9,7 @@ mod determinism;
 mod fuzz;
 mod gates;
 mod gpu;
+mod lanes;
 mod outputs;
 mod physics;
 mod report;

@@ -1,0 +1,79 @@
+//! The lane CPU engine against the scalar reference: the same bits for
+//! every trajectory and trace, whatever the lanes' trajectories end at.
+
+use skysail::engine::cpu::CpuEngine;
+use skysail::engine::{Engine, Precision, RunOutput};
+use skysail::scenario::{self, Overrides};
+use std::path::Path;
+
+/// A bundled scenario shortened to 600 s (so that lanes end at different
+/// steps: completed, timed out, blown off) with `n` trajectories, 3 traced.
+fn bundled(name: &str, n: u32) -> skysail::scenario::Run {
+    let text = std::fs::read_to_string(crate::root().join(format!("scenarios/{name}.toml")))
+        .unwrap()
+        .replace("duration_s = 1200.0", "duration_s = 600.0");
+    scenario::from_str(
+        &text,
+        &format!("{name}.toml"),
+        Path::new("."),
+        &Overrides {
+            trajectories: Some(n),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+fn fly(run: &scenario::Run, precision: Precision, lanes: bool, threads: usize) -> RunOutput {
+    CpuEngine {
+        threads: Some(threads),
+        precision,
+        lanes,
+        ..Default::default()
+    }
+    .run(&run.plan, 3, &|_| {})
+    .unwrap()
+}
+
+/// Every field of every result and trace row, as text (NaN and -0 kept).
+fn bits(out: &RunOutput) -> (String, String) {
+    (format!("{:?}", out.results), format!("{:?}", out.traces))
+}
+
+#[test]
+fn the_lane_engine_writes_the_scalar_engines_bits() {
+    for name in [
+        "crop-survey",
+        "forest-transect",
+        "tethered-sweep",
+        "towed-survey",
+    ] {
+        let run = bundled(name, 40);
+        for precision in [Precision::F32, Precision::F64] {
+            let scalar = fly(&run, precision, false, 2);
+            let lanes = fly(&run, precision, true, 2);
+            // Lanes end at different steps and are refilled.
+            let mut ends: Vec<u64> = scalar
+                .results
+                .iter()
+                .map(|r| r.flight_time_s.to_bits())
+                .collect();
+            ends.sort();
+            ends.dedup();
+            assert!(ends.len() > 5, "{name}: trajectories end at {ends:?}");
+            assert_eq!(scalar.traces.len(), 3);
+            let (a, b) = (bits(&scalar), bits(&lanes));
+            assert!(a.0 == b.0, "{name} {precision:?}: results differ");
+            assert!(a.1 == b.1, "{name} {precision:?}: traces differ");
+        }
+    }
+}
+
+#[test]
+fn the_lane_engine_does_not_depend_on_the_thread_count() {
+    let run = bundled("crop-survey", 100);
+    let one = bits(&fly(&run, Precision::F32, true, 1));
+    let two = bits(&fly(&run, Precision::F32, true, 2));
+    let three = bits(&fly(&run, Precision::F32, true, 3));
+    assert!(one == two && two == three);
+}
