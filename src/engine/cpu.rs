@@ -12,11 +12,12 @@
 
 use super::{Engine, Precision, RunOutput, Timings};
 use crate::error::{Error, Result};
+use crate::model::control::Allocation;
 use crate::model::flight::{
-    flight_init, flight_result, flight_trace_row, fly, step_begin, step_end, Context, Flight,
-    FlightResult, Outcome, StepInput, TraceRow, TrajectoryConsts,
+    flight_init, flight_result, flight_trace_row, fly, step_end, step_guide, step_steer, step_wind,
+    Context, Flight, FlightResult, Outcome, StepInput, TraceRow, TrajectoryConsts,
 };
-use crate::model::lanes::{dynamics as lanes, L};
+use crate::model::lanes::{control as lane_control, dynamics as lanes, L};
 use crate::model::real::Real;
 use crate::model::Plan;
 use rayon::prelude::*;
@@ -144,15 +145,53 @@ fn fly_lanes<R: Real, const N: usize>(
         None
     };
     let mut slots: [Option<Slot<R>>; N] = std::array::from_fn(|_| None);
-    for s in slots.iter_mut() {
-        *s = next_slot(&mut done);
-    }
     let mut inputs: [Option<StepInput<R>>; N] = [None; N];
-    while let Some(first) = slots.iter().position(|s| s.is_some()) {
+    let mut guides: [Option<Allocation<R>>; N] = [None; N];
+    // Lanes start their trajectories only at control instants of the
+    // worker's step count, so that every busy lane is at a control instant
+    // at the same step (a refilled lane waits at most one control period).
+    let every = ctx.control_every.max(1) as u64;
+    let mut g = 0u64;
+    loop {
+        if g.is_multiple_of(every) {
+            for s in slots.iter_mut().filter(|s| s.is_none()) {
+                *s = next_slot(&mut done);
+            }
+        }
+        let Some(first) = slots.iter().position(|s| s.is_some()) else {
+            if g.is_multiple_of(every) {
+                break;
+            }
+            g += 1;
+            continue;
+        };
+        g += 1;
+        for (sl, guide) in slots.iter_mut().zip(guides.iter_mut()) {
+            *guide = sl
+                .as_mut()
+                .and_then(|sl| step_guide(ctx, &sl.tc, &mut sl.f, sl.k));
+        }
+        if let Some(j) = guides.iter().position(|a| a.is_some()) {
+            let pick = |i: usize| if guides[i].is_some() { i } else { j };
+            let body = lanes::Body::<R, N>::from_fn(|i| slots[pick(i)].as_ref().unwrap().tc.body);
+            let alloc = lane_control::Allocation::<R, N>::from_fn(|i| guides[pick(i)].unwrap());
+            let (c, limited) =
+                lane_control::control_allocate(&ctx.engines, &ctx.table, &body, &alloc);
+            for i in 0..N {
+                if let (Some(sl), Some(_)) = (slots[i].as_mut(), guides[i]) {
+                    let ci = crate::model::dynamics::Controls {
+                        sail: c.sail.0[i],
+                        f1: c.f1.0[i],
+                        f2: c.f2.0[i],
+                    };
+                    step_steer(ctx, &mut sl.f, ci, limited.0[i]);
+                }
+            }
+        }
         for (sl, input) in slots.iter_mut().zip(inputs.iter_mut()) {
             *input = sl
                 .as_mut()
-                .map(|sl| step_begin(ctx, &sl.tc, sl.id, &mut sl.f, sl.k));
+                .map(|sl| step_wind(ctx, &sl.tc, sl.id, &mut sl.f, sl.k));
         }
         // An empty lane flies a copy of the first busy one, unused.
         let lane = |i: usize| {
@@ -208,7 +247,6 @@ fn fly_lanes<R: Real, const N: usize>(
             if over || sl.f.done() || sl.k == ctx.steps {
                 let sl = slots[i].take().unwrap();
                 finish(sl, &mut done);
-                slots[i] = next_slot(&mut done);
             }
         }
     }

@@ -35,7 +35,7 @@
 //! the WGSL function of the same name.
 
 use crate::model::aero::Lookup;
-use crate::model::dynamics::{aero_force, airflow, Body, Controls, State};
+use crate::model::dynamics::{aero_force, airflow, Airflow, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::{Path, Tracking, Turn};
 use crate::model::real::{fast_atan2, wrap_pi, Real, V2};
@@ -198,7 +198,11 @@ fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
 #[allow(clippy::too_many_arguments)]
 /// New controls from the state, the wind at the control instant, the
 /// guidance reference and the controls in force until now; and whether the
-/// engines' thrust or slew limits kept them from what the allocation asked.
+/// engines' thrust or slew limits kept them from what the allocation asked:
+/// `control_begin` (guidance and heading), then `control_allocate`. The twin
+/// of the WGSL function of the same name; the CPU engines call the two
+/// halves themselves (`flight::step_begin`), the lane engine with the
+/// allocation in lanes.
 #[inline]
 pub fn control_update<R: Real>(
     cp: &ControlParams<R>,
@@ -212,6 +216,63 @@ pub fn control_update<R: Real>(
     abandoned: bool,
     line: &crate::model::tether::TetherLoad<R>,
 ) -> (Controls<R>, bool) {
+    let a = control_begin(cp, ep, table, body, s, wind, track, prev, abandoned, line);
+    control_allocate(ep, table, body, &a)
+}
+
+/// What the allocation over sail angles works from (stages 1 and 2 of
+/// the controller, and the allocation's limits).
+#[derive(Clone, Copy, Debug)]
+pub struct Allocation<R> {
+    pub sail_on: bool,
+    pub engines_on: bool,
+    pub abandoned: bool,
+    /// Whether the hull weathervanes on a taut line, and the blend's weight.
+    pub vane: bool,
+    pub w_vane: R,
+    pub air: Airflow<R>,
+    pub axis: V2<R>,
+    pub axial_airspeed: R,
+    pub prev_sail: R,
+    pub sail_step: R,
+    pub sail_max: R,
+    pub f_req: V2<R>,
+    pub line_across: V2<R>,
+    pub line_radial: V2<R>,
+    pub hold_min: R,
+    pub hold_max: R,
+    pub line_moment: R,
+    pub yaw_accel: R,
+    pub yaw_rate: R,
+    pub k_d: R,
+    pub m_damp: R,
+    /// Thrust limits of each engine this period, N.
+    pub lo1: R,
+    pub hi1: R,
+    pub lo2: R,
+    pub hi2: R,
+    pub shrink: R,
+    pub tol: R,
+    pub inv_ref2: R,
+    pub q: R,
+}
+
+/// Stages 1 and 2 of `control_update`: guidance, heading and the
+/// allocation's limits.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn control_begin<R: Real>(
+    cp: &ControlParams<R>,
+    ep: &EngineParams<R>,
+    table: &Lookup<R>,
+    body: &Body<R>,
+    s: &State<R>,
+    wind: V2<R>,
+    track: &Tracking<R>,
+    prev: &Controls<R>,
+    abandoned: bool,
+    line: &crate::model::tether::TetherLoad<R>,
+) -> Allocation<R> {
     let zero = R::zero();
     let one = R::one();
     let half = R::c(0.5);
@@ -416,6 +477,81 @@ pub fn control_update<R: Real>(
         && air.beta.abs() < cp.max_hull_angle
         && table.table_lookup(R::c(SLOPE_PROBE_RAD), zero, air.speed)[2]
             < table.table_lookup(R::c(-SLOPE_PROBE_RAD), zero, air.speed)[2];
+    Allocation {
+        sail_on,
+        engines_on,
+        abandoned,
+        vane,
+        w_vane,
+        air,
+        axis,
+        axial_airspeed,
+        prev_sail: prev.sail,
+        sail_step: cp.sail_step,
+        sail_max: cp.sail_max,
+        f_req,
+        line_across,
+        line_radial: line.radial,
+        hold_min: line.hold_min,
+        hold_max: line.hold_max,
+        line_moment: line.moment,
+        yaw_accel,
+        yaw_rate: s.yaw_rate,
+        k_d: cp.k_d,
+        m_damp,
+        lo1,
+        hi1,
+        lo2,
+        hi2,
+        shrink,
+        tol,
+        inv_ref2,
+        q: cp.q,
+    }
+}
+
+/// Stage 3 of `control_update`: for each sail angle reachable within the
+/// sail's rate limit the thrusts in closed form, the cheapest candidate by
+/// (residual / F_ref)^2 + q * electrical power.
+#[inline]
+pub fn control_allocate<R: Real>(
+    ep: &EngineParams<R>,
+    table: &Lookup<R>,
+    body: &Body<R>,
+    a: &Allocation<R>,
+) -> (Controls<R>, bool) {
+    let zero = R::zero();
+    let half = R::c(0.5);
+    let Allocation {
+        sail_on,
+        engines_on,
+        abandoned,
+        vane,
+        w_vane,
+        air,
+        axis,
+        axial_airspeed,
+        f_req,
+        line_across,
+        line_radial,
+        hold_min,
+        hold_max,
+        line_moment,
+        yaw_accel,
+        m_damp,
+        lo1,
+        hi1,
+        lo2,
+        hi2,
+        shrink,
+        tol,
+        inv_ref2,
+        ..
+    } = *a;
+    let line_rest = |v: V2<R>| {
+        let wanted = -v.dot(line_radial);
+        v + line_radial.scale(clamp(wanted, hold_min, hold_max))
+    };
     let mut best = Controls {
         sail: zero,
         f1: zero,
@@ -427,7 +563,7 @@ pub fn control_update<R: Real>(
     for j in 0..SAIL_CANDIDATES {
         let frac = (R::c(j as f64) - mid) / mid;
         let sail = if sail_on {
-            clamp(prev.sail + frac * cp.sail_step, -cp.sail_max, cp.sail_max)
+            clamp(a.prev_sail + frac * a.sail_step, -a.sail_max, a.sail_max)
         } else {
             zero
         };
@@ -436,9 +572,9 @@ pub fn control_update<R: Real>(
         let rest = line_rest(wanted);
         let (mut f1, mut f2) = (zero, zero);
         let mut limited = false;
-        let held = body.inertia * yaw_accel - m_aero - line.moment + m_damp;
+        let held = body.inertia * yaw_accel - m_aero - line_moment + m_damp;
         let m_req = if vane {
-            let free = -body.inertia * cp.k_d * s.yaw_rate;
+            let free = -body.inertia * a.k_d * a.yaw_rate;
             held + w_vane * (free - held)
         } else {
             held
@@ -461,7 +597,7 @@ pub fn control_update<R: Real>(
         let residual = line_rest(wanted - axis.scale(f1 + f2));
         let power = engine_power(ep, f1, axial_airspeed) + engine_power(ep, f2, axial_airspeed);
         let m_left = (m_req - (f2 - f1) * body.arm) / body.arm;
-        let cost = (residual.dot(residual) + m_left * m_left) * inv_ref2 + cp.q * power;
+        let cost = (residual.dot(residual) + m_left * m_left) * inv_ref2 + a.q * power;
         if cost < best_cost {
             best_cost = cost;
             best = Controls { sail, f1, f2 };

@@ -6,7 +6,9 @@
 //! of the WGSL kernel `fly` that every GPU invocation runs.
 
 use crate::model::aero::Lookup;
-use crate::model::control::{control_update, plan_turns, ControlParams, ABANDON_GAIN_M};
+use crate::model::control::{
+    control_allocate, control_begin, plan_turns, Allocation, ControlParams, ABANDON_GAIN_M,
+};
 use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
@@ -488,8 +490,8 @@ pub fn flight_step<R: Real>(
     step_end(ctx, f, k, &input, next, mask);
 }
 
-/// Step `k` up to the integration: the controls (at a control instant),
-/// the winch, the wind at the step's end.
+/// Step `k` up to the integration: the controls (at a control instant,
+/// `step_guide`, `control_allocate`, `step_steer`), then `step_wind`.
 #[inline]
 pub fn step_begin<R: Real>(
     ctx: &Context<R>,
@@ -498,38 +500,83 @@ pub fn step_begin<R: Real>(
     f: &mut Flight<R>,
     k: u32,
 ) -> StepInput<R> {
+    if let Some(a) = step_guide(ctx, tc, f, k) {
+        let (c, saturated) = control_allocate(&ctx.engines, &ctx.table, &tc.body, &a);
+        step_steer(ctx, f, c, saturated);
+    }
+    step_wind(ctx, tc, id, f, k)
+}
+
+/// The tether over step `k`: the anchor's chord and the winch's length.
+#[inline(always)]
+fn tether_step<R: Real>(ctx: &Context<R>, f: &Flight<R>, k: u32) -> TetherStep<R> {
     let dt = ctx.dt;
-    let body = &tc.body;
     let tp = &ctx.tether;
-    // The tether over this step: the anchor's chord and the winch's length.
     let t_k = R::c(k as f64) * dt;
     let a0 = anchor_at(tp, t_k);
-    let mut ts = TetherStep {
+    TetherStep {
         anchor: a0,
         anchor_vel: (anchor_at(tp, t_k + dt) - a0).scale(R::one() / dt),
         l0: f.l0,
         reel: f.reel,
-    };
-    if k.is_multiple_of(ctx.control_every) {
-        let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm());
-        let line = tether_force(tp, &ts, &f.s, f.w0, R::zero());
-        (f.c, f.saturated) = control_update(
-            &tc.control,
-            &ctx.engines,
-            &ctx.table,
-            body,
-            &f.s,
-            f.w0,
-            &track,
-            &f.c,
-            f.abandoned,
-            &line,
-        );
-        f.reel_cmd = winch_command(tp, &ts, &f.s, &track, &line, f.abandoned);
-        (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
     }
+}
+
+/// At a control instant of step `k`: the guidance, the controller's first
+/// stages and the winch's command; what the allocation works from (`None`
+/// between control instants).
+#[inline]
+pub fn step_guide<R: Real>(
+    ctx: &Context<R>,
+    tc: &TrajectoryConsts<R>,
+    f: &mut Flight<R>,
+    k: u32,
+) -> Option<Allocation<R>> {
+    if !k.is_multiple_of(ctx.control_every) {
+        return None;
+    }
+    let tp = &ctx.tether;
+    let ts = tether_step(ctx, f, k);
+    let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm());
+    let line = tether_force(tp, &ts, &f.s, f.w0, R::zero());
+    let a = control_begin(
+        &tc.control,
+        &ctx.engines,
+        &ctx.table,
+        &tc.body,
+        &f.s,
+        f.w0,
+        &track,
+        &f.c,
+        f.abandoned,
+        &line,
+    );
+    f.reel_cmd = winch_command(tp, &ts, &f.s, &track, &line, f.abandoned);
+    Some(a)
+}
+
+/// The allocation's controls `c` (and whether the engines' limits kept them
+/// from what was asked) take effect, with the engines' power and work rate
+/// at the step's start.
+#[inline]
+pub fn step_steer<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, c: Controls<R>, saturated: bool) {
+    (f.c, f.saturated) = (c, saturated);
+    (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
+}
+
+/// The winch's reel speed over step `k` and the wind at its end.
+#[inline]
+pub fn step_wind<R: Real>(
+    ctx: &Context<R>,
+    tc: &TrajectoryConsts<R>,
+    id: u32,
+    f: &mut Flight<R>,
+    k: u32,
+) -> StepInput<R> {
+    let tp = &ctx.tether;
+    let mut ts = tether_step(ctx, f, k);
     if tp.on {
-        f.reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, dt);
+        f.reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, ctx.dt);
         ts.reel = f.reel;
     }
     f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);

@@ -70,6 +70,22 @@ fn the_lane_engine_writes_the_scalar_engines_bits() {
 }
 
 #[test]
+fn the_lane_engine_writes_the_scalar_engines_bits_in_every_mode() {
+    // The tethered sweep flown with the sail alone and with the engines
+    // alone (the allocation's single-candidate and engines-off paths).
+    for mode in ["sail", "engines"] {
+        let mut run = bundled("tethered-sweep", 24);
+        run.plan.gains.mode = match mode {
+            "sail" => skysail::model::control::Mode::Sail,
+            _ => skysail::model::control::Mode::Engines,
+        };
+        let scalar = fly(&run, Precision::F32, false, 2);
+        let lanes = fly(&run, Precision::F32, true, 2);
+        assert!(bits(&scalar) == bits(&lanes), "{mode}: results differ");
+    }
+}
+
+#[test]
 fn the_lane_engine_does_not_depend_on_the_thread_count() {
     let run = bundled("crop-survey", 100);
     let one = bits(&fly(&run, Precision::F32, true, 1));

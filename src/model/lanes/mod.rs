@@ -10,9 +10,11 @@
 //! compiler turns into vector instructions for the target it compiles for.
 //! Each function here is the twin of the scalar function of the same name
 //! (`dynamics.rs`: `src/model/dynamics.rs`, `src/model/tether.rs` and the
-//! table lookup of `src/model/aero/table.rs`), and is tested against it bit
-//! for bit.
+//! table lookup of `src/model/aero/table.rs`; `control.rs`: the
+//! controller's allocation and the engines' power), and is tested against it
+//! bit for bit.
 
+pub mod control;
 pub mod dynamics;
 
 use crate::model::real::Real;
