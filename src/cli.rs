@@ -149,6 +149,7 @@ pub enum Command {
         after_help = "Writes nothing; prints trajectory-steps per second and where the time went.\n\n\
         Examples:\n  \
         skysail bench --backend cpu\n  \
+        skysail bench scenarios/bench/crop-survey-60s.toml --compare cpu-scalar,cpu,gpu --rounds 3\n  \
         skysail bench scenarios/bench/crop-survey-60s.toml --backend gpu --trajectories 100000 --json"
     )]
     Bench {
@@ -179,6 +180,14 @@ pub enum Command {
         /// on one thread, and print both rates.
         #[arg(long)]
         kernel: bool,
+        /// Fly the scenario on each of these backends in turn, `rounds`
+        /// times (interleaved), and print each one's rate against the first
+        /// (e.g. `cpu-scalar,cpu,gpu`).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        compare: Vec<Backend>,
+        /// Rounds of `--compare`.
+        #[arg(long, default_value_t = 1)]
+        rounds: u32,
     },
     /// Run a study (a sweep of cases) and compare the cases.
     #[command(

@@ -765,6 +765,89 @@ pub struct BenchArgs {
     pub calm: bool,
     /// Time the integration step of the scalar and the lane model.
     pub kernel: bool,
+    /// Backends to compare in one invocation, and the rounds.
+    pub compare: Vec<Backend>,
+    pub rounds: u32,
+}
+
+/// `skysail bench --compare A,B,...`: the scenario flown on each backend in
+/// turn, `rounds` times, each backend's median rate against the first's.
+fn bench_compare(
+    path: &Path,
+    trajectories: Option<u32>,
+    threads: Option<usize>,
+    backends: &[Backend],
+    rounds: u32,
+    json: bool,
+) -> Result<()> {
+    let run = scenario::load(
+        path,
+        &Overrides {
+            trajectories,
+            traces: Some(0),
+            ..Default::default()
+        },
+    )?;
+    let engines = backends
+        .iter()
+        .map(|&b| choose_engine(b, threads, Precision::F32, false, true))
+        .collect::<Result<Vec<_>>>()?;
+    let rounds = rounds.max(1);
+    let mut rates = vec![Vec::new(); engines.len()];
+    let mut names = vec![String::new(); engines.len()];
+    let mut steps = vec![0u64; engines.len()];
+    for _ in 0..rounds {
+        for (i, e) in engines.iter().enumerate() {
+            let t0 = Instant::now();
+            let out = e.run(&run.plan, 0, &|_| {})?;
+            let wall = t0.elapsed().as_secs_f64();
+            let summary = Summary::new(&run, &out, wall);
+            rates[i].push(summary.throughput_traj_steps_per_s);
+            names[i] = format!("{} ({})", out.backend, out.adapter);
+            steps[i] = summary.integrated_steps;
+        }
+    }
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let base = median(&rates[0]);
+    if json {
+        let rows: Vec<_> = (0..engines.len())
+            .map(|i| {
+                serde_json::json!({
+                    "engine": names[i],
+                    "traj_steps_per_s": rates[i],
+                    "median_traj_steps_per_s": median(&rates[i]),
+                    "against_first": median(&rates[i]) / base,
+                    "integrated_steps": steps[i],
+                })
+            })
+            .collect();
+        say!(
+            "{}",
+            serde_json::json!({"scenario": run.name, "trajectories": run.plan.trajectories, "rounds": rounds, "engines": rows})
+        );
+    } else {
+        say!(
+            "{}: {} trajectories x up to {} steps, {} rounds (median trajectory-steps/s)",
+            run.name,
+            run.plan.trajectories,
+            run.plan.steps(),
+            rounds
+        );
+        for i in 0..engines.len() {
+            say!(
+                "  {:<40} {:.3e}  {:.2}x  ({} steps integrated)",
+                names[i],
+                median(&rates[i]),
+                median(&rates[i]) / base,
+                steps[i]
+            );
+        }
+    }
+    Ok(())
 }
 
 /// `skysail bench --kernel`: the RK4 step (table lookups and tether
@@ -958,6 +1041,8 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         filtered_table,
         calm,
         kernel,
+        ref compare,
+        rounds,
     } = *args;
     let t_build = Instant::now();
     let default = Path::new("scenarios/crop-survey.toml");
@@ -967,6 +1052,9 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     }
     if kernel {
         return bench_kernel(path, json);
+    }
+    if !compare.is_empty() {
+        return bench_compare(path, trajectories, threads, compare, rounds, json);
     }
     let run = scenario::load(
         path,

@@ -85,6 +85,8 @@ fn main() {
             filtered_table,
             calm,
             kernel,
+            compare,
+            rounds,
         } => commands::bench(&commands::BenchArgs {
             scenario,
             backend,
@@ -94,6 +96,8 @@ fn main() {
             filtered_table,
             calm,
             kernel,
+            compare,
+            rounds,
         }),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),

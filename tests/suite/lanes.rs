@@ -93,3 +93,38 @@ fn the_lane_engine_does_not_depend_on_the_thread_count() {
     let three = bits(&fly(&run, Precision::F32, true, 3));
     assert!(one == two && two == three);
 }
+
+#[test]
+fn bench_compares_the_cpu_engines_in_one_invocation() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("s.toml"), crate::SMALL).unwrap();
+    let out = crate::skysail()
+        .current_dir(tmp.path())
+        .args([
+            "bench",
+            "s.toml",
+            "--compare",
+            "cpu-scalar,cpu",
+            "--rounds",
+            "2",
+            "--trajectories",
+            "16",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let e = j["engines"].as_array().unwrap();
+    assert_eq!(e.len(), 2);
+    assert!(e[0]["engine"].as_str().unwrap().contains("scalar"));
+    assert!(e[1]["engine"].as_str().unwrap().contains("8 lanes"));
+    assert_eq!(e[0]["traj_steps_per_s"].as_array().unwrap().len(), 2);
+    // The same trajectories flown: the same steps integrated.
+    assert_eq!(e[0]["integrated_steps"], e[1]["integrated_steps"]);
+    assert_eq!(e[0]["against_first"].as_f64(), Some(1.0));
+}
