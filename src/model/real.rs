@@ -18,6 +18,11 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn f64(self) -> f64;
     /// Truncates a non-negative value to an index (like WGSL's `u32()`).
     fn index(self) -> usize;
+    /// Truncates towards zero to an `i32` (saturating), and back: for
+    /// values in [0, 2^24) the same as `index` and `c(i as f64)`, in
+    /// conversions that vectorise.
+    fn trunc_i32(self) -> i32;
+    fn from_i32(i: i32) -> Self;
     /// Sine and cosine of each of `x` (rad): the model's own
     /// (`sin_cos_f32`) in f32, which the lane versions compute in the same
     /// operations and compilers vectorise; the library's in f64, the
@@ -44,6 +49,14 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
 impl Real for f32 {
     const NAME: &'static str = "f32";
     #[inline(always)]
+    fn trunc_i32(self) -> i32 {
+        self as i32
+    }
+    #[inline(always)]
+    fn from_i32(i: i32) -> Self {
+        i as f32
+    }
+    #[inline(always)]
     fn sin_cos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]) {
         sin_cos_f32(x)
     }
@@ -53,7 +66,7 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn floor_fast(self) -> Self {
-        let t = self as i64 as f32;
+        let t = self as i32 as f32;
         if t > self {
             t - 1.0
         } else {
@@ -73,6 +86,14 @@ impl Real for f32 {
 impl Real for f64 {
     const NAME: &'static str = "f64";
     #[inline(always)]
+    fn trunc_i32(self) -> i32 {
+        self as i32
+    }
+    #[inline(always)]
+    fn from_i32(i: i32) -> Self {
+        i as f64
+    }
+    #[inline(always)]
     fn sin_cos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]) {
         let sc = x.map(f64::sin_cos);
         (sc.map(|v| v.0), sc.map(|v| v.1))
@@ -83,7 +104,7 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn floor_fast(self) -> Self {
-        let t = self as i64 as f64;
+        let t = self as i32 as f64;
         if t > self {
             t - 1.0
         } else {

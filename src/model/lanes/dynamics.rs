@@ -125,8 +125,8 @@ fn cell_coord<R: Real, const N: usize>(
     let f = ((x - L::splat(x0)) * L::splat(inv_dx))
         .max(L::zero())
         .min(L::c((n - 1) as f64));
-    let i = f.index().map(|i| i.min(n - 2));
-    (i, f - L::from_fn(|k| R::c(i[k] as f64)))
+    let i = f.0.map(|v| v.trunc_i32().min(n as i32 - 2));
+    (i.map(|i| i as usize), f - L::from_fn(|k| R::from_i32(i[k])))
 }
 
 /// Twin of `Lookup::table_lookup`: (P1, P2, M_P, mask) of each lane, the
