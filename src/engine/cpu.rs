@@ -172,9 +172,9 @@ fn fly_lanes<R: Real, const N: usize>(
                 .and_then(|sl| step_guide(ctx, &sl.tc, &mut sl.f, sl.k));
         }
         if let Some(j) = guides.iter().position(|a| a.is_some()) {
-            let pick = |i: usize| if guides[i].is_some() { i } else { j };
-            let body = lanes::Body::<R, N>::from_fn(|i| slots[pick(i)].as_ref().unwrap().tc.body);
-            let alloc = lane_control::Allocation::<R, N>::from_fn(|i| guides[pick(i)].unwrap());
+            let pick: [usize; N] = std::array::from_fn(|i| if guides[i].is_some() { i } else { j });
+            let body = lanes::Body::<R, N>::from_fn(|i| slots[pick[i]].as_ref().unwrap().tc.body);
+            let alloc = lane_control::Allocation::<R, N>::from_fn(|i| guides[pick[i]].unwrap());
             let (c, limited) =
                 lane_control::control_allocate(&ctx.engines, &ctx.table, &body, &alloc);
             for i in 0..N {
@@ -194,20 +194,20 @@ fn fly_lanes<R: Real, const N: usize>(
                 .map(|sl| step_wind(ctx, &sl.tc, sl.id, &mut sl.f, sl.k));
         }
         // An empty lane flies a copy of the first busy one, unused.
-        let lane = |i: usize| {
+        let lane: [(&Slot<R>, &StepInput<R>); N] = std::array::from_fn(|i| {
             let j = if slots[i].is_some() { i } else { first };
             (slots[j].as_ref().unwrap(), inputs[j].as_ref().unwrap())
-        };
-        let body = lanes::Body::<R, N>::from_fn(|i| lane(i).0.tc.body);
-        let state = lanes::State::<R, N>::from_fn(|i| lane(i).0.f.s);
-        let controls = lanes::Controls::<R, N>::from_fn(|i| lane(i).0.f.c);
-        let w0 = crate::model::lanes::V2::from_fn(|i| lane(i).0.f.w0);
-        let w1 = crate::model::lanes::V2::from_fn(|i| lane(i).1.w1);
+        });
+        let body = lanes::Body::<R, N>::from_fn(|i| lane[i].0.tc.body);
+        let state = lanes::State::<R, N>::from_fn(|i| lane[i].0.f.s);
+        let controls = lanes::Controls::<R, N>::from_fn(|i| lane[i].0.f.c);
+        let w0 = crate::model::lanes::V2::from_fn(|i| lane[i].0.f.w0);
+        let w1 = crate::model::lanes::V2::from_fn(|i| lane[i].1.w1);
         let ts = lanes::TetherStep {
-            anchor: crate::model::lanes::V2::from_fn(|i| lane(i).1.ts.anchor),
-            anchor_vel: crate::model::lanes::V2::from_fn(|i| lane(i).1.ts.anchor_vel),
-            l0: L::from_fn(|i| lane(i).1.ts.l0),
-            reel: L::from_fn(|i| lane(i).1.ts.reel),
+            anchor: crate::model::lanes::V2::from_fn(|i| lane[i].1.ts.anchor),
+            anchor_vel: crate::model::lanes::V2::from_fn(|i| lane[i].1.ts.anchor_vel),
+            l0: L::from_fn(|i| lane[i].1.ts.l0),
+            reel: L::from_fn(|i| lane[i].1.ts.reel),
         };
         let (next, mask) = lanes::rk4_step(
             &ctx.table,
