@@ -564,7 +564,8 @@ pub fn step_steer<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, c: Controls<R>, 
     (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
 }
 
-/// The winch's reel speed over step `k` and the wind at its end.
+/// The winch's reel speed over step `k` and the wind at its end:
+/// `step_reel`, the wind processes' step, `step_mean_wind`.
 #[inline]
 pub fn step_wind<R: Real>(
     ctx: &Context<R>,
@@ -573,19 +574,34 @@ pub fn step_wind<R: Real>(
     f: &mut Flight<R>,
     k: u32,
 ) -> StepInput<R> {
+    let ts = step_reel(ctx, f, k);
+    f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
+    let mean = step_mean_wind(ctx, tc, f, k);
+    let w1 = wind_vector(&tc.wind, &f.ws, mean);
+    StepInput { ts, w1 }
+}
+
+/// The winch's reel speed over step `k`, and the tether over the step.
+#[inline]
+pub fn step_reel<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, k: u32) -> TetherStep<R> {
     let tp = &ctx.tether;
     let mut ts = tether_step(ctx, f, k);
     if tp.on {
         f.reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, ctx.dt);
         ts.reel = f.reel;
     }
-    f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
-    let w1 = wind_vector(
-        &tc.wind,
-        &f.ws,
-        mean_wind(&tc.wind, &ctx.record, &mut f.record_j, k + 1),
-    );
-    StepInput { ts, w1 }
+    ts
+}
+
+/// The mean wind (speed, from-direction) at the end of step `k`.
+#[inline]
+pub fn step_mean_wind<R: Real>(
+    ctx: &Context<R>,
+    tc: &TrajectoryConsts<R>,
+    f: &mut Flight<R>,
+    k: u32,
+) -> (R, R) {
+    mean_wind(&tc.wind, &ctx.record, &mut f.record_j, k + 1)
 }
 
 /// Step `k` from the integrated state `next` (and the table's fallback mask

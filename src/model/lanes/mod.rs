@@ -11,11 +11,13 @@
 //! Each function here is the twin of the scalar function of the same name
 //! (`dynamics.rs`: `src/model/dynamics.rs`, `src/model/tether.rs` and the
 //! table lookup of `src/model/aero/table.rs`; `control.rs`: the
-//! controller's allocation and the engines' power), and is tested against it
+//! controller's allocation and the engines' power; `wind.rs`: the per-step
+//! wind generator, not yet flown by the engine), and is tested against it
 //! bit for bit.
 
 pub mod control;
 pub mod dynamics;
+pub mod wind;
 
 use crate::model::real::Real;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
