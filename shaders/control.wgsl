@@ -45,7 +45,36 @@ fn line_rest(v: vec2<f32>, line: TetherLoad) -> vec2<f32> {
     return v + line.radial * clampf(wanted, line.hold_min, line.hold_max);
 }
 
-fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool, line: TetherLoad) -> Command {
+// What the allocation over sail angles works from (twin of
+// control::Allocation; the run's constants stay in P).
+struct Allocation {
+    sail_on: bool,
+    engines_on: bool,
+    abandoned: bool,
+    vane: bool,
+    w_vane: f32,
+    air: Airflow,
+    axis: vec2<f32>,
+    axial_airspeed: f32,
+    prev_sail: f32,
+    f_req: vec2<f32>,
+    line_across: vec2<f32>,
+    line: TetherLoad,
+    yaw_accel: f32,
+    yaw_rate: f32,
+    m_damp: f32,
+    lo1: f32,
+    hi1: f32,
+    lo2: f32,
+    hi2: f32,
+    shrink: f32,
+    tol: f32,
+    inv_ref2: f32,
+}
+
+// Stages 1 and 2 of the controller: guidance, heading and the allocation's
+// limits (twin of control::control_begin).
+fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool, line: TetherLoad) -> Allocation {
     // 1. Guidance.
     let course_angle = angle2(track.tangent) + fast_atan2(-track.cross_track, P.lookahead);
     let course = from_angle(course_angle);
@@ -131,6 +160,20 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     let vane = line.tension > 0.0
         && abs(air.beta) < P.max_hull_angle
         && table_lookup(SLOPE_PROBE_RAD, 0.0, air.speed).z < table_lookup(-SLOPE_PROBE_RAD, 0.0, air.speed).z;
+    return Allocation(sail_on, engines_on, abandoned, vane, w_vane, air, axis, axial_airspeed, prev.sail, f_req, line_across, line, yaw_accel, s.yaw_rate, m_damp, lo1, hi1, lo2, hi2, shrink, tol, inv_ref2);
+}
+
+// Stage 3: for each sail angle reachable within the sail's rate limit the
+// thrusts in closed form, the cheapest candidate (twin of
+// control::control_allocate).
+fn control_allocate(b: TrajIn, al: Allocation) -> Command {
+    let air = al.air;
+    let line = al.line;
+    let axis = al.axis;
+    let lo1 = al.lo1;
+    let hi1 = al.hi1;
+    let lo2 = al.lo2;
+    let hi2 = al.hi2;
     var best = Controls(0.0, 0.0, 0.0);
     var best_limited = false;
     var best_cost = 3.4028235e38;
@@ -138,49 +181,49 @@ fn control_update(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: C
     for (var j = 0u; j < SAIL_CANDIDATES; j++) {
         let frac = (f32(j) - mid) / mid;
         var sail = 0.0;
-        if (sail_on) {
-            sail = clampf(prev.sail + frac * P.sail_step, -P.sail_max, P.sail_max);
+        if (al.sail_on) {
+            sail = clampf(al.prev_sail + frac * P.sail_step, -P.sail_max, P.sail_max);
         }
         let a = aero_force(b, air, sail);
-        let wanted = f_req - line_across - a.force;
+        let wanted = al.f_req - al.line_across - a.force;
         let rest = line_rest(wanted, line);
         var f1 = 0.0;
         var f2 = 0.0;
         var limited = false;
-        let held = b.inertia * yaw_accel - a.moment - line.moment + m_damp;
+        let held = b.inertia * al.yaw_accel - a.moment - line.moment + al.m_damp;
         var m_req = held;
-        if (vane) {
-            let free = -b.inertia * P.k_d * s.yaw_rate;
-            m_req = held + w_vane * (free - held);
+        if (al.vane) {
+            let free = -b.inertia * P.k_d * al.yaw_rate;
+            m_req = held + al.w_vane * (free - held);
         }
-        if (engines_on) {
+        if (al.engines_on) {
             let wish = m_req / b.arm;
             let diff = clampf(wish, lo2 - hi1, hi2 - lo1);
             var t_star = dot2(rest, axis);
-            if (abandoned) {
+            if (al.abandoned) {
                 t_star = 0.0;
             }
-            let t_soft = signum(t_star) * max(abs(t_star) - shrink, 0.0);
+            let t_soft = signum(t_star) * max(abs(t_star) - al.shrink, 0.0);
             let s_lo = max(lo1 + lo1 + diff, lo2 + lo2 - diff);
             let s_hi = min(hi1 + hi1 + diff, hi2 + hi2 - diff);
             let sum = clampf(t_soft, s_lo, s_hi);
             f1 = clampf(0.5 * (sum - diff), lo1, hi1);
             f2 = clampf(0.5 * (sum + diff), lo2, hi2);
-            limited = abs(wish - diff) > tol
-                || abs(t_soft - sum) > tol
-                || abs(f2 - f1 - diff) > tol
-                || abs(f1 + f2 - sum) > tol;
+            limited = abs(wish - diff) > al.tol
+                || abs(t_soft - sum) > al.tol
+                || abs(f2 - f1 - diff) > al.tol
+                || abs(f1 + f2 - sum) > al.tol;
         }
         let residual = line_rest(wanted - axis * (f1 + f2), line);
-        let power = engine_power(f1, axial_airspeed) + engine_power(f2, axial_airspeed);
+        let power = engine_power(f1, al.axial_airspeed) + engine_power(f2, al.axial_airspeed);
         let m_left = (m_req - (f2 - f1) * b.arm) / b.arm;
-        let cost = (dot2(residual, residual) + m_left * m_left) * inv_ref2 + P.q * power;
+        let cost = (dot2(residual, residual) + m_left * m_left) * al.inv_ref2 + P.q * power;
         if (cost < best_cost) {
             best_cost = cost;
             best = Controls(sail, f1, f2);
             best_limited = limited;
         }
-        if (!sail_on) {
+        if (!al.sail_on) {
             break;
         }
     }

@@ -142,7 +142,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.seg = track.seg;
         let line = tether_force(ts, s, w0, 0.0);
         let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
-        let cmd = control_update(p, s, w0, track, c, abandoned, line);
+        let cmd = control_allocate(p, control_begin(p, s, w0, track, c, abandoned, line));
         t.reel_cmd = winch_command(ts, s, track, line, abandoned);
         c = cmd.c;
         t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);

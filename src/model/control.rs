@@ -31,8 +31,9 @@
 //!
 //! Modes: `engines` holds the sail at zero (the baseline), `sail` uses the
 //! sail alone with the engines off (semi-active), `combined` uses both.
-//! `docs/controller.md` gives the reasoning. `control_update` is the twin of
-//! the WGSL function of the same name.
+//! `docs/controller.md` gives the reasoning. `control_begin` and
+//! `control_allocate` are the twins of the WGSL functions of the same names
+//! (and `model::lanes::control::control_allocate` the lane version).
 
 use crate::model::aero::Lookup;
 use crate::model::dynamics::{aero_force, airflow, Airflow, Body, Controls, State};
@@ -195,31 +196,6 @@ fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
     x.max(lo).min(hi)
 }
 
-#[allow(clippy::too_many_arguments)]
-/// New controls from the state, the wind at the control instant, the
-/// guidance reference and the controls in force until now; and whether the
-/// engines' thrust or slew limits kept them from what the allocation asked:
-/// `control_begin` (guidance and heading), then `control_allocate`. The twin
-/// of the WGSL function of the same name; the CPU engines call the two
-/// halves themselves (`flight::step_begin`), the lane engine with the
-/// allocation in lanes.
-#[inline]
-pub fn control_update<R: Real>(
-    cp: &ControlParams<R>,
-    ep: &EngineParams<R>,
-    table: &Lookup<R>,
-    body: &Body<R>,
-    s: &State<R>,
-    wind: V2<R>,
-    track: &Tracking<R>,
-    prev: &Controls<R>,
-    abandoned: bool,
-    line: &crate::model::tether::TetherLoad<R>,
-) -> (Controls<R>, bool) {
-    let a = control_begin(cp, ep, table, body, s, wind, track, prev, abandoned, line);
-    control_allocate(ep, table, body, &a)
-}
-
 /// What the allocation over sail angles works from (stages 1 and 2 of
 /// the controller, and the allocation's limits).
 #[derive(Clone, Copy, Debug)]
@@ -257,8 +233,11 @@ pub struct Allocation<R> {
     pub q: R,
 }
 
-/// Stages 1 and 2 of `control_update`: guidance, heading and the
-/// allocation's limits.
+/// The controller's stages 1 and 2 from the state, the wind at the control
+/// instant, the guidance reference and the controls in force until now:
+/// guidance, heading and the allocation's limits. `control_allocate` then
+/// gives the new controls and whether the engines' thrust or slew limits
+/// kept them from what it asked.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn control_begin<R: Real>(
@@ -510,7 +489,7 @@ pub fn control_begin<R: Real>(
     }
 }
 
-/// Stage 3 of `control_update`: for each sail angle reachable within the
+/// Stage 3: for each sail angle reachable within the
 /// sail's rate limit the thrusts in closed form, the cheapest candidate by
 /// (residual / F_ref)^2 + q * electrical power.
 #[inline]
