@@ -15,10 +15,11 @@ use crate::error::{Error, Result};
 use crate::model::control::Allocation;
 use crate::model::flight::{
     flight_init, flight_result, flight_trace_row, fly, step_end, step_guide, step_steer, step_wind,
-    Context, Flight, FlightResult, Outcome, StepInput, TraceRow, TrajectoryConsts,
+    tether_step, Context, Flight, FlightResult, Outcome, StepInput, TraceRow, TrajectoryConsts,
 };
 use crate::model::lanes::{control as lane_control, dynamics as lanes, L};
 use crate::model::real::Real;
+use crate::model::tether::TetherStep;
 use crate::model::Plan;
 use rayon::prelude::*;
 
@@ -166,10 +167,13 @@ fn fly_lanes<R: Real, const N: usize>(
             continue;
         };
         g += 1;
-        for (sl, guide) in slots.iter_mut().zip(guides.iter_mut()) {
-            *guide = sl
-                .as_mut()
-                .and_then(|sl| step_guide(ctx, &sl.tc, &mut sl.f, sl.k));
+        let mut tether: [Option<TetherStep<R>>; N] = [None; N];
+        for i in 0..N {
+            guides[i] = slots[i].as_mut().and_then(|sl| {
+                let ts = tether_step(ctx, &sl.f, sl.k);
+                tether[i] = Some(ts);
+                step_guide(ctx, &sl.tc, &mut sl.f, sl.k, &ts)
+            });
         }
         if let Some(j) = guides.iter().position(|a| a.is_some()) {
             let pick: [usize; N] = std::array::from_fn(|i| if guides[i].is_some() { i } else { j });
@@ -188,10 +192,10 @@ fn fly_lanes<R: Real, const N: usize>(
                 }
             }
         }
-        for (sl, input) in slots.iter_mut().zip(inputs.iter_mut()) {
-            *input = sl
+        for i in 0..N {
+            inputs[i] = slots[i]
                 .as_mut()
-                .map(|sl| step_wind(ctx, &sl.tc, sl.id, &mut sl.f, sl.k));
+                .map(|sl| step_wind(ctx, &sl.tc, sl.id, &mut sl.f, sl.k, tether[i].unwrap()));
         }
         // An empty lane flies a copy of the first busy one, unused.
         let lane: [(&Slot<R>, &StepInput<R>); N] = std::array::from_fn(|i| {

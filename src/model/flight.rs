@@ -500,16 +500,18 @@ pub fn step_begin<R: Real>(
     f: &mut Flight<R>,
     k: u32,
 ) -> StepInput<R> {
-    if let Some(a) = step_guide(ctx, tc, f, k) {
+    let ts = tether_step(ctx, f, k);
+    if let Some(a) = step_guide(ctx, tc, f, k, &ts) {
         let (c, saturated) = control_allocate(&ctx.engines, &ctx.table, &tc.body, &a);
         step_steer(ctx, f, c, saturated);
     }
-    step_wind(ctx, tc, id, f, k)
+    step_wind(ctx, tc, id, f, k, ts)
 }
 
-/// The tether over step `k`: the anchor's chord and the winch's length.
+/// The tether over step `k`: the anchor's chord and the winch's length
+/// (what `step_guide` and `step_wind` take; the guide changes neither).
 #[inline(always)]
-fn tether_step<R: Real>(ctx: &Context<R>, f: &Flight<R>, k: u32) -> TetherStep<R> {
+pub fn tether_step<R: Real>(ctx: &Context<R>, f: &Flight<R>, k: u32) -> TetherStep<R> {
     let dt = ctx.dt;
     let tp = &ctx.tether;
     let t_k = R::c(k as f64) * dt;
@@ -522,23 +524,23 @@ fn tether_step<R: Real>(ctx: &Context<R>, f: &Flight<R>, k: u32) -> TetherStep<R
     }
 }
 
-/// At a control instant of step `k`: the guidance, the controller's first
-/// stages and the winch's command; what the allocation works from (`None`
-/// between control instants).
+/// At a control instant of step `k` (tether `ts`): the guidance, the
+/// controller's first stages and the winch's command; what the allocation
+/// works from (`None` between control instants).
 #[inline]
 pub fn step_guide<R: Real>(
     ctx: &Context<R>,
     tc: &TrajectoryConsts<R>,
     f: &mut Flight<R>,
     k: u32,
+    ts: &TetherStep<R>,
 ) -> Option<Allocation<R>> {
     if !k.is_multiple_of(ctx.control_every) {
         return None;
     }
     let tp = &ctx.tether;
-    let ts = tether_step(ctx, f, k);
     let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm());
-    let line = tether_force(tp, &ts, &f.s, f.w0, R::zero());
+    let line = tether_force(tp, ts, &f.s, f.w0, R::zero());
     let a = control_begin(
         &tc.control,
         &ctx.engines,
@@ -551,7 +553,7 @@ pub fn step_guide<R: Real>(
         f.abandoned,
         &line,
     );
-    f.reel_cmd = winch_command(tp, &ts, &f.s, &track, &line, f.abandoned);
+    f.reel_cmd = winch_command(tp, ts, &f.s, &track, &line, f.abandoned);
     Some(a)
 }
 
@@ -573,19 +575,21 @@ pub fn step_wind<R: Real>(
     id: u32,
     f: &mut Flight<R>,
     k: u32,
+    ts: TetherStep<R>,
 ) -> StepInput<R> {
-    let ts = step_reel(ctx, f, k);
+    let ts = step_reel(ctx, f, ts);
     f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
     let mean = step_mean_wind(ctx, tc, f, k);
     let w1 = wind_vector(&tc.wind, &f.ws, mean);
     StepInput { ts, w1 }
 }
 
-/// The winch's reel speed over step `k`, and the tether over the step.
+/// The winch's reel speed over the step of tether `ts`, and the tether
+/// with it.
 #[inline]
-pub fn step_reel<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, k: u32) -> TetherStep<R> {
+pub fn step_reel<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, ts: TetherStep<R>) -> TetherStep<R> {
     let tp = &ctx.tether;
-    let mut ts = tether_step(ctx, f, k);
+    let mut ts = ts;
     if tp.on {
         f.reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, ctx.dt);
         ts.reel = f.reel;

@@ -200,13 +200,7 @@ pub fn control_allocate<R: Real, const N: usize>(
             f1: L::select(better, f1, best.f1),
             f2: L::select(better, f2, best.f2),
         };
-        best_limited = M(std::array::from_fn(|i| {
-            if better.0[i] {
-                limited.0[i]
-            } else {
-                best_limited.0[i]
-            }
-        }));
+        best_limited = M::select(better, limited, best_limited);
         if !a.sail_on {
             break;
         }

@@ -124,25 +124,19 @@ impl<R: Real, const N: usize> L<R, N> {
             |i| if m.0[i] { a.0[i] } else { b.0[i] },
         ))
     }
-    /// `Real::index` lane by lane.
-    #[inline(always)]
-    pub fn index(self) -> [usize; N] {
-        self.0.map(R::index)
-    }
 }
 
 impl<const N: usize> M<N> {
     #[inline(always)]
-    pub fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
-    }
-    #[inline(always)]
-    pub fn all(self) -> bool {
-        self.0.iter().all(|&b| b)
-    }
-    #[inline(always)]
     pub fn splat(b: bool) -> Self {
         Self([b; N])
+    }
+    /// `a` where `m` holds, else `b`, lane by lane.
+    #[inline(always)]
+    pub fn select(m: Self, a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(
+            |i| if m.0[i] { a.0[i] } else { b.0[i] },
+        ))
     }
 }
 
