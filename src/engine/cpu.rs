@@ -12,14 +12,12 @@
 
 use super::{Engine, Precision, RunOutput, Timings};
 use crate::error::{Error, Result};
-use crate::model::control::Allocation;
 use crate::model::flight::{
-    flight_init, flight_result, flight_trace_row, fly, step_end, step_guide, step_steer, step_wind,
-    tether_step, Context, Flight, FlightResult, Outcome, StepInput, TraceRow, TrajectoryConsts,
+    flight_init, flight_result, flight_trace_row, fly, Context, Flight, FlightResult, Outcome,
+    TraceRow, TrajectoryConsts,
 };
-use crate::model::lanes::{control as lane_control, dynamics as lanes, L};
+use crate::model::lanes::{flight as lane_flight, M};
 use crate::model::real::Real;
-use crate::model::tether::TetherStep;
 use crate::model::Plan;
 use rayon::prelude::*;
 
@@ -35,6 +33,9 @@ pub struct CpuEngine {
     /// Fly the trajectories in lanes (the default) or one by one (the
     /// scalar reference).
     pub lanes: bool,
+    /// The lane engine's instruction set (`None`: the widest the CPU runs,
+    /// `Isa::detect`).
+    pub isa: Option<Isa>,
 }
 
 impl Default for CpuEngine {
@@ -44,11 +45,17 @@ impl Default for CpuEngine {
             precision: Precision::F32,
             chunk: 4,
             lanes: true,
+            isa: None,
         }
     }
 }
 
 impl CpuEngine {
+    /// The instruction set the lane engine runs on.
+    pub fn isa(&self) -> Isa {
+        self.isa.unwrap_or_else(Isa::detect)
+    }
+
     fn thread_count(&self) -> usize {
         self.threads.unwrap_or_else(rayon::current_num_threads)
     }
@@ -64,14 +71,21 @@ impl CpuEngine {
         let ctx = Context::<R>::new(plan);
         let capacity = plan.steps() as usize / stride.max(1) as usize + 2;
         if self.lanes {
+            let isa = self.isa();
             return ids
                 .par_chunks(self.chunk.max(1) * LANES_PER_CHUNK)
                 .flat_map_iter(|chunk| {
-                    if R::NAME == "f32" {
-                        fly_lanes::<R, 8>(&ctx, chunk, traced, stride, capacity, progress)
-                    } else {
-                        fly_lanes::<R, 4>(&ctx, chunk, traced, stride, capacity, progress)
-                    }
+                    fly_chunk(
+                        isa,
+                        &Work {
+                            ctx: &ctx,
+                            ids: chunk,
+                            traced,
+                            stride,
+                            capacity,
+                            progress,
+                        },
+                    )
                 })
                 .collect();
         }
@@ -91,38 +105,125 @@ impl CpuEngine {
 /// trajectories at once (64 by default), so that its lanes stay full.
 const LANES_PER_CHUNK: usize = 16;
 
+/// The instruction set the lane engine runs on, chosen at run time: the
+/// lane code is one generic body, compiled once for the x86-64 baseline
+/// (SSE2, 16 vector registers of 4 f32) and once with AVX2 enabled (16
+/// registers of 8 f32), where each lane vector fills two registers. The
+/// arithmetic is the same IEEE operations in the same order either way (no
+/// fused multiply-add), so both give the scalar engine's bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// 8 x f32 or 4 x f64 lanes in SSE2.
+    Baseline,
+    /// 16 x f32 or 8 x f64 lanes in AVX2.
+    Avx2,
+}
+
+impl Isa {
+    /// The widest this CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Self::Avx2;
+        }
+        Self::Baseline
+    }
+    /// Trajectories side by side in `precision`.
+    pub fn lanes(self, precision: Precision) -> usize {
+        let f32_lanes = match self {
+            Self::Baseline => 8,
+            Self::Avx2 => 16,
+        };
+        match precision {
+            Precision::F32 => f32_lanes,
+            Precision::F64 => f32_lanes / 2,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Baseline => "SSE2",
+            Self::Avx2 => "AVX2",
+        }
+    }
+}
+
+/// One worker's share of a run: its trajectories and what to trace.
+struct Work<'a, R> {
+    ctx: &'a Context<'a, R>,
+    ids: &'a [u32],
+    traced: &'a (dyn Fn(u32) -> bool + Sync),
+    stride: u32,
+    /// Rows a trace is sized for.
+    capacity: usize,
+    progress: &'a (dyn Fn(u64) + Sync),
+}
+
+/// What a worker returns: each trajectory's result and trace, in order.
+type Flown = Vec<(FlightResult, Option<Vec<TraceRow>>)>;
+
+/// Flies one worker's chunk in the lanes of `isa`.
+fn fly_chunk<R: Real>(isa: Isa, w: &Work<R>) -> Flown {
+    let f32 = R::NAME == "f32";
+    #[cfg(target_arch = "x86_64")]
+    if isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked on the line above).
+        return unsafe {
+            if f32 {
+                fly_lanes_avx2::<R, 16>(w)
+            } else {
+                fly_lanes_avx2::<R, 8>(w)
+            }
+        };
+    }
+    let _ = isa;
+    if f32 {
+        fly_lanes::<R, 8>(w)
+    } else {
+        fly_lanes::<R, 4>(w)
+    }
+}
+
+/// `fly_lanes` compiled with AVX2 enabled.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fly_lanes_avx2<R: Real, const N: usize>(w: &Work<R>) -> Flown {
+    fly_lanes::<R, N>(w)
+}
+
 /// One lane's trajectory.
 struct Slot<R> {
     /// Position of the trajectory in the worker's list.
     at: usize,
     id: u32,
     tc: TrajectoryConsts<R>,
-    f: Flight<R>,
-    k: u32,
     trace: Option<Vec<TraceRow>>,
 }
 
-/// Flies `ids` `N` at a time, each lane refilled from the queue as its
-/// trajectory ends; the results in the order of `ids`.
-fn fly_lanes<R: Real, const N: usize>(
-    ctx: &Context<R>,
-    ids: &[u32],
-    traced: &(dyn Fn(u32) -> bool + Sync),
-    stride: u32,
-    capacity: usize,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Vec<(FlightResult, Option<Vec<TraceRow>>)> {
+/// Flies `w.ids` `N` at a time in lane form (`lanes::flight`), each lane
+/// refilled from the queue as its trajectory ends; the results in the
+/// order of `ids`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
+    let Work {
+        ctx,
+        ids,
+        traced,
+        stride,
+        capacity,
+        progress,
+    } = *w;
     let stride = stride.max(1);
     let mut done: Vec<Option<(FlightResult, Option<Vec<TraceRow>>)>> =
         (0..ids.len()).map(|_| None).collect();
     let mut queue = ids.iter().copied().enumerate();
-    let finish = |sl: Slot<R>, done: &mut Vec<_>| {
-        done[sl.at] = Some((flight_result(ctx, &sl.tc, sl.id, &sl.f), sl.trace));
+    let finish = |sl: Slot<R>, f: &Flight<R>, done: &mut Vec<_>| {
+        done[sl.at] = Some((flight_result(ctx, &sl.tc, sl.id, f), sl.trace));
         progress(1);
     };
     // Starts the next trajectory of the queue (one without steps to fly
     // ends at once, as in `fly`).
-    let mut next_slot = |done: &mut Vec<_>| -> Option<Slot<R>> {
+    let mut next_slot = |done: &mut Vec<_>| -> Option<(Slot<R>, Flight<R>)> {
         for (at, id) in queue.by_ref() {
             let tc = TrajectoryConsts::<R>::new(ctx.plan, id);
             let f = flight_init(ctx, &tc, id);
@@ -130,127 +231,82 @@ fn fly_lanes<R: Real, const N: usize>(
             if let Some(tr) = trace.as_mut() {
                 tr.push(flight_trace_row(ctx, &f));
             }
-            let sl = Slot {
-                at,
-                id,
-                tc,
-                f,
-                k: 0,
-                trace,
-            };
+            let sl = Slot { at, id, tc, trace };
             if ctx.steps > 0 {
-                return Some(sl);
+                return Some((sl, f));
             }
-            finish(sl, done);
+            finish(sl, &f, done);
         }
         None
     };
+    let Some((first, f)) = next_slot(&mut done) else {
+        return done.into_iter().map(|d| d.unwrap()).collect();
+    };
+    // Every lane starts as a copy of the first trajectory; a lane without
+    // a trajectory keeps flying, unused, what it last held.
+    let mut flights = lane_flight::Flight::<R, N>::splat(&f, 0);
+    let mut ids_now = [first.id; N];
+    let mut consts_now: [TrajectoryConsts<R>; N] = std::array::from_fn(|_| first.tc);
     let mut slots: [Option<Slot<R>>; N] = std::array::from_fn(|_| None);
-    let mut inputs: [Option<StepInput<R>>; N] = [None; N];
-    let mut guides: [Option<Allocation<R>>; N] = [None; N];
+    slots[0] = Some(first);
+    let mut active = M::<N>::splat(false);
+    active.0[0] = true;
+    let mut fresh = true;
     // Lanes start their trajectories only at control instants of the
     // worker's step count, so that every busy lane is at a control instant
     // at the same step (a refilled lane waits at most one control period).
     let every = ctx.control_every.max(1) as u64;
     let mut g = 0u64;
+    let mut consts = lane_flight::Consts::new(ids_now, &consts_now);
     loop {
         if g.is_multiple_of(every) {
-            for s in slots.iter_mut().filter(|s| s.is_none()) {
-                *s = next_slot(&mut done);
+            for i in 0..N {
+                if slots[i].is_some() {
+                    continue;
+                }
+                let Some((sl, f)) = next_slot(&mut done) else {
+                    break;
+                };
+                flights.set_lane(i, &f, 0);
+                (ids_now[i], consts_now[i]) = (sl.id, sl.tc);
+                slots[i] = Some(sl);
+                active.0[i] = true;
+                fresh = true;
+            }
+            if fresh {
+                consts = lane_flight::Consts::new(ids_now, &consts_now);
+                fresh = false;
             }
         }
-        let Some(first) = slots.iter().position(|s| s.is_some()) else {
+        if !active.any() {
             if g.is_multiple_of(every) {
                 break;
             }
             g += 1;
             continue;
-        };
+        }
         g += 1;
-        let mut tether: [Option<TetherStep<R>>; N] = [None; N];
+        lane_flight::flight_step(ctx, &consts, &mut flights, active);
         for i in 0..N {
-            guides[i] = slots[i].as_mut().and_then(|sl| {
-                let ts = tether_step(ctx, &sl.f, sl.k);
-                tether[i] = Some(ts);
-                step_guide(ctx, &sl.tc, &mut sl.f, sl.k, &ts)
-            });
-        }
-        if let Some(j) = guides.iter().position(|a| a.is_some()) {
-            let pick: [usize; N] = std::array::from_fn(|i| if guides[i].is_some() { i } else { j });
-            let body = lanes::Body::<R, N>::from_fn(|i| slots[pick[i]].as_ref().unwrap().tc.body);
-            let alloc = lane_control::Allocation::<R, N>::from_fn(|i| guides[pick[i]].unwrap());
-            let (c, limited) =
-                lane_control::control_allocate(&ctx.engines, &ctx.table, &body, &alloc);
-            for i in 0..N {
-                if let (Some(sl), Some(_)) = (slots[i].as_mut(), guides[i]) {
-                    let ci = crate::model::dynamics::Controls {
-                        sail: c.sail.0[i],
-                        f1: c.f1.0[i],
-                        f2: c.f2.0[i],
-                    };
-                    step_steer(ctx, &mut sl.f, ci, limited.0[i]);
-                }
-            }
-        }
-        for i in 0..N {
-            inputs[i] = slots[i]
-                .as_mut()
-                .map(|sl| step_wind(ctx, &sl.tc, sl.id, &mut sl.f, sl.k, tether[i].unwrap()));
-        }
-        // An empty lane flies a copy of the first busy one, unused.
-        let lane: [(&Slot<R>, &StepInput<R>); N] = std::array::from_fn(|i| {
-            let j = if slots[i].is_some() { i } else { first };
-            (slots[j].as_ref().unwrap(), inputs[j].as_ref().unwrap())
-        });
-        let body = lanes::Body::<R, N>::from_fn(|i| lane[i].0.tc.body);
-        let state = lanes::State::<R, N>::from_fn(|i| lane[i].0.f.s);
-        let controls = lanes::Controls::<R, N>::from_fn(|i| lane[i].0.f.c);
-        let w0 = crate::model::lanes::V2::from_fn(|i| lane[i].0.f.w0);
-        let w1 = crate::model::lanes::V2::from_fn(|i| lane[i].1.w1);
-        let ts = lanes::TetherStep {
-            anchor: crate::model::lanes::V2::from_fn(|i| lane[i].1.ts.anchor),
-            anchor_vel: crate::model::lanes::V2::from_fn(|i| lane[i].1.ts.anchor_vel),
-            l0: L::from_fn(|i| lane[i].1.ts.l0),
-            reel: L::from_fn(|i| lane[i].1.ts.reel),
-        };
-        let (next, mask) = lanes::rk4_step(
-            &ctx.table,
-            &body,
-            &state,
-            &controls,
-            w0,
-            w1,
-            L::splat(ctx.dt),
-            &ctx.tether,
-            &ts,
-        );
-        for i in 0..N {
-            let Some(sl) = slots[i].as_mut() else {
+            if !active.0[i] {
                 continue;
-            };
-            let k = sl.k;
-            step_end(
-                ctx,
-                &mut sl.f,
-                k,
-                inputs[i].as_ref().unwrap(),
-                next.lane(i),
-                mask.0[i],
-            );
-            sl.k += 1;
+            }
+            let (k, ended) = (flights.k[i], flights.ended[i]);
             // As `fly`: a blown-off or numerical end leaves no trace row.
-            let over = matches!(sl.f.ended, Some(Outcome::BlownOff | Outcome::Numerical));
+            let over = matches!(ended, Some(Outcome::BlownOff | Outcome::Numerical));
+            let end = over || ended.is_some() || k == ctx.steps;
+            let sl = slots[i].as_mut().unwrap();
             if !over {
-                let last = sl.f.done() || sl.k == ctx.steps;
                 if let Some(tr) = sl.trace.as_mut() {
-                    if sl.f.flown.is_multiple_of(stride) || last {
-                        tr.push(flight_trace_row(ctx, &sl.f));
+                    if flights.flown[i].is_multiple_of(stride) || end {
+                        tr.push(flight_trace_row(ctx, &flights.lane(i)));
                     }
                 }
             }
-            if over || sl.f.done() || sl.k == ctx.steps {
+            if end {
                 let sl = slots[i].take().unwrap();
-                finish(sl, &mut done);
+                finish(sl, &flights.lane(i), &mut done);
+                active.0[i] = false;
             }
         }
     }
@@ -321,12 +377,13 @@ impl Engine for CpuEngine {
 
     fn adapter(&self) -> String {
         if self.lanes {
-            let n = if self.precision == Precision::F32 {
-                8
-            } else {
-                4
-            };
-            format!("rayon, {} threads, {n} lanes", self.thread_count())
+            let isa = self.isa();
+            format!(
+                "rayon, {} threads, {} lanes {}",
+                self.thread_count(),
+                isa.lanes(self.precision),
+                isa.name()
+            )
         } else {
             format!("rayon, {} threads, scalar", self.thread_count())
         }

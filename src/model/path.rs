@@ -220,6 +220,26 @@ fn arc_tracking<R: Real>(s: &Segment<R>, next: &Segment<R>, pos: V2<R>) -> (R, V
     (sign * (radius - d), r.scale(sign / d).perp())
 }
 
+/// Moves the guidance segment index `seg` past the corners whose bisector
+/// the aerostat at `pos` has crossed (the first stage of `path_track`).
+#[inline]
+pub fn path_advance<R: Real>(g: &PathGeom<R>, seg: &mut usize, pos: V2<R>) {
+    let last = g.segments.len() - 1;
+    while *seg < last {
+        let s = &g.segments[*seg];
+        let next = &g.segments[*seg + 1];
+        let mut bisector = s.tangent + next.tangent;
+        if bisector.dot(bisector) < R::c(1e-6) {
+            // A reversal: the corner's normal is the incoming tangent.
+            bisector = s.tangent;
+        }
+        if (pos - next.start).dot(bisector) <= R::zero() {
+            break;
+        }
+        *seg += 1;
+    }
+}
+
 /// Guidance: moves the segment index `seg` past corners whose bisector the
 /// aerostat at `pos` has crossed, then measures it against the reference
 /// there (the segment's line, or the arc of a corner planned as a turn at a
@@ -239,19 +259,7 @@ pub fn path_track<R: Real>(
 ) -> Tracking<R> {
     let zero = R::zero();
     let last = g.segments.len() - 1;
-    while *seg < last {
-        let s = &g.segments[*seg];
-        let next = &g.segments[*seg + 1];
-        let mut bisector = s.tangent + next.tangent;
-        if bisector.dot(bisector) < R::c(1e-6) {
-            // A reversal: the corner's normal is the incoming tangent.
-            bisector = s.tangent;
-        }
-        if (pos - next.start).dot(bisector) <= zero {
-            break;
-        }
-        *seg += 1;
-    }
+    path_advance(g, seg, pos);
     let i = *seg;
     let s = &g.segments[i];
     let along = (pos - s.start).dot(s.tangent);

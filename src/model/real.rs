@@ -267,7 +267,8 @@ pub fn fast_atan2<R: Real>(y: R, x: R) -> R {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Kahan<R> {
     pub sum: R,
-    comp: R,
+    /// The running compensation (what the last additions lost).
+    pub comp: R,
 }
 
 impl<R: Real> Kahan<R> {

@@ -1,7 +1,7 @@
 //! The lane CPU engine against the scalar reference: the same bits for
 //! every trajectory and trace, whatever the lanes' trajectories end at.
 
-use skysail::engine::cpu::CpuEngine;
+use skysail::engine::cpu::{CpuEngine, Isa};
 use skysail::engine::{Engine, Precision, RunOutput};
 use skysail::scenario::{self, Overrides};
 use std::path::Path;
@@ -24,11 +24,32 @@ fn bundled(name: &str, n: u32) -> skysail::scenario::Run {
     .unwrap()
 }
 
+/// The instruction sets this CPU runs the lane engine on (the baseline
+/// always, AVX2 where the CPU has it).
+fn isas() -> Vec<Isa> {
+    let mut v = vec![Isa::Baseline];
+    if Isa::detect() == Isa::Avx2 {
+        v.push(Isa::Avx2);
+    }
+    v
+}
+
 fn fly(run: &scenario::Run, precision: Precision, lanes: bool, threads: usize) -> RunOutput {
+    fly_on(run, precision, lanes, threads, None)
+}
+
+fn fly_on(
+    run: &scenario::Run,
+    precision: Precision,
+    lanes: bool,
+    threads: usize,
+    isa: Option<Isa>,
+) -> RunOutput {
     CpuEngine {
         threads: Some(threads),
         precision,
         lanes,
+        isa,
         ..Default::default()
     }
     .run(&run.plan, 3, &|_| {})
@@ -51,7 +72,6 @@ fn the_lane_engine_writes_the_scalar_engines_bits() {
         let run = bundled(name, 40);
         for precision in [Precision::F32, Precision::F64] {
             let scalar = fly(&run, precision, false, 2);
-            let lanes = fly(&run, precision, true, 2);
             // Lanes end at different steps and are refilled.
             let mut ends: Vec<u64> = scalar
                 .results
@@ -62,9 +82,12 @@ fn the_lane_engine_writes_the_scalar_engines_bits() {
             ends.dedup();
             assert!(ends.len() > 5, "{name}: trajectories end at {ends:?}");
             assert_eq!(scalar.traces.len(), 3);
-            let (a, b) = (bits(&scalar), bits(&lanes));
-            assert!(a.0 == b.0, "{name} {precision:?}: results differ");
-            assert!(a.1 == b.1, "{name} {precision:?}: traces differ");
+            for isa in isas() {
+                let lanes = fly_on(&run, precision, true, 2, Some(isa));
+                let (a, b) = (bits(&scalar), bits(&lanes));
+                assert!(a.0 == b.0, "{name} {precision:?} {isa:?}: results differ");
+                assert!(a.1 == b.1, "{name} {precision:?} {isa:?}: traces differ");
+            }
         }
     }
 }
@@ -79,9 +102,11 @@ fn the_lane_engine_writes_the_scalar_engines_bits_in_every_mode() {
             "sail" => skysail::model::control::Mode::Sail,
             _ => skysail::model::control::Mode::Engines,
         };
-        let scalar = fly(&run, Precision::F32, false, 2);
-        let lanes = fly(&run, Precision::F32, true, 2);
-        assert!(bits(&scalar) == bits(&lanes), "{mode}: results differ");
+        let scalar = bits(&fly(&run, Precision::F32, false, 2));
+        for isa in isas() {
+            let lanes = bits(&fly_on(&run, Precision::F32, true, 2, Some(isa)));
+            assert!(scalar == lanes, "{mode} {isa:?}: results differ");
+        }
     }
 }
 
@@ -122,7 +147,7 @@ fn bench_compares_the_cpu_engines_in_one_invocation() {
     let e = j["engines"].as_array().unwrap();
     assert_eq!(e.len(), 2);
     assert!(e[0]["engine"].as_str().unwrap().contains("scalar"));
-    assert!(e[1]["engine"].as_str().unwrap().contains("8 lanes"));
+    assert!(e[1]["engine"].as_str().unwrap().contains(" lanes "));
     assert_eq!(e[0]["traj_steps_per_s"].as_array().unwrap().len(), 2);
     // The same trajectories flown: the same steps integrated.
     assert_eq!(e[0]["integrated_steps"], e[1]["integrated_steps"]);

@@ -1,13 +1,63 @@
-//! Lane versions of the controller's allocation: twins of
+//! Lane versions of the controller: twins of `control::control_begin`,
 //! `control::control_allocate` and `engines::engine_power`, operation for
 //! operation.
 
-use super::dynamics::{aero_force, Airflow, Body};
-use super::{L, M, V2};
+use super::dynamics::{
+    aero_force, airflow, table_lookup, Airflow, Body, Controls, State, TetherLoad,
+};
+use super::path::Tracking;
+use super::{fast_atan2, wrap_pi, L, M, V2};
 use crate::model::aero::Lookup;
-use crate::model::control::{self as scalar, SAIL_CANDIDATES};
+use crate::model::control::{
+    self as scalar, Mode, CONFLICT_AIRSPEED_MPS, HOLD_AT_RAD, HOLD_FROM_RAD, SAIL_CANDIDATES,
+    SLOPE_PROBE_RAD, VANE_AIRSPEED_MPS,
+};
 use crate::model::engines::{EngineParams, VRS_COEFFS};
 use crate::model::real::Real;
+
+/// `control::ControlParams` of N trajectories of one run (the mode is the
+/// run's).
+#[derive(Clone, Copy, Debug)]
+pub struct ControlParams<R, const N: usize> {
+    pub mode: Mode,
+    pub q: L<R, N>,
+    pub lookahead: L<R, N>,
+    pub k_v: L<R, N>,
+    pub max_force: L<R, N>,
+    pub k_p: L<R, N>,
+    pub k_d: L<R, N>,
+    pub max_yaw_rate: L<R, N>,
+    pub max_yaw_accel: L<R, N>,
+    pub max_hull_angle: L<R, N>,
+    pub mass: L<R, N>,
+    pub sail_max: L<R, N>,
+    pub sail_step: L<R, N>,
+    pub force_ref: L<R, N>,
+    pub soft_force: L<R, N>,
+}
+
+impl<R: Real, const N: usize> ControlParams<R, N> {
+    pub fn from_fn(mut f: impl FnMut(usize) -> scalar::ControlParams<R>) -> Self {
+        let p: [scalar::ControlParams<R>; N] = std::array::from_fn(&mut f);
+        Self {
+            mode: p[0].mode,
+            q: L::from_fn(|i| p[i].q),
+            lookahead: L::from_fn(|i| p[i].lookahead),
+            k_v: L::from_fn(|i| p[i].k_v),
+            max_force: L::from_fn(|i| p[i].max_force),
+            k_p: L::from_fn(|i| p[i].k_p),
+            k_d: L::from_fn(|i| p[i].k_d),
+            max_yaw_rate: L::from_fn(|i| p[i].max_yaw_rate),
+            max_yaw_accel: L::from_fn(|i| p[i].max_yaw_accel),
+            max_hull_angle: L::from_fn(|i| p[i].max_hull_angle),
+            mass: L::from_fn(|i| p[i].mass),
+            sail_max: L::from_fn(|i| p[i].sail_max),
+            sail_step: L::from_fn(|i| p[i].sail_step),
+            force_ref: L::from_fn(|i| p[i].force_ref),
+            soft_force: L::from_fn(|i| p[i].soft_force),
+        }
+    }
+}
 
 /// Keeps `x` within [lo, hi] (hi wins if they cross), as `control::clamp`.
 #[inline(always)]
@@ -38,6 +88,179 @@ pub fn engine_power<R: Real, const N: usize>(
     let vi = L::select(up, vi_up, vi_down);
     let power = (t * (v + vi) * L::splat(p.inv_efficiency)).max(zero);
     L::select(!up & windmill, zero, power)
+}
+
+/// Twin of `control::control_begin`: the controller's stages 1 and 2 of N
+/// trajectories, both sides of every branch computed and selected.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn control_begin<R: Real, const N: usize>(
+    cp: &ControlParams<R, N>,
+    ep: &EngineParams<R>,
+    table: &Lookup<R>,
+    body: &Body<R, N>,
+    s: &State<R, N>,
+    wind: V2<R, N>,
+    track: &Tracking<R, N>,
+    prev: &Controls<R, N>,
+    abandoned: M<N>,
+    line: &TetherLoad<R, N>,
+) -> Allocation<R, N> {
+    let zero = L::zero();
+    let one = L::one();
+    let half = L::c(0.5);
+
+    // 1. Guidance.
+    let course_angle = track.tangent.angle() + fast_atan2(-track.cross_track, cp.lookahead);
+    let course = V2::from_angle(course_angle);
+    let air = airflow(s.heading, wind - s.vel);
+    let upwind = -air.flow;
+    let v2 = air.speed * air.speed;
+    let w_air = v2 / (v2 + one);
+    let reversible = ep.min_thrust < R::zero();
+    let tailwind = (wind - course.scale(track.speed)).dot(course);
+    let lead = if reversible {
+        V2::select(tailwind.gt(L::c(CONFLICT_AIRSPEED_MPS)), -course, course)
+    } else {
+        course
+    };
+    let to_course = wrap_pi(lead.angle() - s.heading);
+    let force_for = |scale: L<R, N>| {
+        let speed = track.speed * scale;
+        let v_des = course.scale(speed);
+        let ahead = track.tangent.perp().scale(track.curvature * speed * speed);
+        let f = ((v_des - s.vel).scale(cp.k_v) + ahead).scale(cp.mass);
+        let n = f.norm();
+        V2::select(n.gt(cp.max_force), f.scale(cp.max_force / n), f)
+    };
+    let mut f_req = V2::select(abandoned, V2::zero(), force_for(one));
+    let line_rest = |v: V2<R, N>| {
+        let wanted = -v.dot(line.radial);
+        v + line
+            .radial
+            .scale(clamp(wanted, line.hold_min, line.hold_max))
+    };
+    let line_across = line.force - line.radial.scale(line.force.dot(line.radial));
+
+    // 2. Heading reference.
+    let drag = table_lookup(table, zero, zero, air.speed)[0] * body.drag_scale;
+    let need = line_rest(f_req - line_across + upwind.scale(drag));
+    let need_axial = need.dot(upwind);
+    let sail_on = cp.mode != Mode::Engines;
+    let sail_lift = if sail_on {
+        half * table_lookup(table, zero, cp.sail_max, air.speed)[1].abs()
+    } else {
+        zero
+    };
+    let lateral = need.dot(upwind.perp());
+    let need_lateral = lateral - clamp(lateral, -sail_lift, sail_lift);
+    let taut = line.tension.gt(zero);
+    let d = L::c(SLOPE_PROBE_RAD);
+    let mut offset = L::select(
+        need_axial.ge(zero),
+        fast_atan2(need_lateral, need_axial + cp.soft_force),
+        zero,
+    );
+    if taut.any() {
+        let slope = (table_lookup(table, d, zero, air.speed)[1]
+            - table_lookup(table, -d, zero, air.speed)[1])
+            .abs()
+            / (d + d);
+        let tilt = need_lateral / (slope + need_axial.abs() + cp.soft_force);
+        offset = L::select(taut, tilt, offset);
+    }
+    let munk = table_lookup(table, cp.max_hull_angle, zero, air.speed)[2].abs();
+    let authority = L::c(0.5) * L::splat(ep.max_thrust - ep.min_thrust) * body.arm;
+    let max_angle = cp.max_hull_angle * (authority / munk.max(authority)).min(one);
+    let to_wind = wrap_pi(clamp(offset, -max_angle, max_angle) - air.beta);
+    let mut to_need = wrap_pi(need.angle() - s.heading);
+    if reversible {
+        let flip = to_need.abs().gt(L::splat(R::FRAC_PI_2())) & need.dot(lead).lt(zero);
+        to_need = L::select(flip, wrap_pi(to_need + L::splat(R::PI())), to_need);
+    }
+    let n2 = need.dot(need);
+    let w_need = n2 / (n2 + cp.soft_force * cp.soft_force);
+    let light = one - w_air;
+    let turn = w_air * to_wind + light * (w_need * to_need + (one - w_need) * to_course);
+    let hold = clamp(
+        (L::c(HOLD_AT_RAD) - turn.abs()) / L::c(HOLD_AT_RAD - HOLD_FROM_RAD),
+        zero,
+        one,
+    );
+    let hold = one - track.stopping * (one - hold);
+    let slowed = hold.lt(one) & !abandoned;
+    if slowed.any() {
+        f_req = V2::select(slowed, force_for(hold), f_req);
+    }
+    let widen = one + L::c(4.0) * v2;
+    let accel_limit = cp.max_yaw_accel * widen;
+    let stop_rate = (L::c(2.0) * accel_limit * turn.abs()).sqrt();
+    let rate_limit = (cp.max_yaw_rate * widen).min(stop_rate);
+    let rate = clamp(cp.k_p / cp.k_d * turn, -rate_limit, rate_limit);
+    let yaw_accel = cp.k_d * (rate - s.yaw_rate);
+    let yaw_accel = L::select(
+        (yaw_accel * s.yaw_rate).ge(zero),
+        clamp(yaw_accel, -accel_limit, accel_limit),
+        yaw_accel,
+    );
+
+    // 3. The allocation's limits.
+    let axis = V2::from_angle(s.heading);
+    let axial_airspeed = (s.vel - wind).dot(axis);
+    let engines_on = cp.mode != Mode::Sail;
+    let slew = L::splat(ep.slew_per_period);
+    let (t_min, t_max) = (L::splat(ep.min_thrust), L::splat(ep.max_thrust));
+    let (lo1, hi1) = ((prev.f1 - slew).max(t_min), (prev.f1 + slew).min(t_max));
+    let (lo2, hi2) = ((prev.f2 - slew).max(t_min), (prev.f2 + slew).min(t_max));
+    let t_guess = half * (prev.f1.abs() + prev.f2.abs()).max(one);
+    let w_per_n = engine_power(ep, t_guess, axial_airspeed) / t_guess;
+    let shrink = half * cp.q * w_per_n * cp.force_ref * cp.force_ref;
+    let inv_ref2 = one / (cp.force_ref * cp.force_ref);
+    let tol = L::splat(R::c(1e-3) * ep.max_thrust);
+    let m_damp = body.yaw_damping * air.speed * s.yaw_rate;
+    let w_vane = v2 / (v2 + L::c(VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS));
+    let vane = if taut.any() {
+        let stable = table_lookup(table, d, zero, air.speed)[2].lt(table_lookup(
+            table,
+            L::c(-SLOPE_PROBE_RAD),
+            zero,
+            air.speed,
+        )[2]);
+        taut & air.beta.abs().lt(cp.max_hull_angle) & stable
+    } else {
+        M::splat(false)
+    };
+    Allocation {
+        sail_on,
+        engines_on,
+        abandoned,
+        vane,
+        w_vane,
+        air,
+        axis,
+        axial_airspeed,
+        prev_sail: prev.sail,
+        sail_step: cp.sail_step,
+        sail_max: cp.sail_max,
+        f_req,
+        line_across,
+        line_radial: line.radial,
+        hold_min: line.hold_min,
+        hold_max: line.hold_max,
+        line_moment: line.moment,
+        yaw_accel,
+        yaw_rate: s.yaw_rate,
+        k_d: cp.k_d,
+        m_damp,
+        lo1,
+        hi1,
+        lo2,
+        hi2,
+        shrink,
+        tol,
+        inv_ref2,
+        q: cp.q,
+    }
 }
 
 /// `control::Allocation` of N trajectories; the mode's flags are the run's.

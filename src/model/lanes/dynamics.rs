@@ -31,6 +31,12 @@ impl<R: Real, const N: usize> State<R, N> {
             yaw_rate: L::from_fn(|i| s[i].yaw_rate),
         }
     }
+    /// Lane `i` becomes the scalar state `s`.
+    pub fn set_lane(&mut self, i: usize, s: &scalar::State<R>) {
+        (self.pos.x.0[i], self.pos.y.0[i]) = (s.pos.x, s.pos.y);
+        (self.vel.x.0[i], self.vel.y.0[i]) = (s.vel.x, s.vel.y);
+        (self.heading.0[i], self.yaw_rate.0[i]) = (s.heading, s.yaw_rate);
+    }
     /// Lane `i` as a scalar state.
     pub fn lane(&self, i: usize) -> scalar::State<R> {
         scalar::State {
@@ -158,18 +164,23 @@ pub fn table_lookup<R: Real, const N: usize>(
             a[3] + (b[3] - a[3]) * t,
         ]
     };
-    let r: [[R; 4]; N] = std::array::from_fn(|k| {
+    let mut v: [L<R, N>; 4] = [L::zero(); 4];
+    for k in 0..N {
         let base = iv[k] * plane + ig[k] * nb + ib[k];
+        let w = &c[base..base + plane + nb + 2];
         let (tb, tg, tv) = (tb.0[k], tg.0[k], tv.0[k]);
-        let c00 = lerp4(c[base], c[base + 1], tb);
-        let c10 = lerp4(c[base + nb], c[base + nb + 1], tb);
-        let c01 = lerp4(c[base + plane], c[base + plane + 1], tb);
-        let c11 = lerp4(c[base + plane + nb], c[base + plane + nb + 1], tb);
+        let c00 = lerp4(w[0], w[1], tb);
+        let c10 = lerp4(w[nb], w[nb + 1], tb);
+        let c01 = lerp4(w[plane], w[plane + 1], tb);
+        let c11 = lerp4(w[plane + nb], w[plane + nb + 1], tb);
         let c0 = lerp4(c00, c10, tg);
         let c1 = lerp4(c01, c11, tg);
-        lerp4(c0, c1, tv)
-    });
-    let value = |j: usize| L::from_fn(|k| r[k][j]);
+        let r = lerp4(c0, c1, tv);
+        for j in 0..4 {
+            v[j].0[k] = r[j];
+        }
+    }
+    let value = |j: usize| v[j];
     [
         value(0) * scale,
         value(1) * scale,

@@ -17,6 +17,9 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod flight;
+pub mod path;
+pub mod tether;
 pub mod wind;
 
 use crate::model::real::Real;
@@ -117,6 +120,15 @@ impl<R: Real, const N: usize> L<R, N> {
     pub fn ge(self, o: Self) -> M<N> {
         self.test(o, |a, b| a >= b)
     }
+    #[inline(always)]
+    pub fn ne(self, o: Self) -> M<N> {
+        self.test(o, |a, b| a != b)
+    }
+    /// Whether each lane is finite.
+    #[inline(always)]
+    pub fn is_finite(self) -> M<N> {
+        M(self.0.map(R::is_finite))
+    }
     /// `a` where `m` holds, else `b`, lane by lane.
     #[inline(always)]
     pub fn select(m: M<N>, a: Self, b: Self) -> Self {
@@ -130,6 +142,11 @@ impl<const N: usize> M<N> {
     #[inline(always)]
     pub fn splat(b: bool) -> Self {
         Self([b; N])
+    }
+    /// Whether any lane holds.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().any(|&b| b)
     }
     /// `a` where `m` holds, else `b`, lane by lane.
     #[inline(always)]
@@ -237,6 +254,16 @@ impl<R: Real, const N: usize> V2<R, N> {
     pub fn perp(self) -> Self {
         Self::new(-self.y, self.x)
     }
+    /// Twin of `real::V2::cross`.
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> L<R, N> {
+        self.x * o.y - self.y * o.x
+    }
+    /// Twin of `real::V2::angle` (the polynomial atan2).
+    #[inline(always)]
+    pub fn angle(self) -> L<R, N> {
+        fast_atan2(self.y, self.x)
+    }
     #[inline(always)]
     pub fn scale(self, s: L<R, N>) -> Self {
         Self::new(self.x * s, self.y * s)
@@ -268,6 +295,38 @@ impl<R: Real, const N: usize> Neg for V2<R, N> {
     #[inline(always)]
     fn neg(self) -> Self {
         Self::new(-self.x, -self.y)
+    }
+}
+
+/// Kahan-compensated running sums of N trajectories (twin of
+/// `real::Kahan`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Kahan<R, const N: usize> {
+    pub sum: L<R, N>,
+    pub comp: L<R, N>,
+}
+
+impl<R: Real, const N: usize> Kahan<R, N> {
+    /// Adds `x` in the lanes where `m` holds (`real::Kahan::add`).
+    #[inline(always)]
+    pub fn add(&mut self, x: L<R, N>, m: M<N>) {
+        let y = x - self.comp;
+        let t = self.sum + y;
+        self.comp = L::select(m, (t - self.sum) - y, self.comp);
+        self.sum = L::select(m, t, self.sum);
+    }
+    /// Lane `i` as a scalar sum.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> crate::model::real::Kahan<R> {
+        crate::model::real::Kahan {
+            sum: self.sum.0[i],
+            comp: self.comp.0[i],
+        }
+    }
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, k: &crate::model::real::Kahan<R>) {
+        self.sum.0[i] = k.sum;
+        self.comp.0[i] = k.comp;
     }
 }
 

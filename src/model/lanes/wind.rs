@@ -73,6 +73,16 @@ impl<R: Real, const N: usize> WindState<R, N> {
             gust_amp: L::from_fn(|i| s[i].gust_amp),
         }
     }
+    /// Lane `i` becomes the scalar state `s`.
+    pub fn set_lane(&mut self, i: usize, s: &scalar::WindState<R>) {
+        self.drift_speed.0[i] = s.drift_speed;
+        self.drift_dir.0[i] = s.drift_dir;
+        self.turb_u.0[i] = s.turb_u;
+        self.x1.0[i] = s.x1;
+        self.x2.0[i] = s.x2;
+        self.gust_t.0[i] = s.gust_t;
+        self.gust_amp.0[i] = s.gust_amp;
+    }
     /// Lane `i` as a scalar state.
     pub fn lane(&self, i: usize) -> scalar::WindState<R> {
         scalar::WindState {
