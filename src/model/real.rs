@@ -18,39 +18,42 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn f64(self) -> f64;
     /// Truncates a non-negative value to an index (like WGSL's `u32()`).
     fn index(self) -> usize;
-    /// Truncates towards zero to an `i32` (saturating), and back: for
-    /// values in [0, 2^24) the same as `index` and `c(i as f64)`, in
-    /// conversions that vectorise.
-    fn trunc_i32(self) -> i32;
+    /// `floor` to an `i32` for |x| < 2^22 (what the table's cell index, the
+    /// angle wrap and the sine's quadrant need), and back: adding 1.5 2^m
+    /// (m the mantissa's width) rounds to the nearest integer and leaves it
+    /// in the low mantissa bits (musl's `rint` trick), then one comparison
+    /// takes the floor. Plain float and integer operations that vectorise,
+    /// where a saturating `as i32` does not.
+    fn floor_i32(self) -> i32;
     fn from_i32(i: i32) -> Self;
     /// Sine and cosine of each of `x` (rad): the model's own
     /// (`sin_cos_f32`) in f32, which the lane versions compute in the same
     /// operations and compilers vectorise; the library's in f64, the
     /// reference precision.
     fn sin_cos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]);
+    /// Natural logarithm of each of `x` (positive, normal): the model's own
+    /// (`ln_f32`) in f32, the library's in f64.
+    fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
     /// Sine and cosine of `x` (rad), as `sin_cos_lanes`.
     #[inline(always)]
     fn sin_cos_fast(self) -> (Self, Self) {
         let (s, c) = Self::sin_cos_lanes([self]);
         (s[0], c[0])
     }
-    /// `floor` for |x| < 2^31 without a library call.
+    /// `floor` for |x| < 2^22 without a library call (`floor_i32`).
     #[inline(always)]
     fn floor_fast(self) -> Self {
-        let t = Self::c(self.f64() as i64 as f64);
-        if t > self {
-            t - Self::one()
-        } else {
-            t
-        }
+        Self::from_i32(self.floor_i32())
     }
 }
 
 impl Real for f32 {
     const NAME: &'static str = "f32";
     #[inline(always)]
-    fn trunc_i32(self) -> i32 {
-        self as i32
+    fn floor_i32(self) -> i32 {
+        let m = self + 12_582_912.0;
+        let k = (m.to_bits() as i32).wrapping_sub(0x4B40_0000);
+        k - ((k as f32 > self) as i32)
     }
     #[inline(always)]
     fn from_i32(i: i32) -> Self {
@@ -61,17 +64,12 @@ impl Real for f32 {
         sin_cos_f32(x)
     }
     #[inline(always)]
-    fn index(self) -> usize {
-        self as usize
+    fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
+        ln_f32(x)
     }
     #[inline(always)]
-    fn floor_fast(self) -> Self {
-        let t = self as i32 as f32;
-        if t > self {
-            t - 1.0
-        } else {
-            t
-        }
+    fn index(self) -> usize {
+        self as usize
     }
     #[inline(always)]
     fn c(x: f64) -> Self {
@@ -86,8 +84,10 @@ impl Real for f32 {
 impl Real for f64 {
     const NAME: &'static str = "f64";
     #[inline(always)]
-    fn trunc_i32(self) -> i32 {
-        self as i32
+    fn floor_i32(self) -> i32 {
+        let m = self + 6_755_399_441_055_744.0;
+        let k = (m.to_bits() as i64).wrapping_sub(0x4338_0000_0000_0000) as i32;
+        k - ((k as f64 > self) as i32)
     }
     #[inline(always)]
     fn from_i32(i: i32) -> Self {
@@ -99,17 +99,12 @@ impl Real for f64 {
         (sc.map(|v| v.0), sc.map(|v| v.1))
     }
     #[inline(always)]
-    fn index(self) -> usize {
-        self as usize
+    fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
+        x.map(f64::ln)
     }
     #[inline(always)]
-    fn floor_fast(self) -> Self {
-        let t = self as i32 as f64;
-        if t > self {
-            t - 1.0
-        } else {
-            t
-        }
+    fn index(self) -> usize {
+        self as usize
     }
     #[inline(always)]
     fn c(x: f64) -> Self {
@@ -138,8 +133,7 @@ pub fn sin_cos_f32<const N: usize>(x: [f32; N]) -> ([f32; N], [f32; N]) {
     for i in 0..N {
         let a = x[i];
         let y = a * TWO_OVER_PI + 0.5;
-        let t = y as i32;
-        let k = if (t as f32) > y { t - 1 } else { t };
+        let k = y.floor_i32();
         let kf = k as f32;
         let r = ((a - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
         let z = r * r;
@@ -152,6 +146,44 @@ pub fn sin_cos_f32<const N: usize>(x: [f32; N]) -> ([f32; N], [f32; N]) {
         c[i] = if (q + 1) & 2 == 2 { -cc } else { cc };
     }
     (s, c)
+}
+
+/// Natural logarithm in f32 of positive normal numbers, branch-free over
+/// an array: x = 2^e m with m in [sqrt(1/2), sqrt(2)) from the bits, and
+/// Cephes' `logf` minimax polynomial for ln(1 + f), f = m - 1, with ln 2
+/// split in two parts. Within 2 ulp of the exact logarithm (tested); the
+/// wind's Box-Muller pairs are its only use.
+#[inline(always)]
+pub fn ln_f32<const N: usize>(x: [f32; N]) -> [f32; N] {
+    let mut out = [0.0; N];
+    for i in 0..N {
+        let bits = x[i].to_bits();
+        // m in [0.5, 1), x = 2^e m.
+        let mut e = ((bits >> 23) & 0xff) as i32 - 126;
+        let m = f32::from_bits((bits & 0x807f_ffff) | 0x3f00_0000);
+        let small = m < std::f32::consts::FRAC_1_SQRT_2;
+        e -= small as i32;
+        let f = if small { m + m - 1.0 } else { m - 1.0 };
+        let z = f * f;
+        let p = ((((((((7.037_683_6e-2 * f - 1.151_461e-1) * f + 1.167_699_9e-1) * f
+            - 1.242_014_1e-1)
+            * f
+            + 1.424_932_3e-1)
+            * f
+            - 1.666_805_8e-1)
+            * f
+            + 2.000_071_5e-1)
+            * f
+            - 2.499_999_4e-1)
+            * f
+            + 3.333_333e-1)
+            * f
+            * z;
+        let ef = e as f32;
+        let y = p + -2.121_944_4e-4 * ef - 0.5 * z;
+        out[i] = f + y + 0.693_359_4 * ef;
+    }
+    out
 }
 
 /// A planar vector in the global frame (x east, y north) or a body frame.
@@ -286,6 +318,36 @@ mod tests {
     use super::*;
 
     #[test]
+    fn floor_i32_is_floor_within_its_range() {
+        let limit = (1 << 22) as f64;
+        let mut x = -limit + 0.25;
+        let mut step = 1e-3;
+        while x < limit {
+            for v in [x, x.next_up(), x.next_down(), x.round(), x.round() + 0.5] {
+                assert_eq!(v.floor_i32(), v.floor() as i32, "f64 {v}");
+                let f = v as f32;
+                if f.abs() < limit as f32 {
+                    assert_eq!(f.floor_i32(), f.floor() as i32, "f32 {f}");
+                }
+            }
+            x += step;
+            step *= 1.01;
+        }
+        for v in [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0 - f32::EPSILON,
+            -1e-30,
+            4_194_303.5,
+        ] {
+            assert_eq!(v.floor_i32(), v.floor() as i32, "{v}");
+            assert_eq!(v.floor_fast().to_bits(), (v.floor() + 0.0).to_bits(), "{v}");
+        }
+    }
+
+    #[test]
     fn wrap_pi_range() {
         for i in -50..50 {
             let a = i as f64 * 0.7;
@@ -334,6 +396,31 @@ mod tests {
             }
         }
         assert!(worst <= 2.0, "{worst} ulp");
+    }
+
+    #[test]
+    fn the_f32_logarithm_is_within_2_ulp() {
+        // Every (0, 1] input Box-Muller takes (multiples of 2^-24), and a
+        // spread of larger ones.
+        let xs: Vec<f32> = (1..=1 << 24)
+            .step_by(7)
+            .map(|i| i as f32 * (1.0 / 16_777_216.0))
+            .chain((0..100_000).map(|i| 1.0 + i as f32 * 0.37))
+            .collect();
+        let mut worst = 0.0f64;
+        for chunk in xs.chunks_exact(8) {
+            let a: [f32; 8] = chunk.try_into().unwrap();
+            let l = ln_f32(a);
+            for i in 0..8 {
+                let want = (a[i] as f64).ln();
+                let ulp = (want.abs().max(1e-30) as f32).to_bits();
+                let ulp = (f32::from_bits(ulp + 1) - f32::from_bits(ulp)) as f64;
+                worst = worst.max((l[i] as f64 - want).abs() / ulp.max(f32::MIN_POSITIVE as f64));
+                assert_eq!(ln_f32([a[i]])[0].to_bits(), l[i].to_bits());
+            }
+        }
+        assert!(worst <= 2.0, "{worst} ulp");
+        assert_eq!(ln_f32([1.0])[0], 0.0);
     }
 
     #[test]

@@ -184,7 +184,7 @@ impl AeroTable<f64> {
 #[inline(always)]
 fn cell_coord<R: Real>(x: R, x0: R, inv_dx: R, n: usize) -> (usize, R) {
     let f = ((x - x0) * inv_dx).max(R::zero()).min(R::c((n - 1) as f64));
-    let i = f.trunc_i32().min(n as i32 - 2);
+    let i = f.floor_i32().min(n as i32 - 2);
     (i as usize, f - R::from_i32(i))
 }
 

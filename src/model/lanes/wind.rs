@@ -1,7 +1,7 @@
 //! Lane versions of the per-step wind generator: twins of
-//! `generator::{wind_step, wind_vector, gust, turb_v}` and
-//! `philox::normal_pair`, operation for operation (the logarithm and the
-//! sines of the library, lane by lane, as in the scalar generator).
+//! `generator::{wind_step, wind_vector, gust, turb_v}`, operation for
+//! operation; Philox and the Box-Muller pairs are the lane bodies the scalar
+//! generator calls with one lane.
 
 use super::{L, M, V2};
 use crate::model::real::Real;
@@ -97,11 +97,17 @@ impl<R: Real, const N: usize> WindState<R, N> {
     }
 }
 
-/// Twin of `philox::normal_pair`, lane by lane.
+/// Twin of `philox::normal_pair` (its lane body).
 #[inline(always)]
 fn normal_pair<R: Real, const N: usize>(a: [u32; N], b: [u32; N]) -> (L<R, N>, L<R, N>) {
-    let pairs: [(R, R); N] = std::array::from_fn(|i| philox::normal_pair::<R>(a[i], b[i]));
-    (L::from_fn(|i| pairs[i].0), L::from_fn(|i| pairs[i].1))
+    let (x, y) = philox::normal_pair_lanes::<R, N>(a, b);
+    (L(x), L(y))
+}
+
+/// Twin of `philox::draw`: the four words of each lane's draw.
+#[inline(always)]
+fn draw<const N: usize>(key: [u32; 2], id: [u32; N], stream: u32, k: [u32; N]) -> [[u32; N]; 4] {
+    philox::philox4x32_10_lanes([id, [stream; N], k, [0; N]], key)
 }
 
 /// Twin of `generator::wind_step`: lane `i` is trajectory `id[i]` advancing
@@ -114,12 +120,11 @@ pub fn wind_step<R: Real, const N: usize>(
     id: [u32; N],
     k: [u32; N],
 ) -> WindState<R, N> {
-    let a: [[u32; 4]; N] = std::array::from_fn(|i| philox::draw(key, id[i], stream::STEP_A, k[i]));
-    let b: [[u32; 4]; N] = std::array::from_fn(|i| philox::draw(key, id[i], stream::STEP_B, k[i]));
-    let col = |d: &[[u32; 4]; N], j: usize| -> [u32; N] { std::array::from_fn(|i| d[i][j]) };
-    let (n0, n1) = normal_pair::<R, N>(col(&a, 0), col(&a, 1));
-    let (n2, n3) = normal_pair::<R, N>(col(&a, 2), col(&a, 3));
-    let (n4, _) = normal_pair::<R, N>(col(&b, 0), col(&b, 1));
+    let a = draw(key, id, stream::STEP_A, k);
+    let b = draw(key, id, stream::STEP_B, k);
+    let (n0, n1) = normal_pair::<R, N>(a[0], a[1]);
+    let (n2, n3) = normal_pair::<R, N>(a[2], a[3]);
+    let (n4, _) = normal_pair::<R, N>(b[0], b[1]);
     let x1 = p.phi[0] * s.x1 + p.phi[1] * s.x2 + p.chol[0] * n3;
     let x2 = p.phi[2] * s.x1 + p.phi[3] * s.x2 + p.chol[1] * n3 + p.chol[2] * n4;
     let zero = L::zero();
@@ -127,8 +132,8 @@ pub fn wind_step<R: Real, const N: usize>(
     let advanced = s.gust_t + p.dt;
     let over = advanced.gt(p.gust_duration - L::c(0.5) * p.dt);
     let mut gust_t = L::select(running, L::select(over, -L::one(), advanced), s.gust_t);
-    let u2 = L::from_fn(|i| R::c(philox::uniform01(b[i][2])));
-    let u3 = L::from_fn(|i| R::c(philox::uniform01(b[i][3])));
+    let u2 = L::from_fn(|i| R::c(philox::uniform01(b[2][i])));
+    let u3 = L::from_fn(|i| R::c(philox::uniform01(b[3][i])));
     let starts: M<N> = gust_t.lt(zero) & u2.lt(p.gust_p);
     gust_t = L::select(starts, zero, gust_t);
     let gust_amp = L::select(starts, p.gust_amplitude * (L::c(0.5) + u3), s.gust_amp);
@@ -149,11 +154,11 @@ pub fn turb_v<R: Real, const N: usize>(p: &WindParams<R, N>, s: &WindState<R, N>
     p.turb_v_gain * (s.x1 + L::c(3f64.sqrt()) * s.x2)
 }
 
-/// Twin of `generator::gust` (the library's cosine, lane by lane).
+/// Twin of `generator::gust`.
 #[inline(always)]
 pub fn gust<R: Real, const N: usize>(p: &WindParams<R, N>, s: &WindState<R, N>) -> L<R, N> {
     let phase = L::c(2.0 * std::f64::consts::PI) * s.gust_t / p.gust_duration;
-    let on = L::c(0.5) * s.gust_amp * (L::one() - phase.map(R::cos));
+    let on = L::c(0.5) * s.gust_amp * (L::one() - phase.sin_cos().1);
     L::select(s.gust_t.lt(L::zero()), L::zero(), on)
 }
 
@@ -168,8 +173,7 @@ pub fn wind_vector<R: Real, const N: usize>(
     let along = (mean.0 + s.drift_speed).max(L::zero()) + s.turb_u + gust(p, s);
     let lateral = turb_v(p, s);
     let dir = mean.1 + s.drift_dir;
-    let sc = dir.0.map(R::sin_cos);
-    let (sf, cf) = (L::from_fn(|i| sc[i].0), L::from_fn(|i| sc[i].1));
+    let (sf, cf) = dir.sin_cos();
     let to = V2::new(-sf, -cf);
     to.scale(along) + to.perp().scale(lateral)
 }

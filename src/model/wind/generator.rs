@@ -166,7 +166,7 @@ pub fn gust<R: Real>(p: &WindParams<R>, s: &WindState<R>) -> R {
         return R::zero();
     }
     let phase = R::c(2.0 * std::f64::consts::PI) * s.gust_t / p.gust_duration;
-    R::c(0.5) * s.gust_amp * (R::one() - phase.cos())
+    R::c(0.5) * s.gust_amp * (R::one() - phase.sin_cos_fast().1)
 }
 
 /// One point of a measured record as the engines read it: its time, s from
@@ -238,7 +238,7 @@ pub fn wind_vector<R: Real>(p: &WindParams<R>, s: &WindState<R>, mean: (R, R)) -
     let lateral = turb_v(p, s);
     // Meteorological from-direction phi (clockwise from north): the wind
     // blows towards (-sin phi, -cos phi).
-    let (sf, cf) = (mean.1 + s.drift_dir).sin_cos();
+    let (sf, cf) = (mean.1 + s.drift_dir).sin_cos_fast();
     let to = V2::new(-sf, -cf);
     to.scale(along) + to.perp().scale(lateral)
 }

@@ -26,15 +26,16 @@ pub mod stream {
     pub const INIT: u32 = 3;
 }
 
-#[inline(always)]
-fn mulhilo(a: u32, b: u32) -> (u32, u32) {
-    let p = a as u64 * b as u64;
-    ((p >> 32) as u32, p as u32)
-}
-
 /// Philox4x32 with ten rounds: `counter` under `key`.
 #[inline]
 pub fn philox4x32_10(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
+    philox4x32_10_lanes(counter.map(|c| [c]), key).map(|c| c[0])
+}
+
+/// `philox4x32_10` of N counters side by side (`counter[word][lane]`): the
+/// one body of the generator, whose 32 x 32 -> 64-bit products vectorise.
+#[inline(always)]
+pub fn philox4x32_10_lanes<const N: usize>(counter: [[u32; N]; 4], key: [u32; 2]) -> [[u32; N]; 4] {
     let mut c = counter;
     let mut k = key;
     for round in 0..10 {
@@ -42,9 +43,16 @@ pub fn philox4x32_10(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
             k[0] = k[0].wrapping_add(W0);
             k[1] = k[1].wrapping_add(W1);
         }
-        let (hi0, lo0) = mulhilo(M0, c[0]);
-        let (hi1, lo1) = mulhilo(M1, c[2]);
-        c = [hi1 ^ c[1] ^ k[0], lo1, hi0 ^ c[3] ^ k[1], lo0];
+        let mut next = [[0u32; N]; 4];
+        for i in 0..N {
+            let p0 = M0 as u64 * c[0][i] as u64;
+            let p1 = M1 as u64 * c[2][i] as u64;
+            next[0][i] = (p1 >> 32) as u32 ^ c[1][i] ^ k[0];
+            next[1][i] = p1 as u32;
+            next[2][i] = (p0 >> 32) as u32 ^ c[3][i] ^ k[1];
+            next[3][i] = p0 as u32;
+        }
+        c = next;
     }
     c
 }
@@ -82,14 +90,30 @@ pub fn uniform_open0(x: u32) -> f64 {
     ((x >> 8) + 1) as f64 * (1.0 / 16_777_216.0)
 }
 
-/// Two standard normals from two integers (Box-Muller).
+/// Two standard normals from two integers (Box-Muller), with the model's
+/// own logarithm, sine and cosine (`Real::ln_lanes`, `Real::sin_cos_lanes`).
 #[inline]
 pub fn normal_pair<R: crate::model::real::Real>(a: u32, b: u32) -> (R, R) {
-    let u1 = R::c(uniform_open0(a));
-    let u2 = R::c(uniform01(b));
-    let r = (R::c(-2.0) * u1.ln()).sqrt();
-    let (s, c) = (R::c(2.0 * std::f64::consts::PI) * u2).sin_cos();
-    (r * c, r * s)
+    let (x, y) = normal_pair_lanes::<R, 1>([a], [b]);
+    (x[0], y[0])
+}
+
+/// `normal_pair` of N pairs side by side: its one body.
+#[inline(always)]
+pub fn normal_pair_lanes<R: crate::model::real::Real, const N: usize>(
+    a: [u32; N],
+    b: [u32; N],
+) -> ([R; N], [R; N]) {
+    let u1 = a.map(|a| R::c(uniform_open0(a)));
+    let ln = R::ln_lanes(u1);
+    let angle: [R; N] =
+        std::array::from_fn(|i| R::c(2.0 * std::f64::consts::PI) * R::c(uniform01(b[i])));
+    let (s, c) = R::sin_cos_lanes(angle);
+    let r: [R; N] = std::array::from_fn(|i| (R::c(-2.0) * ln[i]).sqrt());
+    (
+        std::array::from_fn(|i| r[i] * c[i]),
+        std::array::from_fn(|i| r[i] * s[i]),
+    )
 }
 
 #[cfg(test)]
