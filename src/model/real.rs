@@ -34,6 +34,14 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     /// Natural logarithm of each of `x` (positive, normal): the model's own
     /// (`ln_f32`) in f32, the library's in f64.
     fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
+    /// The four values of a table cell in one vector register (`wide`'s
+    /// f32x4 or f64x4), for the lookup's interpolation: the same IEEE
+    /// operations as four scalar ones.
+    type Cell4: Copy;
+    fn cell4(v: [Self; 4]) -> Self::Cell4;
+    /// `a + (b - a) t` of each value.
+    fn cell4_lerp(a: Self::Cell4, b: Self::Cell4, t: Self) -> Self::Cell4;
+    fn cell4_values(v: Self::Cell4) -> [Self; 4];
     /// Sine and cosine of `x` (rad), as `sin_cos_lanes`.
     #[inline(always)]
     fn sin_cos_fast(self) -> (Self, Self) {
@@ -66,6 +74,19 @@ impl Real for f32 {
     #[inline(always)]
     fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
         ln_f32(x)
+    }
+    type Cell4 = wide::f32x4;
+    #[inline(always)]
+    fn cell4(v: [Self; 4]) -> Self::Cell4 {
+        wide::f32x4::from(v)
+    }
+    #[inline(always)]
+    fn cell4_lerp(a: Self::Cell4, b: Self::Cell4, t: Self) -> Self::Cell4 {
+        a + (b - a) * wide::f32x4::splat(t)
+    }
+    #[inline(always)]
+    fn cell4_values(v: Self::Cell4) -> [Self; 4] {
+        v.to_array()
     }
     #[inline(always)]
     fn index(self) -> usize {
@@ -101,6 +122,19 @@ impl Real for f64 {
     #[inline(always)]
     fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
         x.map(f64::ln)
+    }
+    type Cell4 = wide::f64x4;
+    #[inline(always)]
+    fn cell4(v: [Self; 4]) -> Self::Cell4 {
+        wide::f64x4::from(v)
+    }
+    #[inline(always)]
+    fn cell4_lerp(a: Self::Cell4, b: Self::Cell4, t: Self) -> Self::Cell4 {
+        a + (b - a) * wide::f64x4::splat(t)
+    }
+    #[inline(always)]
+    fn cell4_values(v: Self::Cell4) -> [Self; 4] {
+        v.to_array()
     }
     #[inline(always)]
     fn index(self) -> usize {

@@ -188,14 +188,27 @@ fn cell_coord<R: Real>(x: R, x0: R, inv_dx: R, n: usize) -> (usize, R) {
     (i as usize, f - R::from_i32(i))
 }
 
+/// The eight cells from `base` (`nb` apart in sail angle, `plane` apart
+/// in speed) interpolated by the fractions `tb`, `tg`, `tv`: hull angle
+/// first, then sail angle, then speed, the four values of a cell at a time
+/// (`Real::cell4`). The one body of the scalar and the lane lookups.
 #[inline(always)]
-fn lerp4<R: Real>(a: [R; 4], b: [R; 4], t: R) -> [R; 4] {
-    [
-        a[0] + (b[0] - a[0]) * t,
-        a[1] + (b[1] - a[1]) * t,
-        a[2] + (b[2] - a[2]) * t,
-        a[3] + (b[3] - a[3]) * t,
-    ]
+pub(crate) fn interpolate<R: Real>(
+    cells: &[[R; 4]],
+    base: usize,
+    nb: usize,
+    plane: usize,
+    (tb, tg, tv): (R, R, R),
+) -> [R; 4] {
+    let w = &cells[base..base + plane + nb + 2];
+    let q = |i: usize| R::cell4(w[i]);
+    let c00 = R::cell4_lerp(q(0), q(1), tb);
+    let c10 = R::cell4_lerp(q(nb), q(nb + 1), tb);
+    let c01 = R::cell4_lerp(q(plane), q(plane + 1), tb);
+    let c11 = R::cell4_lerp(q(plane + nb), q(plane + nb + 1), tb);
+    let c0 = R::cell4_lerp(c00, c10, tg);
+    let c1 = R::cell4_lerp(c01, c11, tg);
+    R::cell4_values(R::cell4_lerp(c0, c1, tv))
 }
 
 impl<R: Real> Lookup<R> {
@@ -224,14 +237,7 @@ impl<R: Real> Lookup<R> {
         let nb = self.nb;
         let plane = nb * self.ng;
         let base = iv * plane + ig * nb + ib;
-        let c = &self.cells;
-        let c00 = lerp4(c[base], c[base + 1], tb);
-        let c10 = lerp4(c[base + nb], c[base + nb + 1], tb);
-        let c01 = lerp4(c[base + plane], c[base + plane + 1], tb);
-        let c11 = lerp4(c[base + plane + nb], c[base + plane + nb + 1], tb);
-        let c0 = lerp4(c00, c10, tg);
-        let c1 = lerp4(c01, c11, tg);
-        let r = lerp4(c0, c1, tv);
+        let r = interpolate(&self.cells, base, nb, plane, (tb, tg, tv));
         [r[0] * scale, r[1] * scale, r[2] * scale, r[3]]
     }
 }

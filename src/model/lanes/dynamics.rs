@@ -4,6 +4,7 @@
 //! operation.
 
 use super::{fast_atan2, wrap_pi, L, V2};
+use crate::model::aero::table::interpolate;
 use crate::model::aero::Lookup;
 use crate::model::dynamics as scalar;
 use crate::model::real::Real;
@@ -153,29 +154,12 @@ pub fn table_lookup<R: Real, const N: usize>(
     let scale = ratio * ratio;
     let nb = t.nb;
     let plane = nb * t.ng;
-    let c = &t.cells;
     // Each lane's eight cells interpolated as the scalar lookup does, four
     // values at a time (the cells are stored by cell, not by value).
-    let lerp4 = |a: [R; 4], b: [R; 4], t: R| -> [R; 4] {
-        [
-            a[0] + (b[0] - a[0]) * t,
-            a[1] + (b[1] - a[1]) * t,
-            a[2] + (b[2] - a[2]) * t,
-            a[3] + (b[3] - a[3]) * t,
-        ]
-    };
     let mut v: [L<R, N>; 4] = [L::zero(); 4];
     for k in 0..N {
         let base = iv[k] * plane + ig[k] * nb + ib[k];
-        let w = &c[base..base + plane + nb + 2];
-        let (tb, tg, tv) = (tb.0[k], tg.0[k], tv.0[k]);
-        let c00 = lerp4(w[0], w[1], tb);
-        let c10 = lerp4(w[nb], w[nb + 1], tb);
-        let c01 = lerp4(w[plane], w[plane + 1], tb);
-        let c11 = lerp4(w[plane + nb], w[plane + nb + 1], tb);
-        let c0 = lerp4(c00, c10, tg);
-        let c1 = lerp4(c01, c11, tg);
-        let r = lerp4(c0, c1, tv);
+        let r = interpolate(&t.cells, base, nb, plane, (tb.0[k], tg.0[k], tv.0[k]));
         for j in 0..4 {
             v[j].0[k] = r[j];
         }
