@@ -36,7 +36,7 @@
 //! (and `model::lanes::control::control_allocate` the lane version).
 
 use crate::model::aero::Lookup;
-use crate::model::dynamics::{aero_force, airflow, Airflow, Body, Controls, State};
+use crate::model::dynamics::{aero_force_at, airflow, Airflow, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::path::{Path, Tracking, Turn};
 use crate::model::real::{fast_atan2, wrap_pi, Real, V2};
@@ -325,7 +325,9 @@ pub fn control_begin<R: Real>(
     // nose turns to the need or the course, which the turn plan keeps
     // continuous: along a leg, round an arc, or from one leg to the next at
     // a pivot.
-    let drag = table.table_lookup(zero, zero, air.speed)[0] * body.drag_scale;
+    // The aligned hull's row of the table (its drag and the sail's lift).
+    let aligned = table.table_row(zero, air.speed);
+    let drag = table.table_at(&aligned, zero)[0] * body.drag_scale;
     // A tether's pull is part of what acts: the sail and engines supply the
     // rest (zero without one).
     let need = line_rest(f_req - line_across + upwind.scale(drag));
@@ -334,7 +336,7 @@ pub fn control_begin<R: Real>(
     // tilts only for the rest.
     let sail_on = cp.mode != Mode::Engines;
     let sail_lift = if sail_on {
-        half * table.table_lookup(zero, cp.sail_max, air.speed)[1].abs()
+        half * table.table_at(&aligned, cp.sail_max)[1].abs()
     } else {
         zero
     };
@@ -539,6 +541,7 @@ pub fn control_allocate<R: Real>(
     let mut best_limited = false;
     let mut best_cost = R::max_value();
     let mid = R::c(((SAIL_CANDIDATES - 1) / 2) as f64);
+    let row = table.table_row(air.beta, air.speed);
     for j in 0..SAIL_CANDIDATES {
         let frac = (R::c(j as f64) - mid) / mid;
         let sail = if sail_on {
@@ -546,7 +549,7 @@ pub fn control_allocate<R: Real>(
         } else {
             zero
         };
-        let (f_aero, m_aero, _) = aero_force(table, body, &air, sail);
+        let (f_aero, m_aero, _) = aero_force_at(table, body, &air, &row, sail);
         let wanted = f_req - line_across - f_aero;
         let rest = line_rest(wanted);
         let (mut f1, mut f2) = (zero, zero);

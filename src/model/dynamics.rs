@@ -10,7 +10,7 @@
 //! The Munk moment is part of the aerodynamic table and is not added here.
 //! `derivative` and `rk4_step` are the twins of the WGSL functions.
 
-use crate::model::aero::Lookup;
+use crate::model::aero::{Lookup, TableRow};
 use crate::model::real::{fast_atan2, Real, V2};
 use crate::model::tether::{tether_force, TetherParams, TetherStep};
 
@@ -131,7 +131,26 @@ pub fn aero_force<R: Real>(
     air: &Airflow<R>,
     sail: R,
 ) -> (V2<R>, R, R) {
-    let [p1, p2, m, mask] = table.table_lookup(air.beta, sail, air.speed);
+    aero_force_at(
+        table,
+        body,
+        air,
+        &table.table_row(air.beta, air.speed),
+        sail,
+    )
+}
+
+/// `aero_force` at the table row `row` of the airflow `air` (the
+/// allocation's sail candidates share one).
+#[inline(always)]
+pub fn aero_force_at<R: Real>(
+    table: &Lookup<R>,
+    body: &Body<R>,
+    air: &Airflow<R>,
+    row: &TableRow<R>,
+    sail: R,
+) -> (V2<R>, R, R) {
+    let [p1, p2, m, mask] = table.table_at(row, sail);
     let p1 = p1 * body.drag_scale;
     (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)
 }

@@ -12,7 +12,7 @@ pub mod table;
 use crate::error::{Error, Result};
 use crate::model::design::Design;
 pub use builtin::SemiEmpirical;
-pub use table::{AeroTable, Axis, Lookup, Source};
+pub use table::{AeroTable, Axis, Lookup, Source, TableRow};
 
 /// Resolution of a generated table.
 #[derive(Clone, Debug, PartialEq)]

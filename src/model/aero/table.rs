@@ -227,19 +227,50 @@ impl<R: Real> Lookup<R> {
     /// so they vanish smoothly as V -> 0.
     #[inline(always)]
     pub fn table_lookup(&self, beta: R, gamma: R, speed: R) -> [R; 4] {
+        self.table_at(&self.table_row(beta, speed), gamma)
+    }
+
+    /// The hull-angle and speed coordinates of a lookup, which lookups at
+    /// several sail angles share.
+    #[inline(always)]
+    pub fn table_row(&self, beta: R, speed: R) -> TableRow<R> {
         let g = &self.grid;
         let (ib, tb) = cell_coord(wrap_pi(beta), g.b0, g.inv_db, self.nb);
-        let (ig, tg) = cell_coord(gamma, g.g0, g.inv_dg, self.ng);
         let vc = speed.max(g.v_lo).min(g.v_hi);
         let (iv, tv) = cell_coord(vc, g.v0, g.inv_dv, self.nv);
         let ratio = speed / vc;
-        let scale = ratio * ratio;
+        TableRow {
+            ib,
+            tb,
+            iv,
+            tv,
+            scale: ratio * ratio,
+        }
+    }
+
+    /// `table_lookup` at sail angle `gamma` on the row `row`.
+    #[inline(always)]
+    pub fn table_at(&self, row: &TableRow<R>, gamma: R) -> [R; 4] {
+        let g = &self.grid;
+        let (ig, tg) = cell_coord(gamma, g.g0, g.inv_dg, self.ng);
         let nb = self.nb;
         let plane = nb * self.ng;
-        let base = iv * plane + ig * nb + ib;
-        let r = interpolate(&self.cells, base, nb, plane, (tb, tg, tv));
+        let base = row.iv * plane + ig * nb + row.ib;
+        let r = interpolate(&self.cells, base, nb, plane, (row.tb, tg, row.tv));
+        let scale = row.scale;
         [r[0] * scale, r[1] * scale, r[2] * scale, r[3]]
     }
+}
+
+/// A lookup's cell index and fraction in hull angle and in speed, and the
+/// V^2 scaling beyond the speed axis.
+#[derive(Clone, Copy, Debug)]
+pub struct TableRow<R> {
+    ib: usize,
+    tb: R,
+    iv: usize,
+    tv: R,
+    scale: R,
 }
 
 #[cfg(test)]

@@ -3,7 +3,8 @@
 //! operation.
 
 use super::dynamics::{
-    aero_force, airflow, table_lookup, Airflow, Body, Controls, State, TetherLoad,
+    aero_force_at, airflow, table_at, table_lookup, table_row, Airflow, Body, Controls, State,
+    TetherLoad,
 };
 use super::path::Tracking;
 use super::{fast_atan2, wrap_pi, L, M, V2};
@@ -143,12 +144,13 @@ pub fn control_begin<R: Real, const N: usize>(
     let line_across = line.force - line.radial.scale(line.force.dot(line.radial));
 
     // 2. Heading reference.
-    let drag = table_lookup(table, zero, zero, air.speed)[0] * body.drag_scale;
+    let aligned = table_row(table, zero, air.speed);
+    let drag = table_at(table, &aligned, zero)[0] * body.drag_scale;
     let need = line_rest(f_req - line_across + upwind.scale(drag));
     let need_axial = need.dot(upwind);
     let sail_on = cp.mode != Mode::Engines;
     let sail_lift = if sail_on {
-        half * table_lookup(table, zero, cp.sail_max, air.speed)[1].abs()
+        half * table_at(table, &aligned, cp.sail_max)[1].abs()
     } else {
         zero
     };
@@ -382,6 +384,7 @@ pub fn control_allocate<R: Real, const N: usize>(
     let mut best_cost = L::splat(R::max_value());
     let mid = R::c(((SAIL_CANDIDATES - 1) / 2) as f64);
     let (lo1, hi1, lo2, hi2) = (a.lo1, a.hi1, a.lo2, a.hi2);
+    let row = table_row(table, a.air.beta, a.air.speed);
     for j in 0..SAIL_CANDIDATES {
         let frac = L::splat((R::c(j as f64) - mid) / mid);
         let sail = if a.sail_on {
@@ -389,7 +392,7 @@ pub fn control_allocate<R: Real, const N: usize>(
         } else {
             zero
         };
-        let (f_aero, m_aero, _) = aero_force(table, body, &a.air, sail);
+        let (f_aero, m_aero, _) = aero_force_at(table, body, &a.air, &row, sail);
         let wanted = a.f_req - a.line_across - f_aero;
         let rest = line_rest(wanted);
         let (mut f1, mut f2) = (zero, zero);

@@ -136,8 +136,70 @@ fn cell_coord<R: Real, const N: usize>(
     (i.map(|i| i as usize), f - L::from_fn(|k| R::from_i32(i[k])))
 }
 
-/// Twin of `Lookup::table_lookup`: (P1, P2, M_P, mask) of each lane, the
-/// cells gathered lane by lane.
+/// Twin of `aero::TableRow`.
+#[derive(Clone, Copy, Debug)]
+pub struct TableRow<R, const N: usize> {
+    ib: [usize; N],
+    tb: L<R, N>,
+    iv: [usize; N],
+    tv: L<R, N>,
+    scale: L<R, N>,
+}
+
+/// Twin of `Lookup::table_row`.
+#[inline(always)]
+pub fn table_row<R: Real, const N: usize>(
+    t: &Lookup<R>,
+    beta: L<R, N>,
+    speed: L<R, N>,
+) -> TableRow<R, N> {
+    let g = &t.grid;
+    let (ib, tb) = cell_coord(wrap_pi(beta), g.b0, g.inv_db, t.nb);
+    let vc = speed.max(L::splat(g.v_lo)).min(L::splat(g.v_hi));
+    let (iv, tv) = cell_coord(vc, g.v0, g.inv_dv, t.nv);
+    let ratio = speed / vc;
+    TableRow {
+        ib,
+        tb,
+        iv,
+        tv,
+        scale: ratio * ratio,
+    }
+}
+
+/// Twin of `Lookup::table_at`: (P1, P2, M_P, mask) of each lane, the cells
+/// gathered lane by lane.
+#[inline(always)]
+pub fn table_at<R: Real, const N: usize>(
+    t: &Lookup<R>,
+    row: &TableRow<R, N>,
+    gamma: L<R, N>,
+) -> [L<R, N>; 4] {
+    let g = &t.grid;
+    let (ig, tg) = cell_coord(gamma, g.g0, g.inv_dg, t.ng);
+    let nb = t.nb;
+    let plane = nb * t.ng;
+    // Each lane's eight cells interpolated as the scalar lookup does, four
+    // values at a time (the cells are stored by cell, not by value).
+    let mut v: [L<R, N>; 4] = [L::zero(); 4];
+    for k in 0..N {
+        let base = row.iv[k] * plane + ig[k] * nb + row.ib[k];
+        let r = interpolate(
+            &t.cells,
+            base,
+            nb,
+            plane,
+            (row.tb.0[k], tg.0[k], row.tv.0[k]),
+        );
+        for j in 0..4 {
+            v[j].0[k] = r[j];
+        }
+    }
+    let scale = row.scale;
+    [v[0] * scale, v[1] * scale, v[2] * scale, v[3]]
+}
+
+/// Twin of `Lookup::table_lookup`.
 #[inline(always)]
 pub fn table_lookup<R: Real, const N: usize>(
     t: &Lookup<R>,
@@ -145,32 +207,21 @@ pub fn table_lookup<R: Real, const N: usize>(
     gamma: L<R, N>,
     speed: L<R, N>,
 ) -> [L<R, N>; 4] {
-    let g = &t.grid;
-    let (ib, tb) = cell_coord(wrap_pi(beta), g.b0, g.inv_db, t.nb);
-    let (ig, tg) = cell_coord(gamma, g.g0, g.inv_dg, t.ng);
-    let vc = speed.max(L::splat(g.v_lo)).min(L::splat(g.v_hi));
-    let (iv, tv) = cell_coord(vc, g.v0, g.inv_dv, t.nv);
-    let ratio = speed / vc;
-    let scale = ratio * ratio;
-    let nb = t.nb;
-    let plane = nb * t.ng;
-    // Each lane's eight cells interpolated as the scalar lookup does, four
-    // values at a time (the cells are stored by cell, not by value).
-    let mut v: [L<R, N>; 4] = [L::zero(); 4];
-    for k in 0..N {
-        let base = iv[k] * plane + ig[k] * nb + ib[k];
-        let r = interpolate(&t.cells, base, nb, plane, (tb.0[k], tg.0[k], tv.0[k]));
-        for j in 0..4 {
-            v[j].0[k] = r[j];
-        }
-    }
-    let value = |j: usize| v[j];
-    [
-        value(0) * scale,
-        value(1) * scale,
-        value(2) * scale,
-        value(3),
-    ]
+    table_at(t, &table_row(t, beta, speed), gamma)
+}
+
+/// Twin of `dynamics::aero_force_at`.
+#[inline(always)]
+pub fn aero_force_at<R: Real, const N: usize>(
+    table: &Lookup<R>,
+    body: &Body<R, N>,
+    air: &Airflow<R, N>,
+    row: &TableRow<R, N>,
+    sail: L<R, N>,
+) -> (V2<R, N>, L<R, N>, L<R, N>) {
+    let [p1, p2, m, mask] = table_at(table, row, sail);
+    let p1 = p1 * body.drag_scale;
+    (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)
 }
 
 /// Twin of `dynamics::aero_force`.
@@ -181,9 +232,13 @@ pub fn aero_force<R: Real, const N: usize>(
     air: &Airflow<R, N>,
     sail: L<R, N>,
 ) -> (V2<R, N>, L<R, N>, L<R, N>) {
-    let [p1, p2, m, mask] = table_lookup(table, air.beta, sail, air.speed);
-    let p1 = p1 * body.drag_scale;
-    (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)
+    aero_force_at(
+        table,
+        body,
+        air,
+        &table_row(table, air.beta, air.speed),
+        sail,
+    )
 }
 
 /// The tether of N trajectories during one step (twin of
