@@ -66,6 +66,20 @@ fn clamp<R: Real, const N: usize>(x: L<R, N>, lo: L<R, N>, hi: L<R, N>) -> L<R, 
     x.max(lo).min(hi)
 }
 
+/// What is left of the force `v` once the line takes its part towards the
+/// anchor within the winch's band (the `line_rest` closures of
+/// `control::control_begin` and `control::control_allocate`).
+#[inline(always)]
+fn line_rest<R: Real, const N: usize>(
+    v: V2<R, N>,
+    radial: V2<R, N>,
+    hold_min: L<R, N>,
+    hold_max: L<R, N>,
+) -> V2<R, N> {
+    let wanted = -v.dot(radial);
+    v + radial.scale(clamp(wanted, hold_min, hold_max))
+}
+
 /// Twin of `engines::engine_power`.
 #[inline(always)]
 pub fn engine_power<R: Real, const N: usize>(
@@ -135,12 +149,7 @@ pub fn control_begin<R: Real, const N: usize>(
         V2::select(n.gt(cp.max_force), f.scale(cp.max_force / n), f)
     };
     let mut f_req = V2::select(abandoned, V2::zero(), force_for(one));
-    let line_rest = |v: V2<R, N>| {
-        let wanted = -v.dot(line.radial);
-        v + line
-            .radial
-            .scale(clamp(wanted, line.hold_min, line.hold_max))
-    };
+    let line_rest = |v: V2<R, N>| line_rest(v, line.radial, line.hold_min, line.hold_max);
     let line_across = line.force - line.radial.scale(line.force.dot(line.radial));
 
     // 2. Heading reference.
@@ -371,10 +380,7 @@ pub fn control_allocate<R: Real, const N: usize>(
 ) -> Chosen<R, N> {
     let zero = L::zero();
     let half = L::c(0.5);
-    let line_rest = |v: V2<R, N>| {
-        let wanted = -v.dot(a.line_radial);
-        v + a.line_radial.scale(clamp(wanted, a.hold_min, a.hold_max))
-    };
+    let line_rest = |v: V2<R, N>| line_rest(v, a.line_radial, a.hold_min, a.hold_max);
     let mut best = super::dynamics::Controls {
         sail: zero,
         f1: zero,

@@ -132,8 +132,12 @@ fn cell_coord<R: Real, const N: usize>(
     let f = ((x - L::splat(x0)) * L::splat(inv_dx))
         .max(L::zero())
         .min(L::c((n - 1) as f64));
-    let i = f.0.map(|v| v.floor_i32().min(n as i32 - 2));
-    (i.map(|i| i as usize), f - L::from_fn(|k| R::from_i32(i[k])))
+    let (mut idx, mut whole) = ([0usize; N], L::zero());
+    for k in 0..N {
+        let i = f.0[k].floor_i32().min(n as i32 - 2);
+        (idx[k], whole.0[k]) = (i as usize, R::from_i32(i));
+    }
+    (idx, f - whole)
 }
 
 /// Twin of `aero::TableRow`.

@@ -67,7 +67,13 @@ impl<R: Real, const N: usize> L<R, N> {
     /// Applies a scalar function lane by lane.
     #[inline(always)]
     pub fn map(self, f: impl Fn(R) -> R) -> Self {
-        Self(self.0.map(f))
+        // A loop, not `array::map`, which is not always inlined (and then
+        // runs without the instruction set of the caller).
+        let mut out = self.0;
+        for v in out.iter_mut() {
+            *v = f(*v);
+        }
+        Self(out)
     }
     #[inline(always)]
     fn zip(self, o: Self, f: impl Fn(R, R) -> R) -> Self {
@@ -127,7 +133,11 @@ impl<R: Real, const N: usize> L<R, N> {
     /// Whether each lane is finite.
     #[inline(always)]
     pub fn is_finite(self) -> M<N> {
-        M(self.0.map(R::is_finite))
+        let mut m = M::splat(false);
+        for i in 0..N {
+            m.0[i] = self.0[i].is_finite();
+        }
+        m
     }
     /// `a` where `m` holds, else `b`, lane by lane.
     #[inline(always)]
