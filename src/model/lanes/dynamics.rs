@@ -3,6 +3,9 @@
 //! `Lookup::table_lookup` and `tether::tether_force`, operation for
 //! operation.
 
+// Lane code walks several per-lane arrays with one index.
+#![allow(clippy::needless_range_loop)]
+
 use super::{fast_atan2, wrap_pi, L, V2};
 use crate::model::aero::table::interpolate;
 use crate::model::aero::Lookup;
