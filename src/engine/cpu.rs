@@ -3,12 +3,12 @@
 //! Each trajectory is independent and its random numbers are keyed by its
 //! index, so the thread count and chunk size change the speed, never the
 //! answers. The lane engine (the default) flies each worker's trajectories
-//! N at a time (8 in f32, 4 in f64): every step runs `flight::step_begin`
-//! per lane, the lane RK4 step (`model::lanes`) for all N, and
-//! `flight::step_end` per lane, and a lane whose trajectory ends takes the
-//! next one from the worker's queue at once. Each lane computes exactly what
-//! the scalar engine (the reference, `--cpu-engine scalar`) computes for its
-//! trajectory, so the two write the same bits.
+//! N at a time in lane form (`model::lanes::flight`; 16 x f32 or 8 x f64
+//! with AVX2, 8 x f32 or 4 x f64 on the baseline, `Isa`), and a lane whose
+//! trajectory ends takes the next one from the worker's queue at the next
+//! control instant. Each lane computes exactly what the scalar engine (the
+//! reference, `--backend cpu-scalar`) computes for its trajectory, so the
+//! two write the same bits.
 
 use super::{Engine, Precision, RunOutput, Timings};
 use crate::error::{Error, Result};
@@ -251,7 +251,7 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
     slots[0] = Some(first);
     let mut active = M::<N>::splat(false);
     active.0[0] = true;
-    let mut fresh = true;
+    let mut fresh = false;
     // Lanes start their trajectories only at control instants of the
     // worker's step count, so that every busy lane is at a control instant
     // at the same step (a refilled lane waits at most one control period).
@@ -294,7 +294,7 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
             let (k, ended) = (flights.k[i], flights.ended[i]);
             // As `fly`: a blown-off or numerical end leaves no trace row.
             let over = matches!(ended, Some(Outcome::BlownOff | Outcome::Numerical));
-            let end = over || ended.is_some() || k == ctx.steps;
+            let end = ended.is_some() || k == ctx.steps;
             let sl = slots[i].as_mut().unwrap();
             if !over {
                 if let Some(tr) = sl.trace.as_mut() {

@@ -196,6 +196,15 @@ fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
     x.max(lo).min(hi)
 }
 
+/// What is left of the force `v` once the line takes its part towards the
+/// anchor (along `radial`, the horizontal unit vector from the anchor)
+/// within the winch's band [`hold_min`, `hold_max`], N.
+#[inline(always)]
+fn line_rest<R: Real>(v: V2<R>, radial: V2<R>, hold_min: R, hold_max: R) -> V2<R> {
+    let wanted = -v.dot(radial);
+    v + radial.scale(clamp(wanted, hold_min, hold_max))
+}
+
 /// What the allocation over sail angles works from (stages 1 and 2 of
 /// the controller, and the allocation's limits).
 #[derive(Clone, Copy, Debug)]
@@ -305,12 +314,7 @@ pub fn control_begin<R: Real>(
     // for the rest (across the line, and outward when the line would
     // otherwise go slack, or inward beyond the ceiling). Without a tether
     // the band is empty and nothing is taken.
-    let line_rest = |v: V2<R>| {
-        let wanted = -v.dot(line.radial);
-        v + line
-            .radial
-            .scale(clamp(wanted, line.hold_min, line.hold_max))
-    };
+    let line_rest = |v: V2<R>| line_rest(v, line.radial, line.hold_min, line.hold_max);
     // The line's force across itself (its drag), which acts whatever the
     // winch does.
     let line_across = line.force - line.radial.scale(line.force.dot(line.radial));
@@ -529,10 +533,7 @@ pub fn control_allocate<R: Real>(
         inv_ref2,
         ..
     } = *a;
-    let line_rest = |v: V2<R>| {
-        let wanted = -v.dot(line_radial);
-        v + line_radial.scale(clamp(wanted, hold_min, hold_max))
-    };
+    let line_rest = |v: V2<R>| line_rest(v, line_radial, hold_min, hold_max);
     let mut best = Controls {
         sail: zero,
         f1: zero,

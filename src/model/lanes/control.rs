@@ -66,9 +66,7 @@ fn clamp<R: Real, const N: usize>(x: L<R, N>, lo: L<R, N>, hi: L<R, N>) -> L<R, 
     x.max(lo).min(hi)
 }
 
-/// What is left of the force `v` once the line takes its part towards the
-/// anchor within the winch's band (the `line_rest` closures of
-/// `control::control_begin` and `control::control_allocate`).
+/// Twin of `control::line_rest`.
 #[inline(always)]
 fn line_rest<R: Real, const N: usize>(
     v: V2<R, N>,
@@ -306,64 +304,6 @@ pub struct Allocation<R, const N: usize> {
     pub tol: L<R, N>,
     pub inv_ref2: L<R, N>,
     pub q: L<R, N>,
-}
-
-impl<R: Real, const N: usize> Allocation<R, N> {
-    /// Lanes from the scalar allocations of N trajectories of one run.
-    pub fn from_fn(mut f: impl FnMut(usize) -> scalar::Allocation<R>) -> Self {
-        let a: [scalar::Allocation<R>; N] = std::array::from_fn(&mut f);
-        #[inline(always)]
-        fn lane<R: Real, const N: usize>(
-            a: &[scalar::Allocation<R>; N],
-            g: impl Fn(&scalar::Allocation<R>) -> R,
-        ) -> L<R, N> {
-            L::from_fn(|i| g(&a[i]))
-        }
-        #[inline(always)]
-        fn vector<R: Real, const N: usize>(
-            a: &[scalar::Allocation<R>; N],
-            g: impl Fn(&scalar::Allocation<R>) -> crate::model::real::V2<R>,
-        ) -> V2<R, N> {
-            V2::from_fn(|i| g(&a[i]))
-        }
-        let l = |g: fn(&scalar::Allocation<R>) -> R| lane(&a, g);
-        let v = |g: fn(&scalar::Allocation<R>) -> crate::model::real::V2<R>| vector(&a, g);
-        Self {
-            sail_on: a[0].sail_on,
-            engines_on: a[0].engines_on,
-            abandoned: M(std::array::from_fn(|i| a[i].abandoned)),
-            vane: M(std::array::from_fn(|i| a[i].vane)),
-            w_vane: l(|a| a.w_vane),
-            air: Airflow {
-                speed: l(|a| a.air.speed),
-                flow: v(|a| a.air.flow),
-                beta: l(|a| a.air.beta),
-            },
-            axis: v(|a| a.axis),
-            axial_airspeed: l(|a| a.axial_airspeed),
-            prev_sail: l(|a| a.prev_sail),
-            sail_step: l(|a| a.sail_step),
-            sail_max: l(|a| a.sail_max),
-            f_req: v(|a| a.f_req),
-            line_across: v(|a| a.line_across),
-            line_radial: v(|a| a.line_radial),
-            hold_min: l(|a| a.hold_min),
-            hold_max: l(|a| a.hold_max),
-            line_moment: l(|a| a.line_moment),
-            yaw_accel: l(|a| a.yaw_accel),
-            yaw_rate: l(|a| a.yaw_rate),
-            k_d: l(|a| a.k_d),
-            m_damp: l(|a| a.m_damp),
-            lo1: l(|a| a.lo1),
-            hi1: l(|a| a.hi1),
-            lo2: l(|a| a.lo2),
-            hi2: l(|a| a.hi2),
-            shrink: l(|a| a.shrink),
-            tol: l(|a| a.tol),
-            inv_ref2: l(|a| a.inv_ref2),
-            q: l(|a| a.q),
-        }
-    }
 }
 
 /// The controls of N trajectories (twin of `dynamics::Controls`) and, per

@@ -9,11 +9,14 @@
 //! computed. The element loops are plain fixed-size array code, which the
 //! compiler turns into vector instructions for the target it compiles for.
 //! Each function here is the twin of the scalar function of the same name
-//! (`dynamics.rs`: `src/model/dynamics.rs`, `src/model/tether.rs` and the
-//! table lookup of `src/model/aero/table.rs`; `control.rs`: the
-//! controller's allocation and the engines' power; `wind.rs`: the per-step
-//! wind generator, not yet flown by the engine), and is tested against it
-//! bit for bit.
+//! (`dynamics.rs`: `src/model/dynamics.rs`, the line's load of
+//! `src/model/tether.rs` and the table lookup of `src/model/aero/table.rs`;
+//! `control.rs`: the controller and the engines' power; `path.rs`:
+//! guidance and the tracking error; `tether.rs`: the winch; `wind.rs`: the
+//! per-step wind generator; `flight.rs`: the step loop of
+//! `src/model/flight.rs`). The kernels are tested against the scalar
+//! functions bit for bit, and the whole lane engine against the scalar one
+//! (`tests/suite/lanes.rs`).
 
 pub mod control;
 pub mod dynamics;

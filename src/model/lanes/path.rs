@@ -89,7 +89,7 @@ pub fn path_track<R: Real, const N: usize>(
     }
     let s = Segments::gather(&g.segments, idx);
     let prev = Segments::gather(&g.segments, idx.map(|i| i.max(1) - 1));
-    let next_start = Segments::gather(&g.segments, idx.map(|i| (i + 1).min(last))).start;
+    let next_start = V2::from_fn(|i| g.segments[(idx[i] + 1).min(last)].start);
     let has_prev = M(idx.map(|i| i > 0));
     let has_next = M(idx.map(|i| i < last));
     let along = (pos - s.start).dot(s.tangent);
