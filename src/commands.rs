@@ -333,9 +333,26 @@ pub fn execute(
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let summary = complete_run(run, staged.dir(), &out, wall, how)?;
+    if let Some(s) = run.shard {
+        // What merge verifies: every file of the shard as it was written.
+        let ran = format!("{} {}", summary.backend, summary.precision);
+        crate::study::Manifest::write(staged.dir(), &shard_key(&s), &ran)?;
+    }
     finish(staged.dir(), &summary)?;
     staged.commit()?;
     Ok(summary)
+}
+
+/// The key of a shard's manifest.
+fn shard_key(s: &scenario::Shard) -> String {
+    format!(
+        "shard {}/{} (trajectories {} to {} of {})",
+        s.index,
+        s.shards,
+        s.first_id,
+        (s.first_id + s.count).saturating_sub(1),
+        s.total
+    )
 }
 
 /// Writes the data files and report of a flown (or merged) run into `dir`:
@@ -418,6 +435,82 @@ fn machine_memory_bytes() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
+/// Address space a run may still map, bytes: the soft RLIMIT_AS (`ulimit
+/// -v`, from `/proc/self/limits`) less what the process maps now
+/// (`VmSize`) and an allowance for the allocator's per-thread arenas and
+/// the threads' stacks; `None` when unlimited or unknown.
+fn address_space_left_bytes(threads: usize) -> Option<f64> {
+    let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
+    let soft: f64 = line
+        .trim_start_matches("Max address space")
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()?;
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let vm_kib: f64 = status
+        .lines()
+        .find(|l| l.starts_with("VmSize:"))
+        .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        .unwrap_or(0.0);
+    let allowance = (threads as f64 + 1.0) * 72.0 * (1u64 << 20) as f64;
+    Some((soft - vm_kib * 1024.0 - allowance).max(0.0))
+}
+
+/// Memory the process's cgroup (v2) may still use, bytes: its `memory.max`
+/// less its `memory.current`, with the cgroup's folder; `None` when there
+/// is no limit or no cgroup v2.
+fn cgroup_memory_left_bytes() -> Option<(f64, PathBuf)> {
+    let cgroup = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let rel = cgroup.lines().find_map(|l| l.strip_prefix("0::"))?;
+    let dir = Path::new("/sys/fs/cgroup").join(rel.trim_start_matches('/'));
+    let max: f64 = std::fs::read_to_string(dir.join("memory.max"))
+        .ok()?
+        .trim()
+        .parse()
+        .ok()?;
+    let current: f64 = std::fs::read_to_string(dir.join("memory.current"))
+        .ok()
+        .and_then(|t| t.trim().parse().ok())
+        .unwrap_or(0.0);
+    Some(((max - current).max(0.0), dir))
+}
+
+/// The memory a run may use, bytes, and what sets it: the smallest of
+/// `--max-memory-gib` (else half the machine's memory), the address space
+/// left under RLIMIT_AS and what the cgroup's `memory.max` leaves.
+fn memory_limit(limit_gib: Option<f64>, threads: usize) -> Option<(f64, String)> {
+    let mut limits: Vec<(f64, String)> = Vec::new();
+    match limit_gib {
+        Some(l) => limits.push((l * GIB, "--max-memory-gib".into())),
+        None => {
+            if let Some(m) = machine_memory_bytes() {
+                limits.push((0.5 * m, "half this machine's memory".into()));
+            }
+        }
+    }
+    if let Some(a) = address_space_left_bytes(threads) {
+        limits.push((
+            a,
+            "the address space the process may still map under its limit (RLIMIT_AS, ulimit -v)"
+                .into(),
+        ));
+    }
+    if let Some((c, dir)) = cgroup_memory_left_bytes() {
+        limits.push((
+            c,
+            format!(
+                "what the cgroup's memory limit leaves ({})",
+                dir.join("memory.max").display()
+            ),
+        ));
+    }
+    limits.into_iter().min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
 const GIB: f64 = (1u64 << 30) as f64;
 
 /// Bytes of full-resolution traces of `count` trajectories of `plan`.
@@ -438,8 +531,8 @@ pub fn memory_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
         + plan.table.cells.len() as f64 * (32.0 + 16.0)
 }
 
-/// Refuses a run whose estimated memory exceeds `limit_gib`, or half the
-/// machine's memory when no limit is given.
+/// Refuses, before flying, a run whose estimated memory exceeds what it may
+/// use (`memory_limit`), naming the limit that binds.
 fn check_memory(
     plan: &crate::model::Plan,
     traces: u32,
@@ -454,10 +547,8 @@ fn check_memory(
             });
         }
     }
-    let Some(limit) = limit_gib
-        .map(|l| l * GIB)
-        .or_else(|| machine_memory_bytes().map(|m| 0.5 * m))
-    else {
+    let threads = rayon::current_num_threads();
+    let Some((limit, what)) = memory_limit(limit_gib, threads) else {
         return Ok(());
     };
     let need = memory_estimate(plan, traces);
@@ -466,13 +557,17 @@ fn check_memory(
             flag: "--trajectories (or monte_carlo.trajectories)".into(),
             value: plan.trajectories.to_string(),
             valid: format!(
-                "the run would need about {:.1} GiB ({} trajectories at {:.2} kB each, traces and table), \
-                 more than the limit of {:.1} GiB ({}); fly fewer trajectories or raise --max-memory-gib",
+                "the run would need about {:.2} GiB ({} trajectories at {:.2} kB each, traces and table), \
+                 more than the {:.2} GiB allowed by {what}; fly fewer trajectories{}",
                 need / GIB,
                 plan.trajectories,
                 (need - trace_bytes(traces, plan)) / plan.trajectories.max(1) as f64 / 1e3,
                 limit / GIB,
-                if limit_gib.is_some() { "--max-memory-gib" } else { "half this machine's memory" }
+                if what.starts_with("--max") || what.starts_with("half") {
+                    " or raise --max-memory-gib"
+                } else {
+                    ", or shard the run (--shard I/N) and merge the shards"
+                }
             ),
         });
     }
@@ -667,6 +762,11 @@ fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
         m.get("rms_cross_track_m"),
         m.get("time_in_corridor_frac"),
     );
+    if m.n == 0 {
+        say!("  completed missions: none, so no energy or tracking statistics of completed missions (summary.json has those of every trajectory flown under metrics_flown)");
+        say!("  wrote {}", dir.display());
+        return Ok(());
+    }
     say!(
         "  completed missions (n = {}): energy median {:.1} kJ (95 % interval {:.1} .. {:.1}, P95 {:.1}), RMS cross-track median {:.2} m (P95 {:.2}), in corridor {:.1} %",
         m.n,
@@ -1290,6 +1390,9 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         no_report: false,
         max_memory_gib: args.max_memory_gib,
     };
+    // The study's folder stays in place while its cases are flown into
+    // it: it must be skysail's (or new, or empty) before any case is.
+    report::files::claim(&out)?;
     if let Some(which) = &args.case {
         return sweep_one(
             &study,
@@ -1391,14 +1494,15 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
 
 /// `skysail report DIR`: re-renders figures and page from a finished run.
 pub fn report_dir(dir: &Path) -> Result<()> {
+    // Re-rendered as a transaction too: a copy is rendered and replaces the
+    // folder only when every figure and the page succeeded. Staged first,
+    // so that a run killed mid-swap is restored before the folder is read.
+    let staged = report::Staged::begin(dir)?;
     if !dir.is_dir() {
         return Err(Error::io(dir, std::io::Error::from(std::io::ErrorKind::NotFound)).into());
     }
-    // Re-rendered as a transaction too: a copy is rendered and replaces the
-    // folder only when every figure and the page succeeded.
     report::data::RunData::load(dir)
         .with_context(|| format!("re-rendering the report in {}", dir.display()))?;
-    let staged = report::Staged::begin(dir)?;
     report::files::copy_tree(dir, staged.dir())?;
     report::render(staged.dir())
         .with_context(|| format!("re-rendering the report in {}", dir.display()))?;
@@ -1421,10 +1525,16 @@ pub fn table_plot(scenario: Option<&Path>, out: &Path) -> Result<()> {
         report::figures::table(&run.plan.table, points.as_deref()).map_err(|e| Error::Report {
             message: format!("rendering {} failed: {e}", out.display()),
         })?;
-    report::write_atomic(out, svg.as_bytes())?;
+    report::files::check_owned_file(out, TABLE_PLOT_SIGNATURE)?;
+    let svg = [TABLE_PLOT_SIGNATURE, svg.as_bytes()].concat();
+    report::write_atomic(out, &svg)?;
     say!("wrote {}", out.display());
     Ok(())
 }
+
+/// The first bytes of a `skysail table plot` figure (an XML comment before
+/// the SVG element), by which a later plot knows it may replace the file.
+const TABLE_PLOT_SIGNATURE: &[u8] = b"<!-- skysail table plot -->\n";
 
 /// `skysail table show`.
 pub fn table_show(scenario: Option<&Path>) -> Result<()> {
@@ -1567,6 +1677,7 @@ pub fn table_export(a: &crate::cli::ExportArgs) -> Result<()> {
             ]
         });
     let text = aero::csv::to_string(t, &form, run.plan.design.hull.cg_from_nose_m, at.as_ref());
+    report::files::check_owned_file(&a.out, aero::csv::SIGNATURE.as_bytes())?;
     report::write_atomic(&a.out, text.as_bytes())?;
     say!(
         "wrote {} ({} rows, {})",
@@ -1599,8 +1710,47 @@ pub fn table_check(a: &crate::cli::CheckArgs) -> Result<()> {
             *slot = Some(x);
         }
     }
+    // The scenario's policy and steps where it reads a campaign, so that
+    // `table check` accepts exactly the tables `run` accepts.
+    let spec = match &run.file {
+        Some(f) => {
+            let name = f.display().to_string();
+            let parsed = scenario::parse(&run.toml, &name)?;
+            let check = scenario::build::Check { file: &name };
+            Some(scenario::build::table_spec(
+                &check,
+                &parsed.aero,
+                &run.base_dir,
+            )?)
+        }
+        None => None,
+    };
+    let policy = match &spec {
+        Some(aero::TableSpec::Csv {
+            policy, steps: s, ..
+        }) => {
+            for (slot, given) in [
+                (&mut steps.beta_deg, s.beta_deg),
+                (&mut steps.gamma_deg, s.gamma_deg),
+                (&mut steps.speed_mps, s.speed_mps),
+            ] {
+                if slot.is_none() {
+                    *slot = given;
+                }
+            }
+            *policy
+        }
+        _ => aero::OutOfRange::Fill,
+    };
     let campaign = aero::csv::read(&a.file)?;
-    let (t, r) = campaign.to_table(&run.plan.design, aero::OutOfRange::Fill, &steps)?;
+    let (t, r) = campaign.to_table(&run.plan.design, policy, &steps)?;
+    // The table the engine would fly: grown to the full circle by the policy.
+    aero::extend(
+        &run.plan.design,
+        t.clone(),
+        policy,
+        &a.file.display().to_string(),
+    )?;
     say!("{}: valid table", a.file.display());
     say!("form: {}", aero::csv::describe(&campaign.form));
     emit(&describe_resampling(&r))?;
@@ -1672,43 +1822,69 @@ pub fn wind(
     let plan = &run.plan;
     let key = plan.key();
     let dt = plan.mission.step_s;
-    let mut text = String::from("t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg\n");
     let record = plan
         .climate
         .measured
         .as_ref()
         .map_or_else(Vec::new, |m| record_points::<f64>(m));
-    for id in 0..trajectories {
-        let p = WindParams::<f64>::new(&trajectory_wind(plan, id), dt);
-        let mut s = wind_init(&p, key, id);
-        let mut j = p.record_start;
-        for k in 0..=plan.steps() {
-            if k > 0 {
-                s = wind_step(&p, &s, key, id, k);
-            }
-            let mean = mean_wind(&p, &record, &mut j, k);
-            if k % stride == 0 {
-                let w = wind_vector(&p, &s, mean);
-                text += &format!(
-                    "{:.3},{id},{},{},{},{}\n",
-                    k as f64 * dt,
-                    w.x,
-                    w.y,
-                    w.norm(),
-                    from_deg(w)
-                );
+    let rows = trajectories as f64 * (plan.steps() / stride + 1) as f64;
+    let estimate = rows * WIND_ROW_BYTES;
+    if estimate > GIB {
+        eprintln!(
+            "writing about {:.1} GiB to {} ({rows:.3e} rows); --stride or fewer --trajectories make it smaller",
+            estimate / GIB,
+            out.display()
+        );
+    }
+    report::files::check_owned_file(out, WIND_SAMPLE_HEADER)?;
+    // Streamed row by row: memory stays bounded whatever the count.
+    report::files::write_atomic_with(out, |w| {
+        w.write_all(WIND_SAMPLE_HEADER)?;
+        for id in 0..trajectories {
+            let p = WindParams::<f64>::new(&trajectory_wind(plan, id), dt);
+            let mut s = wind_init(&p, key, id);
+            let mut j = p.record_start;
+            for k in 0..=plan.steps() {
+                if k > 0 {
+                    s = wind_step(&p, &s, key, id, k);
+                }
+                let mean = mean_wind(&p, &record, &mut j, k);
+                if k % stride == 0 {
+                    let v = wind_vector(&p, &s, mean);
+                    writeln!(
+                        w,
+                        "{:.3},{id},{},{},{},{}",
+                        k as f64 * dt,
+                        v.x,
+                        v.y,
+                        v.norm(),
+                        from_deg(v)
+                    )?;
+                }
             }
         }
-    }
-    report::write_atomic(out, text.as_bytes())?;
+        Ok(())
+    })?;
     say!(
-        "wrote {} ({} trajectories, {} s each)",
+        "wrote {} ({trajectories} {}, {} s each)",
         out.display(),
-        trajectories,
+        if trajectories == 1 {
+            "trajectory"
+        } else {
+            "trajectories"
+        },
         plan.mission.duration_s
     );
     Ok(())
 }
+
+/// The header of `skysail wind sample`'s file, also its signature.
+const WIND_SAMPLE_HEADER: &[u8] =
+    b"t_s,trajectory,wind_east_mps,wind_north_mps,speed_mps,from_deg\n";
+
+/// Bytes of one row of `skysail wind sample` (about: the times, id and four
+/// numbers printed in full), for the size said before a large file.
+const WIND_ROW_BYTES: f64 = 90.0;
 
 /// `skysail wind fit`: a record's wind-atlas statistics and the equivalent
 /// parametric climate.
@@ -1815,6 +1991,7 @@ pub fn wind_fit(a: &crate::cli::FitArgs) -> Result<()> {
         println!("{}\n{block}", fit.text());
     }
     if let Some(out) = &a.out {
+        report::files::check_owned_file(out, crate::model::wind::fit::SIGNATURE.as_bytes())?;
         report::write_atomic(out, block.as_bytes())?;
         eprintln!("wrote {}", out.display());
     }
@@ -1836,6 +2013,31 @@ pub fn join_shards(
     };
     let mut parts: Vec<(PathBuf, RunData, scenario::Shard)> = Vec::new();
     for dir in dirs {
+        // A folder without a manifest that is a whole run: say so.
+        if !dir.join("manifest.json").exists() {
+            if let Ok(d) = RunData::load(dir) {
+                if d.summary.shard.is_none() {
+                    return Err(malformed(
+                        dir,
+                        "is not a shard: its summary.json has no `shard` (merge joins the folders of `skysail run --shard I/N`)".into(),
+                    )
+                    .into());
+                }
+            }
+        }
+        // Every file as the shard wrote it, before anything of it is read.
+        let manifest = crate::study::verified(
+            dir,
+            &["summary.json", "trajectories.csv", "scenario.toml"],
+        )
+        .map_err(|why| {
+            malformed(
+                dir,
+                format!(
+                    "cannot be merged: {why} (a shard's manifest.json lists the size and SHA-256 of every file it wrote; fly the shard again)"
+                ),
+            )
+        })?;
         let data = RunData::load(dir)?;
         let shard = data.summary.shard.ok_or_else(|| {
             malformed(
@@ -1843,6 +2045,13 @@ pub fn join_shards(
                 "is not a shard: its summary.json has no `shard` (merge joins the folders of `skysail run --shard I/N`)".into(),
             )
         })?;
+        if manifest.key != shard_key(&shard) {
+            return Err(malformed(
+                dir,
+                "cannot be merged: its manifest.json belongs to another shard than its summary.json says".into(),
+            )
+            .into());
+        }
         if let Some((first, d0, s0)) = parts.first() {
             let (a, b) = (&d0.summary, &data.summary);
             for (field, x, y) in [
@@ -1986,6 +2195,28 @@ pub fn merge(
     quiet: bool,
     require: &[String],
 ) -> Result<()> {
+    // The output may be none of the inputs, nor hold one: replacing it
+    // would remove a shard.
+    let target = report::files::resolved(out)?;
+    for d in dirs {
+        let input = report::files::resolved(d)?;
+        if input.starts_with(&target) {
+            return Err(Error::Flag {
+                flag: "OUT (the merged run's folder, the first argument)".into(),
+                value: out.display().to_string(),
+                valid: format!(
+                    "is {} the shard {}; merge into a folder that is no shard and holds none",
+                    if input == target {
+                        "the same folder as"
+                    } else {
+                        "a folder holding"
+                    },
+                    d.display()
+                ),
+            }
+            .into());
+        }
+    }
     let (run, output, wall, n) = join_shards(dirs, require)?;
     let how = Execution {
         backend: Backend::Cpu,

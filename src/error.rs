@@ -9,7 +9,10 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A scenario field with a value outside its valid range.
-    #[error("{file}: field `{field}` = {value} is invalid: {valid}")]
+    #[error(
+        "{file}: field `{field}` = {} is invalid: {valid}",
+        crate::input::shown(value)
+    )]
     Field {
         file: String,
         field: String,

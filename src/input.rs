@@ -46,6 +46,73 @@ fn check_size(path: &Path, len: usize, limit: u64) -> Result<()> {
     Ok(())
 }
 
+/// Most characters of an input's value that a message shows.
+pub const MAX_SHOWN_CHARS: usize = 80;
+
+/// A value from an input file as a message may show it: at most
+/// `MAX_SHOWN_CHARS` characters (cut with `...`), control characters
+/// escaped, so that a message never carries more of a file than the one
+/// offending value.
+pub fn shown(value: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in value.chars().enumerate() {
+        if i == MAX_SHOWN_CHARS {
+            out.push_str("...");
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A parser's message with every quoted or back-quoted part (where parsers
+/// put the text they read) cut as `shown` cuts a value.
+pub fn cut_quotes(message: &str) -> String {
+    let mut out = String::new();
+    let mut rest = message;
+    while let Some(at) = rest.find(['"', '`']) {
+        let q = rest[at..].chars().next().unwrap_or('"');
+        out.push_str(&rest[..=at]);
+        let inner = &rest[at + 1..];
+        match inner.find(q) {
+            Some(end) => {
+                out.push_str(&shown(&inner[..end]));
+                out.push(q);
+                rest = &inner[end + 1..];
+            }
+            None => {
+                out.push_str(&shown(inner));
+                rest = "";
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A TOML parse error of `file` (whose text is `text`) as a message that
+/// names the line and column and shows none of the file's text.
+pub fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> Error {
+    let at = e.span().map(|span| {
+        let before = &text[..span.start.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        format!("line {line}, column {column}: ")
+    });
+    Error::Syntax {
+        file: file.to_string(),
+        message: format!(
+            "{}{}",
+            at.unwrap_or_default(),
+            cut_quotes(e.message().trim_end())
+        ),
+    }
+}
+
 /// SHA-256 of `bytes`, hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;

@@ -72,12 +72,21 @@ fn table_csv(path: &Path, required: &[&str], text: &[&str]) -> Result<Vec<Vec<Ce
             } else if s.is_empty() {
                 Cell::Number(f64::NAN)
             } else {
-                Cell::Number(s.parse::<f64>().map_err(|_| {
-                    malformed(
-                        path,
-                        format!("line {line}: {} = `{s}` is not a number", required[k]),
-                    )
-                })?)
+                Cell::Number(
+                    s.parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            malformed(
+                                path,
+                                format!(
+                                    "line {line}: {} = `{}` is not a finite number (skysail writes an undefined value as an empty cell)",
+                                    required[k],
+                                    crate::input::shown(s)
+                                ),
+                            )
+                        })?,
+                )
             });
         }
         rows.push(row);
@@ -229,8 +238,15 @@ impl RunData {
     /// Loads a finished run; a missing or malformed file is a clear error.
     pub fn load(dir: &Path) -> Result<Self> {
         let summary_path = dir.join("summary.json");
-        let summary: Summary = serde_json::from_str(&read(&summary_path)?)
-            .map_err(|e| malformed(&summary_path, format!("not a skysail summary: {e}")))?;
+        let summary: Summary = serde_json::from_str(&read(&summary_path)?).map_err(|e| {
+            malformed(
+                &summary_path,
+                format!(
+                    "not a skysail summary: {}",
+                    crate::input::cut_quotes(&e.to_string())
+                ),
+            )
+        })?;
         let results = read_results(&dir.join("trajectories.csv"))?;
         if results.len() != summary.trajectories as usize {
             return Err(malformed(

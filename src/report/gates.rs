@@ -126,6 +126,11 @@ const PLAIN: Quantity = Quantity {
     base: "1",
     units: &[],
 };
+const COUNT: Quantity = Quantity {
+    name: "count",
+    base: "trajectories",
+    units: &[],
+};
 
 /// The quantity of the number a metric name stands for.
 fn quantity_of_metric(name: &str) -> &'static Quantity {
@@ -181,7 +186,7 @@ fn resolve(key: &str) -> Result<(String, &'static Quantity), String> {
         match stat {
             [s] if STATS.contains(s) => Ok((
                 format!("{group}.{name}.{s}"),
-                if *s == "n" { &PLAIN } else { q },
+                if *s == "n" { &COUNT } else { q },
             )),
             [s, b] if INTERVAL_STATS.contains(s) && bound(b) => {
                 Ok((format!("{group}.{name}.{s}.{b}"), q))
@@ -197,11 +202,11 @@ fn resolve(key: &str) -> Result<(String, &'static Quantity), String> {
     let completed: Vec<&str> = COMPLETED_METRICS.iter().map(|(n, _)| *n).collect();
     let flown: Vec<&str> = FLOWN_METRICS.iter().map(|(n, _)| *n).collect();
     match parts.as_slice() {
-        ["success", s] if ["n", "k"].contains(s) => Ok((key.to_string(), &PLAIN)),
+        ["success", s] if ["n", "k"].contains(s) => Ok((key.to_string(), &COUNT)),
         ["success", "p"] => Ok((key.to_string(), &FRACTION)),
         ["success", "ci95", b] if bound(b) => Ok((key.to_string(), &FRACTION)),
         ["outcomes", o] if crate::model::flight::Outcome::parse(o).is_some() => {
-            Ok((key.to_string(), &PLAIN))
+            Ok((key.to_string(), &COUNT))
         }
         ["wind_limit_mps", s] if ["p90", "p50"].contains(s) => Ok((key.to_string(), &SPEED)),
         ["wind_limit_mps", s, b] if ["p90_ci95", "p50_ci95"].contains(s) && bound(b) => {
@@ -221,6 +226,30 @@ fn resolve(key: &str) -> Result<(String, &'static Quantity), String> {
              flown.<metric>.<statistic>, wall_s, throughput_traj_steps_per_s"
         )),
     }
+}
+
+/// Refuses a threshold (in the key's base unit) that the key's value can
+/// never be compared with meaningfully: infinite after the unit's scaling,
+/// a fraction outside 0..1 (0..100 %), a count that is not a whole number
+/// of trajectories or is negative.
+fn check_threshold(key: &str, quantity: &Quantity, t: f64, written: &str) -> Result<(), String> {
+    if !t.is_finite() {
+        return Err(format!(
+            "`{written}` is {t} {} after the unit's scaling; give a finite threshold",
+            quantity.base
+        ));
+    }
+    if quantity.name == FRACTION.name && !(0.0..=1.0).contains(&t) {
+        return Err(format!(
+            "`{key}` is a fraction: the threshold must be in 0 to 1 (0 to 100 %), not `{written}`"
+        ));
+    }
+    if quantity.name == COUNT.name && !(t >= 0.0 && t.fract() == 0.0) {
+        return Err(format!(
+            "`{key}` counts trajectories: the threshold must be a whole number 0 or more, not `{written}`"
+        ));
+    }
+    Ok(())
 }
 
 /// Parses one gate.
@@ -304,12 +333,14 @@ pub fn parse(text: &str) -> Result<Gate, String> {
                 )
             })?
     };
+    let threshold = number * factor;
+    check_threshold(&key, quantity, threshold, value).map_err(|why| bad(text, why))?;
     Ok(Gate {
         text: text.trim().to_string(),
         case,
         key,
         op,
-        threshold: number * factor,
+        threshold,
     })
 }
 

@@ -16,7 +16,7 @@ use crate::engine::RunOutput;
 use crate::error::{Error, Result};
 use crate::model::flight::{FlightResult, Outcome, TraceRow};
 use data::RunData;
-pub use files::{write_atomic, Staged};
+pub use files::{write_atomic, Staged, MARKER};
 use std::path::Path;
 pub use summary::{Statistics, Summary};
 

@@ -286,7 +286,8 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
     Ok(design)
 }
 
-fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<TableSpec> {
+/// The table a scenario's `[aero]` names, checked.
+pub fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<TableSpec> {
     let policy = match a.out_of_range.as_str() {
         "fill" => OutOfRange::Fill,
         "clamp" => OutOfRange::Clamp,
@@ -424,6 +425,24 @@ fn height(c: &Check, v: f64, shear: &Shear) -> Result<f64> {
     c.positive("wind.height_m", v, shear.min_height_m(), MAX_HEIGHT_M, "m")
 }
 
+/// The flight altitude where a wind profile carries the wind to it: above
+/// the profile's lowest height (twice the roughness length, at least
+/// 0.5 m), where the log law is defined.
+fn flight_height(c: &Check, altitude_m: f64, shear: &Shear) -> Result<f64> {
+    let lo = shear.min_height_m();
+    if altitude_m.is_nan() || altitude_m < lo {
+        return Err(c.fail(
+            "aerostat.altitude_m",
+            altitude_m,
+            format!(
+                "must be in [{lo}, 30000] m with a wind class or a measured record: the wind profile \
+                 carries the wind to the altitude only above twice the roughness length (at least 0.5 m)"
+            ),
+        ));
+    }
+    Ok(altitude_m)
+}
+
 fn climate(
     c: &Check,
     w: &WindFile,
@@ -507,6 +526,7 @@ fn climate(
                 ));
             };
             let profile = shear(c, w)?;
+            flight_height(c, altitude_m, &profile)?;
             let h = match w.height_m {
                 Some(h) => height(c, h, &profile)?,
                 None => altitude_m,
@@ -902,10 +922,12 @@ pub fn tether(c: &Check, t: &Option<TetherFile>, design: &Design) -> Result<Opti
             false,
             "m/s^2",
         )?,
+        // Electric winches convert at 0.6 to 0.95; below 5 % the winch's
+        // energy would be mostly loss and its figure meaningless.
         winch_efficiency: c.range(
             "tether.winch_efficiency",
             t.winch_efficiency,
-            0.0,
+            0.05,
             1.0,
             true,
             "",
@@ -925,6 +947,7 @@ pub const TETHER_MAX_OMEGA_DT: f64 = 1.0;
 /// m_eff) dt and the damping's c dt / m_eff within `TETHER_MAX_OMEGA_DT`.
 pub fn check_tether(c: &Check, plan: &crate::model::Plan) -> Result<()> {
     let Some(t) = &plan.tether else { return Ok(()) };
+    check_reach(c, plan, t)?;
     let m = &plan.mass;
     let lateral = (m.mass_kg + m.added_lateral_kg).min(m.mass_kg + m.added_axial_kg);
     let arm = plan.design.hull.cg_from_nose_m - t.attach_from_nose_m;
@@ -963,6 +986,76 @@ pub fn check_tether(c: &Check, plan: &crate::model::Plan) -> Result<()> {
     Ok(())
 }
 
+/// Distance from `p` to the segment `a`-`b`, m.
+fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let u = if l2 > 0.0 {
+        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - u * d[0]).hypot(p[1] - a[1] - u * d[1])
+}
+
+/// Shortest distance between two polylines (a single point is a polyline
+/// of one segment of length 0), m.
+fn polyline_gap(p: &[[f64; 2]], q: &[[f64; 2]]) -> f64 {
+    let segs = |v: &[[f64; 2]]| -> Vec<([f64; 2], [f64; 2])> {
+        if v.len() == 1 {
+            vec![(v[0], v[0])]
+        } else {
+            v.windows(2).map(|w| (w[0], w[1])).collect()
+        }
+    };
+    let mut best = f64::INFINITY;
+    for (a, b) in segs(p) {
+        for (c, d) in segs(q) {
+            let side = |p: [f64; 2], s: [f64; 2], e: [f64; 2]| {
+                (e[0] - s[0]) * (p[1] - s[1]) - (e[1] - s[1]) * (p[0] - s[0])
+            };
+            let crosses =
+                side(c, a, b) * side(d, a, b) < 0.0 && side(a, c, d) * side(b, c, d) < 0.0;
+            if crosses {
+                return 0.0;
+            }
+            // Two segments that do not cross are closest at an end point.
+            for (x, (s0, s1)) in [(a, (c, d)), (b, (c, d)), (c, (a, b)), (d, (a, b))] {
+                best = best.min(to_segment(x, s0, s1));
+            }
+        }
+    }
+    best
+}
+
+/// Refuses an anchor the line cannot reach the path from: the ground
+/// distance from the anchor (or the towing vehicle's path) to the mission
+/// path must be within sqrt(L^2 - h^2), with L the drum's length stretched
+/// by the free lift (L_max (1 + F_lift / EA)) and h the altitude.
+fn check_reach(c: &Check, plan: &crate::model::Plan, t: &Tether) -> Result<()> {
+    let stretched = t.max_length_m * (1.0 + t.free_lift_n / t.ea_n);
+    let h = plan.design.altitude_m;
+    let reach = (stretched * stretched - h * h).max(0.0).sqrt();
+    let (field, anchor): (&str, Vec<[f64; 2]>) = match &t.anchor {
+        Anchor::Fixed(p) => ("tether.anchor_m", vec![*p]),
+        Anchor::Towed { points_m, .. } => ("tether.anchor_path_m", points_m.clone()),
+    };
+    let gap = polyline_gap(&anchor, &plan.path.waypoints);
+    if gap > reach {
+        return Err(c.fail(
+            field,
+            format!("{gap:.1} m from the path"),
+            format!(
+                "must be within the line's reach of the path: {reach:.1} m on the ground \
+                 (max_length_m = {} m, stretched by the free lift to {stretched:.1} m, at an altitude of {h} m); \
+                 move the anchor or lengthen max_length_m",
+                t.max_length_m
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Default measurement height of a record, m (the standard 10 m of
 /// meteorological stations and of EPW files).
 pub const RECORD_HEIGHT_DEFAULT_M: f64 = 10.0;
@@ -995,6 +1088,7 @@ fn measured(
         }
     };
     let profile = shear(c, w)?;
+    flight_height(c, altitude_m, &profile)?;
     let h = height(c, w.height_m.unwrap_or(RECORD_HEIGHT_DEFAULT_M), &profile)?;
     let bridge_gap_s = match w.bridge_gap_s {
         Some(g) => Some(c.range("wind.bridge_gap_s", g, 0.0, 1e7, false, "s")?),
@@ -1214,6 +1308,13 @@ fn gains(c: &Check, g: &ControlFile, design: &Design) -> Result<Gains> {
             "needs sails, but the design has none (aerostat.sails.count = 0 or scale = 0); use \"engines\" or give the design sails",
         ));
     }
+    if mode == Mode::Sail && sails.max_angle_rad <= 0.0 {
+        return Err(c.fail(
+            "aerostat.sails.max_angle_deg",
+            0,
+            "must be above 0 deg when control.mode = \"sail\": the sail is the only actuator and must be able to turn",
+        ));
+    }
     Ok(Gains {
         mode,
         q: c.range("control.q", g.q, 0.0, 1e3, false, "m^2/W")?,
@@ -1327,15 +1428,18 @@ fn mission(c: &Check, m: &MissionFile) -> Result<Mission> {
     })
 }
 
+/// Most trajectories one run flies.
+pub const MAX_TRAJECTORIES: u32 = 100_000_000;
+
 /// Validates a parsed scenario file. `base_dir` resolves relative table paths.
 pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<Model> {
     let design = design(c, &f.aerostat)?;
     let mc = &f.monte_carlo;
-    if mc.trajectories == 0 || mc.trajectories > 100_000_000 {
+    if mc.trajectories == 0 || mc.trajectories > MAX_TRAJECTORIES {
         return Err(c.fail(
             "monte_carlo.trajectories",
             mc.trajectories,
-            "must be in [1, 100000000]",
+            format!("must be in [1, {MAX_TRAJECTORIES}]"),
         ));
     }
     if f.output.traces > super::MAX_TRACES {

@@ -6,6 +6,65 @@
 
 use serde::{Deserialize, Serialize};
 
+/// A seed as the scenario file holds it: an integer where TOML can hold it,
+/// else a string of decimal digits, so that every u64 round-trips.
+pub fn seed_value(seed: u64) -> toml::Value {
+    match i64::try_from(seed) {
+        Ok(i) => toml::Value::Integer(i),
+        Err(_) => toml::Value::String(seed.to_string()),
+    }
+}
+
+/// Reads a seed written by `seed_value`.
+fn seed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Seed {
+        Int(u64),
+        Text(String),
+    }
+    match Seed::deserialize(d) {
+        Ok(Seed::Int(v)) => Ok(v),
+        Ok(Seed::Text(t)) => t.parse::<u64>().map_err(|_| {
+            serde::de::Error::custom(
+                "invalid type: expected a whole number 0 to 18446744073709551615",
+            )
+        }),
+        Err(_) => Err(serde::de::Error::custom(
+            "invalid type: expected a whole number 0 to 18446744073709551615",
+        )),
+    }
+}
+
+/// `[x, y]`, exactly two numbers (serde alone takes the first two of a
+/// longer array and drops the rest).
+fn pair<E: serde::de::Error>(v: Vec<f64>) -> Result<[f64; 2], E> {
+    match v.as_slice() {
+        [x, y] => Ok([*x, *y]),
+        _ => Err(E::custom(format!(
+            "invalid type: {} numbers, expected exactly two numbers [x, y] in m",
+            v.len()
+        ))),
+    }
+}
+
+fn point<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    Option::<Vec<f64>>::deserialize(d)?.map(pair).transpose()
+}
+
+fn points<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
+    Option::<Vec<Vec<f64>>>::deserialize(d)?
+        .map(|v| v.into_iter().map(pair).collect())
+        .transpose()
+}
+
+fn seed_out<S: serde::Serializer>(seed: &u64, s: S) -> Result<S::Ok, S::Error> {
+    match i64::try_from(*seed) {
+        Ok(i) => s.serialize_i64(i),
+        Err(_) => s.serialize_str(&seed.to_string()),
+    }
+}
+
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
@@ -40,7 +99,9 @@ pub struct ScenarioFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TetherFile {
+    #[serde(deserialize_with = "point")]
     pub anchor_m: Option<[f64; 2]>,
+    #[serde(deserialize_with = "points")]
     pub anchor_path_m: Option<Vec<[f64; 2]>>,
     pub anchor_speed_mps: Option<f64>,
     pub attach_from_nose_m: f64,
@@ -386,11 +447,13 @@ pub struct GustsFile {
 #[serde(deny_unknown_fields)]
 pub struct PathFile {
     pub kind: Option<String>,
+    #[serde(default, deserialize_with = "point")]
     pub origin_m: Option<[f64; 2]>,
     pub length_m: Option<f64>,
     pub width_m: Option<f64>,
     pub line_spacing_m: Option<f64>,
     pub orientation_deg: Option<f64>,
+    #[serde(default, deserialize_with = "points")]
     pub points_m: Option<Vec<[f64; 2]>>,
     pub corridor_half_width_m: Option<f64>,
 }
@@ -442,6 +505,9 @@ impl Default for ControlFile {
 #[serde(deny_unknown_fields, default)]
 pub struct MonteCarloFile {
     pub trajectories: u32,
+    /// A whole number 0 to 2^64 - 1: a TOML integer up to 2^63 - 1, a
+    /// string of digits above (TOML integers are 64-bit signed).
+    #[serde(deserialize_with = "seed", serialize_with = "seed_out")]
     pub seed: u64,
     pub mass_sigma_frac: f64,
     pub drag_sigma_frac: f64,

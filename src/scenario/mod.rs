@@ -104,10 +104,7 @@ pub fn parse(text: &str, file: &str) -> Result<ScenarioFile> {
     toml::from_str(text).map_err(|e: toml::de::Error| {
         tagged_type_error(text, file)
             .or_else(|| field_error(text, file, &e))
-            .unwrap_or_else(|| Error::Syntax {
-                file: file.to_string(),
-                message: e.to_string().trim_end().to_string(),
-            })
+            .unwrap_or_else(|| crate::input::toml_error(file, text, &e))
     })
 }
 
@@ -233,11 +230,11 @@ pub fn from_file(
     overrides: &Overrides,
 ) -> Result<Run> {
     if let Some(n) = overrides.trajectories {
-        if n == 0 {
+        if n == 0 || n > build::MAX_TRAJECTORIES {
             return Err(Error::Flag {
                 flag: "--trajectories".into(),
-                value: "0".into(),
-                valid: "must be at least 1".into(),
+                value: n.to_string(),
+                valid: format!("must be 1 to {}", build::MAX_TRAJECTORIES),
             });
         }
         parsed.monte_carlo.trajectories = n;
@@ -289,11 +286,35 @@ pub fn from_file(
         toml: text,
         plan,
         traces: model.traces.min(model.trajectories),
-        output_dir: parsed.output.dir.as_ref().map(PathBuf::from),
+        output_dir: match &parsed.output.dir {
+            Some(d) => Some(output_dir(&check, d, base)?),
+            None => None,
+        },
         gates,
         base_dir: base.to_path_buf(),
         shard: None,
     })
+}
+
+/// `output.dir` of a scenario, resolved against `base` (the file's own
+/// folder): it must stay below that folder, so that a file received from
+/// someone else cannot choose a folder elsewhere on the machine.
+fn output_dir(check: &Check, dir: &str, base: &Path) -> Result<PathBuf> {
+    use std::path::Component;
+    let p = Path::new(dir);
+    let below = !dir.is_empty()
+        && p.components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+        && p.components().any(|c| matches!(c, Component::Normal(_)));
+    if !below {
+        return Err(check.fail(
+            "output.dir",
+            format!("\"{dir}\""),
+            "must be a folder below the scenario file's own folder: relative, without '..'; \
+             --out on the command line may name any place",
+        ));
+    }
+    Ok(base.join(p))
 }
 
 /// The gates of a run: `[require] gates` of `file`, then `--require`, each
@@ -401,13 +422,18 @@ pub fn effective_toml(text: &str, seed: u64, trajectories: u32, base: &Path) -> 
     if !doc.contains_key("monte_carlo") {
         doc["monte_carlo"] = toml_edit::table();
     }
+    // Where a run's folder goes is not part of its result: the written
+    // file, run again, writes to the default place or to --out.
+    if let Some(out) = doc.get_mut("output").and_then(|t| t.as_table_like_mut()) {
+        out.remove("dir");
+    }
     let mc = &mut doc["monte_carlo"];
-    // toml integers are i64; larger seeds are written as the scenario
-    // file accepts them (it reads u64), so keep the text when one is out of range.
-    let Ok(seed) = i64::try_from(seed) else {
-        return text.to_string();
+    // TOML integers are i64: a larger seed is written as a string of digits,
+    // which the scenario file reads back exactly.
+    mc["seed"] = match i64::try_from(seed) {
+        Ok(s) => toml_edit::value(s),
+        Err(_) => toml_edit::value(seed.to_string()),
     };
-    mc["seed"] = toml_edit::value(seed);
     mc["trajectories"] = toml_edit::value(trajectories as i64);
     doc.to_string()
 }

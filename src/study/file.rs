@@ -211,17 +211,13 @@ pub fn folder(s: &str) -> String {
 pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Result<Study> {
     let file = path.display().to_string();
     let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
-    let s: StudyFile = toml::from_str(&text).map_err(|e| Error::Syntax {
-        file: file.clone(),
-        message: e.to_string().trim_end().to_string(),
-    })?;
+    let s: StudyFile =
+        toml::from_str(&text).map_err(|e| crate::input::toml_error(&file, &text, &e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&s.base);
     let base_text = crate::input::read_text(&base_path, crate::input::MAX_SCENARIO_BYTES)?;
-    let mut base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::Syntax {
-        file: base_path.display().to_string(),
-        message: e.to_string().trim_end().to_string(),
-    })?;
+    let mut base: toml::Table = toml::from_str(&base_text)
+        .map_err(|e| crate::input::toml_error(&base_path.display().to_string(), &base_text, &e))?;
     resolve_files(&mut base, base_path.parent().unwrap_or(Path::new(".")));
 
     let mut axes = Vec::new();
@@ -434,7 +430,7 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
             apply(
                 &mut t,
                 "monte_carlo.seed",
-                &toml::Value::Integer(seed as i64),
+                &crate::scenario::file::seed_value(seed),
                 false,
             )
             .map_err(|m| err(&file, "seed", seed, &m))?;

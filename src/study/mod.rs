@@ -103,26 +103,37 @@ impl Manifest {
     }
 }
 
-/// Whether `dir` holds this case finished with the same key and its files
-/// exactly as they were written; `Err` says why not, for the log.
-pub fn finished(dir: &Path, key: &str) -> std::result::Result<(), String> {
+/// The manifest of `dir`, with every file it lists checked to be there
+/// with its size and SHA-256 as written, and each of `required` listed;
+/// `Err` says which file is not, for the message.
+pub fn verified(dir: &Path, required: &[&str]) -> std::result::Result<Manifest, String> {
     let path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&path).map_err(|_| "not finished earlier".to_string())?;
+    let text = std::fs::read_to_string(&path).map_err(|_| "has no manifest.json".to_string())?;
     let m: Manifest =
         serde_json::from_str(&text).map_err(|_| "its manifest.json is not readable".to_string())?;
-    if m.key != key {
-        return Err("its settings or engine changed".into());
-    }
-    for required in ["summary.json", "trajectories.csv"] {
-        if !m.files.contains_key(required) {
-            return Err(format!("its manifest does not list {required}"));
+    for r in required {
+        if !m.files.contains_key(*r) {
+            return Err(format!("its manifest does not list {r}"));
         }
     }
     for (rel, (size, hash)) in &m.files {
         let bytes = std::fs::read(dir.join(rel)).map_err(|_| format!("{rel} is missing"))?;
         if bytes.len() as u64 != *size || crate::input::sha256_hex(&bytes) != *hash {
-            return Err(format!("{rel} changed since the case finished"));
+            return Err(format!("{rel} changed since it was written"));
         }
+    }
+    Ok(m)
+}
+
+/// Whether `dir` holds this case finished with the same key and its files
+/// exactly as they were written; `Err` says why not, for the log.
+pub fn finished(dir: &Path, key: &str) -> std::result::Result<(), String> {
+    if !dir.join("manifest.json").exists() {
+        return Err("not finished earlier".into());
+    }
+    let m = verified(dir, &["summary.json", "trajectories.csv"])?;
+    if m.key != key {
+        return Err("its settings or engine changed".into());
     }
     Ok(())
 }
@@ -132,7 +143,10 @@ fn read_summary(dir: &Path) -> Result<Summary> {
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     serde_json::from_str(&text).map_err(|e| Error::Malformed {
         file: path.display().to_string(),
-        message: format!("not a skysail summary: {e}"),
+        message: format!(
+            "not a skysail summary: {}",
+            crate::input::cut_quotes(&e.to_string())
+        ),
     })
 }
 

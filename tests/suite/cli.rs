@@ -146,7 +146,7 @@ fn inconsistent_tables() {
         ("columns.csv", with_header("# force_axes = body\n"), vec!["columns.csv", "missing column `fx_n`", "in body axes"]),
         ("moment.csv", with_header("# moment_reference_from_nose_m = far\n"), vec!["moment.csv", "line 2", "is not a number"]),
         ("repeat.csv", format!("{good}30,10,4,1,1,1\n"), vec!["repeat.csv", "line 21", "repeats line 20"]),
-        ("speed.csv", good.replacen(",2,4,", ",0,4,", 1), vec!["speed.csv", "line 3", "speed_mps = 0 must be > 0"]),
+        ("speed.csv", good.replacen(",2,4,", ",0,4,", 1), vec!["speed.csv", "line 3", "speed_mps = 0 is outside [0.1, 100] m/s"]),
         ("sparse.csv", format!("{HEADER}0,0,2,1,1,1\n1,1,3,1,1,1\n2,2,4,1,1,1\n3,3,5,1,1,1\n4,4,6,1,1,1\n5,5,7,1,1,1\n6,6,8,1,1,1\n7,7,9,1,1,1\n"), vec!["sparse.csv", "do not form a grid", "8 of the 8 x 8 x 8"]),
         (
             "flat.csv",

@@ -155,7 +155,7 @@ fn csv_reader_names_line_column_and_value_of_every_defect() {
         ),
         (
             "time,speed_mps,from_deg\n2025-01-01T00:00,1,1\n2025-01-01T01:00Z,1,1\n",
-            "line 3, column 1 (time): \"2025-01-01T01:00Z\" has an offset, unlike the first time",
+            "line 3, column 1 (time): \"2025-01-01T01:00Z\" has a UTC offset, unlike the first time",
         ),
         (
             "time,speed_mps,from_deg\n2025-01-01T00:00,1,1\nJanuary 2nd,1,1\n",

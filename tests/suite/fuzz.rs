@@ -247,3 +247,413 @@ fn mutated_inputs_exit_cleanly_and_never_corrupt_outputs() {
         }
     }
 }
+
+/// A value longer than any message may show of an input (80 characters).
+const LONG: &str =
+    "LONGVALUE-0123456789-0123456789-0123456789-0123456789-0123456789-0123456789-0123456789-TAIL";
+
+/// Cell replacements for CSV inputs.
+const CELLS: &[&str] = &[
+    "",
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "1e30",
+    "1e300",
+    "1e-300",
+    "-1e300",
+    "x",
+    "2025-13-01T00:00",
+    "1e400",
+    LONG,
+];
+
+/// One line-level mutation of CSV text: 0 replace a cell, 1 drop the line,
+/// 2 repeat it, 3 swap it with the next, 4 cut it after its first field.
+fn mutate_lines(lines: &[String], at: usize, kind: u8, cell: usize, value: &str) -> Vec<String> {
+    let mut l = lines.to_vec();
+    let i = at % l.len();
+    match kind {
+        0 => {
+            let mut cells: Vec<String> = l[i].split(',').map(String::from).collect();
+            let c = cell % cells.len();
+            cells[c] = value.to_string();
+            l[i] = cells.join(",");
+        }
+        1 => {
+            l.remove(i);
+        }
+        2 => l.insert(i, lines[i].clone()),
+        3 if i + 1 < l.len() => l.swap(i, i + 1),
+        _ => {
+            let first = l[i].split(',').next().unwrap_or("").to_string();
+            l[i] = first;
+        }
+    }
+    l
+}
+
+/// Exit 0 or 2 without a panic, and no more of `LONG` in the messages than
+/// a field's value may show.
+fn assert_clean_and_quiet(out: &std::process::Output, what: &str) {
+    assert_clean_exit(out, what);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains("TAIL"),
+        "{what}: an input's bytes beyond 80 characters: {err}"
+    );
+}
+
+fn no_nan_written(dir: &std::path::Path, what: &str) {
+    for (file, bytes) in snapshot(dir) {
+        if file.ends_with(".csv") || file.ends_with(".json") {
+            let t = String::from_utf8_lossy(&bytes);
+            assert!(!t.contains("NaN") && !t.contains("inf"), "{file} of {what}");
+        }
+    }
+}
+
+#[test]
+fn mutated_records_campaigns_tethers_gates_and_shards_exit_cleanly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    // A fresh deterministic runner for each family of inputs.
+    let runner = || {
+        TestRunner::new_with_rng(
+            Config {
+                cases: 40,
+                failure_persistence: None,
+                ..Config::default()
+            },
+            TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+        )
+    };
+    let edits = prop::collection::vec(
+        (any::<usize>(), 0u8..5, any::<usize>(), 0..CELLS.len()),
+        1..4,
+    );
+    let run_quiet = |args: &[&str]| skysail().current_dir(dir).args(args).output().unwrap();
+
+    // Wind records, CSV and EPW, flown by a 30 s measured scenario.
+    let record =
+        std::fs::read_to_string(root().join("scenarios/climates/synthetic-farm-2025.csv")).unwrap();
+    let csv: Vec<String> = record.lines().take(400).map(String::from).collect();
+    let mut epw: Vec<String> = vec![
+        "LOCATION,Testville,-,XX,synthetic,000000,52.0,5.0,1.0,10.0".into(),
+        "DESIGN CONDITIONS,0".into(),
+        "TYPICAL/EXTREME PERIODS,0".into(),
+        "GROUND TEMPERATURES,0".into(),
+        "HOLIDAYS/DAYLIGHT SAVINGS,No,0,0,0".into(),
+        "COMMENTS 1,synthetic".into(),
+        "COMMENTS 2,for tests".into(),
+        "DATA PERIODS,1,1,Data,Sunday, 1/ 1,12/31".into(),
+    ];
+    for h in 1..=72u32 {
+        let (d, hh) = (1 + (h - 1) / 24, 1 + (h - 1) % 24);
+        epw.push(format!(
+            "2025,6,{d},{hh},60,A7A7A7A7*0?9?9?9?9?9?9?9,10.0,5.0,80,101000,0,0,300,0,0,0,0,0,0,0,{},{},5,5,10.0,77777,9,999999999,0,0.1,0,88,0.0,0.0,0.0",
+            (h * 37) % 360,
+            3.0 + (h % 5) as f64
+        ));
+    }
+    let measured = |file: &str| {
+        format!(
+            "name = \"m\"\n[mission]\nduration_s = 30.0\n[monte_carlo]\ntrajectories = 2\n[wind]\nsource = \"measured\"\nfile = \"{file}\"\n"
+        )
+    };
+    let tally = std::cell::RefCell::new(std::collections::BTreeMap::<String, [u32; 2]>::new());
+    let count = |what: &str, ok: bool| {
+        tally.borrow_mut().entry(what.to_string()).or_default()[usize::from(!ok)] += 1;
+    };
+    for (name, lines) in [("bad.csv", &csv), ("bad.epw", &epw)] {
+        std::fs::write(dir.join("m.toml"), measured(name)).unwrap();
+        runner()
+            .run(&edits, |e| {
+                let mut l = lines.clone();
+                for (at, kind, cell, v) in &e {
+                    l = mutate_lines(&l, *at, *kind, *cell, CELLS[*v]);
+                }
+                std::fs::write(dir.join(name), l.join("\n") + "\n").unwrap();
+                let what = format!("{name} edited by {e:?}");
+                let out = run_quiet(&[
+                    "run",
+                    "m.toml",
+                    "--backend",
+                    "cpu",
+                    "--quiet",
+                    "--out",
+                    "rec",
+                ]);
+                assert_clean_and_quiet(&out, &what);
+                count(name, out.status.success());
+                if out.status.success() {
+                    no_nan_written(&dir.join("rec"), &what);
+                }
+                let fit = run_quiet(&["wind", "fit", name]);
+                assert_clean_and_quiet(&fit, &what);
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    // CFD campaigns: `table check` and `run` agree on every mutant.
+    let campaign =
+        std::fs::read_to_string(root().join("scenarios/cfd-example/campaign.csv")).unwrap();
+    let scenario =
+        std::fs::read_to_string(root().join("scenarios/cfd-example/scenario.toml")).unwrap();
+    let scenario = scenario
+        .replace("campaign.csv", "cfd.csv")
+        .replace("trajectories = 1000", "trajectories = 2");
+    let scenario = {
+        let mut doc: toml::Table = toml::from_str(&scenario).unwrap();
+        doc["mission"]["duration_s"] = toml::Value::Float(20.0);
+        toml::to_string(&doc).unwrap()
+    };
+    std::fs::write(dir.join("cfd.toml"), scenario).unwrap();
+    let lines: Vec<String> = campaign.lines().map(String::from).collect();
+    runner()
+        .run(&edits, |e| {
+            let mut l = lines.clone();
+            for (at, kind, cell, v) in &e {
+                l = mutate_lines(&l, *at, *kind, *cell, CELLS[*v]);
+            }
+            std::fs::write(dir.join("cfd.csv"), l.join("\n") + "\n").unwrap();
+            let what = format!("campaign edited by {e:?}");
+            let check = run_quiet(&["table", "check", "cfd.csv", "--scenario", "cfd.toml"]);
+            assert_clean_and_quiet(&check, &what);
+            let fly = run_quiet(&[
+                "run",
+                "cfd.toml",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--no-report",
+                "--out",
+                "cfd",
+            ]);
+            assert_clean_and_quiet(&fly, &what);
+            assert_eq!(
+                check.status.code(),
+                fly.status.code(),
+                "{what}: table check and run disagree:\n{}\n{}",
+                String::from_utf8_lossy(&check.stderr),
+                String::from_utf8_lossy(&fly.stderr)
+            );
+            count("campaign", fly.status.success());
+            if fly.status.success() {
+                no_nan_written(&dir.join("cfd"), &what);
+            }
+            Ok(())
+        })
+        .unwrap();
+
+    // [tether]: every field of the tethered and towed missions replaced.
+    for name in ["tethered-sweep", "towed-survey"] {
+        let text = std::fs::read_to_string(root().join(format!("scenarios/{name}.toml"))).unwrap();
+        let mut doc: toml::Table = toml::from_str(&text).unwrap();
+        doc["mission"]["duration_s"] = toml::Value::Float(20.0);
+        let mut all = Vec::new();
+        paths(doc["tether"].as_table().unwrap(), "tether", &mut all);
+        let before = snapshot_or_empty(&dir.join("teth"));
+        let mut kept = before;
+        for (i, p) in all.iter().enumerate() {
+            for kind in [0u8, 1] {
+                let mut d = doc.clone();
+                mutate(
+                    &mut d,
+                    p,
+                    kind,
+                    VALUES[(i * 7 + kind as usize) % VALUES.len()],
+                );
+                std::fs::write(dir.join("t.toml"), toml::to_string(&d).unwrap()).unwrap();
+                let what = format!("{name} with {p} mutated ({kind})");
+                let out = run_quiet(&[
+                    "run",
+                    "t.toml",
+                    "--backend",
+                    "cpu",
+                    "--quiet",
+                    "--trajectories",
+                    "2",
+                    "--out",
+                    "teth",
+                ]);
+                assert_clean_and_quiet(&out, &what);
+                count(name, out.status.success());
+                if out.status.success() {
+                    no_nan_written(&dir.join("teth"), &what);
+                    kept = snapshot(&dir.join("teth"));
+                } else {
+                    assert_eq!(
+                        snapshot_or_empty(&dir.join("teth")),
+                        kept,
+                        "{what} changed the folder"
+                    );
+                }
+            }
+        }
+    }
+
+    // Each input family had mutants that flew and mutants that were refused.
+    for (what, [ran, refused]) in tally.borrow().iter() {
+        eprintln!("{what}: {ran} ran, {refused} refused");
+        assert!(
+            *ran > 0 && *refused > 0,
+            "{what}: {ran} ran, {refused} refused"
+        );
+    }
+
+    // Gates: composed from keys, comparisons, numbers and units; parsing
+    // never panics, and a gate that parses has a finite threshold.
+    let keys = [
+        "success.p",
+        "success.ci95.lo",
+        "outcomes.completed",
+        "energy_j.p50",
+        "flown.energy_j.max",
+        "wind_limit_mps.p90",
+        "time_in_corridor_frac.mean",
+        "x.y",
+        "",
+    ];
+    let ops = ["<=", ">=", "==", "<", ">", "=>", "=", ""];
+    let nums = [
+        "0", "0.95", "1.5", "-1", "1e308", "1e400", "nan", "inf", "900", "1_000", "x", "",
+    ];
+    let units = [
+        "", " %", " kJ", " MJ", " m/s", " kn", " J", " s", " h", " m", " x",
+    ];
+    for (i, k) in keys.iter().enumerate() {
+        for (j, o) in ops.iter().enumerate() {
+            for (m, n) in nums.iter().enumerate() {
+                let u = units[(i + j + m) % units.len()];
+                let g = format!("{k} {o} {n}{u}");
+                if let Ok(gate) = skysail::report::gates::parse(&g) {
+                    assert!(gate.threshold.is_finite(), "{g}");
+                }
+            }
+        }
+    }
+    std::fs::write(
+        dir.join("g.toml"),
+        crate::SMALL.replace("trajectories = 64", "trajectories = 2"),
+    )
+    .unwrap();
+    for g in [
+        "success.p >= 900 %",
+        "energy_j.p50 <= 1e308 MJ",
+        "outcomes.completed == 1.5",
+        "success.p >= 0.5",
+    ] {
+        let out = run_quiet(&[
+            "run",
+            "g.toml",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--no-report",
+            "--require",
+            g,
+            "--out",
+            "g",
+        ]);
+        assert_clean_and_quiet(&out, g);
+    }
+
+    // Merge with tampered shards: any changed byte of any file is refused,
+    // and the merged folder stays as it was.
+    std::fs::write(
+        dir.join("sh.toml"),
+        crate::SMALL.replace("trajectories = 64", "trajectories = 9"),
+    )
+    .unwrap();
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let out_dir = format!("sh{i}");
+        let out = run_quiet(&[
+            "run",
+            "sh.toml",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--no-report",
+            "--shard",
+            &shard,
+            "--out",
+            &out_dir,
+        ]);
+        crate::assert_success(&out);
+    }
+    crate::assert_success(&run_quiet(&[
+        "merge",
+        "merged",
+        "sh0",
+        "sh1",
+        "sh2",
+        "--quiet",
+        "--no-report",
+    ]));
+    let merged = snapshot(&dir.join("merged"));
+    let pristine: Vec<_> = (0..3)
+        .map(|i| snapshot(&dir.join(format!("sh{i}"))))
+        .collect();
+    runner()
+        .run(
+            &(
+                0usize..3,
+                any::<prop::sample::Index>(),
+                any::<usize>(),
+                0u8..3,
+            ),
+            |(s, file, at, how)| {
+                let shard = dir.join(format!("sh{s}"));
+                let files: Vec<&String> = pristine[s].keys().collect();
+                let name = file.get(&files).to_string();
+                let mut bytes = pristine[s][&name].clone();
+                match how {
+                    0 if !bytes.is_empty() => {
+                        let k = at % bytes.len();
+                        bytes[k] = if bytes[k] == b'9' { b'8' } else { b'9' };
+                    }
+                    1 => bytes.truncate(at % (bytes.len() + 1)),
+                    _ => bytes.extend_from_slice(b"\n1"),
+                }
+                if bytes == pristine[s][&name] {
+                    return Ok(());
+                }
+                std::fs::write(shard.join(&name), &bytes).unwrap();
+                let out = run_quiet(&[
+                    "merge",
+                    "merged",
+                    "sh0",
+                    "sh1",
+                    "sh2",
+                    "--quiet",
+                    "--no-report",
+                ]);
+                let what = format!("shard {s}'s {name} tampered ({how} at {at})");
+                assert_clean_and_quiet(&out, &what);
+                assert_eq!(out.status.code(), Some(2), "{what} was merged");
+                assert_eq!(snapshot(&dir.join("merged")), merged, "{what}");
+                count("tampered shard", false);
+                std::fs::write(shard.join(&name), &pristine[s][&name]).unwrap();
+                Ok(())
+            },
+        )
+        .unwrap();
+    assert!(
+        tally.borrow()["tampered shard"][1] > 20,
+        "{:?}",
+        tally.borrow()
+    );
+}
+
+fn snapshot_or_empty(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    if dir.exists() {
+        snapshot(dir)
+    } else {
+        Default::default()
+    }
+}

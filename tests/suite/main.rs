@@ -13,6 +13,7 @@ mod lanes;
 mod outputs;
 mod physics;
 mod report;
+mod safety;
 mod scale;
 mod study;
 mod table_io;

@@ -132,9 +132,10 @@ fn names_and_locations_that_escape_are_refused() {
             "not a usable output folder",
         );
     }
-    for dir in ["", "/", "."] {
+    // A scenario's output.dir stays below its own folder (tests/suite/safety.rs).
+    for dir in ["", "/", ".", "..", "/tmp"] {
         scenario(tmp.path(), &format!("dir = \"{dir}\""));
-        assert_refused(&run(tmp.path(), &[]), "not a usable output folder");
+        assert_refused(&run(tmp.path(), &[]), "output.dir");
     }
     scenario(tmp.path(), "");
     // An output location under a file is refused before anything is flown.
@@ -205,7 +206,8 @@ fn inputs_that_would_exhaust_memory_are_refused_before_allocating() {
         .args(["table", "check", "tiny.csv"])
         .output()
         .unwrap();
-    crate::assert_success(&check);
+    // `table check` accepts exactly what `run` accepts.
+    assert_refused(&check, "cells");
     scenario(tmp.path(), "[aero]\nsource = \"tiny.csv\"\n");
     let r = run(tmp.path(), &[]);
     assert_refused(&r, "cells");
@@ -385,6 +387,8 @@ fn a_study_is_locked_and_its_comparison_replaced_whole() {
     // in its staging folder: the next sweep moves them back and reuses them.
     let staging = tmp.path().join(".st.staging-999999");
     std::fs::create_dir_all(&staging).unwrap();
+    // A staging folder holds skysail's marker from its start.
+    std::fs::write(staging.join(".skysail"), "").unwrap();
     std::fs::rename(tmp.path().join("st/cases"), staging.join("cases")).unwrap();
     let again = skysail()
         .current_dir(tmp.path())

@@ -302,9 +302,7 @@ fn resume_recomputes_a_case_whose_files_changed() {
         crate::assert_success(&again);
         let text = String::from_utf8_lossy(&again.stdout);
         assert!(
-            text.contains(&format!(
-                "{file} changed since the case finished; recomputing"
-            )),
+            text.contains(&format!("{file} changed since it was written; recomputing")),
             "{text}"
         );
         assert_eq!(text.matches("reused").count(), 1, "{text}");

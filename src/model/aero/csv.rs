@@ -39,6 +39,19 @@ fn err(file: &str, msg: impl Into<String>) -> Error {
     Error::table(file, msg)
 }
 
+/// The first bytes of a table skysail writes (`table export`).
+pub const SIGNATURE: &str = "# skysail aerodynamic table";
+
+/// Speeds a table row may have, m/s: those of the built-in table's range
+/// (`aero.speed_min_mps`, `aero.speed_max_mps`).
+pub const MIN_SPEED_MPS: f64 = 0.1;
+pub const MAX_SPEED_MPS: f64 = 100.0;
+
+/// Largest magnitude of a force, moment or coefficient in a table (a
+/// billion newtons is far beyond any aerostat; it keeps the resampling's
+/// arithmetic finite).
+pub const MAX_VALUE: f64 = 1e9;
+
 /// Parses table text; `file` names it in errors.
 pub fn parse(text: &str, file: &str) -> Result<Campaign> {
     let mut keys: std::collections::BTreeMap<&str, (usize, &str)> = Default::default();
@@ -57,8 +70,9 @@ pub fn parse(text: &str, file: &str) -> Result<Campaign> {
             return Err(err(
                 file,
                 format!(
-                    "line {}: unknown header key `{k}`; the keys are {}",
+                    "line {}: unknown header key `{}`; the keys are {}",
                     i + 1,
+                    crate::input::shown(k),
                     KEYS.join(", ")
                 ),
             ));
@@ -68,8 +82,10 @@ pub fn parse(text: &str, file: &str) -> Result<Campaign> {
                 return Err(err(
                     file,
                     format!(
-                        "line {}: {k} = {v} contradicts {earlier} on line {first}; give it once",
-                        i + 1
+                        "line {}: {k} = {} contradicts {} on line {first}; give it once",
+                        i + 1,
+                        crate::input::shown(v),
+                        crate::input::shown(earlier)
                     ),
                 ));
             }
@@ -80,13 +96,22 @@ pub fn parse(text: &str, file: &str) -> Result<Campaign> {
         let Some(&(line, v)) = keys.get(k) else {
             return Ok(None);
         };
-        let x: f64 = v
-            .parse()
-            .map_err(|_| err(file, format!("line {line}: {k} = {v} is not a number")))?;
+        let x: f64 = v.parse().map_err(|_| {
+            err(
+                file,
+                format!(
+                    "line {line}: {k} = {} is not a number",
+                    crate::input::shown(v)
+                ),
+            )
+        })?;
         if !(x.is_finite() && x >= lo && x <= hi) {
             return Err(err(
                 file,
-                format!("line {line}: {k} = {v} is outside [{lo}, {hi}] {unit}"),
+                format!(
+                    "line {line}: {k} = {} is outside [{lo}, {hi}] {unit}",
+                    crate::input::shown(v)
+                ),
             ));
         }
         Ok(Some(x))
@@ -106,7 +131,8 @@ pub fn parse(text: &str, file: &str) -> Result<Campaign> {
             Some(&(line, v)) => Err(err(
                 file,
                 format!(
-                    "line {line}: {k} = {v} must be {}",
+                    "line {line}: {k} = {} must be {}",
+                    crate::input::shown(v),
                     options
                         .iter()
                         .map(|o| format!("`{o}`"))
@@ -170,7 +196,10 @@ pub fn parse(text: &str, file: &str) -> Result<Campaign> {
         if headers.iter().take(j).any(|g| g == h) {
             return Err(err(
                 file,
-                format!("column `{h}` appears twice in the header; give each column once"),
+                format!(
+                    "column `{}` appears twice in the header; give each column once",
+                    crate::input::shown(h)
+                ),
             ));
         }
     }
@@ -198,24 +227,41 @@ pub fn parse(text: &str, file: &str) -> Result<Campaign> {
             let x: f64 = s.parse().map_err(|_| {
                 err(
                     file,
-                    format!("line {line}: {} = `{s}` is not a number", names[j]),
+                    format!(
+                        "line {line}: {} = `{}` is not a number",
+                        names[j],
+                        crate::input::shown(s)
+                    ),
                 )
             })?;
             if !x.is_finite() {
                 return Err(err(
                     file,
                     format!(
-                        "line {line}: {} = {s} is not finite (values must be finite numbers)",
-                        names[j]
+                        "line {line}: {} = {} is not finite (values must be finite numbers)",
+                        names[j],
+                        crate::input::shown(s)
                     ),
                 ));
             }
             v[j] = x;
         }
-        if v[2] <= 0.0 {
+        if !(MIN_SPEED_MPS..=MAX_SPEED_MPS).contains(&v[2]) {
             return Err(err(
                 file,
-                format!("line {line}: speed_mps = {} must be > 0", v[2]),
+                format!(
+                    "line {line}: speed_mps = {} is outside [{MIN_SPEED_MPS}, {MAX_SPEED_MPS}] m/s",
+                    v[2]
+                ),
+            ));
+        }
+        if let Some(j) = (3..6).find(|&j| v[j].abs() > MAX_VALUE) {
+            return Err(err(
+                file,
+                format!(
+                    "line {line}: {} = {} is outside [-{MAX_VALUE:e}, {MAX_VALUE:e}] (N, N m or coefficients)",
+                    names[j], v[j]
+                ),
             ));
         }
         if v[0].abs() > 180.0 || v[1].abs() > 180.0 {
@@ -289,10 +335,7 @@ pub fn to_string(
             format!("imported from {path}, out_of_range = {policy}")
         }
     };
-    let _ = writeln!(
-        out,
-        "# skysail aerodynamic table, format 2 (docs/table-format.md)"
-    );
+    let _ = writeln!(out, "{SIGNATURE}, format 2 (docs/table-format.md)");
     let _ = writeln!(out, "# source: {source}; {}", describe(form));
     let _ = writeln!(out, "# rho_ref_kg_m3 = {}", table.rho_ref_kg_m3);
     let _ = writeln!(out, "# symmetric = {}", table.symmetric);

@@ -71,6 +71,9 @@ pub fn sector_of(from_deg: f64) -> usize {
     (((from_deg + 15.0).rem_euclid(360.0)) / 30.0) as usize % SECTORS
 }
 
+/// The first bytes of a block `skysail wind fit --out` writes.
+pub const SIGNATURE: &str = "# Parametric climate fitted by `skysail wind fit`";
+
 /// Fits `record`'s samples inside `window` (by their local time).
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
@@ -88,8 +91,7 @@ pub fn fit(
         .collect();
     if used.len() < 2 {
         return Err(format!(
-            "{} has {} samples within {}; a fit needs at least two",
-            record.file,
+            "has {} samples within {}; a fit needs at least two",
             used.len(),
             window.describe()
         ));
@@ -104,8 +106,7 @@ pub fn fit(
         k, k_se, c, c_se, ..
     } = weibull::fit(&all).ok_or_else(|| {
         format!(
-            "{} has fewer than two distinct speeds of at least {calm_below_mps} m/s within {}; no Weibull can be fitted",
-            record.file,
+            "has fewer than two distinct speeds of at least {calm_below_mps} m/s within {}; no Weibull can be fitted",
             window.describe()
         )
     })?;
@@ -170,7 +171,7 @@ impl ClimateFit {
             .map(|s| format!("{:.4}", s.freq))
             .collect();
         format!(
-            "# Parametric climate fitted by `skysail wind fit` to {file}\n\
+            "{SIGNATURE} to {file}\n\
              # (sha256 {sha}), {n} samples, {window}: Weibull of the non-calm\n\
              # samples by maximum likelihood (k = {k:.3} +- {kse:.3}, c = {c:.3} +- {cse:.3} m/s\n\
              # at {h} m), calm fraction below {calm} m/s, 12-sector frequencies;\n\

@@ -81,16 +81,15 @@ pub fn parse(text: &str, file: &str, record_start: Option<&str>) -> Result<(Vec<
         }
         (None, None) => {
             return Err(err(format!(
-                "the header ({}) has no `time_s` or `time` column; columns needed: time_s or time, speed_mps, from_deg",
-                header.iter().collect::<Vec<_>>().join(", ")
+                "line 1: the header (its {} fields) names no `time_s` or `time` column; a record's header names the columns time_s or time, speed_mps, from_deg",
+                header.len()
             )))
         }
     };
     let need = |name: &str| {
         col(name).ok_or_else(|| {
             err(format!(
-                "the header ({}) has no `{name}` column; columns needed: time_s or time, speed_mps, from_deg",
-                header.iter().collect::<Vec<_>>().join(", ")
+                "line 1: the header names no `{name}` column; a record's header names the columns time_s or time, speed_mps, from_deg"
             ))
         })
     };
@@ -99,7 +98,8 @@ pub fn parse(text: &str, file: &str, record_start: Option<&str>) -> Result<(Vec<
     let start = match record_start {
         Some(s) if !iso => Some(parse_iso(s).ok_or_else(|| {
             err(format!(
-                "record_start = \"{s}\" is not an ISO 8601 time such as 2025-06-01T00:00"
+                "record_start = \"{}\" is not an ISO 8601 time such as 2025-06-01T00:00",
+                crate::input::shown(s)
             ))
         })?),
         _ => None,
@@ -134,8 +134,9 @@ pub fn parse(text: &str, file: &str, record_start: Option<&str>) -> Result<(Vec<
             }
             v.parse::<f64>().map(Some).map_err(|_| {
                 err(format!(
-                    "line {line}, column {}: \"{v}\" is not a number",
-                    label(c)
+                    "line {line}, column {}: \"{}\" is not a number",
+                    label(c),
+                    crate::input::shown(v)
                 ))
             })
         };
@@ -143,17 +144,19 @@ pub fn parse(text: &str, file: &str, record_start: Option<&str>) -> Result<(Vec<
         let (time_s, local_s) = if iso {
             let p = parse_iso(t).ok_or_else(|| {
                 err(format!(
-                    "line {line}, column {}: \"{t}\" is not an ISO 8601 time such as 2025-06-01T10:00 or 2025-06-01T10:00+02:00",
-                    label(time_col)
+                    "line {line}, column {}: \"{}\" is not an ISO 8601 time such as 2025-06-01T10:00 or 2025-06-01T10:00+02:00",
+                    label(time_col),
+                    crate::input::shown(t)
                 ))
             })?;
             match first_offset {
                 None => first_offset = Some(p.has_offset),
                 Some(had) if had != p.has_offset => {
                     return Err(err(format!(
-                        "line {line}, column {}: \"{t}\" {} an offset, unlike the first time of the record; give every time with one or every time without",
+                        "line {line}, column {}: \"{}\" {}, unlike the first time of the record; give every time with a UTC offset or every time without",
                         label(time_col),
-                        if p.has_offset { "has" } else { "has no" }
+                        crate::input::shown(t),
+                        if p.has_offset { "has a UTC offset" } else { "has no UTC offset" }
                     )))
                 }
                 _ => {}

@@ -85,7 +85,8 @@ pub fn parse(text: &str, file: &str) -> Result<Vec<Row>> {
                     "line {line}, field {c} ({name}): {x} is outside [{lo}, {hi}]"
                 ))),
                 Err(_) => Err(err(format!(
-                    "line {line}, field {c} ({name}): \"{v}\" is not a whole number"
+                    "line {line}, field {c} ({name}): \"{}\" is not a whole number",
+                    crate::input::shown(v)
                 ))),
             }
         };
@@ -100,7 +101,8 @@ pub fn parse(text: &str, file: &str) -> Result<Vec<Row>> {
                 Ok(x) if x == MISSING => Ok(None),
                 Ok(x) => Ok(Some(x)),
                 Err(_) => Err(err(format!(
-                    "line {line}, field {c} ({name}): \"{v}\" is not a number"
+                    "line {line}, field {c} ({name}): \"{}\" is not a number",
+                    crate::input::shown(v)
                 ))),
             }
         };
