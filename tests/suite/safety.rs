@@ -171,6 +171,47 @@ fn empty_and_own_folders_are_replaced() {
 }
 
 #[test]
+fn single_files_replace_only_what_skysail_wrote() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let record = root()
+        .join("scenarios/climates/synthetic-farm-2025.csv")
+        .display()
+        .to_string();
+    let scenario = root()
+        .join("scenarios/crop-survey.toml")
+        .display()
+        .to_string();
+    for args in [
+        vec!["table", "export", "--out", "f"],
+        vec!["table", "plot", "--out", "f"],
+        vec![
+            "wind",
+            "sample",
+            &scenario,
+            "--trajectories",
+            "1",
+            "--stride",
+            "100",
+            "--out",
+            "f",
+        ],
+        vec!["wind", "fit", &record, "--out", "f"],
+    ] {
+        std::fs::write(d.join("f"), "a user's file\n").unwrap();
+        refused(&run_in(d, &args), "not a file skysail wrote");
+        assert_eq!(
+            std::fs::read_to_string(d.join("f")).unwrap(),
+            "a user's file\n"
+        );
+        // Its own file it replaces.
+        std::fs::remove_file(d.join("f")).unwrap();
+        assert_success(&run_in(d, &args));
+        assert_success(&run_in(d, &args));
+    }
+}
+
+#[test]
 fn output_dir_in_a_scenario_stays_below_its_folder() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
