@@ -1,7 +1,9 @@
-//! Command-line flags. Only this module knows about clap; it turns flags
-//! into calls of [`crate::commands`].
+//! Command-line flags. Only this module knows about clap: it declares the
+//! flags, and the commands take its `Args` structs as they are (the flags
+//! every flying command shares, `FlyFlags`, are declared once and
+//! flattened into each).
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -46,6 +48,142 @@ pub enum Backend {
     CpuScalar,
 }
 
+/// The flags of every command that flies trajectories and writes them:
+/// the engine and its threads, what it prints, the memory it may use, its
+/// gates and where its summary goes. Flattened into `run` and `sweep`.
+#[derive(Args, Clone, Debug)]
+pub struct FlyFlags {
+    /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Worker threads of the CPU engine (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar and no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Memory a run (a study's case) may need, GiB; one estimated above it
+    /// is refused before flying (default: half the machine's memory, and at
+    /// most what the address-space and cgroup limits leave).
+    #[arg(long, value_name = "GIB")]
+    pub max_memory_gib: Option<f64>,
+    /// A gate on the summary, for example 'success.ci95.lo >= 0.9' or
+    /// 'energy_j.p50 <= 150 kJ' (repeatable; added to the file's [require];
+    /// in a study on every case, or on one with 'case:NAME:' in front); a
+    /// failing gate makes the exit status 1 (docs/ci.md).
+    #[arg(long, value_name = "EXPR")]
+    pub require: Vec<String>,
+    /// Append the summary.md to this file (for example the file named by
+    /// GITHUB_STEP_SUMMARY).
+    #[arg(long, value_name = "FILE")]
+    pub summary_to: Option<PathBuf>,
+}
+
+/// `skysail run`.
+#[derive(Args, Clone, Debug)]
+pub struct RunArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Number of trajectories (overrides monte_carlo.trajectories).
+    #[arg(long)]
+    pub trajectories: Option<u32>,
+    /// Random seed (overrides monte_carlo.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory (default: output.dir, else reports/<scenario name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub fly: FlyFlags,
+    /// Trace the first K trajectories (overrides output.traces).
+    #[arg(long)]
+    pub trace: Option<u32>,
+    /// Working precision of the step loop.
+    #[arg(long, value_enum, default_value_t = PrecisionFlag::F32)]
+    pub precision: PrecisionFlag,
+    /// GPU only: read the table through a hardware-filtering sampler
+    /// (faster on some GPUs, less accurate; docs/performance.md).
+    #[arg(long)]
+    pub filtered_table: bool,
+    /// Write the data files only, no figures or page.
+    #[arg(long)]
+    pub no_report: bool,
+    /// Fly only these trajectory ids (comma-separated), each with its own
+    /// random streams, so it is the same trajectory as in the full run;
+    /// writes a trace of each (CPU engine; default output
+    /// reports/<name>-replay/).
+    #[arg(long, value_delimiter = ',', value_name = "ID[,ID...]")]
+    pub only: Option<Vec<u32>>,
+    /// Fly only shard I of N (0 <= I < N): a contiguous block of the run's
+    /// trajectory ids, each with its own random streams; `skysail merge`
+    /// joins the shards into the whole run (docs/scale-out.md).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+}
+
+/// `skysail sweep`.
+#[derive(Args, Clone, Debug)]
+pub struct SweepArgs {
+    /// Study file (TOML, docs/study.md).
+    pub study: PathBuf,
+    /// Trajectories per case (overrides the study's and the base scenario's).
+    #[arg(long)]
+    pub trajectories: Option<u32>,
+    /// Output directory (default: reports/studies/<study name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub fly: FlyFlags,
+    /// Fly only this case (its name, or its index from 0) into its folder and stop: one
+    /// job-array task per case; a later sweep without --case reuses it (docs/scale-out.md).
+    #[arg(long, value_name = "CASE")]
+    pub case: Option<String>,
+    /// With --case: fly only shard I of N of the case; a later sweep merges the case's
+    /// shards once all are there.
+    #[arg(long, value_name = "I/N", requires = "case")]
+    pub shard: Option<String>,
+}
+
+/// `skysail bench`.
+#[derive(Args, Clone, Debug)]
+pub struct BenchArgs {
+    /// Scenario file (default: scenarios/crop-survey.toml).
+    pub scenario: Option<PathBuf>,
+    /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Number of trajectories (overrides monte_carlo.trajectories).
+    #[arg(long)]
+    pub trajectories: Option<u32>,
+    /// Worker threads of the CPU engine (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// GPU only: read the table through a hardware-filtering sampler.
+    #[arg(long)]
+    pub filtered_table: bool,
+    /// Fly the mission once in calm air and print its electrical energy
+    /// against the physical floor (drag along the legs, speed-ups of the
+    /// turns).
+    #[arg(long)]
+    pub calm: bool,
+    /// Time the integration step alone (RK4 with its table lookups and
+    /// the tether) in the scalar model and in its lane version (8 x f32),
+    /// on one thread, and print both rates.
+    #[arg(long)]
+    pub kernel: bool,
+    /// Fly the scenario on each of these backends in turn, `rounds`
+    /// times (interleaved), and print each one's rate against the first
+    /// (e.g. `cpu-scalar,cpu,gpu`).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub compare: Vec<Backend>,
+    /// Rounds of `--compare`.
+    #[arg(long, default_value_t = 1)]
+    pub rounds: u32,
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Fly a scenario's Monte Carlo trajectories and write the statistics.
@@ -57,65 +195,7 @@ pub enum Command {
         skysail run scenarios/crop-survey.toml --trajectories 20000 --backend cpu --out reports/big\n  \
         skysail run reports/crop-survey/scenario.toml --only 134,987 --out replay"
     )]
-    Run {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Number of trajectories (overrides monte_carlo.trajectories).
-        #[arg(long)]
-        trajectories: Option<u32>,
-        /// Random seed (overrides monte_carlo.seed).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Output directory (default: output.dir, else reports/<scenario name>/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// Worker threads of the CPU engine (default: one per core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Trace the first K trajectories (overrides output.traces).
-        #[arg(long)]
-        trace: Option<u32>,
-        /// Working precision of the step loop.
-        #[arg(long, value_enum, default_value_t = PrecisionFlag::F32)]
-        precision: PrecisionFlag,
-        /// No progress bar and no summary on stdout.
-        #[arg(long)]
-        quiet: bool,
-        /// GPU only: read the table through a hardware-filtering sampler
-        /// (faster on some GPUs, less accurate; docs/performance.md).
-        #[arg(long)]
-        filtered_table: bool,
-        /// Write the data files only, no figures or page.
-        #[arg(long)]
-        no_report: bool,
-        /// Fly only these trajectory ids (comma-separated), each with its own
-        /// random streams, so it is the same trajectory as in the full run;
-        /// writes a trace of each (CPU engine; default output
-        /// reports/<name>-replay/).
-        #[arg(long, value_delimiter = ',', value_name = "ID[,ID...]")]
-        only: Option<Vec<u32>>,
-        /// Memory the run may need, GiB; a run estimated above it is refused
-        /// before flying (default: half the machine's memory).
-        #[arg(long, value_name = "GIB")]
-        max_memory_gib: Option<f64>,
-        /// A gate on the run's summary, for example 'success.ci95.lo >= 0.9'
-        /// or 'energy_j.p50 <= 150 kJ' (repeatable; added to the scenario's
-        /// [require]); a failing gate makes the exit status 1 (docs/ci.md).
-        #[arg(long, value_name = "EXPR")]
-        require: Vec<String>,
-        /// Append the run's summary.md to this file (for example the file
-        /// named by GITHUB_STEP_SUMMARY).
-        #[arg(long, value_name = "FILE")]
-        summary_to: Option<PathBuf>,
-        /// Fly only shard I of N (0 <= I < N): a contiguous block of the run's
-        /// trajectory ids, each with its own random streams; `skysail merge`
-        /// joins the shards into the whole run (docs/scale-out.md).
-        #[arg(long, value_name = "I/N")]
-        shard: Option<String>,
-    },
+    Run(RunArgs),
     /// Join the shards of a run (`skysail run --shard I/N`) into the whole run.
     #[command(
         after_help = "Checks that the shards belong to one run (scenario, seed, version, engine) and that none is
@@ -152,43 +232,7 @@ pub enum Command {
         skysail bench scenarios/bench/crop-survey-60s.toml --compare cpu-scalar,cpu,gpu --rounds 3\n  \
         skysail bench scenarios/bench/crop-survey-60s.toml --backend gpu --trajectories 100000 --json"
     )]
-    Bench {
-        /// Scenario file (default: scenarios/crop-survey.toml).
-        scenario: Option<PathBuf>,
-        /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// Number of trajectories (overrides monte_carlo.trajectories).
-        #[arg(long)]
-        trajectories: Option<u32>,
-        /// Worker threads of the CPU engine (default: one per core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Print one JSON object instead of text.
-        #[arg(long)]
-        json: bool,
-        /// GPU only: read the table through a hardware-filtering sampler.
-        #[arg(long)]
-        filtered_table: bool,
-        /// Fly the mission once in calm air and print its electrical energy
-        /// against the physical floor (drag along the legs, speed-ups of the
-        /// turns).
-        #[arg(long)]
-        calm: bool,
-        /// Time the integration step alone (RK4 with its table lookups and
-        /// the tether) in the scalar model and in its lane version (8 x f32),
-        /// on one thread, and print both rates.
-        #[arg(long)]
-        kernel: bool,
-        /// Fly the scenario on each of these backends in turn, `rounds`
-        /// times (interleaved), and print each one's rate against the first
-        /// (e.g. `cpu-scalar,cpu,gpu`).
-        #[arg(long, value_enum, value_delimiter = ',')]
-        compare: Vec<Backend>,
-        /// Rounds of `--compare`.
-        #[arg(long, default_value_t = 1)]
-        rounds: u32,
-    },
+    Bench(BenchArgs),
     /// Run a study (a sweep of cases) and compare the cases.
     #[command(
         after_help = "Writes cases/<case>/ (a full run each), cases.csv, study.json and index.html;\n\
@@ -197,45 +241,7 @@ pub enum Command {
         skysail sweep scenarios/studies/sail-size.toml --backend cpu\n  \
         skysail sweep scenarios/studies/q-tradeoff.toml --trajectories 50 --out reports/q-quick"
     )]
-    Sweep {
-        /// Study file (TOML, docs/study.md).
-        study: PathBuf,
-        /// Trajectories per case (overrides the study's and the base scenario's).
-        #[arg(long)]
-        trajectories: Option<u32>,
-        /// Engine: a hardware GPU when there is one (auto), any GPU adapter, or the CPU.
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// Worker threads of the CPU engine (default: one per core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Output directory (default: reports/studies/<study name>/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress lines on stdout.
-        #[arg(long)]
-        quiet: bool,
-        /// Memory one case may need, GiB; a case estimated above it is
-        /// refused before flying (default: half the machine's memory).
-        #[arg(long, value_name = "GIB")]
-        max_memory_gib: Option<f64>,
-        /// A gate on every case's summary, or on one case with 'case:NAME:'
-        /// in front (repeatable; added to the study's [require]); a failing
-        /// gate makes the exit status 1 (docs/ci.md).
-        #[arg(long, value_name = "EXPR")]
-        require: Vec<String>,
-        /// Append the study's summary.md to this file.
-        #[arg(long, value_name = "FILE")]
-        summary_to: Option<PathBuf>,
-        /// Fly only this case (its name, or its index from 0) into its folder and stop: one
-        /// job-array task per case; a later sweep without --case reuses it (docs/scale-out.md).
-        #[arg(long, value_name = "CASE")]
-        case: Option<String>,
-        /// With --case: fly only shard I of N of the case; a later sweep merges the case's
-        /// shards once all are there.
-        #[arg(long, value_name = "I/N", requires = "case")]
-        shard: Option<String>,
-    },
+    Sweep(SweepArgs),
     /// Re-render the figures and index.html of a finished run from its files.
     #[command(after_help = "Example:\n  skysail report reports/crop-survey")]
     Report {

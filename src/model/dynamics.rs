@@ -12,31 +12,8 @@
 
 use crate::model::aero::{Lookup, TableRow};
 use crate::model::real::{fast_atan2, Real, V2};
+pub use crate::model::state::{Controls, State};
 use crate::model::tether::{tether_force, TetherParams, TetherStep};
-
-/// State of one aerostat.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct State<R> {
-    /// Position, m (x east, y north).
-    pub pos: V2<R>,
-    /// Hull heading alpha_a, rad counter-clockwise from east.
-    pub heading: R,
-    /// Ground velocity, m/s.
-    pub vel: V2<R>,
-    /// Yaw rate, rad/s.
-    pub yaw_rate: R,
-}
-
-/// Controls held over a control period.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Controls<R> {
-    /// Sail angle relative to the hull gamma_s, rad.
-    pub sail: R,
-    /// Left engine thrust, N.
-    pub f1: R,
-    /// Right engine thrust, N.
-    pub f2: R,
-}
 
 /// Mass constants of one trajectory in the working precision.
 #[derive(Clone, Copy, Debug)]

@@ -16,6 +16,7 @@ pub mod lanes;
 pub mod mass;
 pub mod path;
 pub mod real;
+pub mod state;
 pub mod tether;
 pub mod wind;
 

@@ -24,8 +24,8 @@
 //! `tether_force`, `anchor_at` and `winch_power` are the twins of the WGSL
 //! functions of the same names.
 
-use crate::model::dynamics::State;
 use crate::model::real::{Real, V2};
+use crate::model::state::State;
 
 /// Where the tether is anchored, m in the scenario's frame.
 #[derive(Clone, Debug, PartialEq)]

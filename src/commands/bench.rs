@@ -1,0 +1,360 @@
+//! `skysail bench`: throughput of the engines, the RK4 kernel alone, and the
+//! mission in calm air against its energy floor.
+
+use super::*;
+pub use crate::cli::BenchArgs;
+
+/// `skysail bench --compare A,B,...`: the scenario flown on each backend in
+/// turn, `rounds` times, each backend's median rate against the first's.
+fn bench_compare(
+    path: &Path,
+    trajectories: Option<u32>,
+    threads: Option<usize>,
+    backends: &[Backend],
+    rounds: u32,
+    json: bool,
+) -> Result<()> {
+    let run = scenario::load(
+        path,
+        &Overrides {
+            trajectories,
+            traces: Some(0),
+            ..Default::default()
+        },
+    )?;
+    let engines = backends
+        .iter()
+        .map(|&b| choose_engine(b, threads, Precision::F32, false, true))
+        .collect::<Result<Vec<_>>>()?;
+    let rounds = rounds.max(1);
+    let mut rates = vec![Vec::new(); engines.len()];
+    let mut names = vec![String::new(); engines.len()];
+    let mut steps = vec![0u64; engines.len()];
+    for _ in 0..rounds {
+        for (i, e) in engines.iter().enumerate() {
+            let t0 = Instant::now();
+            let out = e.run(&run.plan, 0, &|_| {})?;
+            let wall = t0.elapsed().as_secs_f64();
+            let summary = Summary::new(&run, &out, wall);
+            rates[i].push(summary.throughput_traj_steps_per_s);
+            names[i] = format!("{} ({})", out.backend, out.adapter);
+            steps[i] = summary.integrated_steps;
+        }
+    }
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let base = median(&rates[0]);
+    if json {
+        let rows: Vec<_> = (0..engines.len())
+            .map(|i| {
+                serde_json::json!({
+                    "engine": names[i],
+                    "traj_steps_per_s": rates[i],
+                    "median_traj_steps_per_s": median(&rates[i]),
+                    "against_first": median(&rates[i]) / base,
+                    "integrated_steps": steps[i],
+                })
+            })
+            .collect();
+        say!(
+            "{}",
+            serde_json::json!({"scenario": run.name, "trajectories": run.plan.trajectories, "rounds": rounds, "engines": rows})
+        );
+    } else {
+        say!(
+            "{}: {} trajectories x up to {} steps, {} rounds (median trajectory-steps/s)",
+            run.name,
+            run.plan.trajectories,
+            run.plan.steps(),
+            rounds
+        );
+        for i in 0..engines.len() {
+            say!(
+                "  {:<40} {:.3e}  {:.2}x  ({} steps integrated)",
+                names[i],
+                median(&rates[i]),
+                median(&rates[i]) / base,
+                steps[i]
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `skysail bench --kernel`: the RK4 step (table lookups and tether
+/// included) of the scalar model against its lane version, 8 x f32, on one
+/// thread, each lane a trajectory of the scenario in its own mean wind,
+/// restarted at rest every 2,000 steps.
+fn bench_kernel(path: &Path, json: bool) -> Result<()> {
+    use crate::model::dynamics as scalar;
+    use crate::model::flight::{Context, TrajectoryConsts};
+    use crate::model::lanes::{dynamics as lanes, L, V2 as LV2};
+    use crate::model::real::V2;
+    use crate::model::tether::TetherStep;
+    const N: usize = 8;
+    const STEPS: u32 = 400_000;
+    const RESTART: u32 = 2_000;
+    let run = scenario::load(path, &Overrides::default())?;
+    let plan = &run.plan;
+    let ctx = Context::<f32>::new(plan);
+    let tc: Vec<TrajectoryConsts<f32>> = (0..N as u32)
+        .map(|i| TrajectoryConsts::new(plan, i))
+        .collect();
+    let wind: Vec<V2<f32>> = tc
+        .iter()
+        .map(|t| {
+            let (s, c) = t.wind.from_rad.sin_cos();
+            V2::new(-s, -c).scale(t.wind.mean_speed)
+        })
+        .collect();
+    let rest = |i: usize| scalar::State {
+        heading: (-wind[i]).angle(),
+        ..Default::default()
+    };
+    let controls = scalar::Controls {
+        sail: 0.1,
+        f1: 10.0,
+        f2: 12.0,
+    };
+    let dt = ctx.dt;
+    let ts = TetherStep {
+        anchor: crate::model::tether::anchor_at(&ctx.tether, 0.0),
+        l0: 1e4,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let mut check = 0.0f64;
+    for i in 0..N {
+        let mut s = rest(i);
+        for k in 0..STEPS / N as u32 {
+            if k % RESTART == 0 {
+                s = rest(i);
+            }
+            s = scalar::rk4_step(
+                &ctx.table,
+                &tc[i].body,
+                &s,
+                &controls,
+                wind[i],
+                wind[i],
+                dt,
+                &ctx.tether,
+                &ts,
+            )
+            .0;
+        }
+        check += s.pos.x as f64;
+    }
+    let scalar_rate = STEPS as f64 / t0.elapsed().as_secs_f64();
+    let body = lanes::Body::<f32, N>::from_fn(|i| tc[i].body);
+    let c = lanes::Controls::<f32, N>::from_fn(|_| controls);
+    let w = LV2::<f32, N>::from_fn(|i| wind[i]);
+    let lts = lanes::TetherStep::<f32, N> {
+        anchor: LV2::splat(ts.anchor),
+        anchor_vel: LV2::zero(),
+        l0: L::splat(ts.l0),
+        reel: L::zero(),
+    };
+    let start = lanes::State::<f32, N>::from_fn(rest);
+    let fly = || {
+        let mut s = start;
+        for k in 0..STEPS / N as u32 {
+            if k % RESTART == 0 {
+                s = start;
+            }
+            s = lanes::rk4_step(
+                &ctx.table,
+                &body,
+                &s,
+                &c,
+                w,
+                w,
+                L::splat(dt),
+                &ctx.tether,
+                &lts,
+            )
+            .0;
+        }
+        s
+    };
+    let t0 = Instant::now();
+    let s = fly();
+    let lane_rate = STEPS as f64 / t0.elapsed().as_secs_f64();
+    let lane_check: f64 = s.pos.x.0.iter().map(|&x| x as f64).sum();
+    // Both flew the same steps: the lane version gives the scalar's bits.
+    let same = lane_check == check;
+    if json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "scenario": run.name,
+                "scalar_steps_per_s": scalar_rate,
+                "lanes": N,
+                "lane_steps_per_s": lane_rate,
+                "same_result": same,
+            })
+        );
+    } else {
+        say!(
+            "{}: RK4 step on one thread: scalar {:.3e} steps/s, lanes (8 x f32) {:.3e} steps/s ({:.1}x){}",
+            run.name,
+            scalar_rate,
+            lane_rate,
+            lane_rate / scalar_rate,
+            if same { "" } else { "; the results differ" }
+        );
+    }
+    Ok(())
+}
+
+/// `skysail bench --calm`: the scenario's mission in calm air (nominal
+/// aerostat, f64, CPU) against its energy floor (`model::ideal`).
+fn bench_calm(path: &Path, json: bool) -> Result<()> {
+    let run = scenario::load(path, &Overrides::default())?;
+    let t0 = Instant::now();
+    let (flown, floor) = crate::model::ideal::calm_check(&run.plan);
+    let wall = t0.elapsed().as_secs_f64();
+    let ratio = flown.energy_j / floor.total_j();
+    if json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "scenario": run.name,
+                "outcome": flown.outcome.name(),
+                "energy_j": flown.energy_j,
+                "ideal_j": floor.total_j(),
+                "ideal_drag_j": floor.drag_j,
+                "ideal_kinetic_j": floor.kinetic_j,
+                "ratio": ratio,
+                "target_ratio": CALM_TARGET_RATIO,
+                "rms_cross_track_m": flown.rms_cross_track_m,
+                "max_cross_track_m": flown.max_cross_track_m,
+                "flight_time_s": flown.flight_time_s,
+                "wall_s": wall,
+            })
+        );
+    } else {
+        say!(
+            "{} in calm air (nominal aerostat, f64): {}, {:.0} s, RMS cross-track {:.2} m, max {:.2} m",
+            run.name,
+            flown.outcome.name(),
+            flown.flight_time_s,
+            flown.rms_cross_track_m,
+            flown.max_cross_track_m
+        );
+        say!(
+            "  electrical energy {:.2} kJ; ideal {:.2} kJ (drag along the legs {:.2} kJ, speed-ups of the planned turns {:.2} kJ)",
+            flown.energy_j * 1e-3,
+            floor.total_j() * 1e-3,
+            floor.drag_j * 1e-3,
+            floor.kinetic_j * 1e-3
+        );
+        say!(
+            "  ratio {:.2} (target at most {:.1})",
+            ratio,
+            CALM_TARGET_RATIO
+        );
+    }
+    Ok(())
+}
+
+/// The calm-air energy ratio the controller is held to (docs/controller.md).
+pub const CALM_TARGET_RATIO: f64 = 1.5;
+
+/// `skysail bench`.
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let BenchArgs {
+        ref scenario,
+        backend,
+        trajectories,
+        threads,
+        json,
+        filtered_table,
+        calm,
+        kernel,
+        ref compare,
+        rounds,
+    } = *args;
+    let t_build = Instant::now();
+    let default = Path::new("scenarios/crop-survey.toml");
+    let path = scenario.as_deref().unwrap_or(default);
+    if calm {
+        return bench_calm(path, json);
+    }
+    if kernel {
+        return bench_kernel(path, json);
+    }
+    if !compare.is_empty() {
+        return bench_compare(path, trajectories, threads, compare, rounds, json);
+    }
+    let run = scenario::load(
+        path,
+        &Overrides {
+            trajectories,
+            traces: Some(0),
+            ..Default::default()
+        },
+    )?;
+    let table_build_s = t_build.elapsed().as_secs_f64();
+    let engine = choose_engine(backend, threads, Precision::F32, filtered_table, json)?;
+    let t0 = Instant::now();
+    let out = engine.run(&run.plan, 0, &|_| {})?;
+    let wall = t0.elapsed().as_secs_f64();
+    let t_stats = Instant::now();
+    let summary = Summary::new(&run, &out, wall);
+    let stats_s = t_stats.elapsed().as_secs_f64();
+    let t = &out.timings;
+    let report = serde_json::json!({
+        "scenario": run.name,
+        "backend": out.backend,
+        "adapter": out.adapter,
+        "trajectories": run.plan.trajectories,
+        "steps_per_trajectory": run.plan.steps(),
+        "integrated_steps": summary.integrated_steps,
+        "wall_s": wall,
+        "traj_steps_per_s": summary.throughput_traj_steps_per_s,
+        "table_build_s": table_build_s,
+        "setup_upload_s": t.setup_s,
+        "trajectory_upload_s": t.upload_s,
+        "dispatch_s": t.dispatch_s,
+        "readback_s": t.readback_s,
+        "statistics_s": stats_s,
+        "filtered_table": filtered_table,
+        "dispatches": t.dispatches,
+        "longest_dispatch_s": t.longest_dispatch_s,
+        "outcomes": summary.stats.outcomes,
+    });
+    if json {
+        say!("{report}");
+    } else {
+        say!(
+            "{} on {} ({}): {} trajectories x up to {} steps",
+            run.name,
+            out.backend,
+            out.adapter,
+            run.plan.trajectories,
+            run.plan.steps()
+        );
+        say!(
+            "  {:.3e} trajectory-steps/s ({} steps integrated in {:.3} s)",
+            summary.throughput_traj_steps_per_s,
+            summary.integrated_steps,
+            wall
+        );
+        say!(
+            "  table build {:.3} s, setup and upload {:.3} s, per-trajectory upload {:.3} s, flying {:.3} s, readback {:.3} s, statistics {:.3} s",
+            table_build_s, t.setup_s, t.upload_s, t.dispatch_s, t.readback_s, stats_s
+        );
+        if t.dispatches > 0 {
+            say!(
+                "  {} dispatches, longest {:.3} s",
+                t.dispatches,
+                t.longest_dispatch_s
+            );
+        }
+    }
+    Ok(())
+}

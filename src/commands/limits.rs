@@ -1,0 +1,179 @@
+//! What a run may use before it flies: its memory estimated against the
+//! smallest of the machine's memory, the address-space limit and the
+//! cgroup's, and its full traces against a fixed ceiling.
+
+use super::*;
+
+pub(super) const GIB: f64 = (1u64 << 30) as f64;
+
+/// The machine's memory, bytes (Linux `/proc/meminfo`), if known.
+fn machine_memory_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Address space a run may still map, bytes: the soft RLIMIT_AS (`ulimit
+/// -v`, from `/proc/self/limits`) less what the process maps now
+/// (`VmSize`) and an allowance for the allocator's per-thread arenas and
+/// the threads' stacks; `None` when unlimited or unknown.
+fn address_space_left_bytes(threads: usize) -> Option<f64> {
+    let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
+    let soft: f64 = line
+        .trim_start_matches("Max address space")
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()?;
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let vm_kib: f64 = status
+        .lines()
+        .find(|l| l.starts_with("VmSize:"))
+        .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        .unwrap_or(0.0);
+    let allowance = (threads as f64 + 1.0) * 72.0 * (1u64 << 20) as f64;
+    Some((soft - vm_kib * 1024.0 - allowance).max(0.0))
+}
+
+/// Memory the process's cgroup (v2) may still use, bytes: its `memory.max`
+/// less its `memory.current`, with the cgroup's folder; `None` when there
+/// is no limit or no cgroup v2.
+fn cgroup_memory_left_bytes() -> Option<(f64, PathBuf)> {
+    let cgroup = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let rel = cgroup.lines().find_map(|l| l.strip_prefix("0::"))?;
+    let dir = Path::new("/sys/fs/cgroup").join(rel.trim_start_matches('/'));
+    let max: f64 = std::fs::read_to_string(dir.join("memory.max"))
+        .ok()?
+        .trim()
+        .parse()
+        .ok()?;
+    let current: f64 = std::fs::read_to_string(dir.join("memory.current"))
+        .ok()
+        .and_then(|t| t.trim().parse().ok())
+        .unwrap_or(0.0);
+    Some(((max - current).max(0.0), dir))
+}
+
+/// The memory a run may use, bytes, and what sets it: the smallest of
+/// `--max-memory-gib` (else half the machine's memory), the address space
+/// left under RLIMIT_AS and what the cgroup's `memory.max` leaves.
+fn memory_limit(limit_gib: Option<f64>, threads: usize) -> Option<(f64, String)> {
+    let mut limits: Vec<(f64, String)> = Vec::new();
+    match limit_gib {
+        Some(l) => limits.push((l * GIB, "--max-memory-gib".into())),
+        None => {
+            if let Some(m) = machine_memory_bytes() {
+                limits.push((0.5 * m, "half this machine's memory".into()));
+            }
+        }
+    }
+    if let Some(a) = address_space_left_bytes(threads) {
+        limits.push((
+            a,
+            "the address space the process may still map under its limit (RLIMIT_AS, ulimit -v)"
+                .into(),
+        ));
+    }
+    if let Some((c, dir)) = cgroup_memory_left_bytes() {
+        limits.push((
+            c,
+            format!(
+                "what the cgroup's memory limit leaves ({})",
+                dir.join("memory.max").display()
+            ),
+        ));
+    }
+    limits.into_iter().min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Bytes of full-resolution traces of `count` trajectories of `plan`.
+fn trace_bytes(count: u32, plan: &crate::model::Plan) -> f64 {
+    let row = std::mem::size_of::<crate::model::flight::TraceRow>() as f64;
+    count as f64 * (plan.steps() as f64 + 1.0) * row
+}
+
+/// Memory a run of `plan` tracing `traces` trajectories in full needs,
+/// bytes: per trajectory its result, the engine's state and constants
+/// (152 + 128 B on the GPU) and the statistics' working copies (three f64
+/// per metric); the full traces; the table in f64 and f32.
+pub fn memory_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
+    let per_trajectory =
+        std::mem::size_of::<crate::model::flight::FlightResult>() + 152 + 128 + 16 * 8 * 3;
+    plan.trajectories as f64 * per_trajectory as f64
+        + trace_bytes(traces, plan)
+        + plan.table.cells.len() as f64 * (32.0 + 16.0)
+}
+
+/// Refuses, before flying, a run whose estimated memory exceeds what it may
+/// use (`memory_limit`), naming the limit that binds.
+pub(super) fn check_memory(
+    plan: &crate::model::Plan,
+    traces: u32,
+    limit_gib: Option<f64>,
+) -> crate::error::Result<()> {
+    if let Some(l) = limit_gib {
+        if !(l.is_finite() && l > 0.0) {
+            return Err(Error::Flag {
+                flag: "--max-memory-gib".into(),
+                value: l.to_string(),
+                valid: "must be a positive number of GiB".into(),
+            });
+        }
+    }
+    let threads = rayon::current_num_threads();
+    let Some((limit, what)) = memory_limit(limit_gib, threads) else {
+        return Ok(());
+    };
+    let need = memory_estimate(plan, traces);
+    if need > limit {
+        return Err(Error::Flag {
+            flag: "--trajectories (or monte_carlo.trajectories)".into(),
+            value: plan.trajectories.to_string(),
+            valid: format!(
+                "the run would need about {:.2} GiB ({} trajectories at {:.2} kB each, traces and table), \
+                 more than the {:.2} GiB allowed by {what}; fly fewer trajectories{}",
+                need / GIB,
+                plan.trajectories,
+                (need - trace_bytes(traces, plan)) / plan.trajectories.max(1) as f64 / 1e3,
+                limit / GIB,
+                if what.starts_with("--max") || what.starts_with("half") {
+                    " or raise --max-memory-gib"
+                } else {
+                    ", or shard the run (--shard I/N) and merge the shards"
+                }
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Most memory the full-resolution traces of a run may take, bytes.
+pub const MAX_TRACE_BYTES: f64 = 4.0 * GIB;
+
+/// Refuses, before flying, full traces of `count` trajectories that would
+/// take more than `MAX_TRACE_BYTES`.
+pub(super) fn check_trace_memory(
+    count: u32,
+    plan: &crate::model::Plan,
+    flag: &str,
+) -> crate::error::Result<()> {
+    let bytes = trace_bytes(count, plan);
+    if bytes > MAX_TRACE_BYTES {
+        return Err(Error::Flag {
+            flag: flag.into(),
+            value: count.to_string(),
+            valid: format!(
+                "full traces of {count} trajectories of {} steps need {:.1} GiB, more than the {} GiB \
+                 allowed; trace fewer trajectories (--trace 0 keeps none) or a longer step_s",
+                plan.steps(),
+                bytes / GIB,
+                MAX_TRACE_BYTES / GIB
+            ),
+        });
+    }
+    Ok(())
+}

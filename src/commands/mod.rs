@@ -1,0 +1,221 @@
+//! The jobs behind each subcommand, one file each (`run`, `sweep`, `merge`,
+//! `rerender` for `skysail report`, `bench`, `table`, `wind`, `devices`),
+//! readable top to bottom. A run's stages (limits, staged folder, flight,
+//! summary, files and report, commit) are `pipeline`, which every command
+//! that writes a run folder goes through; `limits` says what a run may use
+//! before it flies. This file holds what the commands share: stdout, the
+//! progress bar, gates' verdicts, the engine choice.
+
+use crate::cli::Backend;
+use crate::engine::cpu::CpuEngine;
+use crate::engine::gpu::{GpuEngine, Want};
+use crate::engine::{Engine, Precision};
+use crate::error::Error;
+use crate::model::aero::{self, AeroTable};
+use crate::model::flight::trajectory_wind;
+use crate::model::wind::generator::{
+    from_deg, mean_wind, record_points, wind_init, wind_step, wind_vector, WindParams,
+};
+use crate::report::{self, Summary};
+use crate::scenario::{self, Overrides, Run};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Writes to stdout; a closed pipe (`skysail table show | head`) is not an error.
+fn emit(text: &str) -> Result<()> {
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+macro_rules! say {
+    ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*)))? };
+}
+
+mod bench;
+mod devices;
+mod limits;
+mod merge;
+mod pipeline;
+mod rerender;
+mod run;
+mod sweep;
+mod table;
+mod wind;
+
+use self::{limits::*, pipeline::*};
+
+pub use bench::{bench, BenchArgs, CALM_TARGET_RATIO};
+pub use devices::devices;
+pub use limits::{memory_estimate, MAX_TRACE_BYTES};
+pub use merge::{join_shards, merge};
+pub use pipeline::{complete_run, execute, Execution, REPRESENTATIVE_ROWS};
+pub use rerender::report_dir;
+pub use run::{run, RunArgs};
+pub use sweep::{sweep, SweepArgs};
+pub use table::{
+    describe_resampling, describe_table, table_check, table_export, table_plot, table_show,
+};
+pub use wind::{wind, wind_fit};
+
+fn progress_bar(n: u64, quiet: bool) -> ProgressBar {
+    let target = if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let pb = ProgressBar::with_draw_target(Some(n), target);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} trajectories, eta {eta}",
+        )
+        .expect("valid template"),
+    );
+    pb
+}
+
+/// `I/N` of `--shard`.
+fn parse_shard(text: &str) -> crate::error::Result<(u32, u32)> {
+    let bad = || Error::Flag {
+        flag: "--shard".into(),
+        value: text.to_string(),
+        valid: "must be I/N with whole numbers 0 <= I < N, for example 0/4".into(),
+    };
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n) = (
+        i.trim().parse::<u32>().map_err(|_| bad())?,
+        n.trim().parse::<u32>().map_err(|_| bad())?,
+    );
+    Ok((i, n))
+}
+
+/// Appends the Markdown summary of the run in `dir` to `file` (created if
+/// missing), its links made relative to the working directory.
+fn append_summary(file: &Path, summary: &Summary, dir: &Path) -> Result<()> {
+    let prefix = format!("{}/", dir.display());
+    append_text(file, &report::markdown::summary_md(summary, &prefix))
+}
+
+/// Appends `text` and a blank line to `file` (created if missing).
+fn append_text(file: &Path, text: &str) -> Result<()> {
+    use std::io::Write;
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(file)
+        .and_then(|mut f| f.write_all(format!("{text}\n").as_bytes()))
+        .map_err(|e| Error::io(file, e))
+        .context("--summary-to")?;
+    Ok(())
+}
+
+/// Lists the verdicts on stderr, each after its label (a study's case name,
+/// or nothing); an error (exit status 1) when any failed.
+fn judge<'a>(
+    verdicts: impl IntoIterator<Item = (&'a str, &'a report::gates::Verdict)>,
+    where_: &str,
+) -> Result<()> {
+    let (mut failed, mut total) = (0, 0);
+    for (label, v) in verdicts {
+        let sep = if label.is_empty() { "" } else { ": " };
+        eprintln!("{label}{sep}{}", report::gates::describe(v));
+        total += 1;
+        failed += usize::from(!v.pass);
+    }
+    if failed > 0 {
+        return Err(Error::GatesFailed {
+            failed,
+            total,
+            where_: where_.to_string(),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// Most CPU worker threads a run may ask for.
+pub const MAX_THREADS: usize = 1024;
+
+fn check_threads(threads: Option<usize>) -> crate::error::Result<()> {
+    match threads {
+        Some(t) if t == 0 || t > MAX_THREADS => Err(Error::Flag {
+            flag: "--threads".into(),
+            value: t.to_string(),
+            valid: format!("must be 1 to {MAX_THREADS}"),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The engine for a `--backend` choice. `auto` takes a hardware GPU when
+/// there is one and the CPU otherwise, and says which on stderr.
+pub fn choose_engine(
+    backend: Backend,
+    threads: Option<usize>,
+    precision: Precision,
+    filtered_table: bool,
+    quiet: bool,
+) -> Result<Box<dyn Engine>> {
+    check_threads(threads)?;
+    let open = |want| -> crate::error::Result<GpuEngine> {
+        GpuEngine::new(
+            std::sync::Arc::new(crate::engine::gpu::Gpu::open(want)?),
+            filtered_table,
+        )
+    };
+    if filtered_table && matches!(backend, Backend::Cpu | Backend::CpuScalar) {
+        return Err(Error::Flag {
+            flag: "--filtered-table".into(),
+            value: "with --backend cpu".into(),
+            valid: "the filtered table is a GPU sampler path; use --backend gpu or auto".into(),
+        }
+        .into());
+    }
+    let cpu = || -> Box<dyn Engine> {
+        Box::new(CpuEngine {
+            threads,
+            precision,
+            ..Default::default()
+        })
+    };
+    let engine: Box<dyn Engine> = match backend {
+        Backend::Cpu => cpu(),
+        Backend::CpuScalar => Box::new(CpuEngine {
+            threads,
+            precision,
+            lanes: false,
+            ..Default::default()
+        }),
+        Backend::Gpu => {
+            if precision == Precision::F64 {
+                return Err(Error::Flag {
+                    flag: "--precision".into(),
+                    value: "f64".into(),
+                    valid: "the GPU engine runs in f32; use --backend cpu for the f64 reference"
+                        .into(),
+                }
+                .into());
+            }
+            Box::new(open(Want::Any)?)
+        }
+        Backend::Auto => match (precision, open(Want::Hardware)) {
+            (Precision::F32, Ok(gpu)) => Box::new(gpu),
+            _ => cpu(),
+        },
+    };
+    if !quiet {
+        eprintln!("backend: {} ({})", engine.backend(), engine.adapter());
+    }
+    Ok(engine)
+}
+
+fn run_or_default(scenario: Option<&Path>) -> Result<Run> {
+    Ok(match scenario {
+        Some(p) => scenario::load(p, &Overrides::default())?,
+        None => scenario::default_run(&Overrides::default())?,
+    })
+}

@@ -1,0 +1,141 @@
+//! `skysail run`: one scenario flown into its folder, or a few of its
+//! trajectories replayed.
+
+use super::*;
+pub use crate::cli::RunArgs;
+
+/// `skysail run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    check_threads(args.fly.threads)?;
+    let overrides = Overrides {
+        trajectories: args.trajectories,
+        seed: args.seed,
+        traces: args.trace,
+        require: args.fly.require.clone(),
+    };
+    let mut run = scenario::load(&args.scenario, &overrides)?;
+    if let Some(ids) = &args.only {
+        if args.shard.is_some() {
+            return Err(Error::Flag {
+                flag: "--shard".into(),
+                value: "with --only".into(),
+                valid: "a replay flies the ids it names; give one of --only or --shard".into(),
+            }
+            .into());
+        }
+        return replay(args, &run, ids);
+    }
+    if let Some(text) = &args.shard {
+        let (i, n) = parse_shard(text)?;
+        run = run.sharded(i, n)?;
+    }
+    let dir = args
+        .out
+        .clone()
+        .or_else(|| run.output_dir.clone())
+        .unwrap_or_else(|| {
+            let name = match run.shard {
+                Some(s) => format!("{}-shard-{}-of-{}", run.name, s.index, s.shards),
+                None => run.name.clone(),
+            };
+            Path::new("reports").join(name)
+        });
+    let engine = choose_engine(
+        args.fly.backend,
+        args.fly.threads,
+        args.precision.into(),
+        args.filtered_table,
+        args.fly.quiet,
+    )?;
+    let how = Execution {
+        backend: args.fly.backend,
+        threads: args.fly.threads,
+        precision: args.precision.into(),
+        quiet: args.fly.quiet,
+        no_report: args.no_report,
+        max_memory_gib: args.fly.max_memory_gib,
+    };
+    let summary = execute(engine.as_ref(), &run, &dir, &how, &|_, _| Ok(()))?;
+    if !args.fly.quiet {
+        print_summary(&summary, &dir)?;
+    }
+    if let Some(file) = &args.fly.summary_to {
+        append_summary(file, &summary, &dir)?;
+    }
+    judge(
+        summary.gates.iter().map(|v| ("", v)),
+        &dir.display().to_string(),
+    )
+}
+
+/// `skysail run --only`: flies just the listed trajectories on the CPU
+/// engine (the reference) and writes their traces and a report.
+fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
+    let n = run.plan.trajectories;
+    let mut ids = ids.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    if let Some(bad) = ids.iter().find(|&&id| id >= n) {
+        return Err(Error::Flag {
+            flag: "--only".into(),
+            value: bad.to_string(),
+            valid: format!(
+                "trajectory ids 0 to {} (the run has {n} trajectories)",
+                n - 1
+            ),
+        }
+        .into());
+    }
+    if args.fly.backend == Backend::Gpu || args.filtered_table {
+        return Err(Error::Flag {
+            flag: "--only".into(),
+            value: "with --backend gpu".into(),
+            valid: "replays fly on the CPU engine, the reference; use --backend cpu or auto".into(),
+        }
+        .into());
+    }
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("reports").join(format!("{}-replay", run.name)));
+    if !args.fly.quiet {
+        eprintln!(
+            "replaying {} of {n} trajectories on the CPU engine",
+            ids.len()
+        );
+    }
+    check_trace_memory(ids.len() as u32, &run.plan, "--only")?;
+    let staged = report::Staged::begin(&dir)?;
+    let engine = CpuEngine {
+        threads: args.fly.threads,
+        precision: args.precision.into(),
+        ..Default::default()
+    };
+    let pb = progress_bar(ids.len() as u64, args.fly.quiet);
+    let t0 = Instant::now();
+    let out = engine.run_ids(&run.plan, &ids, 1, &|k| pb.inc(k))?;
+    pb.finish_and_clear();
+    // A replay's few trajectories are not the run's population: its gates
+    // are not judged on them.
+    let mut summary = Summary::new(run, &out, t0.elapsed().as_secs_f64()).judged(&[]);
+    summary.replayed_ids = Some(ids.clone());
+    let traces: Vec<(u32, &[crate::model::flight::TraceRow])> = out
+        .traces
+        .iter()
+        .map(|(id, t)| (*id, t.as_slice()))
+        .collect();
+    write_and_render(
+        run,
+        staged.dir(),
+        &out,
+        &summary,
+        &traces,
+        &traces,
+        args.no_report,
+    )?;
+    staged.commit()?;
+    if !args.fly.quiet {
+        print_summary(&summary, &dir)?;
+    }
+    Ok(())
+}

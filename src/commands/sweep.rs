@@ -1,0 +1,252 @@
+//! `skysail sweep`: a study's cases flown (or reused, or merged from their
+//! shards) into its folder, then compared.
+
+use super::*;
+pub use crate::cli::SweepArgs;
+
+/// Folder of the shards of a study case.
+fn case_shards_dir(out: &Path, case: &crate::study::Case) -> PathBuf {
+    out.join("cases").join(format!("{}.shards", case.name))
+}
+
+/// Flies one case of a study (or one shard of it) into its folder: one
+/// job-array task. A whole case leaves its manifest, so that a later sweep
+/// reuses it.
+fn sweep_one(
+    study: &crate::study::Study,
+    out: &Path,
+    engine: &dyn Engine,
+    how: &Execution,
+    which: &str,
+    shard: Option<&str>,
+) -> Result<()> {
+    let index = which
+        .parse::<usize>()
+        .ok()
+        .filter(|i| *i < study.cases.len());
+    let case = index
+        .map(|i| &study.cases[i])
+        .or_else(|| study.cases.iter().find(|c| c.name == which))
+        .ok_or_else(|| Error::Flag {
+            flag: "--case".into(),
+            value: which.to_string(),
+            valid: format!(
+                "a case name or an index 0 to {}; the cases: {}",
+                study.cases.len() - 1,
+                study
+                    .cases
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?;
+    let run = Run {
+        gates: study.gates_of(case),
+        ..case.run.clone()
+    };
+    let summary = match shard {
+        Some(text) => {
+            let (i, n) = parse_shard(text)?;
+            let run = run.sharded(i, n)?;
+            let dir = case_shards_dir(out, case).join(format!("{i}-of-{n}"));
+            execute(engine, &run, &dir, how, &|_, _| Ok(()))?
+        }
+        None => {
+            let dir = out.join("cases").join(&case.name);
+            execute(engine, &run, &dir, how, &|d, s| {
+                let ran = format!("{} {}", s.backend, s.precision);
+                crate::study::Manifest::write(d, &crate::study::case_key(case, &ran), &ran)
+            })?
+        }
+    };
+    if !how.quiet {
+        say!(
+            "{}{}: success {:.1} % ({} of {}) in {:.1} s",
+            case.name,
+            summary.shard.map_or(String::new(), |s| format!(
+                " shard {}/{}",
+                s.index, s.shards
+            )),
+            100.0 * summary.stats.success.p,
+            summary.stats.outcomes.completed,
+            summary.trajectories,
+            summary.wall_s
+        );
+    }
+    Ok(())
+}
+
+/// Merges the shards of `case` into its folder when every shard is there
+/// and was flown from this case's settings; `Ok(false)` when there are none
+/// (or not all yet).
+fn merge_case_shards(
+    case: &crate::study::Case,
+    run: &Run,
+    out: &Path,
+    dir: &Path,
+    how: &Execution,
+) -> Result<bool> {
+    let shards = case_shards_dir(out, case);
+    let Ok(entries) = std::fs::read_dir(&shards) else {
+        return Ok(false);
+    };
+    let mut dirs: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.join("summary.json").exists())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        return Ok(false);
+    }
+    let (joined, output, wall, _) = match join_shards(&dirs, &[]) {
+        Ok(j) => j,
+        // Incomplete or mixed: the case is flown whole instead.
+        Err(_) => return Ok(false),
+    };
+    let want = scenario::effective_toml(
+        &run.toml,
+        run.plan.seed,
+        run.plan.trajectories,
+        &run.base_dir,
+    );
+    if joined.toml != want {
+        return Ok(false);
+    }
+    let how = Execution {
+        precision: output.precision,
+        ..*how
+    };
+    let staged = report::Staged::begin(dir)?;
+    complete_run(run, staged.dir(), &output, wall, &how)?;
+    let ran = format!("{} {}", output.backend, output.precision.name());
+    crate::study::Manifest::write(staged.dir(), &crate::study::case_key(case, &ran), &ran)?;
+    staged.commit()?;
+    Ok(true)
+}
+
+/// `skysail sweep`: every case into its own folder (finished cases with the
+/// same settings are reused), then the comparison.
+pub fn sweep(args: &SweepArgs) -> Result<()> {
+    let study = crate::study::load(&args.study, args.trajectories, &args.fly.require)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("reports").join("studies").join(&study.name));
+    let engine = choose_engine(
+        args.fly.backend,
+        args.fly.threads,
+        Precision::F32,
+        false,
+        args.fly.quiet,
+    )?;
+    let how = Execution {
+        backend: args.fly.backend,
+        threads: args.fly.threads,
+        precision: Precision::F32,
+        quiet: args.fly.quiet,
+        no_report: false,
+        max_memory_gib: args.fly.max_memory_gib,
+    };
+    // The study's folder stays in place while its cases are flown into
+    // it: it must be skysail's (or new, or empty) before any case is.
+    report::files::claim(&out)?;
+    if let Some(which) = &args.case {
+        return sweep_one(
+            &study,
+            &out,
+            engine.as_ref(),
+            &how,
+            which,
+            args.shard.as_deref(),
+        );
+    }
+    // Held for the whole study: a second sweep into the same folder fails at once.
+    let staged = report::Staged::begin(&out)?;
+    let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
+    let mut reused = Vec::with_capacity(study.cases.len());
+    for (i, case) in study.cases.iter().enumerate() {
+        let dir = out.join("cases").join(&case.name);
+        let key = crate::study::case_key(case, &engine_key);
+        match crate::study::finished(&dir, &key) {
+            Ok(()) => {
+                if !args.fly.quiet {
+                    say!(
+                        "[{}/{}] {}: finished earlier, files verified, reused",
+                        i + 1,
+                        study.cases.len(),
+                        case.name
+                    );
+                }
+                reused.push(true);
+                continue;
+            }
+            Err(why) if dir.join("manifest.json").exists() && !args.fly.quiet => {
+                say!(
+                    "[{}/{}] {}: {why}; recomputing",
+                    i + 1,
+                    study.cases.len(),
+                    case.name
+                );
+            }
+            Err(_) => {}
+        }
+        // Keyed by the engine that actually flew the case: one that fell
+        // back to the CPU under `auto` is recorded as CPU.
+        let run = Run {
+            gates: study.gates_of(case),
+            ..case.run.clone()
+        };
+        if merge_case_shards(case, &run, &out, &dir, &how)? {
+            if !args.fly.quiet {
+                say!(
+                    "[{}/{}] {}: merged from its shards",
+                    i + 1,
+                    study.cases.len(),
+                    case.name
+                );
+            }
+            reused.push(false);
+            continue;
+        }
+        let summary = execute(engine.as_ref(), &run, &dir, &how, &|d, s| {
+            let ran = format!("{} {}", s.backend, s.precision);
+            crate::study::Manifest::write(d, &crate::study::case_key(case, &ran), &ran)
+        })?;
+        reused.push(false);
+        if !args.fly.quiet {
+            let m = &summary.stats.metrics;
+            say!(
+                "[{}/{}] {}: success {:.1} % ({} of {}), completed missions: energy median {:.1} kJ, RMS cross-track median {:.2} m ({:.1} s)",
+                i + 1,
+                study.cases.len(),
+                case.name,
+                100.0 * summary.stats.success.p,
+                summary.stats.outcomes.completed,
+                summary.trajectories,
+                m.get("energy_j").p50 / 1e3,
+                m.get("rms_cross_track_m").p50,
+                summary.wall_s
+            );
+        }
+    }
+    // The comparison is rendered completely beside the study folder, which
+    // it then replaces in one swap, the finished cases carried over.
+    let compared = crate::study::compare(&study, &out, staged.dir(), &reused)?;
+    staged.commit_keeping("cases")?;
+    if !args.fly.quiet {
+        say!("wrote {}", out.join("index.html").display());
+    }
+    if let Some(file) = &args.fly.summary_to {
+        let prefix = format!("{}/", out.display());
+        append_text(file, &report::markdown::study_md(&compared, &prefix))?;
+    }
+    judge(
+        compared
+            .cases
+            .iter()
+            .flat_map(|c| c.gates.iter().map(|v| (c.name.as_str(), v))),
+        &out.display().to_string(),
+    )
+}
