@@ -246,8 +246,60 @@ fn fast_atan2(y: f32, x: f32) -> f32 {
     return r;
 }
 
+// Twin of `real::sin_cos_f32`: (sin x, cos x) by the same operations, so
+// both backends share the model's own sine and cosine (WGSL's built-ins
+// are not correctly rounded and differ between drivers). Reduction about
+// the nearest k pi/2 with pi/2 in three parts (Cody & Waite), Cephes'
+// minimax polynomials, the quadrant k mod 4 choosing and signing them.
+fn sin_cos_f32(x: f32) -> vec2<f32> {
+    let y = x * 0.6366197723675814 + 0.5;
+    let k = i32(floor(y));
+    let kf = f32(k);
+    let r = ((x - kf * 1.5703125) - kf * 4.837513e-4) - kf * 7.54979e-8;
+    let z = r * r;
+    let sr = r + r * z * (-1.6666655e-1 + z * (8.332161e-3 + z * -1.9515296e-4));
+    let cr = 1.0 - 0.5 * z + z * z * (4.1666646e-2 + z * (-1.3887316e-3 + z * 2.4433157e-5));
+    let q = k & 3;
+    var ss = sr;
+    var cc = cr;
+    if ((q & 1) == 1) {
+        ss = cr;
+        cc = sr;
+    }
+    if ((q & 2) == 2) {
+        ss = -ss;
+    }
+    if (((q + 1) & 2) == 2) {
+        cc = -cc;
+    }
+    return vec2<f32>(ss, cc);
+}
+
+// Twin of `real::ln_f32`: the natural logarithm of a positive normal
+// number, x = 2^e m with m in [sqrt(1/2), sqrt(2)) from the bits and
+// Cephes' `logf` polynomial for ln(1 + f), ln 2 in two parts.
+fn ln_f32(x: f32) -> f32 {
+    let bits = bitcast<u32>(x);
+    var e = i32((bits >> 23u) & 0xffu) - 126;
+    let m = bitcast<f32>((bits & 0x807fffffu) | 0x3f000000u);
+    var f = m - 1.0;
+    if (m < 0.7071067811865476) {
+        e = e - 1;
+        f = m + m - 1.0;
+    }
+    let z = f * f;
+    let p = ((((((((7.0376836e-2 * f - 1.151461e-1) * f + 1.1676999e-1) * f
+        - 1.2420141e-1) * f + 1.4249323e-1) * f - 1.6668058e-1) * f + 2.0000715e-1) * f
+        - 2.4999994e-1) * f + 3.333333e-1) * f * z;
+    let ef = f32(e);
+    let yy = p + -2.1219444e-4 * ef - 0.5 * z;
+    return f + yy + 0.6933594 * ef;
+}
+
+// Twin of `V2::from_angle`.
 fn from_angle(a: f32) -> vec2<f32> {
-    return vec2<f32>(cos(a), sin(a));
+    let sc = sin_cos_f32(a);
+    return vec2<f32>(sc.y, sc.x);
 }
 
 fn perp(v: vec2<f32>) -> vec2<f32> {

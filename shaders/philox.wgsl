@@ -52,7 +52,7 @@ fn uniform_open0(x: u32) -> f32 {
 fn normal_pair(a: u32, b: u32) -> vec2<f32> {
     let u1 = uniform_open0(a);
     let u2 = uniform01(b);
-    let r = sqrt(-2.0 * log(u1));
-    let t = TWO_PI * u2;
-    return vec2<f32>(r * cos(t), r * sin(t));
+    let r = sqrt(-2.0 * ln_f32(u1));
+    let sc = sin_cos_f32(TWO_PI * u2);
+    return vec2<f32>(r * sc.y, r * sc.x);
 }

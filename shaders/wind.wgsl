@@ -68,7 +68,7 @@ fn gust(p: TrajIn, s: WindState) -> f32 {
         return 0.0;
     }
     let phase = TWO_PI * s.gust_t / p.gust_duration;
-    return 0.5 * s.gust_amp * (1.0 - cos(phase));
+    return 0.5 * s.gust_amp * (1.0 - sin_cos_f32(phase).y);
 }
 
 const NO_RECORD: u32 = 0xffffffffu;
@@ -108,6 +108,7 @@ fn wind_vector(p: TrajIn, s: WindState, mean: vec2<f32>) -> vec2<f32> {
     let along = max(mean.x + s.drift_speed, 0.0) + s.turb_u + gust(p, s);
     let lateral = turb_v(p, s);
     let f = mean.y + s.drift_dir;
-    let to = vec2<f32>(-sin(f), -cos(f));
+    let sc = sin_cos_f32(f);
+    let to = vec2<f32>(-sc.x, -sc.y);
     return to * along + perp(to) * lateral;
 }

@@ -329,3 +329,38 @@ fn texture_lookup_matches_the_cpu_and_filtered_error_is_bounded() {
         assert!(e.iter().all(|&x| x < 2e-2), "{e:?}");
     }
 }
+
+/// The share of trajectories on which the GPU and the CPU f32 engine part
+/// ways: of 256 of the default survey, those with another outcome or with
+/// energy, RMS cross-track, time in the corridor or progress more than
+/// 1e-3 apart (relative). With the model's own sine, cosine and logarithm
+/// on both sides (`real::sin_cos_f32`, `real::ln_f32` and their WGSL twins)
+/// 28 on lavapipe (43 with WGSL's built-ins); bounded at 12.5 % (32), as
+/// docs/performance.md states.
+#[test]
+fn per_trajectory_agreement_of_gpu_and_cpu() {
+    let Some(engine) = gpu() else { return };
+    let run = bundled("crop-survey", 256);
+    let cpu = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
+    let gpu = engine.run(&run.plan, 0, &|_| {}).unwrap();
+    let metrics: [MetricOf; 4] = [
+        |r| r.energy_j,
+        |r| r.rms_cross_track_m,
+        |r| r.time_in_corridor_frac,
+        |r| r.progress_frac,
+    ];
+    let apart = cpu
+        .results
+        .iter()
+        .zip(&gpu.results)
+        .filter(|(a, b)| {
+            a.outcome != b.outcome
+                || metrics.iter().any(|f| {
+                    let (x, y) = (f(a), f(b));
+                    (x.is_finite() || y.is_finite()) && !(rel(y, x) <= 1e-3)
+                })
+        })
+        .count();
+    eprintln!("GPU vs CPU f32: {apart} of 256 trajectories more than 1e-3 apart in some metric");
+    assert!(apart <= 32, "{apart} of 256 trajectories apart");
+}
