@@ -364,3 +364,130 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
     eprintln!("GPU vs CPU f32: {apart} of 256 trajectories more than 1e-3 apart in some metric");
     assert!(apart <= 32, "{apart} of 256 trajectories apart");
 }
+
+/// The structs shared with the kernel, read from `src/engine/gpu/layout.rs`
+/// as written: (name, fields as (name, element type, count, array)).
+type Fields = Vec<(String, String, u32, bool)>;
+
+fn rust_layouts() -> Vec<(String, Fields)> {
+    let text = std::fs::read_to_string(crate::root().join("src/engine/gpu/layout.rs")).unwrap();
+    let mut out = Vec::new();
+    let mut lines = text.lines();
+    while let Some(l) = lines.next() {
+        let Some(name) = l
+            .strip_prefix("pub struct ")
+            .and_then(|r| r.strip_suffix(" {"))
+        else {
+            continue;
+        };
+        let mut fields = Vec::new();
+        for f in lines.by_ref() {
+            let f = f.trim();
+            if f == "}" {
+                break;
+            }
+            let Some((field, ty)) = f.strip_prefix("pub ").and_then(|r| r.split_once(": ")) else {
+                continue;
+            };
+            let ty = ty.trim_end_matches(',');
+            let (elem, n, array) = match ty.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+                Some(inner) => {
+                    let (e, n) = inner.split_once("; ").unwrap();
+                    (e.to_string(), n.parse().unwrap(), true)
+                }
+                None => (ty.to_string(), 1, false),
+            };
+            fields.push((field.to_string(), elem, n, array));
+        }
+        out.push((name.to_string(), fields));
+    }
+    out
+}
+
+/// Every Rust struct shared with the kernel against the WGSL struct of the
+/// same name, through naga's layouter (no GPU needed): the same size, and
+/// each Rust field starting where a WGSL member starts, with the same name
+/// and scalar type where the Rust field is a scalar; an array field spans
+/// whole WGSL members of its element type.
+#[test]
+fn rust_and_wgsl_structs_have_one_layout() {
+    let module = naga::front::wgsl::parse_str(SHADER).unwrap();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let sizes = [
+        (
+            "Params",
+            std::mem::size_of::<skysail::engine::gpu::layout::Params>(),
+        ),
+        (
+            "TrajIn",
+            std::mem::size_of::<skysail::engine::gpu::layout::TrajIn>(),
+        ),
+        (
+            "TrajState",
+            std::mem::size_of::<skysail::engine::gpu::layout::TrajState>(),
+        ),
+        (
+            "Segment",
+            std::mem::size_of::<skysail::engine::gpu::layout::Segment>(),
+        ),
+    ];
+    let rust = rust_layouts();
+    for (name, size) in sizes {
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no WGSL struct {name}"));
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{name} is not a struct in WGSL")
+        };
+        assert_eq!(
+            layouter[handle].size as usize, size,
+            "{name}: WGSL size vs Rust size_of"
+        );
+        let kind = |m: &naga::StructMember| match module.types[m.ty].inner {
+            naga::TypeInner::Scalar(s) => match s.kind {
+                naga::ScalarKind::Float => "f32",
+                naga::ScalarKind::Uint => "u32",
+                naga::ScalarKind::Sint => "i32",
+                _ => "other",
+            },
+            _ => "other",
+        };
+        let fields = &rust.iter().find(|(n, _)| n == name).unwrap().1;
+        let mut offset = 0u32;
+        for (field, elem, n, array) in fields {
+            let at = members
+                .iter()
+                .position(|m| m.offset == offset)
+                .unwrap_or_else(|| panic!("{name}.{field}: no WGSL member at offset {offset}"));
+            if !array {
+                let m = &members[at];
+                assert_eq!(
+                    m.name.as_deref(),
+                    Some(field.as_str()),
+                    "{name} at offset {offset}"
+                );
+                assert_eq!(kind(m), elem, "{name}.{field}: scalar type");
+            } else {
+                for m in &members[at..] {
+                    if m.offset >= offset + 4 * n {
+                        break;
+                    }
+                    assert_eq!(
+                        kind(m),
+                        "f32",
+                        "{name}.{field}: member {:?} in an f32 array",
+                        m.name
+                    );
+                }
+            }
+            offset += 4 * n;
+        }
+        assert_eq!(
+            offset as usize, size,
+            "{name}: the Rust fields cover the struct"
+        );
+    }
+}
