@@ -357,7 +357,7 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
             a.outcome != b.outcome
                 || metrics.iter().any(|f| {
                     let (x, y) = (f(a), f(b));
-                    (x.is_finite() || y.is_finite()) && !(rel(y, x) <= 1e-3)
+                    (x.is_finite() || y.is_finite()) && (rel(y, x).is_nan() || rel(y, x) > 1e-3)
                 })
         })
         .count();
