@@ -6,12 +6,17 @@ use super::*;
 
 pub(super) const GIB: f64 = (1u64 << 30) as f64;
 
-/// The machine's memory, bytes (Linux `/proc/meminfo`), if known.
-fn machine_memory_bytes() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+/// The `KEY:  N kB` line of a Linux `/proc` file, in bytes, if there.
+fn proc_kib_bytes(file: &str, key: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(file).ok()?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
     let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024.0)
+}
+
+/// The machine's memory, bytes (Linux `/proc/meminfo`), if known.
+fn machine_memory_bytes() -> Option<f64> {
+    proc_kib_bytes("/proc/meminfo", "MemTotal:")
 }
 
 /// Address space a run may still map, bytes: the soft RLIMIT_AS (`ulimit
@@ -29,14 +34,9 @@ fn address_space_left_bytes(threads: usize) -> Option<f64> {
         .next()?
         .parse()
         .ok()?;
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let vm_kib: f64 = status
-        .lines()
-        .find(|l| l.starts_with("VmSize:"))
-        .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        .unwrap_or(0.0);
+    let mapped = proc_kib_bytes("/proc/self/status", "VmSize:").unwrap_or(0.0);
     let allowance = (threads as f64 + 1.0) * 72.0 * (1u64 << 20) as f64;
-    Some((soft - vm_kib * 1024.0 - allowance).max(0.0))
+    Some((soft - mapped - allowance).max(0.0))
 }
 
 /// Memory the process's cgroup (v2) may still use, bytes: its `memory.max`
@@ -58,36 +58,57 @@ fn cgroup_memory_left_bytes() -> Option<(f64, PathBuf)> {
     Some(((max - current).max(0.0), dir))
 }
 
-/// The memory a run may use, bytes, and what sets it: the smallest of
-/// `--max-memory-gib` (else half the machine's memory), the address space
-/// left under RLIMIT_AS and what the cgroup's `memory.max` leaves.
-fn memory_limit(limit_gib: Option<f64>, threads: usize) -> Option<(f64, String)> {
-    let mut limits: Vec<(f64, String)> = Vec::new();
+/// A bound on a run's memory: bytes, what sets it, and what the user can
+/// do about it beyond flying fewer trajectories.
+struct MemoryLimit {
+    bytes: f64,
+    what: String,
+    remedy: &'static str,
+}
+
+/// The memory a run may use: the smallest of `--max-memory-gib` (else half
+/// the machine's memory), the address space left under RLIMIT_AS and what
+/// the cgroup's `memory.max` leaves.
+fn memory_limit(limit_gib: Option<f64>, threads: usize) -> Option<MemoryLimit> {
+    const RAISE: &str = " or raise --max-memory-gib";
+    const SHARD: &str = ", or shard the run (--shard I/N) and merge the shards";
+    let mut limits = Vec::new();
+    let mut add = |bytes: f64, what: String, remedy| {
+        limits.push(MemoryLimit {
+            bytes,
+            what,
+            remedy,
+        })
+    };
     match limit_gib {
-        Some(l) => limits.push((l * GIB, "--max-memory-gib".into())),
+        Some(l) => add(l * GIB, "--max-memory-gib".into(), RAISE),
         None => {
             if let Some(m) = machine_memory_bytes() {
-                limits.push((0.5 * m, "half this machine's memory".into()));
+                add(0.5 * m, "half this machine's memory".into(), RAISE);
             }
         }
     }
     if let Some(a) = address_space_left_bytes(threads) {
-        limits.push((
+        add(
             a,
             "the address space the process may still map under its limit (RLIMIT_AS, ulimit -v)"
                 .into(),
-        ));
+            SHARD,
+        );
     }
     if let Some((c, dir)) = cgroup_memory_left_bytes() {
-        limits.push((
+        add(
             c,
             format!(
                 "what the cgroup's memory limit leaves ({})",
                 dir.join("memory.max").display()
             ),
-        ));
+            SHARD,
+        );
     }
-    limits.into_iter().min_by(|a, b| a.0.total_cmp(&b.0))
+    limits
+        .into_iter()
+        .min_by(|a, b| a.bytes.total_cmp(&b.bytes))
 }
 
 /// Bytes of full-resolution traces of `count` trajectories of `plan`.
@@ -114,6 +135,7 @@ pub(super) fn check_memory(
     plan: &crate::model::Plan,
     traces: u32,
     limit_gib: Option<f64>,
+    threads: usize,
 ) -> crate::error::Result<()> {
     if let Some(l) = limit_gib {
         if !(l.is_finite() && l > 0.0) {
@@ -124,27 +146,23 @@ pub(super) fn check_memory(
             });
         }
     }
-    let threads = rayon::current_num_threads();
-    let Some((limit, what)) = memory_limit(limit_gib, threads) else {
+    let Some(limit) = memory_limit(limit_gib, threads) else {
         return Ok(());
     };
     let need = memory_estimate(plan, traces);
-    if need > limit {
+    if need > limit.bytes {
         return Err(Error::Flag {
             flag: "--trajectories (or monte_carlo.trajectories)".into(),
             value: plan.trajectories.to_string(),
             valid: format!(
                 "the run would need about {:.2} GiB ({} trajectories at {:.2} kB each, traces and table), \
-                 more than the {:.2} GiB allowed by {what}; fly fewer trajectories{}",
+                 more than the {:.2} GiB allowed by {}; fly fewer trajectories{}",
                 need / GIB,
                 plan.trajectories,
                 (need - trace_bytes(traces, plan)) / plan.trajectories.max(1) as f64 / 1e3,
-                limit / GIB,
-                if what.starts_with("--max") || what.starts_with("half") {
-                    " or raise --max-memory-gib"
-                } else {
-                    ", or shard the run (--shard I/N) and merge the shards"
-                }
+                limit.bytes / GIB,
+                limit.what,
+                limit.remedy
             ),
         });
     }

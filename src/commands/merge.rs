@@ -18,38 +18,37 @@ pub fn join_shards(
     };
     let mut parts: Vec<(PathBuf, RunData, scenario::Shard)> = Vec::new();
     for dir in dirs {
-        // A folder without a manifest that is a whole run: say so.
-        if !dir.join("manifest.json").exists() {
-            if let Ok(d) = RunData::load(dir) {
-                if d.summary.shard.is_none() {
-                    return Err(malformed(
-                        dir,
-                        "is not a shard: its summary.json has no `shard` (merge joins the folders of `skysail run --shard I/N`)".into(),
-                    )
-                    .into());
-                }
-            }
-        }
-        // Every file as the shard wrote it, before anything of it is read.
-        let manifest = crate::study::verified(
-            dir,
-            &["summary.json", "trajectories.csv", "scenario.toml"],
-        )
-        .map_err(|why| {
-            malformed(
-                dir,
-                format!(
-                    "cannot be merged: {why} (a shard's manifest.json lists the size and SHA-256 of every file it wrote; fly the shard again)"
-                ),
-            )
-        })?;
-        let data = RunData::load(dir)?;
-        let shard = data.summary.shard.ok_or_else(|| {
+        let not_a_shard = || {
             malformed(
                 dir,
                 "is not a shard: its summary.json has no `shard` (merge joins the folders of `skysail run --shard I/N`)".into(),
             )
-        })?;
+        };
+        // Every file as the shard wrote it, before anything of it is read.
+        let manifest = match crate::study::verified(
+            dir,
+            &["summary.json", "trajectories.csv", "scenario.toml"],
+        ) {
+            Ok(m) => m,
+            // A whole run has no manifest: say what it is.
+            Err(_)
+                if !dir.join("manifest.json").exists()
+                    && RunData::load(dir).is_ok_and(|d| d.summary.shard.is_none()) =>
+            {
+                return Err(not_a_shard().into())
+            }
+            Err(why) => {
+                return Err(malformed(
+                    dir,
+                    format!(
+                        "cannot be merged: {why} (a shard's manifest.json lists the size and SHA-256 of every file it wrote; fly the shard again)"
+                    ),
+                )
+                .into())
+            }
+        };
+        let data = RunData::load(dir)?;
+        let shard = data.summary.shard.ok_or_else(not_a_shard)?;
         if manifest.key != shard_key(&shard) {
             return Err(malformed(
                 dir,

@@ -26,7 +26,12 @@ pub fn execute(
     finish: &dyn Fn(&Path, &Summary) -> crate::error::Result<()>,
 ) -> Result<Summary> {
     check_trace_memory(run.traces, &run.plan, "--trace (or output.traces)")?;
-    check_memory(&run.plan, run.traces, how.max_memory_gib)?;
+    check_memory(
+        &run.plan,
+        run.traces,
+        how.max_memory_gib,
+        how.threads.unwrap_or_else(rayon::current_num_threads),
+    )?;
     let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
     let t0 = Instant::now();

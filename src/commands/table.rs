@@ -242,23 +242,10 @@ pub fn table_check(a: &crate::cli::CheckArgs) -> Result<()> {
     }
     // The scenario's policy and steps where it reads a campaign, so that
     // `table check` accepts exactly the tables `run` accepts.
-    let spec = match &run.file {
-        Some(f) => {
-            let name = f.display().to_string();
-            let parsed = scenario::parse(&run.toml, &name)?;
-            let check = scenario::build::Check { file: &name };
-            Some(scenario::build::table_spec(
-                &check,
-                &parsed.aero,
-                &run.base_dir,
-            )?)
-        }
-        None => None,
-    };
-    let policy = match &spec {
-        Some(aero::TableSpec::Csv {
+    let policy = match &run.table_spec {
+        aero::TableSpec::Csv {
             policy, steps: s, ..
-        }) => {
+        } => {
             for (slot, given) in [
                 (&mut steps.beta_deg, s.beta_deg),
                 (&mut steps.gamma_deg, s.gamma_deg),
@@ -270,21 +257,17 @@ pub fn table_check(a: &crate::cli::CheckArgs) -> Result<()> {
             }
             *policy
         }
-        _ => aero::OutOfRange::Fill,
+        aero::TableSpec::Builtin(_) => aero::OutOfRange::Fill,
     };
     let campaign = aero::csv::read(&a.file)?;
     let (t, r) = campaign.to_table(&run.plan.design, policy, &steps)?;
+    let table = describe_table(&t);
     // The table the engine would fly: grown to the full circle by the policy.
-    aero::extend(
-        &run.plan.design,
-        t.clone(),
-        policy,
-        &a.file.display().to_string(),
-    )?;
+    aero::extend(&run.plan.design, t, policy, &a.file.display().to_string())?;
     say!("{}: valid table", a.file.display());
     say!("form: {}", aero::csv::describe(&campaign.form));
     emit(&describe_resampling(&r))?;
-    emit(&describe_table(&t))?;
+    emit(&table)?;
     Ok(())
 }
 

@@ -174,9 +174,10 @@ pub fn claim(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The folders a killed run left beside `dest` (named `name`): set-aside
-/// previous folders (`.NAME.old-PID`) first, then staging folders.
-fn leftovers(parent: &Path, name: &str) -> Vec<PathBuf> {
+/// The folders a killed run left beside `dest` (named `name`), each with
+/// whether it is a set-aside previous folder (`.NAME.old-PID`): those
+/// first, then staging folders.
+fn leftovers(parent: &Path, name: &str) -> Vec<(bool, PathBuf)> {
     let mut found: Vec<(u8, PathBuf)> = std::fs::read_dir(parent)
         .into_iter()
         .flatten()
@@ -194,7 +195,7 @@ fn leftovers(parent: &Path, name: &str) -> Vec<PathBuf> {
         })
         .collect();
     found.sort();
-    found.into_iter().map(|(_, p)| p).collect()
+    found.into_iter().map(|(o, p)| (o == 0, p)).collect()
 }
 
 impl Staged {
@@ -244,11 +245,8 @@ impl Staged {
         }
         // Under the lock, anything set aside or staged for this destination
         // belongs to a run that was killed.
-        for left in leftovers(&parent, &name) {
+        for (is_old, left) in leftovers(&parent, &name) {
             let shown_left = left.display();
-            let is_old = left
-                .file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with(&format!(".{name}.old-")));
             if is_old && !dest.exists() {
                 // Killed between its two renames: the previous folder is
                 // the only complete one. Put it back.
@@ -280,10 +278,9 @@ impl Staged {
         }
         // The folder may have been restored above: check it again.
         check_replaceable(shown, &dest)?;
+        // A staging folder of this process id left unmarked above stays
+        // too: creating it then fails, naming it.
         let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
-        if staging.exists() {
-            std::fs::remove_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
-        }
         std::fs::create_dir(&staging).map_err(|e| Error::io(&staging, e))?;
         // The marker first; it also proves the location writable now, not
         // after the flight.
@@ -300,11 +297,6 @@ impl Staged {
     /// The folder to write into.
     pub fn dir(&self) -> &Path {
         &self.staging
-    }
-
-    /// The destination, its symbolic links resolved.
-    pub fn dest(&self) -> &Path {
-        &self.dest
     }
 
     /// Replaces the destination with the staging folder.

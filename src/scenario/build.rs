@@ -286,8 +286,7 @@ pub fn design(c: &Check, a: &AerostatFile) -> Result<Design> {
     Ok(design)
 }
 
-/// The table a scenario's `[aero]` names, checked.
-pub fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<TableSpec> {
+fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result<TableSpec> {
     let policy = match a.out_of_range.as_str() {
         "fill" => OutOfRange::Fill,
         "clamp" => OutOfRange::Clamp,
@@ -301,12 +300,19 @@ pub fn table_spec(c: &Check, a: &AeroFile, base_dir: &std::path::Path) -> Result
         }
     };
     if a.source == "builtin" {
-        let lo = c.positive("aero.speed_min_mps", a.speed_min_mps, 0.1, 50.0, "m/s")?;
+        use crate::model::aero::csv::{MAX_SPEED_MPS, MIN_SPEED_MPS};
+        let lo = c.positive(
+            "aero.speed_min_mps",
+            a.speed_min_mps,
+            MIN_SPEED_MPS,
+            50.0,
+            "m/s",
+        )?;
         let hi = c.range(
             "aero.speed_max_mps",
             a.speed_max_mps,
             lo,
-            100.0,
+            MAX_SPEED_MPS,
             true,
             "m/s (above speed_min_mps)",
         )?;
@@ -428,7 +434,7 @@ fn height(c: &Check, v: f64, shear: &Shear) -> Result<f64> {
 /// The flight altitude where a wind profile carries the wind to it: above
 /// the profile's lowest height (twice the roughness length, at least
 /// 0.5 m), where the log law is defined.
-fn flight_height(c: &Check, altitude_m: f64, shear: &Shear) -> Result<f64> {
+fn flight_height(c: &Check, altitude_m: f64, shear: &Shear) -> Result<()> {
     let lo = shear.min_height_m();
     if altitude_m.is_nan() || altitude_m < lo {
         return Err(c.fail(
@@ -440,7 +446,7 @@ fn flight_height(c: &Check, altitude_m: f64, shear: &Shear) -> Result<f64> {
             ),
         ));
     }
-    Ok(altitude_m)
+    Ok(())
 }
 
 fn climate(

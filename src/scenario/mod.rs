@@ -46,6 +46,9 @@ pub struct Run {
     pub base_dir: PathBuf,
     /// The part of the run this is, when it is one shard of it.
     pub shard: Option<Shard>,
+    /// The table the scenario names (`[aero]`), as checked: what
+    /// `table check --scenario` resamples a campaign by.
+    pub table_spec: crate::model::aero::TableSpec,
 }
 
 /// One shard of a run: the trajectories `first_id .. first_id + count` of
@@ -293,6 +296,7 @@ pub fn from_file(
         gates,
         base_dir: base.to_path_buf(),
         shard: None,
+        table_spec: model.table,
     })
 }
 

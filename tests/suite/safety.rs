@@ -17,6 +17,13 @@ fn small(dir: &Path, extra: &str) {
     std::fs::write(dir.join("s.toml"), format!("{text}\n{extra}")).unwrap();
 }
 
+/// Flies `s.toml` of `dir` on the CPU, quietly, into `out`, with `extra` flags.
+fn fly(dir: &Path, out: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["run", "s.toml", "--backend", "cpu", "--quiet", "--out", out];
+    args.extend_from_slice(extra);
+    run_in(dir, &args)
+}
+
 fn refused(out: &Output, needle: &str) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(2), "{err}");
@@ -102,36 +109,12 @@ fn empty_and_own_folders_are_replaced() {
     let d = tmp.path();
     small(d, "");
     std::fs::create_dir_all(d.join("empty")).unwrap();
-    assert_success(&run_in(
-        d,
-        &[
-            "run",
-            "s.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "empty",
-        ],
-    ));
+    assert_success(&fly(d, "empty", &[]));
     assert!(d.join("empty/.skysail").is_file() && d.join("empty/summary.json").is_file());
     // A run into its own earlier folder replaces it, files a person added
     // to it included (the folder is skysail's).
     std::fs::write(d.join("empty/notes.txt"), "x").unwrap();
-    assert_success(&run_in(
-        d,
-        &[
-            "run",
-            "s.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "empty",
-            "--seed",
-            "5",
-        ],
-    ));
+    assert_success(&fly(d, "empty", &["--seed", "5"]));
     assert!(!d.join("empty/notes.txt").exists());
     // merge and report write the marker too; a study's folder and cases too.
     assert_success(&run_in(d, &["report", "empty"]));
@@ -260,33 +243,9 @@ fn symlinks_are_resolved_and_two_spellings_share_one_lock() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     small(d, "");
-    assert_success(&run_in(
-        d,
-        &[
-            "run",
-            "s.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "real",
-        ],
-    ));
+    assert_success(&fly(d, "real", &[]));
     std::os::unix::fs::symlink(d.join("real"), d.join("link")).unwrap();
-    assert_success(&run_in(
-        d,
-        &[
-            "run",
-            "s.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "link",
-            "--seed",
-            "3",
-        ],
-    ));
+    assert_success(&fly(d, "link", &["--seed", "3"]));
     // The link stays a link, and the folder it points at got the new run.
     assert!(std::fs::symlink_metadata(d.join("link"))
         .unwrap()
@@ -319,18 +278,7 @@ fn a_run_killed_between_its_renames_is_restored_by_the_next() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     small(d, "");
-    assert_success(&run_in(
-        d,
-        &[
-            "run",
-            "s.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "out",
-        ],
-    ));
+    assert_success(&fly(d, "out", &[]));
     let before = std::fs::read(d.join("out/trajectories.csv")).unwrap();
     let killed = skysail()
         .current_dir(d)
@@ -377,6 +325,15 @@ fn errors_about_files_echo_none_of_their_bytes() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let secret = "SKYSAIL_TEST_SECRET=hunter2-do-not-print";
+    // skysail run with the secret in its environment.
+    let with_secret = |args: &[&str]| {
+        skysail()
+            .current_dir(d)
+            .env("SKYSAIL_TEST_SECRET", "hunter2-do-not-print")
+            .args(args)
+            .output()
+            .unwrap()
+    };
     // A record that is not one: the environment, a password-style file, a
     // CSV whose header is a secret.
     std::fs::write(
@@ -394,20 +351,10 @@ fn errors_about_files_echo_none_of_their_bytes() {
             d,
             &format!("[wind]\nsource = \"measured\"\nfile = \"{file}\"\n"),
         );
-        let out = skysail()
-            .current_dir(d)
-            .env("SKYSAIL_TEST_SECRET", "hunter2-do-not-print")
-            .args(["run", "s.toml", "--backend", "cpu"])
-            .output()
-            .unwrap();
+        let out = with_secret(&["run", "s.toml", "--backend", "cpu"]);
         let err = refused(&out, "");
         assert!(!err.contains(needle), "{file}: {err}");
-        let out = skysail()
-            .current_dir(d)
-            .env("SKYSAIL_TEST_SECRET", "hunter2-do-not-print")
-            .args(["wind", "fit", file])
-            .output()
-            .unwrap();
+        let out = with_secret(&["wind", "fit", file]);
         let err = refused(&out, "");
         assert!(!err.contains(needle), "wind fit {file}: {err}");
     }
@@ -417,12 +364,7 @@ fn errors_about_files_echo_none_of_their_bytes() {
         vec!["table", "check", "passwd"],
         vec!["table", "check", "/proc/self/environ"],
     ] {
-        let out = skysail()
-            .current_dir(d)
-            .env("SKYSAIL_TEST_SECRET", "hunter2-do-not-print")
-            .args(&args)
-            .output()
-            .unwrap();
+        let out = with_secret(&args);
         let err = refused(&out, "");
         assert!(
             !err.contains("root-secret-line") && !err.contains("hunter2"),
@@ -618,18 +560,7 @@ fn wind_sample_streams_its_rows() {
 /// Runs `s.toml` with `extra` appended and expects exit 2 naming `field`.
 fn bad_field(d: &Path, extra: &str, field: &str) {
     small(d, extra);
-    let out = run_in(
-        d,
-        &[
-            "run",
-            "s.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "bad",
-        ],
-    );
+    let out = fly(d, "bad", &[]);
     refused(&out, field);
 }
 
