@@ -16,3 +16,4 @@ pub mod report;
 pub mod scenario;
 pub mod stats;
 pub mod study;
+pub mod summary;

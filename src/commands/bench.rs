@@ -35,7 +35,14 @@ fn bench_compare(
             let t0 = Instant::now();
             let out = e.run(&run.plan, 0, &|_| {})?;
             let wall = t0.elapsed().as_secs_f64();
-            let summary = Summary::new(&run, &out, wall);
+            let summary = Summary::new(
+                &run.name,
+                &run.description,
+                &run.plan,
+                &run.gates,
+                &out,
+                wall,
+            );
             rates[i].push(summary.throughput_traj_steps_per_s);
             names[i] = format!("{} ({})", out.backend, out.adapter);
             steps[i] = summary.integrated_steps;
@@ -89,9 +96,10 @@ fn bench_compare(
 /// thread, each lane a trajectory of the scenario in its own mean wind,
 /// restarted at rest every 2,000 steps.
 fn bench_kernel(path: &Path, json: bool) -> Result<()> {
-    use crate::model::dynamics as scalar;
+    use crate::model::dynamics::{self as scalar, rk4_step, Body, Controls, State};
     use crate::model::flight::{Context, TrajectoryConsts};
-    use crate::model::lanes::{dynamics as lanes, L, V2 as LV2};
+    use crate::model::lanes::L;
+    use crate::model::num::Lanes;
     use crate::model::real::V2;
     use crate::model::tether::TetherStep;
     const N: usize = 8;
@@ -149,23 +157,18 @@ fn bench_kernel(path: &Path, json: bool) -> Result<()> {
         check += s.pos.x as f64;
     }
     let scalar_rate = STEPS as f64 / t0.elapsed().as_secs_f64();
-    let body = lanes::Body::<f32, N>::from_fn(|i| tc[i].body);
-    let c = lanes::Controls::<f32, N>::from_fn(|_| controls);
-    let w = LV2::<f32, N>::from_fn(|i| wind[i]);
-    let lts = lanes::TetherStep::<f32, N> {
-        anchor: LV2::splat(ts.anchor),
-        anchor_vel: LV2::zero(),
-        l0: L::splat(ts.l0),
-        reel: L::zero(),
-    };
-    let start = lanes::State::<f32, N>::from_fn(rest);
+    let body = Body::<L<f32, N>>::from_lanes(|i| tc[i].body);
+    let c = Controls::<L<f32, N>>::splat(&controls);
+    let w = V2::<L<f32, N>>::from_lanes(|i| wind[i]);
+    let lts = TetherStep::<L<f32, N>>::splat(&ts);
+    let start = State::<L<f32, N>>::from_lanes(rest);
     let fly = || {
         let mut s = start;
         for k in 0..STEPS / N as u32 {
             if k % RESTART == 0 {
                 s = start;
             }
-            s = lanes::rk4_step(
+            s = rk4_step(
                 &ctx.table,
                 &body,
                 &s,
@@ -304,7 +307,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let out = engine.run(&run.plan, 0, &|_| {})?;
     let wall = t0.elapsed().as_secs_f64();
     let t_stats = Instant::now();
-    let summary = Summary::new(&run, &out, wall);
+    let summary = Summary::new(
+        &run.name,
+        &run.description,
+        &run.plan,
+        &run.gates,
+        &out,
+        wall,
+    );
     let stats_s = t_stats.elapsed().as_secs_f64();
     let t = &out.timings;
     let report = serde_json::json!({

@@ -16,8 +16,9 @@ use crate::model::flight::trajectory_wind;
 use crate::model::wind::generator::{
     from_deg, mean_wind, record_points, wind_init, wind_step, wind_vector, WindParams,
 };
-use crate::report::{self, Summary};
+use crate::report;
 use crate::scenario::{self, Overrides, Run};
+use crate::summary::Summary;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
@@ -116,13 +117,13 @@ fn append_text(file: &Path, text: &str) -> Result<()> {
 /// Lists the verdicts on stderr, each after its label (a study's case name,
 /// or nothing); an error (exit status 1) when any failed.
 fn judge<'a>(
-    verdicts: impl IntoIterator<Item = (&'a str, &'a report::gates::Verdict)>,
+    verdicts: impl IntoIterator<Item = (&'a str, &'a crate::summary::gates::Verdict)>,
     where_: &str,
 ) -> Result<()> {
     let (mut failed, mut total) = (0, 0);
     for (label, v) in verdicts {
         let sep = if label.is_empty() { "" } else { ": " };
-        eprintln!("{label}{sep}{}", report::gates::describe(v));
+        eprintln!("{label}{sep}{}", crate::summary::gates::describe(v));
         total += 1;
         failed += usize::from(!v.pass);
     }

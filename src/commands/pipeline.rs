@@ -81,7 +81,14 @@ pub fn complete_run(
     wall: f64,
     how: &Execution,
 ) -> Result<Summary> {
-    let mut summary = Summary::new(run, out, wall);
+    let mut summary = Summary::new(
+        &run.name,
+        &run.description,
+        &run.plan,
+        &run.gates,
+        out,
+        wall,
+    );
     if let Some(s) = run.shard {
         // A shard's trajectories are not the run's population: its gates
         // are judged on the merged run.
@@ -94,8 +101,8 @@ pub fn complete_run(
     // deterministic) unless already traced in full.
     let reps = &summary.stats.representatives;
     let lo = run.plan.first_id;
-    let first = lo + report::TRACK_SAMPLE.min(run.plan.trajectories);
-    let failed = report::failed_sample(&out.results);
+    let first = lo + crate::summary::TRACK_SAMPLE.min(run.plan.trajectories);
+    let failed = crate::summary::failed_sample(&out.results);
     let new = |ids: Vec<u32>| -> Vec<u32> {
         let mut v: Vec<u32> = ids.into_iter().filter(|id| *id >= run.traces).collect();
         v.sort_unstable();

@@ -117,7 +117,14 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
     pb.finish_and_clear();
     // A replay's few trajectories are not the run's population: its gates
     // are not judged on them.
-    let mut summary = Summary::new(run, &out, t0.elapsed().as_secs_f64()).judged(&[]);
+    let mut summary = Summary::new(
+        &run.name,
+        &run.description,
+        &run.plan,
+        &[],
+        &out,
+        t0.elapsed().as_secs_f64(),
+    );
     summary.replayed_ids = Some(ids.clone());
     let traces: Vec<(u32, &[crate::model::flight::TraceRow])> = out
         .traces

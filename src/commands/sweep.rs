@@ -240,7 +240,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     }
     if let Some(file) = &args.fly.summary_to {
         let prefix = format!("{}/", out.display());
-        append_text(file, &report::markdown::study_md(&compared, &prefix))?;
+        append_text(file, &crate::study::markdown::study_md(&compared, &prefix))?;
     }
     judge(
         compared

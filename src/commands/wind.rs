@@ -61,7 +61,7 @@ pub fn wind(
                 if k > 0 {
                     s = wind_step(&p, &s, key, id, k);
                 }
-                let mean = mean_wind(&p, &record, &mut j, k);
+                let mean = mean_wind(&p, 0, &record, &mut j, k);
                 if k % stride == 0 {
                     let v = wind_vector(&p, &s, mean);
                     writeln!(

@@ -3,7 +3,7 @@
 //! Each trajectory is independent and its random numbers are keyed by its
 //! index, so the thread count and chunk size change the speed, never the
 //! answers. The lane engine (the default) flies each worker's trajectories
-//! N at a time in lane form (`model::lanes::flight`; 16 x f32 or 8 x f64
+//! N at a time in lane form (the step of `model::flight` at the lane type; 16 x f32 or 8 x f64
 //! with AVX2, 8 x f32 or 4 x f64 on the baseline, `Isa`), and a lane whose
 //! trajectory ends takes the next one from the worker's queue at the next
 //! control instant. Each lane computes exactly what the scalar engine (the
@@ -16,7 +16,9 @@ use crate::model::flight::{
     flight_init, flight_result, flight_trace_row, fly, Context, Flight, FlightResult, Outcome,
     TraceRow, TrajectoryConsts,
 };
-use crate::model::lanes::{flight as lane_flight, M};
+use crate::model::flight::{flight_step, Consts};
+use crate::model::lanes::{L, M};
+use crate::model::num::Lanes;
 use crate::model::real::Real;
 use crate::model::Plan;
 use rayon::prelude::*;
@@ -191,7 +193,7 @@ unsafe fn fly_lanes_avx2<R: Real, const N: usize>(w: &Work<R>) -> Flown {
 }
 
 /// One lane's trajectory.
-struct Slot<R> {
+struct Slot<R: Real> {
     /// Position of the trajectory in the worker's list.
     at: usize,
     id: u32,
@@ -199,7 +201,7 @@ struct Slot<R> {
     trace: Option<Vec<TraceRow>>,
 }
 
-/// Flies `w.ids` `N` at a time in lane form (`lanes::flight`), each lane
+/// Flies `w.ids` `N` at a time in lane form (`flight_step` at `L<R, N>`), each lane
 /// refilled from the queue as its trajectory ends; the results in the
 /// order of `ids`.
 #[inline(always)]
@@ -244,9 +246,8 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
     };
     // Every lane starts as a copy of the first trajectory; a lane without
     // a trajectory keeps flying, unused, what it last held.
-    let mut flights = lane_flight::Flight::<R, N>::splat(&f, 0);
-    let mut ids_now = [first.id; N];
-    let mut consts_now: [TrajectoryConsts<R>; N] = std::array::from_fn(|_| first.tc);
+    let mut flights = Flight::<L<R, N>>::splat(&f);
+    let mut consts_now: [Consts<R>; N] = std::array::from_fn(|_| first.tc.consts(first.id));
     let mut slots: [Option<Slot<R>>; N] = std::array::from_fn(|_| None);
     slots[0] = Some(first);
     let mut active = M::<N>::splat(false);
@@ -257,7 +258,7 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
     // at the same step (a refilled lane waits at most one control period).
     let every = ctx.control_every.max(1) as u64;
     let mut g = 0u64;
-    let mut consts = lane_flight::Consts::new(ids_now, &consts_now);
+    let mut consts = Consts::<L<R, N>>::from_lanes(|i| consts_now[i]);
     loop {
         if g.is_multiple_of(every) {
             for i in 0..N {
@@ -267,14 +268,14 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
                 let Some((sl, f)) = next_slot(&mut done) else {
                     break;
                 };
-                flights.set_lane(i, &f, 0);
-                (ids_now[i], consts_now[i]) = (sl.id, sl.tc);
+                flights.set_lane(i, &f);
+                consts_now[i] = sl.tc.consts(sl.id);
                 slots[i] = Some(sl);
                 active.0[i] = true;
                 fresh = true;
             }
             if fresh {
-                consts = lane_flight::Consts::new(ids_now, &consts_now);
+                consts = Consts::from_lanes(|i| consts_now[i]);
                 fresh = false;
             }
         }
@@ -286,7 +287,7 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
             continue;
         }
         g += 1;
-        lane_flight::flight_step(ctx, &consts, &mut flights, active);
+        flight_step(ctx, &consts, &mut flights, active);
         for i in 0..N {
             if !active.0[i] {
                 continue;

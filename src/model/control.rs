@@ -32,14 +32,16 @@
 //! Modes: `engines` holds the sail at zero (the baseline), `sail` uses the
 //! sail alone with the engines off (semi-active), `combined` uses both.
 //! `docs/controller.md` gives the reasoning. `control_begin` and
-//! `control_allocate` are the twins of the WGSL functions of the same names
-//! (and `model::lanes::control::control_allocate` the lane version).
+//! `control_allocate` are the twins of the WGSL functions of the same names;
+//! each is one body for the scalar and the lane engines (`model::num`).
 
 use crate::model::aero::Lookup;
 use crate::model::dynamics::{aero_force_at, airflow, Airflow, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
+use crate::model::num::{lanes, uniform_lanes, Mask, Num};
 use crate::model::path::{Path, Tracking, Turn};
 use crate::model::real::{fast_atan2, wrap_pi, Real, V2};
+use crate::model::tether::TetherLoad;
 use crate::model::Plan;
 
 /// A mission is abandoned when its progress along the path has not grown by
@@ -108,34 +110,38 @@ pub struct Gains {
     pub abandon_after_s: Option<f64>,
 }
 
-/// Controller constants in the working precision.
-#[derive(Clone, Copy, Debug)]
-pub struct ControlParams<R> {
+lanes! {
+/// Controller constants in the working precision (the mode is the run's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlParams<T: Num> {
     pub mode: Mode,
-    pub q: R,
-    pub speed: R,
-    pub lookahead: R,
-    pub k_v: R,
-    pub max_force: R,
-    pub k_p: R,
-    pub k_d: R,
+    pub q: T,
+    pub speed: T,
+    pub lookahead: T,
+    pub k_v: T,
+    pub max_force: T,
+    pub k_p: T,
+    pub k_d: T,
     /// Yaw-rate and yaw-acceleration limits of the heading loop, rad/s and
     /// rad/s^2.
-    pub max_yaw_rate: R,
-    pub max_yaw_accel: R,
-    pub max_hull_angle: R,
+    pub max_yaw_rate: T,
+    pub max_yaw_accel: T,
+    pub max_hull_angle: T,
     /// Effective translational mass for the velocity loop, kg.
-    pub mass: R,
+    pub mass: T,
     /// Sail limits: angle (rad) and change per control period (rad).
-    pub sail_max: R,
-    pub sail_step: R,
+    pub sail_max: T,
+    pub sail_step: T,
     /// Force whose residual counts as 1 m of tracking error, N: a force r
     /// left unmet over the guidance horizon tau = lookahead / speed moves the
     /// aerostat by r tau^2 / (2 m), so force_ref = 2 m / tau^2.
-    pub force_ref: R,
+    pub force_ref: T,
     /// Need below which the heading target stays with the relative wind, N.
-    pub soft_force: R,
+    pub soft_force: T,
 }
+}
+
+uniform_lanes!(Mode);
 
 impl<R: Real> ControlParams<R> {
     pub fn new(
@@ -192,7 +198,7 @@ pub const SLOPE_PROBE_RAD: f64 = 0.05;
 
 /// Keeps `x` within [lo, hi] (hi wins if they cross).
 #[inline(always)]
-fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
+fn clamp<T: Num>(x: T, lo: T, hi: T) -> T {
     x.max(lo).min(hi)
 }
 
@@ -200,46 +206,47 @@ fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
 /// anchor (along `radial`, the horizontal unit vector from the anchor)
 /// within the winch's band [`hold_min`, `hold_max`], N.
 #[inline(always)]
-fn line_rest<R: Real>(v: V2<R>, radial: V2<R>, hold_min: R, hold_max: R) -> V2<R> {
+fn line_rest<T: Num>(v: V2<T>, radial: V2<T>, hold_min: T, hold_max: T) -> V2<T> {
     let wanted = -v.dot(radial);
     v + radial.scale(clamp(wanted, hold_min, hold_max))
 }
 
 /// What the allocation over sail angles works from (stages 1 and 2 of
-/// the controller, and the allocation's limits).
+/// the controller, and the allocation's limits); the mode's flags are the
+/// run's.
 #[derive(Clone, Copy, Debug)]
-pub struct Allocation<R> {
+pub struct Allocation<T: Num> {
     pub sail_on: bool,
     pub engines_on: bool,
-    pub abandoned: bool,
+    pub abandoned: T::Mask,
     /// Whether the hull weathervanes on a taut line, and the blend's weight.
-    pub vane: bool,
-    pub w_vane: R,
-    pub air: Airflow<R>,
-    pub axis: V2<R>,
-    pub axial_airspeed: R,
-    pub prev_sail: R,
-    pub sail_step: R,
-    pub sail_max: R,
-    pub f_req: V2<R>,
-    pub line_across: V2<R>,
-    pub line_radial: V2<R>,
-    pub hold_min: R,
-    pub hold_max: R,
-    pub line_moment: R,
-    pub yaw_accel: R,
-    pub yaw_rate: R,
-    pub k_d: R,
-    pub m_damp: R,
+    pub vane: T::Mask,
+    pub w_vane: T,
+    pub air: Airflow<T>,
+    pub axis: V2<T>,
+    pub axial_airspeed: T,
+    pub prev_sail: T,
+    pub sail_step: T,
+    pub sail_max: T,
+    pub f_req: V2<T>,
+    pub line_across: V2<T>,
+    pub line_radial: V2<T>,
+    pub hold_min: T,
+    pub hold_max: T,
+    pub line_moment: T,
+    pub yaw_accel: T,
+    pub yaw_rate: T,
+    pub k_d: T,
+    pub m_damp: T,
     /// Thrust limits of each engine this period, N.
-    pub lo1: R,
-    pub hi1: R,
-    pub lo2: R,
-    pub hi2: R,
-    pub shrink: R,
-    pub tol: R,
-    pub inv_ref2: R,
-    pub q: R,
+    pub lo1: T,
+    pub hi1: T,
+    pub lo2: T,
+    pub hi2: T,
+    pub shrink: T,
+    pub tol: T,
+    pub inv_ref2: T,
+    pub q: T,
 }
 
 /// The controller's stages 1 and 2 from the state, the wind at the control
@@ -248,22 +255,22 @@ pub struct Allocation<R> {
 /// gives the new controls and whether the engines' thrust or slew limits
 /// kept them from what it asked.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn control_begin<R: Real>(
-    cp: &ControlParams<R>,
-    ep: &EngineParams<R>,
-    table: &Lookup<R>,
-    body: &Body<R>,
-    s: &State<R>,
-    wind: V2<R>,
-    track: &Tracking<R>,
-    prev: &Controls<R>,
-    abandoned: bool,
-    line: &crate::model::tether::TetherLoad<R>,
-) -> Allocation<R> {
-    let zero = R::zero();
-    let one = R::one();
-    let half = R::c(0.5);
+#[inline(always)]
+pub fn control_begin<T: Num>(
+    cp: &ControlParams<T>,
+    ep: &EngineParams<T::R>,
+    table: &Lookup<T::R>,
+    body: &Body<T>,
+    s: &State<T>,
+    wind: V2<T>,
+    track: &Tracking<T>,
+    prev: &Controls<T>,
+    abandoned: T::Mask,
+    line: &TetherLoad<T>,
+) -> Allocation<T> {
+    let zero = T::zero();
+    let one = T::one();
+    let half = T::c(0.5);
 
     // 1. Guidance: the course, and the force that flies it.
     let course_angle = track.tangent.angle() + fast_atan2(-track.cross_track, cp.lookahead);
@@ -277,10 +284,10 @@ pub fn control_begin<R: Real>(
     // and the engines pushing backwards. Decided from the wind and the
     // profile's speed, not the aerostat's own velocity, which is noise when
     // it nearly moves with the air.
-    let reversible = ep.min_thrust < zero;
+    let reversible = ep.min_thrust < <T::R as num_traits::Zero>::zero();
     let tailwind = (wind - course.scale(track.speed)).dot(course);
-    let lead = if reversible && tailwind > R::c(CONFLICT_AIRSPEED_MPS) {
-        -course
+    let lead = if reversible {
+        V2::select(tailwind.gt(T::c(CONFLICT_AIRSPEED_MPS)), -course, course)
     } else {
         course
     };
@@ -288,25 +295,17 @@ pub fn control_begin<R: Real>(
     // The force that flies the course at a fraction `scale` of the
     // profile's speed, with the arc's centripetal acceleration fed forward,
     // saturated.
-    let force_for = |scale: R| {
+    let force_for = |scale: T| {
         let speed = track.speed * scale;
         let v_des = course.scale(speed);
         let ahead = track.tangent.perp().scale(track.curvature * speed * speed);
         let f = ((v_des - s.vel).scale(cp.k_v) + ahead).scale(cp.mass);
         let n = f.norm();
-        if n > cp.max_force {
-            f.scale(cp.max_force / n)
-        } else {
-            f
-        }
+        V2::select(n.gt(cp.max_force), f.scale(cp.max_force / n), f)
     };
     // An abandoned mission asks for no force: the engines only hold the
     // nose into the wind and the aerostat drifts.
-    let mut f_req = if abandoned {
-        V2::zero()
-    } else {
-        force_for(one)
-    };
+    let mut f_req = V2::select(abandoned, V2::zero(), force_for(one));
     // A tether holds the radius (the winch sets it) and pulls towards the
     // anchor with whatever its winch's tension band allows: of a force v
     // still wanted from the line, sail and engines, the line takes the part
@@ -314,7 +313,7 @@ pub fn control_begin<R: Real>(
     // for the rest (across the line, and outward when the line would
     // otherwise go slack, or inward beyond the ceiling). Without a tether
     // the band is empty and nothing is taken.
-    let line_rest = |v: V2<R>| line_rest(v, line.radial, line.hold_min, line.hold_max);
+    let line_rest = |v: V2<T>| line_rest(v, line.radial, line.hold_min, line.hold_max);
     // The line's force across itself (its drag), which acts whatever the
     // winch does.
     let line_across = line.force - line.radial.scale(line.force.dot(line.radial));
@@ -357,23 +356,26 @@ pub fn control_begin<R: Real>(
     // and the engines' share of their thrust supply it: the tilt of free
     // flight, sized for engines alone, would load the line with the hull's
     // lift many times over.
-    let offset = if line.tension > zero {
-        let d = R::c(SLOPE_PROBE_RAD);
+    let taut = line.tension.gt(zero);
+    let d = T::c(SLOPE_PROBE_RAD);
+    let mut offset = T::select(
+        need_axial.ge(zero),
+        fast_atan2(need_lateral, need_axial + cp.soft_force),
+        zero,
+    );
+    if taut.any() {
         let slope = (table.table_lookup(d, zero, air.speed)[1]
             - table.table_lookup(-d, zero, air.speed)[1])
             .abs()
             / (d + d);
-        need_lateral / (slope + need_axial.abs() + cp.soft_force)
-    } else if need_axial >= zero {
-        fast_atan2(need_lateral, need_axial + cp.soft_force)
-    } else {
-        zero
-    };
+        let tilt = need_lateral / (slope + need_axial.abs() + cp.soft_force);
+        offset = T::select(taut, tilt, offset);
+    }
     // The limit angle scales down linearly by the ratio of half the engines'
     // yaw authority to the table's whole yaw moment at the limit angle (a
     // linear scaling, not the angle where the two meet: docs/model.md).
     let munk = table.table_lookup(cp.max_hull_angle, zero, air.speed)[2].abs();
-    let authority = R::c(0.5) * (ep.max_thrust - ep.min_thrust) * body.arm;
+    let authority = T::c(0.5) * T::splat(ep.max_thrust - ep.min_thrust) * body.arm;
     let max_angle = cp.max_hull_angle * (authority / munk.max(authority)).min(one);
     let to_wind = wrap_pi(clamp(offset, -max_angle, max_angle) - air.beta);
     // In light air the nose turns to the need, and along the leading
@@ -382,8 +384,9 @@ pub fn control_begin<R: Real>(
     // reverse thrust, the tail towards it; a need along it is met by the
     // leading end, so that at a corner the hull turns with the path.
     let mut to_need = wrap_pi(need.angle() - s.heading);
-    if reversible && to_need.abs() > R::FRAC_PI_2() && need.dot(lead) < zero {
-        to_need = wrap_pi(to_need + R::PI());
+    if reversible {
+        let flip = to_need.abs().gt(T::frac_pi_2()) & need.dot(lead).lt(zero);
+        to_need = T::select(flip, wrap_pi(to_need + T::pi()), to_need);
     }
     let n2 = need.dot(need);
     let w_need = n2 / (n2 + cp.soft_force * cp.soft_force);
@@ -396,13 +399,14 @@ pub fn control_begin<R: Real>(
     // does not depend on the heading error (that coupling would make every
     // gust's heading swing a speed change).
     let hold = clamp(
-        (R::c(HOLD_AT_RAD) - turn.abs()) / R::c(HOLD_AT_RAD - HOLD_FROM_RAD),
+        (T::c(HOLD_AT_RAD) - turn.abs()) / T::c(HOLD_AT_RAD - HOLD_FROM_RAD),
         zero,
         one,
     );
     let hold = one - track.stopping * (one - hold);
-    if hold < one && !abandoned {
-        f_req = force_for(hold);
+    let slowed = hold.lt(one) & !abandoned;
+    if slowed.any() {
+        f_req = V2::select(slowed, force_for(hold), f_req);
     }
     // Rate-limited heading loop: k_p turn - k_d r while the commanded rate
     // k_p / k_d turn is within the limits, a gentle slew beyond: at most the
@@ -412,38 +416,36 @@ pub fn control_begin<R: Real>(
     // heading must be held against the hull's unstable yaw moment with the
     // loop's full authority, so both grow as 1 + (V / 0.5 m/s)^2 with the
     // relative airspeed V.
-    let widen = one + R::c(4.0) * v2;
+    let widen = one + T::c(4.0) * v2;
     let accel_limit = cp.max_yaw_accel * widen;
-    let stop_rate = (R::c(2.0) * accel_limit * turn.abs()).sqrt();
+    let stop_rate = (T::c(2.0) * accel_limit * turn.abs()).sqrt();
     let rate_limit = (cp.max_yaw_rate * widen).min(stop_rate);
     let rate = clamp(cp.k_p / cp.k_d * turn, -rate_limit, rate_limit);
     // The acceleration limit shapes only the spin-up of a commanded turn:
     // an acceleration against the current yaw rate (damping a disturbance,
     // or stopping) keeps the loop's full authority.
-    let mut yaw_accel = cp.k_d * (rate - s.yaw_rate);
-    if yaw_accel * s.yaw_rate >= zero {
-        yaw_accel = clamp(yaw_accel, -accel_limit, accel_limit);
-    }
+    let yaw_accel = cp.k_d * (rate - s.yaw_rate);
+    let yaw_accel = T::select(
+        (yaw_accel * s.yaw_rate).ge(zero),
+        clamp(yaw_accel, -accel_limit, accel_limit),
+        yaw_accel,
+    );
 
     // 3. Allocation over reachable sail angles.
     let axis = V2::from_angle(s.heading);
     let axial_airspeed = (s.vel - wind).dot(axis);
     let engines_on = cp.mode != Mode::Sail;
-    let (lo1, hi1) = (
-        (prev.f1 - ep.slew_per_period).max(ep.min_thrust),
-        (prev.f1 + ep.slew_per_period).min(ep.max_thrust),
-    );
-    let (lo2, hi2) = (
-        (prev.f2 - ep.slew_per_period).max(ep.min_thrust),
-        (prev.f2 + ep.slew_per_period).min(ep.max_thrust),
-    );
+    let slew = T::splat(ep.slew_per_period);
+    let (t_min, t_max) = (T::splat(ep.min_thrust), T::splat(ep.max_thrust));
+    let (lo1, hi1) = ((prev.f1 - slew).max(t_min), (prev.f1 + slew).min(t_max));
+    let (lo2, hi2) = ((prev.f2 - slew).max(t_min), (prev.f2 + slew).min(t_max));
     // Power per newton at the current operating point, for the q shrinkage.
     let t_guess = half * (prev.f1.abs() + prev.f2.abs()).max(one);
     let w_per_n = engine_power(ep, t_guess, axial_airspeed) / t_guess;
     let shrink = half * cp.q * w_per_n * cp.force_ref * cp.force_ref;
     let inv_ref2 = one / (cp.force_ref * cp.force_ref);
     // A thrust differing by more than this from what was asked is limited, N.
-    let tol = R::c(1e-3) * ep.max_thrust;
+    let tol = T::c(1e-3) * t_max;
 
     // The fins' damping of the current yaw rate, which the engines' moment
     // makes up (zero without fins).
@@ -457,11 +459,14 @@ pub fn control_begin<R: Real>(
     // V^2 / (V^2 + V_vane^2) with V the relative airspeed: the fins' moment
     // grows as V^2, and in light air the heading loop keeps the hull where
     // the sail and engines need it.
-    let w_vane = v2 / (v2 + R::c(VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS));
-    let vane = line.tension > zero
-        && air.beta.abs() < cp.max_hull_angle
-        && table.table_lookup(R::c(SLOPE_PROBE_RAD), zero, air.speed)[2]
-            < table.table_lookup(R::c(-SLOPE_PROBE_RAD), zero, air.speed)[2];
+    let w_vane = v2 / (v2 + T::c(VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS));
+    let vane = if taut.any() {
+        let stable = table.table_lookup(d, zero, air.speed)[2]
+            .lt(table.table_lookup(-d, zero, air.speed)[2]);
+        taut & air.beta.abs().lt(cp.max_hull_angle) & stable
+    } else {
+        Mask::splat(false)
+    };
     Allocation {
         sail_on,
         engines_on,
@@ -497,96 +502,72 @@ pub fn control_begin<R: Real>(
 
 /// Stage 3: for each sail angle reachable within the
 /// sail's rate limit the thrusts in closed form, the cheapest candidate by
-/// (residual / F_ref)^2 + q * electrical power.
-#[inline]
-pub fn control_allocate<R: Real>(
-    ep: &EngineParams<R>,
-    table: &Lookup<R>,
-    body: &Body<R>,
-    a: &Allocation<R>,
-) -> (Controls<R>, bool) {
-    let zero = R::zero();
-    let half = R::c(0.5);
-    let Allocation {
-        sail_on,
-        engines_on,
-        abandoned,
-        vane,
-        w_vane,
-        air,
-        axis,
-        axial_airspeed,
-        f_req,
-        line_across,
-        line_radial,
-        hold_min,
-        hold_max,
-        line_moment,
-        yaw_accel,
-        m_damp,
-        lo1,
-        hi1,
-        lo2,
-        hi2,
-        shrink,
-        tol,
-        inv_ref2,
-        ..
-    } = *a;
-    let line_rest = |v: V2<R>| line_rest(v, line_radial, hold_min, hold_max);
+/// (residual / F_ref)^2 + q * electrical power. Returns the controls and
+/// whether the engines' limits kept them from what was asked.
+#[inline(always)]
+pub fn control_allocate<T: Num>(
+    ep: &EngineParams<T::R>,
+    table: &Lookup<T::R>,
+    body: &Body<T>,
+    a: &Allocation<T>,
+) -> (Controls<T>, T::Mask) {
+    let zero = T::zero();
+    let half = T::c(0.5);
+    let line_rest = |v: V2<T>| line_rest(v, a.line_radial, a.hold_min, a.hold_max);
     let mut best = Controls {
         sail: zero,
         f1: zero,
         f2: zero,
     };
-    let mut best_limited = false;
-    let mut best_cost = R::max_value();
-    let mid = R::c(((SAIL_CANDIDATES - 1) / 2) as f64);
-    let row = table.table_row(air.beta, air.speed);
+    let mut best_limited = T::Mask::splat(false);
+    let mut best_cost = T::max_value();
+    let mid = ((SAIL_CANDIDATES - 1) / 2) as f64;
+    let (lo1, hi1, lo2, hi2) = (a.lo1, a.hi1, a.lo2, a.hi2);
+    let row = table.table_row(a.air.beta, a.air.speed);
     for j in 0..SAIL_CANDIDATES {
-        let frac = (R::c(j as f64) - mid) / mid;
-        let sail = if sail_on {
+        let frac = (T::c(j as f64) - T::c(mid)) / T::c(mid);
+        let sail = if a.sail_on {
             clamp(a.prev_sail + frac * a.sail_step, -a.sail_max, a.sail_max)
         } else {
             zero
         };
-        let (f_aero, m_aero, _) = aero_force_at(table, body, &air, &row, sail);
-        let wanted = f_req - line_across - f_aero;
+        let (f_aero, m_aero, _) = aero_force_at(table, body, &a.air, &row, sail);
+        let wanted = a.f_req - a.line_across - f_aero;
         let rest = line_rest(wanted);
         let (mut f1, mut f2) = (zero, zero);
-        let mut limited = false;
-        let held = body.inertia * yaw_accel - m_aero - line_moment + m_damp;
-        let m_req = if vane {
-            let free = -body.inertia * a.k_d * a.yaw_rate;
-            held + w_vane * (free - held)
-        } else {
-            held
-        };
-        if engines_on {
+        let mut limited = T::Mask::splat(false);
+        let held = body.inertia * a.yaw_accel - m_aero - a.line_moment + a.m_damp;
+        let free = -body.inertia * a.k_d * a.yaw_rate;
+        let m_req = T::select(a.vane, held + a.w_vane * (free - held), held);
+        if a.engines_on {
             let wish = m_req / body.arm;
             let diff = clamp(wish, lo2 - hi1, hi2 - lo1);
-            let t_star = if abandoned { zero } else { rest.dot(axis) };
-            let t_soft = t_star.signum() * (t_star.abs() - shrink).max(zero);
+            let t_star = T::select(a.abandoned, zero, rest.dot(a.axis));
+            let t_soft =
+                t_star.map(num_traits::Float::signum) * (t_star.abs() - a.shrink).max(zero);
             let s_lo = (lo1 + lo1 + diff).max(lo2 + lo2 - diff);
             let s_hi = (hi1 + hi1 + diff).min(hi2 + hi2 - diff);
             let sum = clamp(t_soft, s_lo, s_hi);
             f1 = clamp(half * (sum - diff), lo1, hi1);
             f2 = clamp(half * (sum + diff), lo2, hi2);
-            limited = (wish - diff).abs() > tol
-                || (t_soft - sum).abs() > tol
-                || (f2 - f1 - diff).abs() > tol
-                || (f1 + f2 - sum).abs() > tol;
+            limited = (wish - diff).abs().gt(a.tol)
+                | (t_soft - sum).abs().gt(a.tol)
+                | (f2 - f1 - diff).abs().gt(a.tol)
+                | (f1 + f2 - sum).abs().gt(a.tol);
         }
-        let residual = line_rest(wanted - axis.scale(f1 + f2));
-        let power = engine_power(ep, f1, axial_airspeed) + engine_power(ep, f2, axial_airspeed);
+        let residual = line_rest(wanted - a.axis.scale(f1 + f2));
+        let power = engine_power(ep, f1, a.axial_airspeed) + engine_power(ep, f2, a.axial_airspeed);
         let m_left = (m_req - (f2 - f1) * body.arm) / body.arm;
-        let cost = (residual.dot(residual) + m_left * m_left) * inv_ref2 + a.q * power;
-        if cost < best_cost {
-            best_cost = cost;
-            best = Controls { sail, f1, f2 };
-            best_limited = limited;
-        }
-        if !sail_on {
+        let cost = (residual.dot(residual) + m_left * m_left) * a.inv_ref2 + a.q * power;
+        let better = cost.lt(best_cost);
+        best_cost = T::select(better, cost, best_cost);
+        best = Controls {
+            sail: T::select(better, sail, best.sail),
+            f1: T::select(better, f1, best.f1),
+            f2: T::select(better, f2, best.f2),
+        };
+        best_limited = Mask::select(better, limited, best_limited);
+        if !a.sail_on {
             break;
         }
     }

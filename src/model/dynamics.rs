@@ -11,32 +11,34 @@
 //! `derivative` and `rk4_step` are the twins of the WGSL functions.
 
 use crate::model::aero::{Lookup, TableRow};
+use crate::model::num::{lanes, Num};
 use crate::model::real::{fast_atan2, Real, V2};
 pub use crate::model::state::{Controls, State};
 use crate::model::tether::{tether_force, TetherParams, TetherStep};
 
-/// Mass constants of one trajectory in the working precision.
-#[derive(Clone, Copy, Debug)]
-pub struct Body<R> {
+lanes! {
+/// Mass constants of one trajectory (or N) in the working precision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Body<T: Num> {
     /// m + a1 and m + a2, kg.
-    pub mass_axial: R,
-    pub mass_lateral: R,
+    pub mass_axial: T,
+    pub mass_lateral: T,
     /// a1 - a2, kg.
-    pub added_diff: R,
+    pub added_diff: T,
     /// rho Vol + a1, rho Vol + a2, kg (coefficients of wdot).
-    pub wind_axial: R,
-    pub wind_lateral: R,
+    pub wind_axial: T,
+    pub wind_lateral: T,
     /// I + I_a, kg m^2.
-    pub inertia: R,
+    pub inertia: T,
     /// Engine arm d, m.
-    pub arm: R,
+    pub arm: T,
     /// Multiplier on P1 (parameter uncertainty).
-    pub drag_scale: R,
+    pub drag_scale: T,
     /// Fin yaw damping, kg m: the moment -yaw_damping V r at airspeed V
     /// and yaw rate r (zero without fins).
-    pub yaw_damping: R,
+    pub yaw_damping: T,
 }
-
+}
 impl<R: Real> Body<R> {
     /// From mass properties, scaling the rigid mass and inertia by
     /// `mass_scale`; `yaw_damping` in kg m (`SemiEmpirical::fin_yaw_damping`).
@@ -64,33 +66,34 @@ impl<R: Real> Body<R> {
 
 /// Time derivative of a state.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Deriv<R> {
-    pub vel: V2<R>,
-    pub yaw_rate: R,
-    pub acc: V2<R>,
-    pub yaw_acc: R,
+pub struct Deriv<T: Num> {
+    pub vel: V2<T>,
+    pub yaw_rate: T,
+    pub acc: V2<T>,
+    pub yaw_acc: T,
 }
 
 /// Relative airflow seen by the hull.
 #[derive(Clone, Copy, Debug)]
-pub struct Airflow<R> {
+pub struct Airflow<T: Num> {
     /// Airspeed |w - v|, m/s.
-    pub speed: R,
+    pub speed: T,
     /// Unit vector of the flow (direction the air moves relative to the hull).
-    pub flow: V2<R>,
+    pub flow: V2<T>,
     /// Hull angle beta_a: from where the relative wind comes from to the nose, rad.
-    pub beta: R,
+    pub beta: T,
 }
 
 /// The relative airflow for heading `heading` and relative air velocity `v_air = w - v`.
 #[inline(always)]
-pub fn airflow<R: Real>(heading: R, v_air: V2<R>) -> Airflow<R> {
+pub fn airflow<T: Num>(heading: T, v_air: V2<T>) -> Airflow<T> {
     let speed = v_air.norm();
-    let flow = if speed > R::c(1e-9) {
-        v_air.scale(R::one() / speed)
-    } else {
-        V2::new(R::one(), R::zero())
-    };
+    let moving = speed.gt(T::c(1e-9));
+    let flow = V2::select(
+        moving,
+        v_air.scale(T::one() / speed),
+        V2::new(T::one(), T::zero()),
+    );
     // The relative wind comes from -flow.
     let from = fast_atan2(-flow.y, -flow.x);
     Airflow {
@@ -102,12 +105,12 @@ pub fn airflow<R: Real>(heading: R, v_air: V2<R>) -> Airflow<R> {
 
 /// Aerodynamic force (global, N), yaw moment (N m) and fallback mask.
 #[inline(always)]
-pub fn aero_force<R: Real>(
-    table: &Lookup<R>,
-    body: &Body<R>,
-    air: &Airflow<R>,
-    sail: R,
-) -> (V2<R>, R, R) {
+pub fn aero_force<T: Num>(
+    table: &Lookup<T::R>,
+    body: &Body<T>,
+    air: &Airflow<T>,
+    sail: T,
+) -> (V2<T>, T, T) {
     aero_force_at(
         table,
         body,
@@ -120,13 +123,13 @@ pub fn aero_force<R: Real>(
 /// `aero_force` at the table row `row` of the airflow `air` (the
 /// allocation's sail candidates share one).
 #[inline(always)]
-pub fn aero_force_at<R: Real>(
-    table: &Lookup<R>,
-    body: &Body<R>,
-    air: &Airflow<R>,
-    row: &TableRow<R>,
-    sail: R,
-) -> (V2<R>, R, R) {
+pub fn aero_force_at<T: Num>(
+    table: &Lookup<T::R>,
+    body: &Body<T>,
+    air: &Airflow<T>,
+    row: &TableRow<T>,
+    sail: T,
+) -> (V2<T>, T, T) {
     let [p1, p2, m, mask] = table.table_at(row, sail);
     let p1 = p1 * body.drag_scale;
     (air.flow.scale(p1) + air.flow.perp().scale(p2), m, mask)
@@ -136,18 +139,18 @@ pub fn aero_force_at<R: Real>(
 /// with the tether (if any) `tau` seconds into the step. Returns the
 /// derivative and the table's fallback mask at this evaluation.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn derivative<R: Real>(
-    table: &Lookup<R>,
-    body: &Body<R>,
-    s: &State<R>,
-    c: &Controls<R>,
-    w: V2<R>,
-    dw: V2<R>,
-    tp: &TetherParams<R>,
-    ts: &TetherStep<R>,
-    tau: R,
-) -> (Deriv<R>, R) {
+#[inline(always)]
+pub fn derivative<T: Num>(
+    table: &Lookup<T::R>,
+    body: &Body<T>,
+    s: &State<T>,
+    c: &Controls<T>,
+    w: V2<T>,
+    dw: V2<T>,
+    tp: &TetherParams<T::R>,
+    ts: &TetherStep<T>,
+    tau: T,
+) -> (Deriv<T>, T) {
     let air = airflow(s.heading, w - s.vel);
     let (f_aero, m_aero, mask) = aero_force(table, body, &air, c.sail);
     let line = tether_force(tp, ts, s, w, tau);
@@ -174,7 +177,7 @@ pub fn derivative<R: Real>(
 }
 
 #[inline(always)]
-fn advance<R: Real>(s: &State<R>, d: &Deriv<R>, h: R) -> State<R> {
+fn advance<T: Num>(s: &State<T>, d: &Deriv<T>, h: T) -> State<T> {
     State {
         pos: s.pos + d.vel.scale(h),
         heading: s.heading + d.yaw_rate * h,
@@ -184,32 +187,33 @@ fn advance<R: Real>(s: &State<R>, d: &Deriv<R>, h: R) -> State<R> {
 }
 
 /// One classical RK4 step of length `dt` with the wind linear from `w0` to
-/// `w1` over the step, controls held and the tether `ts` moving over it.
+/// `w1` over the step, controls held and the tether `ts` moving over it
+/// (each trajectory with its own wind, controls and step length).
 /// Returns the new state and the fallback mask of the first stage.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn rk4_step<R: Real>(
-    table: &Lookup<R>,
-    body: &Body<R>,
-    s: &State<R>,
-    c: &Controls<R>,
-    w0: V2<R>,
-    w1: V2<R>,
-    dt: R,
-    tp: &TetherParams<R>,
-    ts: &TetherStep<R>,
-) -> (State<R>, R) {
-    let half = R::c(0.5) * dt;
-    let dw = (w1 - w0).scale(R::one() / dt);
-    let wm = (w0 + w1).scale(R::c(0.5));
-    let z = R::zero();
+#[inline(always)]
+pub fn rk4_step<T: Num>(
+    table: &Lookup<T::R>,
+    body: &Body<T>,
+    s: &State<T>,
+    c: &Controls<T>,
+    w0: V2<T>,
+    w1: V2<T>,
+    dt: T,
+    tp: &TetherParams<T::R>,
+    ts: &TetherStep<T>,
+) -> (State<T>, T) {
+    let half = T::c(0.5) * dt;
+    let dw = (w1 - w0).scale(T::one() / dt);
+    let wm = (w0 + w1).scale(T::c(0.5));
+    let z = T::zero();
     let (k1, mask) = derivative(table, body, s, c, w0, dw, tp, ts, z);
     let (k2, _) = derivative(table, body, &advance(s, &k1, half), c, wm, dw, tp, ts, half);
     let (k3, _) = derivative(table, body, &advance(s, &k2, half), c, wm, dw, tp, ts, half);
     let (k4, _) = derivative(table, body, &advance(s, &k3, dt), c, w1, dw, tp, ts, dt);
-    let sixth = dt / R::c(6.0);
-    let two = R::c(2.0);
-    let comb = |a: R, b: R, c: R, d: R| (a + two * (b + c) + d) * sixth;
+    let sixth = dt / T::c(6.0);
+    let two = T::c(2.0);
+    let comb = |a: T, b: T, c: T, d: T| (a + two * (b + c) + d) * sixth;
     let next = State {
         pos: s.pos
             + V2::new(

@@ -8,6 +8,7 @@
 //! actually pays, and is never negative.
 
 use crate::model::design::Engines;
+use crate::model::num::Num;
 use crate::model::real::Real;
 
 /// Engine constants in the working precision.
@@ -63,28 +64,24 @@ pub const VRS_COEFFS: [f64; 5] = [1.0, -1.112, -1.372, -1.718, -0.655];
 /// `axial_airspeed` is the aerostat's airspeed along the hull axis (nose
 /// forward positive); V is its component along the thrust.
 #[inline(always)]
-pub fn engine_power<R: Real>(p: &EngineParams<R>, thrust: R, axial_airspeed: R) -> R {
-    let zero = R::zero();
+pub fn engine_power<T: Num>(p: &EngineParams<T::R>, thrust: T, axial_airspeed: T) -> T {
+    let zero = T::zero();
     let t = thrust.abs();
-    let v = if thrust < zero {
-        -axial_airspeed
-    } else {
-        axial_airspeed
-    };
-    let vh2 = t / p.two_rho_area;
-    let vi = if v >= zero {
-        let half = R::c(0.5) * v;
-        -half + (half * half + vh2).sqrt()
-    } else {
-        let vh = vh2.sqrt();
-        if v <= R::c(-2.0) * vh {
-            return zero;
-        }
-        let x = v / vh;
-        let c = VRS_COEFFS;
-        vh * (R::c(c[0]) + x * (R::c(c[1]) + x * (R::c(c[2]) + x * (R::c(c[3]) + x * R::c(c[4])))))
-    };
-    (t * (v + vi) * p.inv_efficiency).max(zero)
+    let v = T::select(thrust.lt(zero), -axial_airspeed, axial_airspeed);
+    let vh2 = t / T::splat(p.two_rho_area);
+    // Both states computed, the one of each trajectory's inflow kept.
+    let half = T::c(0.5) * v;
+    let vi_up = -half + (half * half + vh2).sqrt();
+    let vh = vh2.sqrt();
+    let windmill = v.le(T::c(-2.0) * vh);
+    let x = v / vh;
+    let c = VRS_COEFFS;
+    let vi_down =
+        vh * (T::c(c[0]) + x * (T::c(c[1]) + x * (T::c(c[2]) + x * (T::c(c[3]) + x * T::c(c[4])))));
+    let up = v.ge(zero);
+    let vi = T::select(up, vi_up, vi_down);
+    let power = (t * (v + vi) * T::splat(p.inv_efficiency)).max(zero);
+    T::select(!up & windmill, zero, power)
 }
 
 #[cfg(test)]

@@ -11,8 +11,13 @@ use crate::model::control::{
 };
 use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
+use crate::model::num::{lanes, Mask, Num};
 use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
 use crate::model::real::{wrap_pi, Kahan, Real, V2};
+pub use crate::model::result::{
+    summarize, Accumulated, FlightResult, Outcome, RecordStartInfo, TetherAccumulated,
+    TetherResult, TraceRow,
+};
 use crate::model::tether::{
     anchor_at, tension_bin, tension_quantile, tether_force, winch_command, winch_power, winch_reel,
     TetherParams, TetherStep, TENSION_BINS,
@@ -23,128 +28,6 @@ use crate::model::wind::generator::{
 };
 use crate::model::wind::TrajectoryWind;
 use crate::model::Plan;
-
-/// How a trajectory ended.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Outcome {
-    /// Reached the end of the path inside the corridor.
-    Completed,
-    /// Still flying when the mission time ran out.
-    #[default]
-    TimedOut,
-    /// Left the bounds (the path's box with a margin of its extent, at
-    /// least 1 km): blown away by a wind the design could not hold against.
-    BlownOff,
-    /// The state became non-finite.
-    Numerical,
-    /// The tether's downward pull exceeded the aerostat's free lift: it
-    /// cannot hold its altitude.
-    PulledDown,
-}
-
-impl Outcome {
-    /// Every outcome, in the order reports list them.
-    pub const ALL: [Outcome; 5] = [
-        Self::Completed,
-        Self::TimedOut,
-        Self::BlownOff,
-        Self::Numerical,
-        Self::PulledDown,
-    ];
-    /// The name written to `trajectories.csv` and `summary.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Completed => "completed",
-            Self::TimedOut => "timed_out",
-            Self::BlownOff => "blown_off",
-            Self::Numerical => "numerical",
-            Self::PulledDown => "pulled_down",
-        }
-    }
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|o| o.name() == s)
-    }
-    /// Whether the trajectory was flown until it completed or its time ran
-    /// out (its energy and time are then whole-mission figures).
-    pub fn flown_to_end(self) -> bool {
-        matches!(self, Self::Completed | Self::TimedOut)
-    }
-}
-
-/// Per-trajectory outcome (the row of `trajectories.csv`).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FlightResult {
-    pub id: u32,
-    /// Electrical energy of both engines (momentum theory), J.
-    pub energy_j: f64,
-    /// The paper's work term, integral of F . v, J (can be negative).
-    pub work_j: f64,
-    /// The paper's objective int e^2 dt + q int F . v dt, m^2 s.
-    pub cost: f64,
-    /// RMS over time of the path-based cross-track error, m.
-    pub rms_cross_track_m: f64,
-    /// Largest absolute path-based cross-track error, m.
-    pub max_cross_track_m: f64,
-    /// Fraction of steps that ended inside the corridor.
-    pub time_in_corridor_frac: f64,
-    /// Furthest arc length reached along the path over its length.
-    pub progress_frac: f64,
-    pub outcome: Outcome,
-    /// Distance flown over the ground, m.
-    pub distance_flown_m: f64,
-    /// Electrical energy per kilometre flown over the ground, J/km.
-    pub energy_per_km_j: f64,
-    pub mean_wind_speed_mps: f64,
-    pub mean_wind_from_deg: f64,
-    pub table_fallback_frac: f64,
-    /// Fraction of the flight time under controls limited by the engines'
-    /// thrust or slew limits.
-    pub saturated_frac: f64,
-    /// Time flown until the trajectory ended (any outcome), s.
-    pub flight_time_s: f64,
-    pub mass_scale: f64,
-    pub drag_scale: f64,
-    /// Measured climate: where in the record the trajectory started.
-    pub start: Option<RecordStartInfo>,
-    /// Tethered flight: the line's loads and the winch's energy.
-    pub tether: Option<TetherResult>,
-}
-
-/// The tether columns of a tethered trajectory.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TetherResult {
-    /// Largest line tension, N, and the tension exceeded 1 % of the
-    /// flight time (from a histogram of 20 % wide bins), N.
-    pub max_tension_n: f64,
-    pub p99_tension_n: f64,
-    /// Fraction of the flight time the line was slack.
-    pub slack_frac: f64,
-    /// The winch's electrical energy (included in `energy_j`), J.
-    pub winch_energy_j: f64,
-    /// Smallest free lift less the line's downward pull, N.
-    pub min_lift_margin_n: f64,
-}
-
-/// One sample of a trace (the row of `traces/trace-<id>.csv`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TraceRow {
-    pub t_s: f64,
-    pub x_m: f64,
-    pub y_m: f64,
-    pub heading_deg: f64,
-    pub vx_mps: f64,
-    pub vy_mps: f64,
-    pub wind_x_mps: f64,
-    pub wind_y_mps: f64,
-    pub sail_deg: f64,
-    pub f1_n: f64,
-    pub f2_n: f64,
-    pub cross_track_m: f64,
-    /// Tethered flight: the line's tension, N, and the unstretched length
-    /// paid out, m.
-    pub tension_n: Option<f64>,
-    pub line_length_m: Option<f64>,
-}
 
 /// Everything the step loop reads, in the working precision.
 pub struct Context<'a, R> {
@@ -222,13 +105,15 @@ impl<'a, R: Real> Context<'a, R> {
     }
 }
 
+/// Whether each state is finite.
 #[inline(always)]
-fn finite<R: Real>(s: &State<R>) -> bool {
+fn finite<T: Num>(s: &State<T>) -> T::Mask {
     (s.pos.x + s.pos.y + s.heading + s.vel.x + s.vel.y + s.yaw_rate).is_finite()
 }
 
+/// The engines' electrical power and their thrust's work rate, W.
 #[inline(always)]
-fn rates<R: Real>(ep: &EngineParams<R>, s: &State<R>, c: &Controls<R>, w: V2<R>) -> (R, R) {
+fn rates<T: Num>(ep: &EngineParams<T::R>, s: &State<T>, c: &Controls<T>, w: V2<T>) -> (T, T) {
     let axis = V2::from_angle(s.heading);
     let axial = (s.vel - w).dot(axis);
     let power = engine_power(ep, c.f1, axial) + engine_power(ep, c.f2, axial);
@@ -275,62 +160,67 @@ pub fn trajectory_wind(plan: &Plan, id: u32) -> TrajectoryWind {
     )
 }
 
-/// Everything that changes along one trajectory: the state the GPU keeps
-/// per invocation between dispatches (`TrajState` in `shaders/flight.wgsl`).
+lanes! {
+/// Everything that changes along one trajectory (or N side by side): the
+/// state the GPU keeps per invocation between dispatches (`TrajState` in
+/// `shaders/flight.wgsl`).
 #[derive(Clone, Copy, Debug)]
-pub struct Flight<R> {
-    pub s: State<R>,
-    pub ws: WindState<R>,
+pub struct Flight<T: Num> {
+    /// The step flown next.
+    pub k: T::Each<u32>,
+    pub s: State<T>,
+    pub ws: WindState<T>,
     /// Measured climate: the record point at or before the current time.
-    pub record_j: u32,
+    pub record_j: T::Each<u32>,
     /// Wind at the current step boundary.
-    pub w0: V2<R>,
-    pub c: Controls<R>,
+    pub w0: V2<T>,
+    pub c: Controls<T>,
     /// Guidance segment.
-    pub seg: usize,
+    pub seg: T::Each<usize>,
     /// Whether the controls in force were limited by the engines' thrust or
     /// slew limits, and the steps flown under such controls.
-    pub saturated: bool,
-    pub saturated_steps: u32,
+    pub saturated: T::Mask,
+    pub saturated_steps: T::Each<u32>,
     /// Progress when it last grew by `ABANDON_GAIN_M`, m, the steps flown
     /// since, and whether the mission has been abandoned.
-    pub stall_mark: R,
-    pub stall_steps: u32,
-    pub abandoned: bool,
+    pub stall_mark: T,
+    pub stall_steps: T::Each<u32>,
+    pub abandoned: T::Mask,
     /// First segment of the tracking-error window, and the error, m.
-    pub mseg: usize,
-    pub path_error: R,
+    pub mseg: T::Each<usize>,
+    pub path_error: T,
     /// Electrical power and thrust work rate at the start of the step, W.
-    pub p0: R,
-    pub wr0: R,
-    pub energy: Kahan<R>,
-    pub work: Kahan<R>,
-    pub e2: Kahan<R>,
+    pub p0: T,
+    pub wr0: T,
+    pub energy: Kahan<T>,
+    pub work: Kahan<T>,
+    pub e2: Kahan<T>,
     /// Ground distance, m.
-    pub distance: Kahan<R>,
+    pub distance: Kahan<T>,
     /// Steps that ended inside the corridor.
-    pub in_corridor: u32,
-    pub max_e: R,
+    pub in_corridor: T::Each<u32>,
+    pub max_e: T,
     /// Furthest arc length of the nearest path point, m (monotone).
-    pub progress: R,
-    pub fallback: u32,
-    pub flown: u32,
+    pub progress: T,
+    pub fallback: T::Each<u32>,
+    pub flown: T::Each<u32>,
     /// How the trajectory ended, once it has.
-    pub ended: Option<Outcome>,
+    pub ended: T::Each<Option<Outcome>>,
     /// Tether: unstretched length, m, reel speed and its command, m/s.
-    pub l0: R,
-    pub reel: R,
-    pub reel_cmd: R,
+    pub l0: T,
+    pub reel: T,
+    pub reel_cmd: T,
     /// Largest tension, N, smallest free-lift margin, N, steps slack, the
     /// winch's electrical energy, J, and the tension histogram (steps per
     /// bin, `tether::TENSION_BINS`).
-    pub max_tension: R,
+    pub max_tension: T,
     /// Tension at the current step boundary, N.
-    pub tension: R,
-    pub min_margin: R,
-    pub slack_steps: u32,
-    pub winch_energy: Kahan<R>,
-    pub tension_hist: [u32; TENSION_BINS],
+    pub tension: T,
+    pub min_margin: T,
+    pub slack_steps: T::Each<u32>,
+    pub winch_energy: Kahan<T>,
+    pub tension_hist: T::Each<[u32; TENSION_BINS]>,
+}
 }
 
 impl<R: Real> Flight<R> {
@@ -339,9 +229,21 @@ impl<R: Real> Flight<R> {
     }
 }
 
+lanes! {
+/// The per-trajectory constants the step reads (of N lanes, rebuilt when a
+/// lane takes a new trajectory).
+#[derive(Clone, Copy, Debug)]
+pub struct Consts<T: Num> {
+    pub id: T::Each<u32>,
+    pub wind: WindParams<T>,
+    pub body: Body<T>,
+    pub control: ControlParams<T>,
+}
+}
+
 /// Per-trajectory constants of the step loop.
 #[derive(Clone, Copy, Debug)]
-pub struct TrajectoryConsts<R> {
+pub struct TrajectoryConsts<R: Real> {
     pub wind: WindParams<R>,
     pub body: Body<R>,
     pub control: ControlParams<R>,
@@ -375,6 +277,16 @@ impl<R: Real> TrajectoryConsts<R> {
             draws: tw,
         }
     }
+
+    /// What the step reads of trajectory `id`.
+    pub fn consts(&self, id: u32) -> Consts<R> {
+        Consts {
+            id,
+            wind: self.wind,
+            body: self.body,
+            control: self.control,
+        }
+    }
 }
 
 /// The state of trajectory `id` at t = 0: at rest on the first waypoint,
@@ -385,7 +297,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     let w0 = wind_vector(
         &tc.wind,
         &ws,
-        mean_wind(&tc.wind, &ctx.record, &mut record_j, 0),
+        mean_wind(&tc.wind, 0, &ctx.record, &mut record_j, 0),
     );
     let start = ctx.path.segments[0].start;
     let heading = if w0.norm() > R::c(0.1) {
@@ -400,7 +312,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         yaw_rate: R::zero(),
     };
     let mut mseg = 0usize;
-    let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos);
+    let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos, true);
     // The winch starts with the length given, or the line just taut.
     let tp = &ctx.tether;
     let l0 = if tp.on && tp.l_start > R::zero() {
@@ -420,6 +332,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         R::zero()
     };
     Flight {
+        k: 0,
         s,
         ws,
         record_j,
@@ -457,25 +370,25 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     }
 }
 
-/// What step `k` integrates over: the tether during the step and the wind
+/// What a step integrates over: the tether during the step and the wind
 /// at its end (the controls and the wind at its start are in the flight).
 #[derive(Clone, Copy, Debug)]
-pub struct StepInput<R> {
-    pub ts: TetherStep<R>,
-    pub w1: V2<R>,
+pub struct StepInput<T: Num> {
+    pub ts: TetherStep<T>,
+    pub w1: V2<T>,
 }
 
-/// Integrates step `k` (from t_k to t_k+1) of a trajectory that is not done:
-/// `step_begin`, the RK4 step, `step_end`.
-#[inline]
-pub fn flight_step<R: Real>(
-    ctx: &Context<R>,
-    tc: &TrajectoryConsts<R>,
-    id: u32,
-    f: &mut Flight<R>,
-    k: u32,
+/// Integrates step `f.k` (from t_k to t_k+1) of each trajectory where
+/// `active` holds: `step_begin`, the RK4 step, `step_end`. A trajectory
+/// not active (a lane without one) computes, unused, on what it holds.
+#[inline(always)]
+pub fn flight_step<T: Num>(
+    ctx: &Context<T::R>,
+    tc: &Consts<T>,
+    f: &mut Flight<T>,
+    active: T::Mask,
 ) {
-    let input = step_begin(ctx, tc, id, f, k);
+    let input = step_begin(ctx, tc, f, active);
     let (next, mask) = rk4_step(
         &ctx.table,
         &tc.body,
@@ -483,64 +396,73 @@ pub fn flight_step<R: Real>(
         &f.c,
         f.w0,
         input.w1,
-        ctx.dt,
+        T::splat(ctx.dt),
         &ctx.tether,
         &input.ts,
     );
-    step_end(ctx, f, k, &input, next, mask);
+    step_end(ctx, f, &input, next, mask, active);
 }
 
-/// Step `k` up to the integration: the controls (at a control instant,
+/// The step up to the integration: the controls (at a control instant,
 /// `step_guide`, `control_allocate`, `step_steer`), then `step_wind`.
-#[inline]
-pub fn step_begin<R: Real>(
-    ctx: &Context<R>,
-    tc: &TrajectoryConsts<R>,
-    id: u32,
-    f: &mut Flight<R>,
-    k: u32,
-) -> StepInput<R> {
-    let ts = tether_step(ctx, f, k);
-    if let Some(a) = step_guide(ctx, tc, f, k, &ts) {
+#[inline(always)]
+pub fn step_begin<T: Num>(
+    ctx: &Context<T::R>,
+    tc: &Consts<T>,
+    f: &mut Flight<T>,
+    active: T::Mask,
+) -> StepInput<T> {
+    let ts = tether_step(ctx, f);
+    let every = ctx.control_every;
+    let at_control = active & T::mask_from_fn(|i| T::get(&f.k, i).is_multiple_of(every));
+    if at_control.any() {
+        let a = step_guide(ctx, tc, f, &ts, at_control);
         let (c, saturated) = control_allocate(&ctx.engines, &ctx.table, &tc.body, &a);
-        step_steer(ctx, f, c, saturated);
+        step_steer(ctx, f, c, saturated, at_control);
     }
-    step_wind(ctx, tc, id, f, k, ts)
+    step_wind(ctx, tc, f, ts, active)
 }
 
-/// The tether over step `k`: the anchor's chord and the winch's length
-/// (what `step_guide` and `step_wind` take; the guide changes neither).
+/// The tether over each trajectory's step: the anchor's chord and the
+/// winch's length (what `step_guide` and `step_wind` take; the guide
+/// changes neither).
 #[inline(always)]
-pub fn tether_step<R: Real>(ctx: &Context<R>, f: &Flight<R>, k: u32) -> TetherStep<R> {
-    let dt = ctx.dt;
+pub fn tether_step<T: Num>(ctx: &Context<T::R>, f: &Flight<T>) -> TetherStep<T> {
     let tp = &ctx.tether;
-    let t_k = R::c(k as f64) * dt;
-    let a0 = anchor_at(tp, t_k);
-    TetherStep {
-        anchor: a0,
-        anchor_vel: (anchor_at(tp, t_k + dt) - a0).scale(R::one() / dt),
+    let mut ts = TetherStep {
         l0: f.l0,
         reel: f.reel,
+        ..TetherStep::default()
+    };
+    if tp.on {
+        let dt = ctx.dt;
+        for i in 0..T::LANES {
+            let t_k = <T::R as Real>::c(T::get(&f.k, i) as f64) * dt;
+            let a0 = anchor_at(tp, t_k);
+            let v = (anchor_at(tp, t_k + dt) - a0).scale(<T::R as num_traits::One>::one() / dt);
+            ts.anchor.x.set_lane(i, a0.x);
+            ts.anchor.y.set_lane(i, a0.y);
+            ts.anchor_vel.x.set_lane(i, v.x);
+            ts.anchor_vel.y.set_lane(i, v.y);
+        }
     }
+    ts
 }
 
-/// At a control instant of step `k` (tether `ts`): the guidance, the
-/// controller's first stages and the winch's command; what the allocation
-/// works from (`None` between control instants).
-#[inline]
-pub fn step_guide<R: Real>(
-    ctx: &Context<R>,
-    tc: &TrajectoryConsts<R>,
-    f: &mut Flight<R>,
-    k: u32,
-    ts: &TetherStep<R>,
-) -> Option<Allocation<R>> {
-    if !k.is_multiple_of(ctx.control_every) {
-        return None;
-    }
+/// At a control instant (the trajectories `m`, tether `ts`): the guidance,
+/// the controller's first stages and the winch's command; what the
+/// allocation works from.
+#[inline(always)]
+pub fn step_guide<T: Num>(
+    ctx: &Context<T::R>,
+    tc: &Consts<T>,
+    f: &mut Flight<T>,
+    ts: &TetherStep<T>,
+    m: T::Mask,
+) -> Allocation<T> {
     let tp = &ctx.tether;
-    let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm());
-    let line = tether_force(tp, ts, &f.s, f.w0, R::zero());
+    let track = path_track(&ctx.path, &mut f.seg, f.s.pos, f.w0.norm(), m);
+    let line = tether_force(tp, ts, &f.s, f.w0, T::zero());
     let a = control_begin(
         &tc.control,
         &ctx.engines,
@@ -553,151 +475,260 @@ pub fn step_guide<R: Real>(
         f.abandoned,
         &line,
     );
-    f.reel_cmd = winch_command(tp, ts, &f.s, &track, &line, f.abandoned);
-    Some(a)
+    if tp.on {
+        let cmd = winch_command(tp, ts, &f.s, &track, &line, f.abandoned);
+        f.reel_cmd = T::select(m, cmd, f.reel_cmd);
+    }
+    a
 }
 
 /// The allocation's controls `c` (and whether the engines' limits kept them
-/// from what was asked) take effect, with the engines' power and work rate
-/// at the step's start.
-#[inline]
-pub fn step_steer<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, c: Controls<R>, saturated: bool) {
-    (f.c, f.saturated) = (c, saturated);
-    (f.p0, f.wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
+/// from what was asked) take effect in the trajectories `m`, with the
+/// engines' power and work rate at the step's start.
+#[inline(always)]
+pub fn step_steer<T: Num>(
+    ctx: &Context<T::R>,
+    f: &mut Flight<T>,
+    c: Controls<T>,
+    saturated: T::Mask,
+    m: T::Mask,
+) {
+    f.c = Controls {
+        sail: T::select(m, c.sail, f.c.sail),
+        f1: T::select(m, c.f1, f.c.f1),
+        f2: T::select(m, c.f2, f.c.f2),
+    };
+    f.saturated = Mask::select(m, saturated, f.saturated);
+    let (p0, wr0) = rates(&ctx.engines, &f.s, &f.c, f.w0);
+    f.p0 = T::select(m, p0, f.p0);
+    f.wr0 = T::select(m, wr0, f.wr0);
 }
 
-/// The winch's reel speed over step `k` and the wind at its end:
-/// `step_reel`, the wind processes' step, `step_mean_wind`.
-#[inline]
-pub fn step_wind<R: Real>(
-    ctx: &Context<R>,
-    tc: &TrajectoryConsts<R>,
-    id: u32,
-    f: &mut Flight<R>,
-    k: u32,
-    ts: TetherStep<R>,
-) -> StepInput<R> {
-    let ts = step_reel(ctx, f, ts);
-    f.ws = wind_step(&tc.wind, &f.ws, ctx.plan.key(), id, k + 1);
-    let mean = step_mean_wind(ctx, tc, f, k);
-    let w1 = wind_vector(&tc.wind, &f.ws, mean);
+/// The winch's reel speed over the step and the wind at its end, in the
+/// trajectories `m`: `step_reel`, the wind processes' step,
+/// `step_mean_wind`.
+#[inline(always)]
+pub fn step_wind<T: Num>(
+    ctx: &Context<T::R>,
+    tc: &Consts<T>,
+    f: &mut Flight<T>,
+    ts: TetherStep<T>,
+    m: T::Mask,
+) -> StepInput<T> {
+    let ts = step_reel(ctx, f, ts, m);
+    let mut k1 = f.k;
+    for i in 0..T::LANES {
+        *T::get_mut(&mut k1, i) += 1;
+    }
+    let next = wind_step(&tc.wind, &f.ws, ctx.plan.key(), tc.id, k1);
+    let ws = &f.ws;
+    f.ws = WindState {
+        drift_speed: T::select(m, next.drift_speed, ws.drift_speed),
+        drift_dir: T::select(m, next.drift_dir, ws.drift_dir),
+        turb_u: T::select(m, next.turb_u, ws.turb_u),
+        x1: T::select(m, next.x1, ws.x1),
+        x2: T::select(m, next.x2, ws.x2),
+        gust_t: T::select(m, next.gust_t, ws.gust_t),
+        gust_amp: T::select(m, next.gust_amp, ws.gust_amp),
+    };
+    let mean = step_mean_wind(ctx, tc, f, m);
+    let w1 = wind_vector(&tc.wind, &next, mean);
     StepInput { ts, w1 }
 }
 
-/// The winch's reel speed over the step of tether `ts`, and the tether
-/// with it.
-#[inline]
-pub fn step_reel<R: Real>(ctx: &Context<R>, f: &mut Flight<R>, ts: TetherStep<R>) -> TetherStep<R> {
+/// The winch's reel speed over the step of tether `ts` in the trajectories
+/// `m`, and the tether with it.
+#[inline(always)]
+pub fn step_reel<T: Num>(
+    ctx: &Context<T::R>,
+    f: &mut Flight<T>,
+    ts: TetherStep<T>,
+    m: T::Mask,
+) -> TetherStep<T> {
     let tp = &ctx.tether;
     let mut ts = ts;
     if tp.on {
-        f.reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, ctx.dt);
+        let reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, T::splat(ctx.dt));
+        f.reel = T::select(m, reel, f.reel);
         ts.reel = f.reel;
     }
     ts
 }
 
-/// The mean wind (speed, from-direction) at the end of step `k`.
-#[inline]
-pub fn step_mean_wind<R: Real>(
-    ctx: &Context<R>,
-    tc: &TrajectoryConsts<R>,
-    f: &mut Flight<R>,
-    k: u32,
-) -> (R, R) {
-    mean_wind(&tc.wind, &ctx.record, &mut f.record_j, k + 1)
+/// The mean wind (speed, from-direction) at the end of the step: a
+/// parametric climate's is each trajectory's own; a measured record's is
+/// looked up trajectory by trajectory in `m`.
+#[inline(always)]
+pub fn step_mean_wind<T: Num>(
+    ctx: &Context<T::R>,
+    tc: &Consts<T>,
+    f: &mut Flight<T>,
+    m: T::Mask,
+) -> (T, T) {
+    let (mut speed, mut from) = (tc.wind.mean_speed, tc.wind.from_rad);
+    if ctx.record.is_empty() {
+        return (speed, from);
+    }
+    for i in 0..T::LANES {
+        if m.lane(i) {
+            let k1 = T::get(&f.k, i) + 1;
+            let (v, d) = mean_wind(&tc.wind, i, &ctx.record, T::get_mut(&mut f.record_j, i), k1);
+            speed.set_lane(i, v);
+            from.set_lane(i, d);
+        }
+    }
+    (speed, from)
 }
 
-/// Step `k` from the integrated state `next` (and the table's fallback mask
-/// of the step) on: outcomes, metrics and the tether's accounting.
-#[inline]
-pub fn step_end<R: Real>(
-    ctx: &Context<R>,
-    f: &mut Flight<R>,
-    k: u32,
-    input: &StepInput<R>,
-    next: State<R>,
-    mask: R,
+/// Adds 1 to the counters of the trajectories where `m` holds.
+#[inline(always)]
+fn count<T: Num>(c: &mut T::Each<u32>, m: T::Mask) {
+    for i in 0..T::LANES {
+        *T::get_mut(c, i) += m.lane(i) as u32;
+    }
+}
+
+/// The step from the integrated state `next` (and the table's fallback
+/// mask of the step) on, in the trajectories `active`: outcomes, metrics
+/// and the tether's accounting; each one's step count moves on.
+#[inline(always)]
+pub fn step_end<T: Num>(
+    ctx: &Context<T::R>,
+    f: &mut Flight<T>,
+    input: &StepInput<T>,
+    next: State<T>,
+    mask: T,
+    active: T::Mask,
 ) {
-    let dt = ctx.dt;
-    let half_dt = R::c(0.5) * dt;
+    let zero = T::zero();
+    let dt = T::splat(ctx.dt);
+    let half_dt = T::c(0.5) * dt;
     let tp = &ctx.tether;
     let (ts, w1) = (input.ts, input.w1);
     let mut next = next;
     next.heading = wrap_pi(next.heading);
-    if !finite(&next) {
-        f.ended = Some(Outcome::Numerical);
-        return;
-    }
+    let finite = finite(&next);
     let b = &ctx.bounds;
-    if next.pos.x < b[0] || next.pos.y < b[1] || next.pos.x > b[2] || next.pos.y > b[3] {
-        f.ended = Some(Outcome::BlownOff);
-        return;
-    }
+    let inside = next.pos.x.ge(T::splat(b[0]))
+        & next.pos.y.ge(T::splat(b[1]))
+        & next.pos.x.le(T::splat(b[2]))
+        & next.pos.y.le(T::splat(b[3]));
+    let mut go = active & finite & inside;
     let (p1, wr1) = rates(&ctx.engines, &next, &f.c, w1);
+    let mut end_state = T::each(None);
+    for i in 0..T::LANES {
+        if active.lane(i) && !finite.lane(i) {
+            *T::get_mut(&mut end_state, i) = Some(Outcome::Numerical);
+        } else if active.lane(i) && !inside.lane(i) {
+            *T::get_mut(&mut end_state, i) = Some(Outcome::BlownOff);
+        }
+    }
     if tp.on {
         // The winch's energy joins the engines' (and its work, tension
         // times reel-in speed, the paper's work term).
-        let t0 = tether_force(tp, &ts, &f.s, f.w0, R::zero()).tension;
+        let t0 = tether_force(tp, &ts, &f.s, f.w0, zero).tension;
         let end = tether_force(tp, &ts, &next, w1, dt);
-        if end.pull_down > tp.free_lift {
-            f.ended = Some(Outcome::PulledDown);
-            return;
+        let free_lift = T::splat(tp.free_lift);
+        let pulled = end.pull_down.gt(free_lift);
+        for i in 0..T::LANES {
+            if go.lane(i) && pulled.lane(i) {
+                *T::get_mut(&mut end_state, i) = Some(Outcome::PulledDown);
+            }
         }
+        go = go & !pulled;
         let e_w = half_dt * (winch_power(tp, t0, ts.reel) + winch_power(tp, end.tension, ts.reel));
-        f.winch_energy.add(e_w);
-        f.energy.add(e_w);
-        f.work.add(-half_dt * (t0 + end.tension) * ts.reel);
-        f.l0 = f.l0 + ts.reel * dt;
-        f.max_tension = f.max_tension.max(end.tension);
-        f.tension = end.tension;
-        f.min_margin = f.min_margin.min(tp.free_lift - end.pull_down);
-        if end.tension > R::zero() {
-            f.tension_hist[tension_bin(end.tension)] += 1;
-        } else {
-            f.slack_steps += 1;
+        f.winch_energy.add_where(e_w, go);
+        f.energy.add_where(e_w, go);
+        f.work
+            .add_where(-half_dt * (t0 + end.tension) * ts.reel, go);
+        f.l0 = T::select(go, f.l0 + ts.reel * dt, f.l0);
+        f.max_tension = T::select(go, f.max_tension.max(end.tension), f.max_tension);
+        f.tension = T::select(go, end.tension, f.tension);
+        f.min_margin = T::select(
+            go,
+            f.min_margin.min(free_lift - end.pull_down),
+            f.min_margin,
+        );
+        for i in 0..T::LANES {
+            if go.lane(i) {
+                let t = end.tension.lane(i);
+                if t > <T::R as num_traits::Zero>::zero() {
+                    T::get_mut(&mut f.tension_hist, i)[tension_bin(t)] += 1;
+                } else {
+                    *T::get_mut(&mut f.slack_steps, i) += 1;
+                }
+            }
         }
     }
-    f.energy.add(half_dt * (f.p0 + p1));
-    f.work.add(half_dt * (f.wr0 + wr1));
-    f.distance.add(half_dt * (f.s.vel.norm() + next.vel.norm()));
+    f.energy.add_where(half_dt * (f.p0 + p1), go);
+    f.work.add_where(half_dt * (f.wr0 + wr1), go);
+    f.distance
+        .add_where(half_dt * (f.s.vel.norm() + next.vel.norm()), go);
     let e_prev = f.path_error;
-    let near = path_nearest(&ctx.path, &mut f.mseg, f.progress, next.pos);
+    let near = path_nearest(&ctx.path, &mut f.mseg, f.progress, next.pos, go);
     let e = near.error;
-    f.e2.add(half_dt * (e_prev * e_prev + e * e));
-    if e.abs() <= ctx.path.corridor {
-        f.in_corridor += 1;
-    }
-    f.max_e = f.max_e.max(e.abs());
-    f.progress = f.progress.max(near.arc);
-    if f.progress >= f.stall_mark + R::c(ABANDON_GAIN_M) {
-        f.stall_mark = f.progress;
-        f.stall_steps = 0;
-    } else {
-        f.stall_steps += 1;
-        if f.stall_steps >= ctx.abandon_steps {
-            f.abandoned = true;
-        }
-    }
+    f.e2.add_where(half_dt * (e_prev * e_prev + e * e), go);
+    count::<T>(
+        &mut f.in_corridor,
+        go & e.abs().le(T::splat(ctx.path.corridor)),
+    );
+    f.max_e = T::select(go, f.max_e.max(e.abs()), f.max_e);
+    let progress = f.progress.max(near.arc);
+    f.progress = T::select(go, progress, f.progress);
+    let gained = progress.ge(f.stall_mark + T::c(ABANDON_GAIN_M));
+    f.stall_mark = T::select(go & gained, progress, f.stall_mark);
     // Out of time: what is left of the path cannot be flown at the cruise
     // speed in what is left of the mission.
-    let left_s = R::c((ctx.steps - (k + 1)) as f64) * dt;
-    if ctx.path.total_length - f.progress > ctx.path.cruise_speed * left_s {
-        f.abandoned = true;
+    let left_s =
+        T::from_fn(|i| <T::R as Real>::c(ctx.steps.saturating_sub(T::get(&f.k, i) + 1) as f64))
+            * dt;
+    let late =
+        (T::splat(ctx.path.total_length) - progress).gt(T::splat(ctx.path.cruise_speed) * left_s);
+    for i in 0..T::LANES {
+        if !go.lane(i) {
+            continue;
+        }
+        let stall = T::get_mut(&mut f.stall_steps, i);
+        if gained.lane(i) {
+            *stall = 0;
+        } else {
+            *stall += 1;
+            if *stall >= ctx.abandon_steps {
+                f.abandoned.set_lane(i, true);
+            }
+        }
+        if late.lane(i) {
+            f.abandoned.set_lane(i, true);
+        }
     }
-    if mask > R::zero() {
-        f.fallback += 1;
-    }
-    if f.saturated {
-        f.saturated_steps += 1;
-    }
-    f.path_error = e;
-    f.s = next;
-    f.w0 = w1;
-    (f.p0, f.wr0) = (p1, wr1);
-    f.flown = k + 1;
-    if path_completed(&ctx.path, &near) {
-        f.ended = Some(Outcome::Completed);
+    count::<T>(&mut f.fallback, go & mask.gt(zero));
+    count::<T>(&mut f.saturated_steps, go & f.saturated);
+    f.path_error = T::select(go, e, f.path_error);
+    f.s = State {
+        pos: V2::select(go, next.pos, f.s.pos),
+        heading: T::select(go, next.heading, f.s.heading),
+        vel: V2::select(go, next.vel, f.s.vel),
+        yaw_rate: T::select(go, next.yaw_rate, f.s.yaw_rate),
+    };
+    f.w0 = V2::select(go, w1, f.w0);
+    f.p0 = T::select(go, p1, f.p0);
+    f.wr0 = T::select(go, wr1, f.wr0);
+    let completed = path_completed(&ctx.path, &near);
+    for i in 0..T::LANES {
+        let k = T::get(&f.k, i);
+        if go.lane(i) {
+            *T::get_mut(&mut f.flown, i) = k + 1;
+            if completed.lane(i) {
+                *T::get_mut(&mut end_state, i) = Some(Outcome::Completed);
+            }
+        }
+        let ended = T::get(&end_state, i);
+        if ended.is_some() {
+            *T::get_mut(&mut f.ended, i) = ended;
+        }
+        if active.lane(i) {
+            *T::get_mut(&mut f.k, i) = k + 1;
+        }
     }
 }
 
@@ -748,103 +779,8 @@ pub fn flight_result<R: Real>(
     )
 }
 
-/// Tether accumulators at the end of a flight.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TetherAccumulated {
-    pub winch_energy_j: f64,
-    pub max_tension_n: f64,
-    /// From the tension histogram (`tether::tension_quantile`).
-    pub p99_tension_n: f64,
-    pub slack_steps: u32,
-    pub min_margin_n: f64,
-}
-
-/// Raw end-of-flight accumulators, as both backends deliver them.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Accumulated {
-    pub energy_j: f64,
-    pub work_j: f64,
-    /// Integral of the squared cross-track error, m^2 s.
-    pub e2: f64,
-    /// Ground distance, m.
-    pub distance_m: f64,
-    pub in_corridor_steps: u32,
-    pub max_e: f64,
-    pub progress_m: f64,
-    pub fallback: u32,
-    /// Steps flown under thrust- or slew-limited controls.
-    pub saturated_steps: u32,
-    pub flown: u32,
-    pub outcome: Outcome,
-    pub tether: Option<TetherAccumulated>,
-}
-
-/// Turns accumulators into the reported metrics (in f64, for every backend).
-pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) -> FlightResult {
-    let t = (a.flown as f64 * plan.mission.step_s).max(1e-9);
-    FlightResult {
-        id,
-        energy_j: a.energy_j,
-        work_j: a.work_j,
-        cost: a.e2 + plan.gains.q * a.work_j,
-        rms_cross_track_m: (a.e2 / t).sqrt(),
-        max_cross_track_m: a.max_e,
-        time_in_corridor_frac: a.in_corridor_steps as f64 / a.flown.max(1) as f64,
-        progress_frac: (a.progress_m / plan.path.length_m()).min(1.0),
-        outcome: a.outcome,
-        distance_flown_m: a.distance_m,
-        energy_per_km_j: if a.distance_m > 0.0 {
-            a.energy_j / (a.distance_m * 1e-3)
-        } else {
-            f64::NAN
-        },
-        mean_wind_speed_mps: draws.mean_speed_mps,
-        mean_wind_from_deg: draws.from_rad.to_degrees(),
-        table_fallback_frac: a.fallback as f64 / a.flown.max(1) as f64,
-        saturated_frac: a.saturated_steps as f64 / a.flown.max(1) as f64,
-        flight_time_s: a.flown as f64 * plan.mission.step_s,
-        mass_scale: draws.mass_scale,
-        drag_scale: draws.drag_scale,
-        start: start_of(plan, draws),
-        tether: a.tether.map(|t| TetherResult {
-            max_tension_n: t.max_tension_n,
-            p99_tension_n: t.p99_tension_n,
-            slack_frac: t.slack_steps as f64 / a.flown.max(1) as f64,
-            winch_energy_j: t.winch_energy_j,
-            min_lift_margin_n: t.min_margin_n,
-        }),
-    }
-}
-
-/// Where in a measured record a trajectory started (`None` for a
-/// parametric climate).
-fn start_of(plan: &Plan, draws: &TrajectoryWind) -> Option<RecordStartInfo> {
-    let (m, r) = (plan.climate.measured.as_ref()?, draws.record?);
-    let w = m.wind_at(r.start_s);
-    Some(RecordStartInfo {
-        start_s: r.start_s,
-        local_s: m.record.calendar.then(|| m.record.local_at(r.start_s)),
-        speed_mps: w[0].hypot(w[1]),
-        from_deg: crate::model::wind::generator::from_deg(V2::new(w[0], w[1])),
-    })
-}
-
-/// A trajectory's start in a measured record.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RecordStartInfo {
-    /// Start time, s from the record's first sample.
-    pub start_s: f64,
-    /// The start on the local clock, s since 1970-01-01 00:00 local (`None`
-    /// without a calendar).
-    pub local_s: Option<f64>,
-    /// The record's mean wind at the start at the flight altitude, m/s and
-    /// deg from.
-    pub speed_mps: f64,
-    pub from_deg: f64,
-}
-
-/// Flies trajectory `id`; appends every `stride`-th step (and the last) to
-/// `trace` when given.
+/// Flies trajectory `id` one step at a time (the scalar engine); appends
+/// every `stride`-th step (and the last) to `trace` when given.
 pub fn fly<R: Real>(
     ctx: &Context<R>,
     id: u32,
@@ -853,16 +789,17 @@ pub fn fly<R: Real>(
 ) -> FlightResult {
     let stride = stride.max(1);
     let tc = TrajectoryConsts::<R>::new(ctx.plan, id);
+    let consts = tc.consts(id);
     let mut f = flight_init(ctx, &tc, id);
     if let Some(tr) = trace.as_deref_mut() {
         tr.push(flight_trace_row(ctx, &f));
     }
-    for k in 0..ctx.steps {
-        flight_step(ctx, &tc, id, &mut f, k);
+    for _ in 0..ctx.steps {
+        flight_step(ctx, &consts, &mut f, true);
         if matches!(f.ended, Some(Outcome::BlownOff | Outcome::Numerical)) {
             break;
         }
-        let last = f.done() || k + 1 == ctx.steps;
+        let last = f.done() || f.k == ctx.steps;
         if let Some(tr) = trace.as_deref_mut() {
             if f.flown.is_multiple_of(stride) || last {
                 tr.push(flight_trace_row(ctx, &f));

@@ -12,6 +12,7 @@
 //! the parallel lines of a survey apart; the error does not depend on the
 //! lookahead or on when guidance switches segments.
 
+use crate::model::num::{Mask, Num};
 use crate::model::real::{Real, V2};
 
 /// A planned path in the global frame, m.
@@ -191,32 +192,72 @@ impl<R: Real> PathGeom<R> {
 }
 
 /// What guidance steers along: the current segment, or the arc of a corner.
-#[derive(Clone, Copy, Debug)]
-pub struct Tracking<R> {
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tracking<T: Num> {
     /// Signed distance to the reference line or arc, m, positive left.
-    pub cross_track: R,
+    pub cross_track: T,
     /// Unit tangent of the reference at the aerostat.
-    pub tangent: V2<R>,
+    pub tangent: V2<T>,
     /// Signed curvature of the reference, 1/m (positive turning left).
-    pub curvature: R,
+    pub curvature: T,
     /// Ground speed the turn plan allows here, m/s.
-    pub speed: R,
+    pub speed: T,
     /// 1 where the profile stops or starts (up to twice the speed of the stop
     /// margin's ramp, 3 margins along it), falling to 0 at four times that
     /// speed (15 margins along).
-    pub stopping: R,
+    pub stopping: T,
 }
 
-/// The reference arc of the corner where segment `s` ends and `next` begins.
+/// The segments of each trajectory, field by field (gathered from the
+/// path at each trajectory's own index).
+#[derive(Clone, Copy)]
+struct Segments<T: Num> {
+    start: V2<T>,
+    tangent: V2<T>,
+    length: T,
+    turn_tangent: T,
+    turn_speed: T,
+    turn_curvature: T,
+}
+
+impl<T: Num> Segments<T> {
+    #[inline(always)]
+    fn gather(segs: &[Segment<T::R>], idx: &T::Each<usize>) -> Self {
+        let z = T::zero();
+        let mut out = Self {
+            start: V2::new(z, z),
+            tangent: V2::new(z, z),
+            length: z,
+            turn_tangent: z,
+            turn_speed: z,
+            turn_curvature: z,
+        };
+        for i in 0..T::LANES {
+            let s = &segs[T::get(idx, i)];
+            out.start.x.set_lane(i, s.start.x);
+            out.start.y.set_lane(i, s.start.y);
+            out.tangent.x.set_lane(i, s.tangent.x);
+            out.tangent.y.set_lane(i, s.tangent.y);
+            out.length.set_lane(i, s.length);
+            out.turn_tangent.set_lane(i, s.turn_tangent);
+            out.turn_speed.set_lane(i, s.turn_speed);
+            out.turn_curvature.set_lane(i, s.turn_curvature);
+        }
+        out
+    }
+}
+
+/// The reference arc of the corner where segment `s` ends and the next
+/// (starting at `next_start`) begins.
 #[inline(always)]
-fn arc_tracking<R: Real>(s: &Segment<R>, next: &Segment<R>, pos: V2<R>) -> (R, V2<R>) {
+fn arc_tracking<T: Num>(s: &Segments<T>, next_start: V2<T>, pos: V2<T>) -> (T, V2<T>) {
     let k = s.turn_curvature;
-    let sign = k.signum();
-    let radius = R::one() / k.abs();
+    let sign = k.map(num_traits::Float::signum);
+    let radius = T::one() / k.abs();
     let centre =
-        next.start - s.tangent.scale(s.turn_tangent) + s.tangent.perp().scale(R::one() / k);
+        next_start - s.tangent.scale(s.turn_tangent) + s.tangent.perp().scale(T::one() / k);
     let r = pos - centre;
-    let d = r.norm().max(R::c(1e-6));
+    let d = r.norm().max(T::c(1e-6));
     (sign * (radius - d), r.scale(sign / d).perp())
 }
 
@@ -240,7 +281,8 @@ pub fn path_advance<R: Real>(g: &PathGeom<R>, seg: &mut usize, pos: V2<R>) {
     }
 }
 
-/// Guidance: moves the segment index `seg` past corners whose bisector the
+/// Guidance: moves each trajectory's segment index in `seg` (where `m`
+/// holds; the others keep theirs) past corners whose bisector the
 /// aerostat at `pos` has crossed, then measures it against the reference
 /// there (the segment's line, or the arc of a corner planned as a turn at a
 /// radius) and gives the speed profile of the turn plan: the cruise speed,
@@ -250,67 +292,110 @@ pub fn path_advance<R: Real>(g: &PathGeom<R>, seg: &mut usize, pos: V2<R>) {
 /// (`wind_speed`, m/s) over the cruise speed v: a gentle ramp saves the
 /// induced loss of its thrust, but in wind every second spent slow is spent
 /// holding against a drag that grows with W^2, so the best ramp shortens.
-#[inline]
-pub fn path_track<R: Real>(
-    g: &PathGeom<R>,
-    seg: &mut usize,
-    pos: V2<R>,
-    wind_speed: R,
-) -> Tracking<R> {
-    let zero = R::zero();
+#[inline(always)]
+pub fn path_track<T: Num>(
+    g: &PathGeom<T::R>,
+    seg: &mut T::Each<usize>,
+    pos: V2<T>,
+    wind_speed: T,
+    m: T::Mask,
+) -> Tracking<T> {
+    let zero = T::zero();
     let last = g.segments.len() - 1;
-    path_advance(g, seg, pos);
-    let i = *seg;
-    let s = &g.segments[i];
-    let along = (pos - s.start).dot(s.tangent);
-    let cruise2 = g.cruise_speed * g.cruise_speed;
-    let a = g.turn_accel * (R::one() + wind_speed * wind_speed / cruise2);
-    let two_a = R::c(2.0) * a;
-    let go = (two_a * R::c(STOP_MARGIN_M)).sqrt();
-    let mut track = Tracking {
-        cross_track: s.tangent.cross(pos - s.start),
-        tangent: s.tangent,
-        curvature: zero,
-        speed: zero,
-        stopping: zero,
-    };
-    // Out of the last corner (from rest at the start of the path) ...
-    let (v_in, arc_in) = if i > 0 {
-        let prev = &g.segments[i - 1];
-        if prev.turn_curvature != zero && along < prev.turn_tangent {
-            (track.cross_track, track.tangent) = arc_tracking(prev, s, pos);
-            track.curvature = prev.turn_curvature;
+    let mut idx = *seg;
+    for i in 0..T::LANES {
+        let at = T::get_mut(&mut idx, i);
+        path_advance(g, at, V2::new(pos.x.lane(i), pos.y.lane(i)));
+        if m.lane(i) {
+            *T::get_mut(seg, i) = *at;
         }
-        (prev.turn_speed.max(go), prev.turn_tangent)
-    } else {
-        (go, zero)
-    };
-    let up2 = v_in * v_in + two_a * (along - arc_in).max(zero);
-    // ... and into the next one (none after the last segment).
-    let mut down2 = R::max_value();
-    if i < last {
-        if s.turn_curvature != zero && along > s.length - s.turn_tangent {
-            (track.cross_track, track.tangent) = arc_tracking(s, &g.segments[i + 1], pos);
-            track.curvature = s.turn_curvature;
-        }
-        let v_out = s.turn_speed.max(go);
-        down2 = v_out * v_out + two_a * (s.length - s.turn_tangent - along).max(zero);
     }
+    let s = Segments::<T>::gather(&g.segments, &idx);
+    let mut prev_idx = idx;
+    let mut next_idx = idx;
+    for i in 0..T::LANES {
+        let at = T::get(&idx, i);
+        *T::get_mut(&mut prev_idx, i) = at.max(1) - 1;
+        *T::get_mut(&mut next_idx, i) = (at + 1).min(last);
+    }
+    let prev = Segments::<T>::gather(&g.segments, &prev_idx);
+    let next_start = Segments::<T>::gather(&g.segments, &next_idx).start;
+    let has_prev = T::mask_from_fn(|i| T::get(&idx, i) > 0);
+    let has_next = T::mask_from_fn(|i| T::get(&idx, i) < last);
+    let along = (pos - s.start).dot(s.tangent);
+    let cruise2 = T::splat(g.cruise_speed * g.cruise_speed);
+    let a = T::splat(g.turn_accel) * (T::one() + wind_speed * wind_speed / cruise2);
+    let two_a = T::c(2.0) * a;
+    let go = (two_a * T::c(STOP_MARGIN_M)).sqrt();
+    let mut cross_track = s.tangent.cross(pos - s.start);
+    let mut tangent = s.tangent;
+    let mut curvature = zero;
+    // Out of the last corner (from rest at the start of the path) ...
+    let arc_in = has_prev & prev.turn_curvature.ne(zero) & along.lt(prev.turn_tangent);
+    if arc_in.any() {
+        let (ct, tg) = arc_tracking(&prev, s.start, pos);
+        cross_track = T::select(arc_in, ct, cross_track);
+        tangent = V2::select(arc_in, tg, tangent);
+        curvature = T::select(arc_in, prev.turn_curvature, curvature);
+    }
+    let v_in = T::select(has_prev, prev.turn_speed.max(go), go);
+    let arc_start = T::select(has_prev, prev.turn_tangent, zero);
+    let up2 = v_in * v_in + two_a * (along - arc_start).max(zero);
+    // ... and into the next one (none after the last segment).
+    let arc_out = has_next & s.turn_curvature.ne(zero) & along.gt(s.length - s.turn_tangent);
+    if arc_out.any() {
+        let (ct, tg) = arc_tracking(&s, next_start, pos);
+        cross_track = T::select(arc_out, ct, cross_track);
+        tangent = V2::select(arc_out, tg, tangent);
+        curvature = T::select(arc_out, s.turn_curvature, curvature);
+    }
+    let v_out = s.turn_speed.max(go);
+    let down2 = T::select(
+        has_next,
+        v_out * v_out + two_a * (s.length - s.turn_tangent - along).max(zero),
+        T::max_value(),
+    );
     let v2 = cruise2.min(up2).min(down2);
-    track.speed = v2.sqrt();
-    track.stopping = (R::c(2.0) - R::c(0.5) * track.speed / go)
-        .max(zero)
-        .min(R::one());
-    track
+    let speed = v2.sqrt();
+    Tracking {
+        cross_track,
+        tangent,
+        curvature,
+        speed,
+        stopping: (T::c(2.0) - T::c(0.5) * speed / go).max(zero).min(T::one()),
+    }
 }
 
 /// The nearest point of the path to the aerostat, within the window.
-#[derive(Clone, Copy, Debug)]
-pub struct Nearest<R> {
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Nearest<T: Num> {
     /// Signed distance to the path, m, positive left of the direction of travel.
-    pub error: R,
+    pub error: T,
     /// Arc length of the nearest point, m.
-    pub arc: R,
+    pub arc: T,
+}
+
+/// `nearest_point` of each trajectory where `m` holds (its searches differ
+/// in length from one trajectory to the next); the others give zero and
+/// keep their `mseg`.
+#[inline(always)]
+pub fn path_nearest<T: Num>(
+    g: &PathGeom<T::R>,
+    mseg: &mut T::Each<usize>,
+    progress: T,
+    pos: V2<T>,
+    m: T::Mask,
+) -> Nearest<T> {
+    let mut out = Nearest::<T>::default();
+    for i in 0..T::LANES {
+        if m.lane(i) {
+            let p = V2::new(pos.x.lane(i), pos.y.lane(i));
+            let n = nearest_point(g, T::get_mut(mseg, i), progress.lane(i), p);
+            out.error.set_lane(i, n.error);
+            out.arc.set_lane(i, n.arc);
+        }
+    }
+    out
 }
 
 /// Tracking error: the nearest point to `pos` of the part of the path with
@@ -325,7 +410,7 @@ pub struct Nearest<R> {
 /// left. This needs the parts of the path to be more than a corridor width
 /// apart, as the lines of a survey are.
 #[inline]
-pub fn path_nearest<R: Real>(
+pub fn nearest_point<R: Real>(
     g: &PathGeom<R>,
     mseg: &mut usize,
     progress: R,
@@ -401,8 +486,8 @@ pub fn path_nearest<R: Real>(
 /// half-width of the path (so neither an earlier pass near the end point nor
 /// an overshoot beyond it counts).
 #[inline(always)]
-pub fn path_completed<R: Real>(g: &PathGeom<R>, n: &Nearest<R>) -> bool {
-    n.arc >= g.total_length - g.corridor && n.error.abs() <= g.corridor
+pub fn path_completed<T: Num>(g: &PathGeom<T::R>, n: &Nearest<T>) -> T::Mask {
+    n.arc.ge(T::splat(g.total_length - g.corridor)) & n.error.abs().le(T::splat(g.corridor))
 }
 
 #[cfg(test)]
@@ -441,27 +526,27 @@ mod tests {
     fn tracking_signs_and_switching_at_the_bisector() {
         let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
         let mut seg = 0;
-        let t = path_track(&g, &mut seg, V2::new(30.0, 2.0), 0.0);
+        let t = path_track(&g, &mut seg, V2::new(30.0, 2.0), 0.0, true);
         assert_eq!(seg, 0);
         assert!((t.cross_track - 2.0).abs() < 1e-12);
         // Short of the corner's bisector: still the first leg.
-        let t = path_track(&g, &mut seg, V2::new(95.0, -1.0), 0.0);
+        let t = path_track(&g, &mut seg, V2::new(95.0, -1.0), 0.0, true);
         assert_eq!(seg, 0);
         assert!((t.cross_track + 1.0).abs() < 1e-12);
         // Past it (inside the corner, 1 m before it): the second leg, on
         // whose left (west) the aerostat is.
-        let t = path_track(&g, &mut seg, V2::new(99.0, 2.0), 0.0);
+        let t = path_track(&g, &mut seg, V2::new(99.0, 2.0), 0.0, true);
         assert_eq!(seg, 1);
         assert!((t.cross_track - 1.0).abs() < 1e-12, "{t:?}");
         // Never goes back.
-        path_track(&g, &mut seg, V2::new(0.0, 0.0), 0.0);
+        path_track(&g, &mut seg, V2::new(0.0, 0.0), 0.0, true);
         assert_eq!(seg, 1);
     }
 
     #[test]
     fn speed_profile_brakes_into_a_pivot_and_grows_with_wind() {
         let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
-        let speed = |x: f64, wind: f64| path_track(&g, &mut 0, V2::new(x, 0.0), wind).speed;
+        let speed = |x: f64, wind: f64| path_track(&g, &mut 0, V2::new(x, 0.0), wind, true).speed;
         // From rest at the start, at the speed of the stop margin's ramp.
         let go = (2.0 * 0.1 * STOP_MARGIN_M).sqrt();
         assert!((speed(0.0, 0.0) - go).abs() < 1e-12);
@@ -472,7 +557,7 @@ mod tests {
         // In a wind equal to the cruise speed the ramps are twice as steep.
         assert!((speed(90.0, 2.5) - (2.0 * 0.2 * (10.0 + STOP_MARGIN_M)).sqrt()).abs() < 1e-12);
         // The last segment does not brake at the end of the path.
-        let t = path_track(&g, &mut 1, V2::new(100.0, 49.0), 0.0);
+        let t = path_track(&g, &mut 1, V2::new(100.0, 49.0), 0.0, true);
         assert_eq!(t.speed, 2.5);
     }
 
@@ -491,7 +576,7 @@ mod tests {
             // On the bisector the first leg still guides, and the arc is the reference.
             let mut seg = seg_in;
             let p = centre + V2::new(h, -h).scale(r);
-            let t = path_track(&g, &mut seg, p - V2::new(1e-9, 0.0), 0.0);
+            let t = path_track(&g, &mut seg, p - V2::new(1e-9, 0.0), 0.0, true);
             assert_eq!(seg, seg_out);
             assert!((t.cross_track - (10.0 - r)).abs() < 1e-6, "r {r}: {t:?}");
             assert!((t.tangent.x - h).abs() < 1e-6 && (t.tangent.y - h).abs() < 1e-6);
@@ -501,11 +586,11 @@ mod tests {
         // Beyond the bisector, the second leg guides round the same arc.
         let mut seg = 0;
         let p = centre + V2::from_angle(-0.3).scale(10.0);
-        let t = path_track(&g, &mut seg, p, 0.0);
+        let t = path_track(&g, &mut seg, p, 0.0, true);
         assert_eq!(seg, 1);
         assert!(t.cross_track.abs() < 1e-9 && t.curvature == 0.1);
         // Past the arc, the leg's line again, accelerating from the passing speed.
-        let t = path_track(&g, &mut seg, V2::new(100.0, 30.0), 0.0);
+        let t = path_track(&g, &mut seg, V2::new(100.0, 30.0), 0.0, true);
         assert_eq!(t.curvature, 0.0);
         assert!((t.speed - (1.0 + 2.0 * 0.1 * 20.0f64).sqrt()).abs() < 1e-12);
     }
@@ -517,22 +602,22 @@ mod tests {
         let mut mseg = 0;
         // Where guidance has already switched to the second leg (and says 5 m),
         // the path is 1 m to the left.
-        let n = path_nearest(&g, &mut mseg, 90.0, V2::new(95.0, -1.0));
+        let n = path_nearest(&g, &mut mseg, 90.0, V2::new(95.0, -1.0), true);
         assert!((n.error + 1.0).abs() < 1e-12, "{n:?}");
         assert!((n.arc - 95.0).abs() < 1e-12);
         // Outside the corner: the distance to the corner point, on the right.
-        let n = path_nearest(&g, &mut mseg, 99.0, V2::new(103.0, -4.0));
+        let n = path_nearest(&g, &mut mseg, 99.0, V2::new(103.0, -4.0), true);
         assert!((n.error + 5.0).abs() < 1e-12, "{n:?}");
         assert!((n.arc - 100.0).abs() < 1e-12);
         // Inside the corner, nearer the second leg: 1 m to its left.
-        let n = path_nearest(&g, &mut mseg, 100.0, V2::new(99.0, 3.0));
+        let n = path_nearest(&g, &mut mseg, 100.0, V2::new(99.0, 3.0), true);
         assert!((n.error - 1.0).abs() < 1e-12, "{n:?}");
         assert!((n.arc - 103.0).abs() < 1e-12);
         assert!(!path_completed(&g, &n));
-        let n = path_nearest(&g, &mut mseg, 140.0, V2::new(101.0, 47.0));
+        let n = path_nearest(&g, &mut mseg, 140.0, V2::new(101.0, 47.0), true);
         assert!(path_completed(&g, &n));
         // Overshooting the end is measured to the end point.
-        let n = path_nearest(&g, &mut mseg, 150.0, V2::new(100.0, 58.0));
+        let n = path_nearest(&g, &mut mseg, 150.0, V2::new(100.0, 58.0), true);
         assert!((n.error.abs() - 8.0).abs() < 1e-12 && !path_completed(&g, &n));
     }
 
@@ -541,13 +626,13 @@ mod tests {
         let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
         let mut mseg = 0;
         // Progress stuck at 20 m while the aerostat is back on the second leg.
-        let n = path_nearest(&g, &mut mseg, 20.0, V2::new(102.0, 30.0));
+        let n = path_nearest(&g, &mut mseg, 20.0, V2::new(102.0, 30.0), true);
         assert!(
             (n.error + 2.0).abs() < 1e-12 && (n.arc - 130.0).abs() < 1e-12,
             "{n:?}"
         );
         // Far from every part of the path: measured to the window.
-        let n = path_nearest(&g, &mut mseg, 20.0, V2::new(150.0, 30.0));
+        let n = path_nearest(&g, &mut mseg, 20.0, V2::new(150.0, 30.0), true);
         assert!((n.arc - 45.0).abs() < 1e-12, "{n:?}");
     }
 
@@ -558,7 +643,7 @@ mod tests {
         let p = survey_path(100.0, 10.0, 10.0, 0.0, 3.0);
         let g = PathGeom::<f64>::new(&p, 2.5, 0.1);
         let mut mseg = 0;
-        let n = path_nearest(&g, &mut mseg, 50.0, V2::new(50.0, 6.0));
+        let n = path_nearest(&g, &mut mseg, 50.0, V2::new(50.0, 6.0), true);
         assert!((n.error - 6.0).abs() < 1e-12, "{n:?}");
         assert!((n.arc - 50.0).abs() < 1e-12);
     }
@@ -584,7 +669,7 @@ mod tests {
     fn measure(g: &PathGeom<f64>, track: &[(f64, f64)]) -> (f64, f64) {
         let (mut mseg, mut progress, mut max_e) = (0usize, 0.0f64, 0.0f64);
         for &(x, y) in track {
-            let n = path_nearest(g, &mut mseg, progress, V2::new(x, y));
+            let n = path_nearest(g, &mut mseg, progress, V2::new(x, y), true);
             max_e = max_e.max(n.error.abs());
             progress = progress.max(n.arc);
         }

@@ -5,6 +5,8 @@
 //! reference that measures the `f32` error). Constants enter through
 //! [`Real::c`], which rounds an `f64` literal to the working precision once.
 
+use crate::model::lanes::L;
+use crate::model::num::{Lanes, Num};
 use num_traits::{Float, FloatConst};
 use std::fmt::Debug;
 
@@ -220,39 +222,56 @@ pub fn ln_f32<const N: usize>(x: [f32; N]) -> [f32; N] {
     out
 }
 
-/// A planar vector in the global frame (x east, y north) or a body frame.
+/// A planar vector in the global frame (x east, y north) or a body frame,
+/// of one trajectory or of N lanes.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct V2<R> {
-    pub x: R,
-    pub y: R,
+pub struct V2<T> {
+    pub x: T,
+    pub y: T,
 }
 
-impl<R: Real> V2<R> {
+impl<R: Real, const N: usize> Lanes<V2<R>> for V2<L<R, N>> {
+    const LANES: usize = N;
     #[inline(always)]
-    pub fn new(x: R, y: R) -> Self {
+    fn splat(one: &V2<R>) -> Self {
+        V2::new(L::splat(one.x), L::splat(one.y))
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> V2<R> {
+        V2::new(self.x.0[i], self.y.0[i])
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, one: &V2<R>) {
+        (self.x.0[i], self.y.0[i]) = (one.x, one.y);
+    }
+}
+
+impl<T: Num> V2<T> {
+    #[inline(always)]
+    pub fn new(x: T, y: T) -> Self {
         Self { x, y }
     }
     #[inline(always)]
     pub fn zero() -> Self {
-        Self::new(R::zero(), R::zero())
+        Self::new(T::zero(), T::zero())
     }
     /// Unit vector at angle `a` (rad, counter-clockwise from +x).
     #[inline(always)]
-    pub fn from_angle(a: R) -> Self {
-        let (s, c) = a.sin_cos_fast();
+    pub fn from_angle(a: T) -> Self {
+        let (s, c) = a.sin_cos();
         Self::new(c, s)
     }
     #[inline(always)]
-    pub fn dot(self, o: Self) -> R {
+    pub fn dot(self, o: Self) -> T {
         self.x * o.x + self.y * o.y
     }
     /// z component of the 3D cross product.
     #[inline(always)]
-    pub fn cross(self, o: Self) -> R {
+    pub fn cross(self, o: Self) -> T {
         self.x * o.y - self.y * o.x
     }
     #[inline(always)]
-    pub fn norm(self) -> R {
+    pub fn norm(self) -> T {
         self.dot(self).sqrt()
     }
     /// Rotated by +90 degrees (to the left).
@@ -261,17 +280,22 @@ impl<R: Real> V2<R> {
         Self::new(-self.y, self.x)
     }
     #[inline(always)]
-    pub fn scale(self, s: R) -> Self {
+    pub fn scale(self, s: T) -> Self {
         Self::new(self.x * s, self.y * s)
     }
     /// Direction, rad (the polynomial [`fast_atan2`] on every backend).
     #[inline(always)]
-    pub fn angle(self) -> R {
+    pub fn angle(self) -> T {
         fast_atan2(self.y, self.x)
+    }
+    /// `a` where `m` holds, else `b`.
+    #[inline(always)]
+    pub fn select(m: T::Mask, a: Self, b: Self) -> Self {
+        Self::new(T::select(m, a.x, b.x), T::select(m, a.y, b.y))
     }
 }
 
-impl<R: Real> std::ops::Add for V2<R> {
+impl<T: Num> std::ops::Add for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
@@ -279,7 +303,7 @@ impl<R: Real> std::ops::Add for V2<R> {
     }
 }
 
-impl<R: Real> std::ops::Sub for V2<R> {
+impl<T: Num> std::ops::Sub for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
@@ -287,7 +311,7 @@ impl<R: Real> std::ops::Sub for V2<R> {
     }
 }
 
-impl<R: Real> std::ops::Neg for V2<R> {
+impl<T: Num> std::ops::Neg for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
@@ -297,53 +321,77 @@ impl<R: Real> std::ops::Neg for V2<R> {
 
 /// Wraps an angle (rad) into [-pi, pi).
 #[inline(always)]
-pub fn wrap_pi<R: Real>(a: R) -> R {
-    let two_pi = R::PI() + R::PI();
-    a - two_pi * ((a + R::PI()) * R::c(0.5 / std::f64::consts::PI)).floor_fast()
+pub fn wrap_pi<T: Num>(a: T) -> T {
+    let pi = T::pi();
+    let two_pi = pi + pi;
+    a - two_pi * ((a + pi) * T::c(0.5 / std::f64::consts::PI)).floor_fast()
 }
 
 /// atan2(y, x) by the polynomial of Abramowitz & Stegun 4.4.47 (max error
 /// 1e-5 rad), a fraction of the cost of the library call; the same
 /// polynomial runs on every backend.
 #[inline(always)]
-pub fn fast_atan2<R: Real>(y: R, x: R) -> R {
+pub fn fast_atan2<T: Num>(y: T, x: T) -> T {
     let (ax, ay) = (x.abs(), y.abs());
-    let hi = ax.max(ay).max(R::c(1e-30));
+    let hi = ax.max(ay).max(T::c(1e-30));
     let a = ax.min(ay) / hi;
     let s = a * a;
     let mut r = a
-        * (R::c(0.999_866)
-            + s * (R::c(-0.330_299_5)
-                + s * (R::c(0.180_141) + s * (R::c(-0.085_133) + s * R::c(0.020_835_1)))));
-    if ay > ax {
-        r = R::FRAC_PI_2() - r;
-    }
-    if x < R::zero() {
-        r = R::PI() - r;
-    }
-    if y < R::zero() {
-        -r
-    } else {
-        r
-    }
+        * (T::c(0.999_866)
+            + s * (T::c(-0.330_299_5)
+                + s * (T::c(0.180_141) + s * (T::c(-0.085_133) + s * T::c(0.020_835_1)))));
+    r = T::select(ay.gt(ax), T::frac_pi_2() - r, r);
+    let zero = T::zero();
+    r = T::select(x.lt(zero), T::pi() - r, r);
+    T::select(y.lt(zero), -r, r)
 }
 
 /// Kahan-compensated running sum: the integrated metrics add thousands of
 /// small increments in `f32`, where plain summation loses digits.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Kahan<R> {
-    pub sum: R,
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Kahan<T> {
+    pub sum: T,
     /// The running compensation (what the last additions lost).
-    pub comp: R,
+    pub comp: T,
+}
+
+impl<R: Real, const N: usize> Lanes<Kahan<R>> for Kahan<L<R, N>> {
+    const LANES: usize = N;
+    #[inline(always)]
+    fn splat(one: &Kahan<R>) -> Self {
+        Kahan {
+            sum: L::splat(one.sum),
+            comp: L::splat(one.comp),
+        }
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> Kahan<R> {
+        Kahan {
+            sum: self.sum.0[i],
+            comp: self.comp.0[i],
+        }
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, one: &Kahan<R>) {
+        (self.sum.0[i], self.comp.0[i]) = (one.sum, one.comp);
+    }
+}
+
+impl<T: Num> Kahan<T> {
+    /// Adds `x` where `m` holds.
+    #[inline(always)]
+    pub fn add_where(&mut self, x: T, m: T::Mask) {
+        let y = x - self.comp;
+        let t = self.sum + y;
+        self.comp = T::select(m, (t - self.sum) - y, self.comp);
+        self.sum = T::select(m, t, self.sum);
+    }
 }
 
 impl<R: Real> Kahan<R> {
     #[inline(always)]
     pub fn add(&mut self, x: R) {
-        let y = x - self.comp;
-        let t = self.sum + y;
-        self.comp = (t - self.sum) - y;
-        self.sum = t;
+        self.add_where(x, true);
     }
 }
 
@@ -377,7 +425,11 @@ mod tests {
             4_194_303.5,
         ] {
             assert_eq!(v.floor_i32(), v.floor() as i32, "{v}");
-            assert_eq!(v.floor_fast().to_bits(), (v.floor() + 0.0).to_bits(), "{v}");
+            assert_eq!(
+                Real::floor_fast(v).to_bits(),
+                (v.floor() + 0.0).to_bits(),
+                "{v}"
+            );
         }
     }
 

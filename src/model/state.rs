@@ -3,28 +3,33 @@
 //! control period. Their own file, so that the dynamics and the tether
 //! (which both read a state) do not import each other.
 
+use crate::model::num::lanes;
 use crate::model::real::V2;
 
-/// State of one aerostat.
+lanes! {
+/// State of one aerostat (or of N in lanes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct State<R> {
+pub struct State<T: Num> {
     /// Position, m (x east, y north).
-    pub pos: V2<R>,
+    pub pos: V2<T>,
     /// Hull heading alpha_a, rad counter-clockwise from east.
-    pub heading: R,
+    pub heading: T,
     /// Ground velocity, m/s.
-    pub vel: V2<R>,
+    pub vel: V2<T>,
     /// Yaw rate, rad/s.
-    pub yaw_rate: R,
+    pub yaw_rate: T,
+}
 }
 
+lanes! {
 /// Controls held over a control period.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Controls<R> {
+pub struct Controls<T: Num> {
     /// Sail angle relative to the hull gamma_s, rad.
-    pub sail: R,
+    pub sail: T,
     /// Left engine thrust, N.
-    pub f1: R,
+    pub f1: T,
     /// Right engine thrust, N.
-    pub f2: R,
+    pub f2: T,
+}
 }

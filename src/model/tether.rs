@@ -24,6 +24,7 @@
 //! `tether_force`, `anchor_at` and `winch_power` are the twins of the WGSL
 //! functions of the same names.
 
+use crate::model::num::{lanes, Num};
 use crate::model::real::{Real, V2};
 use crate::model::state::State;
 
@@ -245,106 +246,105 @@ pub fn anchor_at<R: Real>(tp: &TetherParams<R>, t: R) -> V2<R> {
     seg.start + seg.tangent.scale((s - seg.s0).min(seg.length))
 }
 
+lanes! {
 /// The tether during one integration step: the anchor at the step's start
 /// and its velocity over the step (the chord), the unstretched length at
 /// the start and the reel speed held over the step.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct TetherStep<R> {
-    pub anchor: V2<R>,
-    pub anchor_vel: V2<R>,
-    pub l0: R,
-    pub reel: R,
+pub struct TetherStep<T: Num> {
+    pub anchor: V2<T>,
+    pub anchor_vel: V2<T>,
+    pub l0: T,
+    pub reel: T,
+}
 }
 
 /// What the line does to the aerostat at one instant.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct TetherLoad<R> {
+pub struct TetherLoad<T: Num> {
     /// Horizontal force at the attachment point (tension and the lumped
     /// line drag), N, and its moment about G, N m.
-    pub force: V2<R>,
-    pub moment: R,
+    pub force: V2<T>,
+    pub moment: T,
     /// Line tension, N (0 when slack).
-    pub tension: R,
+    pub tension: T,
     /// Downward pull on the aerostat, N: T h / L less the lumped drag's
     /// upward part.
-    pub pull_down: R,
+    pub pull_down: T,
     /// Stretched length, m, and its rate, m/s.
-    pub length: R,
-    pub length_rate: R,
+    pub length: T,
+    pub length_rate: T,
     /// Horizontal unit vector from the anchor to the attachment point.
-    pub radial: V2<R>,
+    pub radial: V2<T>,
     /// The horizontal pull towards the anchor the winch's tension band
     /// holds, N: from `CONTROL_FLOOR_FACTOR` times its floor to its
     /// ceiling while the line is taut (zero when slack or untethered).
-    pub hold_min: R,
-    pub hold_max: R,
+    pub hold_min: T,
+    pub hold_max: T,
 }
 
 /// The line's load on state `s` in wind `w`, `tau` seconds into the step.
-#[inline]
-pub fn tether_force<R: Real>(
-    tp: &TetherParams<R>,
-    ts: &TetherStep<R>,
-    s: &State<R>,
-    w: V2<R>,
-    tau: R,
-) -> TetherLoad<R> {
+#[inline(always)]
+pub fn tether_force<T: Num>(
+    tp: &TetherParams<T::R>,
+    ts: &TetherStep<T>,
+    s: &State<T>,
+    w: V2<T>,
+    tau: T,
+) -> TetherLoad<T> {
     if !tp.on {
         return TetherLoad::default();
     }
+    let zero = T::zero();
+    let arm = T::splat(tp.arm);
     let axis = V2::from_angle(s.heading);
-    let attach = s.pos + axis.scale(tp.arm);
-    let v_attach = s.vel + axis.perp().scale(s.yaw_rate * tp.arm);
+    let attach = s.pos + axis.scale(arm);
+    let v_attach = s.vel + axis.perp().scale(s.yaw_rate * arm);
     let anchor = ts.anchor + ts.anchor_vel.scale(tau);
     let rel = attach - anchor;
-    let h = tp.height;
+    let h = T::splat(tp.height);
     let length = (rel.dot(rel) + h * h).sqrt();
-    let inv_l = R::one() / length;
+    let inv_l = T::one() / length;
     let l_dot = rel.dot(v_attach - ts.anchor_vel) * inv_l;
     let l0 = ts.l0 + ts.reel * tau;
-    let tension = if length > l0 {
-        (tp.ea * (length - l0) / l0 + tp.damping * (l_dot - ts.reel)).max(R::zero())
-    } else {
-        R::zero()
-    };
+    let stretched =
+        (T::splat(tp.ea) * (length - l0) / l0 + T::splat(tp.damping) * (l_dot - ts.reel)).max(zero);
+    let tension = T::select(length.gt(l0), stretched, zero);
     // Normal relative wind of the line (unit vector e = (rel, h) / L),
     // drag over its length, half of it here.
-    let v_rel = w - (v_attach + ts.anchor_vel).scale(R::c(0.5));
+    let v_rel = w - (v_attach + ts.anchor_vel).scale(T::c(0.5));
     let along = v_rel.dot(rel) * inv_l;
     let vn = v_rel - rel.scale(along * inv_l);
     let vn_z = -along * h * inv_l;
     let vn_abs = (vn.dot(vn) + vn_z * vn_z).sqrt();
-    let drag = R::c(0.5) * tp.drag_k * length * vn_abs;
+    let drag = T::c(0.5) * T::splat(tp.drag_k) * length * vn_abs;
     let force = vn.scale(drag) - rel.scale(tension * inv_l);
     let horizontal = rel.dot(rel).sqrt();
     // A slack line holds nothing.
-    let taut = if tension > R::zero() {
-        R::one()
-    } else {
-        R::zero()
-    };
+    let taut = T::select(tension.gt(zero), T::one(), zero);
     TetherLoad {
         force,
-        moment: tp.arm * (axis.x * force.y - axis.y * force.x),
+        moment: arm * (axis.x * force.y - axis.y * force.x),
         tension,
         pull_down: tension * h * inv_l - drag * vn_z,
         length,
         length_rate: l_dot,
-        radial: rel.scale(R::one() / (horizontal + R::c(1e-9))),
-        hold_min: R::c(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N) * horizontal * inv_l * taut,
+        radial: rel.scale(T::one() / (horizontal + T::c(1e-9))),
+        hold_min: T::c(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N) * horizontal * inv_l * taut,
         hold_max: tension_ceiling(tp, length) * horizontal * inv_l * taut,
     }
 }
 
 /// Electrical power of the winch at tension `t` and reel speed `reel`
 /// (positive paying out), W: negative when it recovers energy.
-#[inline]
-pub fn winch_power<R: Real>(tp: &TetherParams<R>, t: R, reel: R) -> R {
-    if reel < R::zero() {
-        -t * reel / tp.efficiency
-    } else {
-        -t * reel * tp.efficiency * tp.regen
-    }
+#[inline(always)]
+pub fn winch_power<T: Num>(tp: &TetherParams<T::R>, t: T, reel: T) -> T {
+    let eff = T::splat(tp.efficiency);
+    T::select(
+        reel.lt(T::zero()),
+        -t * reel / eff,
+        -t * reel * eff * T::splat(tp.regen),
+    )
 }
 
 /// Fastest the winch reels in beyond the path's own rate to pull the
@@ -367,8 +367,8 @@ pub const WINCH_CEILING_LIFT_FRAC: f64 = 0.5;
 
 /// The tension ceiling of the winch's band at stretched length `length`, N.
 #[inline(always)]
-pub fn tension_ceiling<R: Real>(tp: &TetherParams<R>, length: R) -> R {
-    R::c(WINCH_CEILING_LIFT_FRAC) * tp.free_lift * length / tp.height
+pub fn tension_ceiling<T: Num>(tp: &TetherParams<T::R>, length: T) -> T {
+    T::c(WINCH_CEILING_LIFT_FRAC) * T::splat(tp.free_lift) * length / T::splat(tp.height)
 }
 
 /// The winch's reel-speed command (m/s, positive paying out): a tension
@@ -384,47 +384,54 @@ pub fn tension_ceiling<R: Real>(tp: &TetherParams<R>, length: R) -> R {
 /// at `WINCH_TENSION_GAIN_PER_S` (so a slack line is taken in, and taut
 /// again at the line's own rate, and an overloaded one paid out). Held
 /// (zero) once the mission is abandoned.
-#[inline]
-pub fn winch_command<R: Real>(
-    tp: &TetherParams<R>,
-    ts: &TetherStep<R>,
-    s: &State<R>,
-    track: &crate::model::path::Tracking<R>,
-    line: &TetherLoad<R>,
-    abandoned: bool,
-) -> R {
-    if !tp.on || abandoned {
-        return R::zero();
+#[inline(always)]
+pub fn winch_command<T: Num>(
+    tp: &TetherParams<T::R>,
+    ts: &TetherStep<T>,
+    s: &State<T>,
+    track: &crate::model::path::Tracking<T>,
+    line: &TetherLoad<T>,
+    abandoned: T::Mask,
+) -> T {
+    let zero = T::zero();
+    if !tp.on {
+        return zero;
     }
-    let one = R::one();
+    let one = T::one();
+    let ea = T::splat(tp.ea);
+    let h = T::splat(tp.height);
     // Where the attachment point is when G is on the path point abreast of
     // it, and how fast its radius changes as the profile moves along the
     // path (fed forward).
     let nearest = s.pos - track.tangent.perp().scale(track.cross_track);
-    let r = nearest + V2::from_angle(s.heading).scale(tp.arm) - ts.anchor;
-    let path_len = (r.dot(r) + tp.height * tp.height).sqrt();
+    let r = nearest + V2::from_angle(s.heading).scale(T::splat(tp.arm)) - ts.anchor;
+    let path_len = (r.dot(r) + h * h).sqrt();
     let path_rate = track.tangent.scale(track.speed).dot(r) / path_len;
-    let stretch = one + line.tension / tp.ea;
+    let stretch = one + line.tension / ea;
     let to_path = path_len / stretch;
     let radius = path_rate / stretch
-        + (R::c(WINCH_RADIUS_GAIN_PER_S) * (to_path - ts.l0)).max(-R::c(WINCH_PULL_MPS));
-    let floor = line.length / (one + R::c(WINCH_PRETENSION_N) / tp.ea);
-    let ceiling = line.length / (one + tension_ceiling(tp, line.length) / tp.ea);
-    let k = R::c(WINCH_TENSION_GAIN_PER_S);
+        + (T::c(WINCH_RADIUS_GAIN_PER_S) * (to_path - ts.l0)).max(-T::c(WINCH_PULL_MPS));
+    let floor = line.length / (one + T::c(WINCH_PRETENSION_N) / ea);
+    let ceiling = line.length / (one + tension_ceiling(tp, line.length) / ea);
+    let k = T::c(WINCH_TENSION_GAIN_PER_S);
     let fastest_out = line.length_rate + k * (floor - ts.l0);
     let fastest_in = line.length_rate + k * (ceiling - ts.l0);
-    radius
+    let reel_max = T::splat(tp.reel_max);
+    let cmd = radius
         .min(fastest_out)
         .max(fastest_in)
-        .max(-tp.reel_max)
-        .min(tp.reel_max)
+        .max(-reel_max)
+        .min(reel_max);
+    T::select(abandoned, zero, cmd)
 }
 
 /// The reel speed of the next step (m/s): towards the command within the
 /// acceleration limit, and within the drum (the line between its shortest
 /// and longest lengths at the step's end).
-#[inline]
-pub fn winch_reel<R: Real>(tp: &TetherParams<R>, reel: R, cmd: R, l0: R, dt: R) -> R {
-    let r = reel + (cmd - reel).max(-tp.reel_step).min(tp.reel_step);
-    r.max((tp.l_min - l0) / dt).min((tp.l_max - l0) / dt)
+#[inline(always)]
+pub fn winch_reel<T: Num>(tp: &TetherParams<T::R>, reel: T, cmd: T, l0: T, dt: T) -> T {
+    let step = T::splat(tp.reel_step);
+    let r = reel + (cmd - reel).max(-step).min(step);
+    r.max((T::splat(tp.l_min) - l0) / dt)
+        .min((T::splat(tp.l_max) - l0) / dt)
 }

@@ -2,36 +2,7 @@
 
 use crate::model::flight::{FlightResult, TraceRow};
 
-/// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
-pub const TRAJECTORY_COLUMNS: [&str; 27] = [
-    "id",
-    "outcome",
-    "energy_j",
-    "work_j",
-    "cost",
-    "energy_per_km_j",
-    "rms_cross_track_m",
-    "max_cross_track_m",
-    "time_in_corridor_frac",
-    "progress_frac",
-    "distance_flown_m",
-    "flight_time_s",
-    "mean_wind_speed_mps",
-    "mean_wind_from_deg",
-    "table_fallback_frac",
-    "saturated_frac",
-    "mass_scale",
-    "drag_scale",
-    "start_time",
-    "start_s",
-    "start_speed_mps",
-    "start_from_deg",
-    "max_tension_n",
-    "p99_tension_n",
-    "slack_frac",
-    "winch_energy_j",
-    "min_lift_margin_n",
-];
+pub use crate::model::result::TRAJECTORY_COLUMNS;
 
 /// Local wall-clock seconds as ISO 8601 (`2025-06-01T10:00:00`), empty when none.
 pub fn local_iso(local_s: Option<f64>) -> String {

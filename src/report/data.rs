@@ -4,9 +4,9 @@
 //! re-rendering a saved run reproduces the same figures and page.
 
 use super::csv::TRAJECTORY_COLUMNS;
-use super::summary::Summary;
 use crate::error::{Error, Result};
 use crate::model::flight::{FlightResult, Outcome, TraceRow};
+use crate::summary::Summary;
 use std::path::{Path, PathBuf};
 
 /// A flown track, decimated.

@@ -6,8 +6,8 @@
 //! the metric table carries its exact value in `data-value`.
 
 use super::data::RunData;
-use super::summary::{MetricSet, Summary};
-use super::FIGURES;
+use super::figures::{shown_in, Section};
+use crate::summary::{MetricSet, Summary};
 
 /// Escapes text for HTML.
 pub fn escape(s: &str) -> String {
@@ -244,14 +244,13 @@ pub fn page(d: &RunData) -> String {
             s.free_lift_n.map_or("unknown".into(), number)
         );
         h += &metric_table("t", t);
-        h += &figure(
-            "tension.svg",
-            "Exceedance of the largest and the 1 %-of-the-time tether tension over every trajectory, against the free lift, which the line's vertical pull T h / L (below T, h the altitude, L the line's length) must stay under.",
-        );
+        for f in shown_in(d, Section::Tether) {
+            h += &figure(f.file, f.caption);
+        }
     }
     h += "<h2>Figures</h2>\n";
-    for (file, caption) in FIGURES {
-        h += &figure(file, caption);
+    for f in shown_in(d, Section::Figures) {
+        h += &figure(f.file, f.caption);
     }
     if let Some(r) = &s.record {
         h += &format!(
@@ -265,15 +264,8 @@ pub fn page(d: &RunData) -> String {
             number(r.height_factor),
             escape(&r.sha256),
         );
-        h += &figure(
-            "record_wind.svg",
-            "The record's wind rose and speed distribution over the allowed start times (at the flight altitude) beside those of the sampled starts: the resampling is faithful when they agree within sampling noise.",
-        );
-        if r.calendar {
-            h += &figure(
-                "success_calendar.svg",
-                "Mission success probability by the start's month and hour of day (local clock of the record), with 95 % Wilson intervals; bars: trajectories started.",
-            );
+        for f in shown_in(d, Section::Record) {
+            h += &figure(f.file, f.caption);
         }
     }
     h += "<h2>Representative trajectories</h2>\n";

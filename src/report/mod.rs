@@ -6,59 +6,16 @@ pub mod csv;
 pub mod data;
 pub mod figures;
 pub mod files;
-pub mod gates;
 pub mod html;
 pub mod markdown;
-pub mod record_figures;
-pub mod summary;
 
 use crate::engine::RunOutput;
 use crate::error::{Error, Result};
-use crate::model::flight::{FlightResult, Outcome, TraceRow};
+use crate::model::flight::{Outcome, TraceRow};
+pub use crate::summary::{Statistics, Summary};
 use data::RunData;
 pub use files::{write_atomic, Staged, MARKER};
 use std::path::Path;
-pub use summary::{Statistics, Summary};
-
-/// Trajectories drawn in the track figure (the first ones of the run).
-pub const TRACK_SAMPLE: u32 = 20;
-
-/// Failures of each kind beyond the first trajectories added to the track
-/// figure, so that failures are seen when they occur.
-pub const FAILED_SAMPLE: usize = 5;
-
-/// Ids of failed trajectories to add to the track sample.
-pub fn failed_sample(results: &[FlightResult]) -> Vec<u32> {
-    let first = results.first().map_or(0, |r| r.id);
-    let pick = |o: Outcome| {
-        results
-            .iter()
-            .filter(move |r| r.id >= first + TRACK_SAMPLE && r.outcome == o)
-            .take(FAILED_SAMPLE)
-            .map(|r| r.id)
-    };
-    pick(Outcome::TimedOut)
-        .chain(pick(Outcome::BlownOff))
-        .chain(pick(Outcome::Numerical))
-        .collect()
-}
-
-/// Figures of the report, with their captions, in page order. The trace
-/// figures follow them, one per representative trajectory the run has.
-pub const FIGURES: &[(&str, &str)] = &[
-    ("tracks.svg", "Flown tracks of the first 20 trajectories and of up to 5 failures of each kind more, over the planned path and its corridor (equal aspect); failed tracks in orange (timed out) and red (blown off, numerical), clipped where they leave the view."),
-    ("tracks_overview.svg", "The same tracks, framed to show where the failed ones went."),
-    ("envelope.svg", "Operating envelope: mission success against the trajectory's mean wind speed (bins with 95 % Wilson intervals, the logistic fit, and the speeds of 90 % and 50 % success) and against the wind direction relative to the first leg of the path."),
-    ("outcomes.svg", "Failure breakdown: outcome of every trajectory by mean wind speed, and how far along the path the failed ones got."),
-    ("energy_wind.svg", "Electrical energy of completed missions against mean wind speed: median per bin with the P10-P90 band."),
-    ("energy.svg", "Electrical energy of completed missions: distribution on a log axis and exceedance probability (CCDF), log-log."),
-    ("cross_track.svg", "Path-based tracking error of completed missions: RMS and maximum cross-track error, exceedance probability (CCDF), log-log."),
-    ("tradeoff.svg", "Electrical energy against RMS cross-track error of completed missions, as binned density on log axes: the trade-off the energy weight q sets."),
-    ("corridor.svg", "Time inside the corridor (completed missions) and progress along the path (every trajectory)."),
-    ("wind_rose.svg", "Wind rose of the per-trajectory mean wind (direction it blows from, speed bins), every trajectory."),
-    ("wind_speed.svg", "Per-trajectory mean wind speed against the climate's distribution, every trajectory."),
-    ("convergence.svg", "Running means of energy and RMS cross-track error of completed missions with their 95 % intervals: whether the number of trajectories was enough."),
-];
 
 /// A traced trajectory the page shows, with its role.
 pub fn representative_traces(s: &Summary) -> Vec<(&'static str, &'static str, u32)> {
@@ -138,67 +95,20 @@ fn figure(name: &str, r: Plot<String>) -> Result<String> {
     })
 }
 
-/// Renders the figures and `index.html` of the run in `dir` from its files.
+/// Renders the figures and `index.html` of the run in `dir` from its files:
+/// every figure of `figures::FIGURES` the run has, then the traces of its
+/// representative trajectories.
 pub fn render(dir: &Path) -> Result<()> {
     let d = RunData::load(dir)?;
-    let completed = d.completed();
-    let energy: Vec<f64> = completed.iter().map(|r| r.energy_j).collect();
-    let rms: Vec<f64> = completed.iter().map(|r| r.rms_cross_track_m).collect();
-    let max: Vec<f64> = completed.iter().map(|r| r.max_cross_track_m).collect();
-    let m = &d.summary.stats.metrics;
-    let mut svgs: Vec<(String, Plot<String>)> = vec![
-        ("tracks.svg".into(), figures::tracks(&d, false)),
-        ("tracks_overview.svg".into(), figures::tracks(&d, true)),
-        ("envelope.svg".into(), figures::envelope(&d)),
-        ("outcomes.svg".into(), figures::outcomes(&d)),
-        ("energy_wind.svg".into(), figures::energy_wind(&d)),
-        (
-            "energy.svg".into(),
-            figures::distribution(
-                &[(&energy, m.get("energy_j"), "electrical energy")],
-                1e-3,
-                "Electrical energy of completed missions",
-                "kJ",
-            ),
-        ),
-        (
-            "cross_track.svg".into(),
-            figures::distribution(
-                &[
-                    (&rms, m.get("rms_cross_track_m"), "RMS cross-track error"),
-                    (&max, m.get("max_cross_track_m"), "max cross-track error"),
-                ],
-                1.0,
-                "Tracking error of completed missions",
-                "m",
-            ),
-        ),
-        ("tradeoff.svg".into(), figures::tradeoff(&d)),
-        ("corridor.svg".into(), figures::corridor(&d)),
-        ("wind_rose.svg".into(), figures::wind_rose(&d)),
-        ("wind_speed.svg".into(), figures::wind_speed(&d)),
-        ("convergence.svg".into(), figures::convergence(&d)),
-    ];
-    if d.summary.stats.metrics_tether.is_some() {
-        svgs.push(("tension.svg".into(), figures::tension(&d)));
-    }
-    if let Some(r) = &d.summary.record {
-        svgs.push(("record_wind.svg".into(), record_figures::record_wind(&d, r)));
-        if r.calendar {
-            svgs.push((
-                "success_calendar.svg".into(),
-                record_figures::success_calendar(&d),
-            ));
-        }
+    for f in figures::FIGURES.iter().filter(|f| (f.shown)(&d)) {
+        let svg = figure(f.file, (f.draw)(&d))?;
+        write_atomic(&dir.join(f.file), svg.as_bytes())?;
     }
     for (file, role, id) in representative_traces(&d.summary) {
         if let Some((_, rows)) = d.traces.iter().find(|t| t.0 == id) {
-            svgs.push((file.into(), figures::trace(id, role, rows)));
+            let svg = figure(file, figures::trace(id, role, rows))?;
+            write_atomic(&dir.join(file), svg.as_bytes())?;
         }
-    }
-    for (name, svg) in svgs {
-        let svg = figure(&name, svg)?;
-        write_atomic(&dir.join(&name), svg.as_bytes())?;
     }
     write_atomic(&dir.join("index.html"), html::page(&d).as_bytes())
 }

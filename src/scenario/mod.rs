@@ -41,7 +41,7 @@ pub struct Run {
     /// Output directory from the scenario, if it names one.
     pub output_dir: Option<PathBuf>,
     /// Acceptance gates: the file's `[require]` and `--require`.
-    pub gates: Vec<crate::report::gates::Gate>,
+    pub gates: Vec<crate::summary::gates::Gate>,
     /// The folder relative input paths (a record, a table) resolve against.
     pub base_dir: PathBuf,
     /// The part of the run this is, when it is one shard of it.
@@ -51,31 +51,7 @@ pub struct Run {
     pub table_spec: crate::model::aero::TableSpec,
 }
 
-/// One shard of a run: the trajectories `first_id .. first_id + count` of
-/// `total`, shard `index` (from 0) of `shards`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Shard {
-    pub index: u32,
-    pub shards: u32,
-    pub first_id: u32,
-    pub count: u32,
-    pub total: u32,
-}
-
-impl Shard {
-    /// Shard `index` of `shards` of a run of `total` trajectories: the
-    /// contiguous block [index total / shards, (index + 1) total / shards).
-    pub fn of(index: u32, shards: u32, total: u32) -> Self {
-        let bound = |i: u32| (i as u64 * total as u64 / shards as u64) as u32;
-        Self {
-            index,
-            shards,
-            first_id: bound(index),
-            count: bound(index + 1) - bound(index),
-            total,
-        }
-    }
-}
+pub use crate::summary::Shard;
 
 impl Run {
     /// This run cut down to `shard` of it.
@@ -328,10 +304,10 @@ pub fn parse_gates(
     file: &str,
     in_file: &[String],
     flags: &[String],
-    check: impl Fn(&crate::report::gates::Gate) -> std::result::Result<(), String>,
-) -> Result<Vec<crate::report::gates::Gate>> {
+    check: impl Fn(&crate::summary::gates::Gate) -> std::result::Result<(), String>,
+) -> Result<Vec<crate::summary::gates::Gate>> {
     let parse =
-        |g: &String| crate::report::gates::parse(g).and_then(|gate| check(&gate).map(|()| gate));
+        |g: &String| crate::summary::gates::parse(g).and_then(|gate| check(&gate).map(|()| gate));
     let from_file = in_file.iter().enumerate().map(|(i, g)| {
         parse(g).map_err(|why| Error::Field {
             file: file.to_string(),
@@ -355,7 +331,7 @@ fn gates(
     file: &str,
     in_file: &[String],
     flags: &[String],
-) -> Result<Vec<crate::report::gates::Gate>> {
+) -> Result<Vec<crate::summary::gates::Gate>> {
     parse_gates(file, in_file, flags, |g| {
         match g.case {
         Some(_) => Err(format!(

@@ -11,13 +11,13 @@
 //! 1.96 sqrt(s_a^2 / n_a + s_b^2 / n_b), reported beside it.
 
 use crate::model::flight::{FlightResult, Outcome};
-use crate::report::summary::Outcomes;
-use crate::report::Summary;
 use crate::stats::binomial::Proportion;
 use crate::stats::bootstrap;
 use crate::stats::logistic::WindLimit;
 use crate::stats::nullable;
 use crate::stats::Metric;
+use crate::summary::Outcomes;
+use crate::summary::Summary;
 use serde::{Deserialize, Serialize};
 
 /// A per-trajectory metric.
@@ -71,7 +71,7 @@ pub struct CaseSummary {
     pub reused: bool,
     /// The case's acceptance gates, judged on its summary (docs/ci.md).
     #[serde(default)]
-    pub gates: Vec<crate::report::gates::Verdict>,
+    pub gates: Vec<crate::summary::gates::Verdict>,
 }
 
 /// Where and how a study was run.

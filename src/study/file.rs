@@ -90,13 +90,13 @@ pub struct Study {
     pub success_threshold: f64,
     /// The study's gates (`[require]` and `--require`), each for every case
     /// or for the case it names.
-    pub gates: Vec<crate::report::gates::Gate>,
+    pub gates: Vec<crate::summary::gates::Gate>,
 }
 
 impl Study {
     /// The gates that apply to `case`: its scenario's own, then the study's
     /// for every case and for this one.
-    pub fn gates_of(&self, case: &Case) -> Vec<crate::report::gates::Gate> {
+    pub fn gates_of(&self, case: &Case) -> Vec<crate::summary::gates::Gate> {
         case.run
             .gates
             .iter()

@@ -7,10 +7,12 @@
 
 pub mod compare;
 pub mod file;
+pub mod markdown;
 pub mod page;
 
 use crate::error::{Error, Result};
-use crate::report::{self, Summary};
+use crate::report;
+use crate::summary::Summary;
 use compare::{case_summary, CaseSummary, Provenance, StudySummary};
 pub use file::{load, Case, Study};
 use std::path::Path;
@@ -213,7 +215,7 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
     page::write(study, &s, into)?;
     report::write_atomic(
         &into.join("summary.md"),
-        report::markdown::study_md(&s, "").as_bytes(),
+        markdown::study_md(&s, "").as_bytes(),
     )?;
     Ok(s)
 }

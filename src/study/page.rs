@@ -734,7 +734,7 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
         );
     }
     h += "</tbody>\n</table>\n<p>Data: <a href=\"cases.csv\">cases.csv</a>, <a href=\"study.json\">study.json</a>.</p>\n";
-    let verdicts: Vec<(&CaseSummary, &crate::report::gates::Verdict)> = s
+    let verdicts: Vec<(&CaseSummary, &crate::summary::gates::Verdict)> = s
         .cases
         .iter()
         .flat_map(|c| c.gates.iter().map(move |v| (c, v)))

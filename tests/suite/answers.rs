@@ -42,25 +42,25 @@ fn constructed_states_are_classified() {
     assert!(!start.done());
     let mut f = start;
     f.s.vel.x = f64::NAN;
-    flight_step(&ctx, &tc, 0, &mut f, 0);
+    flight_step(&ctx, &tc.consts(0), &mut f, true);
     assert_eq!(f.ended, Some(Outcome::Numerical));
     let mut f = start;
     f.s.pos.x = 1e6;
-    flight_step(&ctx, &tc, 0, &mut f, 0);
+    flight_step(&ctx, &tc.consts(0), &mut f, true);
     assert_eq!(f.ended, Some(Outcome::BlownOff));
     // At rest on the end point with the progress made: completed.
     let mut f = start;
     f.s.pos = skysail::model::real::V2::new(150.0, 60.0);
     f.progress = 205.0;
     f.mseg = 1;
-    flight_step(&ctx, &tc, 0, &mut f, 0);
+    flight_step(&ctx, &tc.consts(0), &mut f, true);
     assert_eq!(f.ended, Some(Outcome::Completed));
     // Past the end by more than the corridor half-width: not completed.
     let mut f = start;
     f.s.pos = skysail::model::real::V2::new(150.0, 75.0);
     f.progress = 205.0;
     f.mseg = 1;
-    flight_step(&ctx, &tc, 0, &mut f, 0);
+    flight_step(&ctx, &tc.consts(0), &mut f, true);
     assert_eq!(f.ended, None);
 }
 

@@ -530,7 +530,7 @@ fn mutated_records_campaigns_tethers_gates_and_shards_exit_cleanly() {
             for (m, n) in nums.iter().enumerate() {
                 let u = units[(i + j + m) % units.len()];
                 let g = format!("{k} {o} {n}{u}");
-                if let Ok(gate) = skysail::report::gates::parse(&g) {
+                if let Ok(gate) = skysail::summary::gates::parse(&g) {
                     assert!(gate.threshold.is_finite(), "{g}");
                 }
             }

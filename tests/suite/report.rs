@@ -136,11 +136,15 @@ fn figures_and_page_are_well_formed_and_agree_with_the_summary() {
         .text()
         .unwrap()
         .contains("kind = \"waypoints\""));
-    for (file, _) in skysail::report::FIGURES {
-        assert!(
-            html.contains(&format!("src=\"{file}\"")),
-            "page does not show {file}"
+    for f in skysail::report::figures::FIGURES {
+        let shown = (f.shown)(&skysail::report::data::RunData::load(&out).unwrap());
+        assert_eq!(
+            html.contains(&format!("src=\"{}\"", f.file)),
+            shown,
+            "page and registry disagree on {}",
+            f.file
         );
+        assert_eq!(out.join(f.file).exists(), shown, "{}", f.file);
     }
 
     // The track overview draws one polyline per sampled completed track
@@ -263,34 +267,16 @@ fn figures_do_not_grow_with_the_trajectory_count() {
         })
         .collect();
     d.summary.trajectories = n;
-    let sets =
-        |f: fn(&FlightResult) -> f64| -> Vec<f64> { d.completed().iter().map(|r| f(r)).collect() };
-    let (energy, rms) = (sets(|r| r.energy_j), sets(|r| r.rms_cross_track_m));
-    let m = &d.summary.stats.metrics;
-    let all: Vec<(&str, String)> = vec![
-        ("envelope", figures::envelope(&d).unwrap()),
-        ("outcomes", figures::outcomes(&d).unwrap()),
-        ("energy_wind", figures::energy_wind(&d).unwrap()),
-        (
-            "energy",
-            figures::distribution(&[(&energy, m.get("energy_j"), "energy")], 1e-3, "E", "kJ")
-                .unwrap(),
-        ),
-        (
-            "cross_track",
-            figures::distribution(&[(&rms, m.get("rms_cross_track_m"), "RMS")], 1.0, "X", "m")
-                .unwrap(),
-        ),
-        ("tradeoff", figures::tradeoff(&d).unwrap()),
-        ("corridor", figures::corridor(&d).unwrap()),
-        ("wind_rose", figures::wind_rose(&d).unwrap()),
-        ("wind_speed", figures::wind_speed(&d).unwrap()),
-        ("convergence", figures::convergence(&d).unwrap()),
-    ];
+    let all: Vec<(&str, String)> = figures::FIGURES
+        .iter()
+        .filter(|f| (f.shown)(&d))
+        .map(|f| (f.file, (f.draw)(&d).unwrap()))
+        .collect();
+    assert!(all.len() >= 12, "{} figures drawn", all.len());
     for (name, svg) in all {
         assert!(
             svg.len() < 1_000_000,
-            "{name}.svg is {} bytes at 1e6 trajectories",
+            "{name} is {} bytes at 1e6 trajectories",
             svg.len()
         );
     }

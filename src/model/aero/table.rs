@@ -8,6 +8,7 @@
 //! (x = beta, y = gamma, z = V), and `lookup` is the twin of the WGSL
 //! `table_lookup`.
 
+use crate::model::num::Num;
 use crate::model::real::{wrap_pi, Real};
 
 /// One uniform axis: `n` points `start + i * step`.
@@ -180,12 +181,15 @@ impl AeroTable<f64> {
     }
 }
 
-/// Splits a coordinate into a clamped cell index and fraction.
+/// Splits a coordinate into a clamped cell index and fraction (each
+/// trajectory's index its own).
 #[inline(always)]
-fn cell_coord<R: Real>(x: R, x0: R, inv_dx: R, n: usize) -> (usize, R) {
-    let f = ((x - x0) * inv_dx).max(R::zero()).min(R::c((n - 1) as f64));
-    let i = f.floor_i32().min(n as i32 - 2);
-    (i as usize, f - R::from_i32(i))
+fn cell_coord<T: Num>(x: T, x0: T::R, inv_dx: T::R, n: usize) -> (T::Each<usize>, T) {
+    let f = ((x - T::splat(x0)) * T::splat(inv_dx))
+        .max(T::zero())
+        .min(T::c((n - 1) as f64));
+    let (idx, whole) = f.cell(n as i32 - 2);
+    (idx, f - whole)
 }
 
 /// The eight cells from `base` (`nb` apart in sail angle, `plane` apart
@@ -226,17 +230,17 @@ impl<R: Real> Lookup<R> {
     /// Outside the speed axis, forces scale with V^2 from the nearest speed,
     /// so they vanish smoothly as V -> 0.
     #[inline(always)]
-    pub fn table_lookup(&self, beta: R, gamma: R, speed: R) -> [R; 4] {
+    pub fn table_lookup<T: Num<R = R>>(&self, beta: T, gamma: T, speed: T) -> [T; 4] {
         self.table_at(&self.table_row(beta, speed), gamma)
     }
 
     /// The hull-angle and speed coordinates of a lookup, which lookups at
     /// several sail angles share.
     #[inline(always)]
-    pub fn table_row(&self, beta: R, speed: R) -> TableRow<R> {
+    pub fn table_row<T: Num<R = R>>(&self, beta: T, speed: T) -> TableRow<T> {
         let g = &self.grid;
         let (ib, tb) = cell_coord(wrap_pi(beta), g.b0, g.inv_db, self.nb);
-        let vc = speed.max(g.v_lo).min(g.v_hi);
+        let vc = speed.max(T::splat(g.v_lo)).min(T::splat(g.v_hi));
         let (iv, tv) = cell_coord(vc, g.v0, g.inv_dv, self.nv);
         let ratio = speed / vc;
         TableRow {
@@ -248,29 +252,43 @@ impl<R: Real> Lookup<R> {
         }
     }
 
-    /// `table_lookup` at sail angle `gamma` on the row `row`.
+    /// `table_lookup` at sail angle `gamma` on the row `row`: each
+    /// trajectory's eight cells gathered and interpolated on its own.
     #[inline(always)]
-    pub fn table_at(&self, row: &TableRow<R>, gamma: R) -> [R; 4] {
+    #[allow(clippy::needless_range_loop)]
+    pub fn table_at<T: Num<R = R>>(&self, row: &TableRow<T>, gamma: T) -> [T; 4] {
         let g = &self.grid;
         let (ig, tg) = cell_coord(gamma, g.g0, g.inv_dg, self.ng);
         let nb = self.nb;
         let plane = nb * self.ng;
-        let base = row.iv * plane + ig * nb + row.ib;
-        let r = interpolate(&self.cells, base, nb, plane, (row.tb, tg, row.tv));
+        let mut v = [T::zero(); 4];
+        for k in 0..T::LANES {
+            let base = T::get(&row.iv, k) * plane + T::get(&ig, k) * nb + T::get(&row.ib, k);
+            let r = interpolate(
+                &self.cells,
+                base,
+                nb,
+                plane,
+                (row.tb.lane(k), tg.lane(k), row.tv.lane(k)),
+            );
+            for j in 0..4 {
+                v[j].set_lane(k, r[j]);
+            }
+        }
         let scale = row.scale;
-        [r[0] * scale, r[1] * scale, r[2] * scale, r[3]]
+        [v[0] * scale, v[1] * scale, v[2] * scale, v[3]]
     }
 }
 
 /// A lookup's cell index and fraction in hull angle and in speed, and the
 /// V^2 scaling beyond the speed axis.
 #[derive(Clone, Copy, Debug)]
-pub struct TableRow<R> {
-    ib: usize,
-    tb: R,
-    iv: usize,
-    tv: R,
-    scale: R,
+pub struct TableRow<T: Num> {
+    ib: T::Each<usize>,
+    tb: T,
+    iv: T::Each<usize>,
+    tv: T,
+    scale: T,
 }
 
 #[cfg(test)]

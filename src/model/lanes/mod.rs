@@ -18,14 +18,10 @@
 //! functions bit for bit, and the whole lane engine against the scalar one
 //! (`tests/suite/lanes.rs`).
 
-pub mod control;
-pub mod dynamics;
-pub mod flight;
-pub mod path;
-pub mod tether;
-pub mod wind;
-
+use crate::model::num::{Lanes, Mask, Num};
 use crate::model::real::Real;
+use crate::model::wind::philox;
+use std::fmt::Debug;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// One value of each of `N` trajectories.
@@ -62,10 +58,15 @@ impl<R: Real, const N: usize> L<R, N> {
     pub fn one() -> Self {
         Self::splat(R::one())
     }
-    /// Lanes from a function of the lane index.
+    /// Lanes from a function of the lane index (a loop, not
+    /// `array::from_fn`, which is not always inlined).
     #[inline(always)]
-    pub fn from_fn(f: impl FnMut(usize) -> R) -> Self {
-        Self(std::array::from_fn(f))
+    pub fn from_fn(mut f: impl FnMut(usize) -> R) -> Self {
+        let mut out = [R::zero(); N];
+        for (i, v) in out.iter_mut().enumerate() {
+            *v = f(i);
+        }
+        Self(out)
     }
     /// Applies a scalar function lane by lane.
     #[inline(always)]
@@ -218,175 +219,254 @@ impl<R: Real, const N: usize> Neg for L<R, N> {
     }
 }
 
-/// A planar vector of `N` lanes (the twin of `real::V2`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct V2<R, const N: usize> {
-    pub x: L<R, N>,
-    pub y: L<R, N>,
+impl<R: Real, const N: usize> Num for L<R, N> {
+    type R = R;
+    type Mask = M<N>;
+    type Each<X: Copy + Debug + PartialEq + Send + Sync + 'static> = [X; N];
+    const LANES: usize = N;
+
+    #[inline(always)]
+    fn splat(x: R) -> Self {
+        Self([x; N])
+    }
+    #[inline(always)]
+    fn c(x: f64) -> Self {
+        Self::splat(R::c(x))
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> R {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, x: R) {
+        self.0[i] = x;
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> R) -> Self {
+        L::from_fn(f)
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(R) -> R) -> Self {
+        L::map(self, f)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        L::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        L::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        L::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        L::min(self, o)
+    }
+    #[inline(always)]
+    fn floor_fast(self) -> Self {
+        L::floor_fast(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        L::sin_cos(self)
+    }
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn cell(self, top: i32) -> ([usize; N], Self) {
+        let (mut idx, mut whole) = ([0usize; N], [R::zero(); N]);
+        for k in 0..N {
+            let i = self.0[k].floor_i32().min(top);
+            (idx[k], whole[k]) = (i as usize, R::from_i32(i));
+        }
+        (idx, L(whole))
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> M<N> {
+        L::lt(self, o)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> M<N> {
+        L::gt(self, o)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> M<N> {
+        L::le(self, o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> M<N> {
+        L::ge(self, o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> M<N> {
+        L::ne(self, o)
+    }
+    #[inline(always)]
+    fn is_finite(self) -> M<N> {
+        L::is_finite(self)
+    }
+    #[inline(always)]
+    fn select(m: M<N>, a: Self, b: Self) -> Self {
+        L::select(m, a, b)
+    }
+    #[inline(always)]
+    fn mask_from_fn(mut f: impl FnMut(usize) -> bool) -> M<N> {
+        let mut out = [false; N];
+        for (i, v) in out.iter_mut().enumerate() {
+            *v = f(i);
+        }
+        M(out)
+    }
+    #[inline(always)]
+    fn draw(key: [u32; 2], id: [u32; N], stream: u32, k: [u32; N]) -> [[u32; N]; 4] {
+        philox::philox4x32_10_lanes([id, [stream; N], k, [0; N]], key)
+    }
+    #[inline(always)]
+    fn normal_pair(a: [u32; N], b: [u32; N]) -> (Self, Self) {
+        let (x, y) = philox::normal_pair_lanes::<R, N>(a, b);
+        (L(x), L(y))
+    }
+    #[inline(always)]
+    fn uniform01(x: [u32; N]) -> Self {
+        L::from_fn(|i| R::c(philox::uniform01(x[i])))
+    }
+    #[inline(always)]
+    fn each<X: Copy + Debug + PartialEq + Send + Sync + 'static>(x: X) -> [X; N] {
+        [x; N]
+    }
+    #[inline(always)]
+    fn get<X: Copy + Debug + PartialEq + Send + Sync + 'static>(e: &[X; N], i: usize) -> X {
+        e[i]
+    }
+    #[inline(always)]
+    fn get_mut<X: Copy + Debug + PartialEq + Send + Sync + 'static>(
+        e: &mut [X; N],
+        i: usize,
+    ) -> &mut X {
+        &mut e[i]
+    }
 }
 
-impl<R: Real, const N: usize> V2<R, N> {
+impl<const N: usize> Mask for M<N> {
     #[inline(always)]
-    pub fn new(x: L<R, N>, y: L<R, N>) -> Self {
-        Self { x, y }
+    fn splat(b: bool) -> Self {
+        M([b; N])
     }
     #[inline(always)]
-    pub fn zero() -> Self {
-        Self::new(L::zero(), L::zero())
-    }
-    /// Every lane `v`.
-    #[inline(always)]
-    pub fn splat(v: crate::model::real::V2<R>) -> Self {
-        Self::new(L::splat(v.x), L::splat(v.y))
-    }
-    /// Lane `i` as a scalar vector.
-    #[inline(always)]
-    pub fn lane(&self, i: usize) -> crate::model::real::V2<R> {
-        crate::model::real::V2::new(self.x.0[i], self.y.0[i])
-    }
-    /// Lanes from scalar vectors.
-    #[inline(always)]
-    pub fn from_fn(mut f: impl FnMut(usize) -> crate::model::real::V2<R>) -> Self {
-        let v: [crate::model::real::V2<R>; N] = std::array::from_fn(&mut f);
-        Self::new(L::from_fn(|i| v[i].x), L::from_fn(|i| v[i].y))
+    fn any(self) -> bool {
+        M::any(self)
     }
     #[inline(always)]
-    pub fn from_angle(a: L<R, N>) -> Self {
-        let (s, c) = a.sin_cos();
-        Self::new(c, s)
+    fn lane(&self, i: usize) -> bool {
+        self.0[i]
     }
     #[inline(always)]
-    pub fn dot(self, o: Self) -> L<R, N> {
-        self.x * o.x + self.y * o.y
+    fn set_lane(&mut self, i: usize, b: bool) {
+        self.0[i] = b;
     }
     #[inline(always)]
-    pub fn norm(self) -> L<R, N> {
-        self.dot(self).sqrt()
-    }
-    #[inline(always)]
-    pub fn perp(self) -> Self {
-        Self::new(-self.y, self.x)
-    }
-    /// Twin of `real::V2::cross`.
-    #[inline(always)]
-    pub fn cross(self, o: Self) -> L<R, N> {
-        self.x * o.y - self.y * o.x
-    }
-    /// Twin of `real::V2::angle` (the polynomial atan2).
-    #[inline(always)]
-    pub fn angle(self) -> L<R, N> {
-        fast_atan2(self.y, self.x)
-    }
-    #[inline(always)]
-    pub fn scale(self, s: L<R, N>) -> Self {
-        Self::new(self.x * s, self.y * s)
-    }
-    #[inline(always)]
-    pub fn select(m: M<N>, a: Self, b: Self) -> Self {
-        Self::new(L::select(m, a.x, b.x), L::select(m, a.y, b.y))
+    fn select(m: Self, a: Self, b: Self) -> Self {
+        M::select(m, a, b)
     }
 }
 
-impl<R: Real, const N: usize> Add for V2<R, N> {
-    type Output = Self;
+impl<R: Real, const N: usize> Lanes<R> for L<R, N> {
+    const LANES: usize = N;
     #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        Self::new(self.x + o.x, self.y + o.y)
+    fn splat(one: &R) -> Self {
+        Self([*one; N])
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> R {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, one: &R) {
+        self.0[i] = *one;
     }
 }
 
-impl<R: Real, const N: usize> Sub for V2<R, N> {
-    type Output = Self;
+impl<const N: usize> Lanes<bool> for M<N> {
+    const LANES: usize = N;
     #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        Self::new(self.x - o.x, self.y - o.y)
+    fn splat(one: &bool) -> Self {
+        M([*one; N])
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> bool {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, one: &bool) {
+        self.0[i] = *one;
     }
 }
 
-impl<R: Real, const N: usize> Neg for V2<R, N> {
-    type Output = Self;
+/// A per-trajectory value of another type (`Num::Each`) in N lanes.
+impl<X: Copy, const N: usize> Lanes<X> for [X; N] {
+    const LANES: usize = N;
     #[inline(always)]
-    fn neg(self) -> Self {
-        Self::new(-self.x, -self.y)
+    fn splat(one: &X) -> Self {
+        [*one; N]
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> X {
+        self[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, one: &X) {
+        self[i] = *one;
     }
 }
 
-/// Kahan-compensated running sums of N trajectories (twin of
-/// `real::Kahan`).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Kahan<R, const N: usize> {
-    pub sum: L<R, N>,
-    pub comp: L<R, N>,
-}
-
-impl<R: Real, const N: usize> Kahan<R, N> {
-    /// Adds `x` in the lanes where `m` holds (`real::Kahan::add`).
+/// A fixed array of lane values (a filter's coefficients).
+impl<R: Real, const N: usize, const K: usize> Lanes<[R; K]> for [L<R, N>; K] {
+    const LANES: usize = N;
     #[inline(always)]
-    pub fn add(&mut self, x: L<R, N>, m: M<N>) {
-        let y = x - self.comp;
-        let t = self.sum + y;
-        self.comp = L::select(m, (t - self.sum) - y, self.comp);
-        self.sum = L::select(m, t, self.sum);
+    fn splat(one: &[R; K]) -> Self {
+        one.map(|x| L([x; N]))
     }
-    /// Lane `i` as a scalar sum.
     #[inline(always)]
-    pub fn lane(&self, i: usize) -> crate::model::real::Kahan<R> {
-        crate::model::real::Kahan {
-            sum: self.sum.0[i],
-            comp: self.comp.0[i],
+    fn lane(&self, i: usize) -> [R; K] {
+        self.map(|x| x.0[i])
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, one: &[R; K]) {
+        for (x, v) in self.iter_mut().zip(one) {
+            x.0[i] = *v;
         }
     }
-    #[inline(always)]
-    pub fn set_lane(&mut self, i: usize, k: &crate::model::real::Kahan<R>) {
-        self.sum.0[i] = k.sum;
-        self.comp.0[i] = k.comp;
-    }
 }
 
-/// Wraps angles (rad) into [-pi, pi) (twin of `real::wrap_pi`).
-#[inline(always)]
-pub fn wrap_pi<R: Real, const N: usize>(a: L<R, N>) -> L<R, N> {
-    let pi = L::splat(R::PI());
-    let two_pi = pi + pi;
-    a - two_pi * ((a + pi) * L::c(0.5 / std::f64::consts::PI)).floor_fast()
-}
-
-/// The polynomial atan2 of `real::fast_atan2`, lane by lane.
-#[inline(always)]
-pub fn fast_atan2<R: Real, const N: usize>(y: L<R, N>, x: L<R, N>) -> L<R, N> {
-    let (ax, ay) = (x.abs(), y.abs());
-    let hi = ax.max(ay).max(L::c(1e-30));
-    let a = ax.min(ay) / hi;
-    let s = a * a;
-    let mut r = a
-        * (L::c(0.999_866)
-            + s * (L::c(-0.330_299_5)
-                + s * (L::c(0.180_141) + s * (L::c(-0.085_133) + s * L::c(0.020_835_1)))));
-    r = L::select(ay.gt(ax), L::splat(R::FRAC_PI_2()) - r, r);
-    let zero = L::zero();
-    r = L::select(x.lt(zero), L::splat(R::PI()) - r, r);
-    L::select(y.lt(zero), -r, r)
-}
+/// A planar vector of `N` lanes.
+pub type V2<R, const N: usize> = crate::model::real::V2<L<R, N>>;
 
 #[cfg(test)]
-mod tests {
+mod ops {
     use super::*;
-    use crate::model::real;
+    use crate::model::real::{fast_atan2, wrap_pi};
 
     #[test]
-    fn lane_helpers_equal_the_scalar_ones_bit_for_bit() {
+    fn lane_operations_equal_the_scalar_ones_bit_for_bit() {
         let xs: [f32; 8] = [-7.0, -3.2, -0.0, 0.0, 1e-20, 0.7, 3.3, 12.5];
         let ys: [f32; 8] = [0.1, -2.0, 0.0, -0.0, 5.0, -0.3, 3.3, -1e-12];
         let (x, y) = (L(xs), L(ys));
         let a = fast_atan2(y, x);
         let w = wrap_pi(x);
+        let (s, c) = Num::sin_cos(x);
         for i in 0..8 {
+            assert_eq!(a.0[i].to_bits(), fast_atan2(ys[i], xs[i]).to_bits(), "{i}");
+            assert_eq!(w.0[i].to_bits(), wrap_pi(xs[i]).to_bits(), "{i}");
+            let (si, ci) = Num::sin_cos(xs[i]);
             assert_eq!(
-                a.0[i].to_bits(),
-                real::fast_atan2(ys[i], xs[i]).to_bits(),
-                "{i}"
+                (s.0[i].to_bits(), c.0[i].to_bits()),
+                (si.to_bits(), ci.to_bits())
             );
-            assert_eq!(w.0[i].to_bits(), real::wrap_pi(xs[i]).to_bits(), "{i}");
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

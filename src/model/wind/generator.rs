@@ -8,35 +8,38 @@
 
 use super::climate::TrajectoryWind;
 use super::philox::{self, stream};
+use crate::model::num::{lanes, Num};
 use crate::model::real::{Real, V2};
 
+lanes! {
 /// Per-trajectory wind constants in the working precision.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct WindParams<R> {
-    pub mean_speed: R,
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WindParams<T: Num> {
+    pub mean_speed: T,
     /// Unit vector the mean wind blows towards (global frame).
-    pub from_rad: R,
-    pub drift_speed_a: R,
-    pub drift_speed_b: R,
-    pub drift_speed_sigma: R,
-    pub drift_dir_a: R,
-    pub drift_dir_b: R,
-    pub drift_dir_sigma: R,
-    pub turb_u_a: R,
-    pub turb_u_b: R,
-    pub turb_u_sigma: R,
-    pub phi: [R; 4],
-    pub chol: [R; 3],
-    pub turb_v_gain: R,
-    pub gust_p: R,
-    pub gust_amplitude: R,
-    pub gust_duration: R,
-    pub dt: R,
+    pub from_rad: T,
+    pub drift_speed_a: T,
+    pub drift_speed_b: T,
+    pub drift_speed_sigma: T,
+    pub drift_dir_a: T,
+    pub drift_dir_b: T,
+    pub drift_dir_sigma: T,
+    pub turb_u_a: T,
+    pub turb_u_b: T,
+    pub turb_u_sigma: T,
+    pub phi: [T; 4],
+    pub chol: [T; 3],
+    pub turb_v_gain: T,
+    pub gust_p: T,
+    pub gust_amplitude: T,
+    pub gust_duration: T,
+    pub dt: T,
     /// Measured climate: the record point at or before the start
     /// (`NO_RECORD` for a parametric climate) and the start's offset from
     /// it, s.
-    pub record_start: u32,
-    pub record_offset: R,
+    pub record_start: T::Each<u32>,
+    pub record_offset: T,
+}
 }
 
 /// `WindParams::record_start` of a parametric climate.
@@ -70,22 +73,24 @@ impl<R: Real> WindParams<R> {
     }
 }
 
+lanes! {
 /// State of the wind processes at one step boundary.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct WindState<R> {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WindState<T: Num> {
     /// Speed drift, m/s.
-    pub drift_speed: R,
+    pub drift_speed: T,
     /// Direction drift, rad.
-    pub drift_dir: R,
+    pub drift_dir: T,
     /// Longitudinal turbulence, m/s.
-    pub turb_u: R,
+    pub turb_u: T,
     /// Lateral filter states (scaled).
-    pub x1: R,
-    pub x2: R,
+    pub x1: T,
+    pub x2: T,
     /// Time since the current gust started, s; negative when none is active.
-    pub gust_t: R,
+    pub gust_t: T,
     /// Peak amplitude of the current gust, m/s.
-    pub gust_amp: R,
+    pub gust_amp: T,
+}
 }
 
 /// The stationary initial state of trajectory `id`.
@@ -111,37 +116,38 @@ pub fn wind_init<R: Real>(p: &WindParams<R>, key: [u32; 2], id: u32) -> WindStat
     }
 }
 
-/// Advances the wind from step `k - 1` to step `k` (k >= 1).
-#[inline]
-pub fn wind_step<R: Real>(
-    p: &WindParams<R>,
-    s: &WindState<R>,
+/// Advances the wind from step `k - 1` to step `k` (k >= 1) of trajectory
+/// `id` (each lane its own trajectory at its own step).
+#[inline(always)]
+pub fn wind_step<T: Num>(
+    p: &WindParams<T>,
+    s: &WindState<T>,
     key: [u32; 2],
-    id: u32,
-    k: u32,
-) -> WindState<R> {
-    let a = philox::draw(key, id, stream::STEP_A, k);
-    let b = philox::draw(key, id, stream::STEP_B, k);
-    let (n0, n1) = philox::normal_pair::<R>(a[0], a[1]);
-    let (n2, n3) = philox::normal_pair::<R>(a[2], a[3]);
-    let (n4, _) = philox::normal_pair::<R>(b[0], b[1]);
+    id: T::Each<u32>,
+    k: T::Each<u32>,
+) -> WindState<T> {
+    let a = T::draw(key, id, stream::STEP_A, k);
+    let b = T::draw(key, id, stream::STEP_B, k);
+    let (n0, n1) = T::normal_pair(a[0], a[1]);
+    let (n2, n3) = T::normal_pair(a[2], a[3]);
+    let (n4, _) = T::normal_pair(b[0], b[1]);
     let x1 = p.phi[0] * s.x1 + p.phi[1] * s.x2 + p.chol[0] * n3;
     let x2 = p.phi[2] * s.x1 + p.phi[3] * s.x2 + p.chol[1] * n3 + p.chol[2] * n4;
-    let mut gust_t = s.gust_t;
-    let mut gust_amp = s.gust_amp;
     // A gust ends once it has run its duration, to within half a step, so
     // that it blocks the next for exactly round(D / dt) steps whatever the
     // rounding of the running time (`climate::gust_start_probability`).
-    if gust_t >= R::zero() {
-        gust_t = gust_t + p.dt;
-        if gust_t > p.gust_duration - R::c(0.5) * p.dt {
-            gust_t = -R::one();
-        }
-    }
-    if gust_t < R::zero() && R::c(philox::uniform01(b[2])) < p.gust_p {
-        gust_t = R::zero();
-        gust_amp = p.gust_amplitude * (R::c(0.5) + R::c(philox::uniform01(b[3])));
-    }
+    let zero = T::zero();
+    let running = s.gust_t.ge(zero);
+    let advanced = s.gust_t + p.dt;
+    let over = advanced.gt(p.gust_duration - T::c(0.5) * p.dt);
+    let mut gust_t = T::select(running, T::select(over, -T::one(), advanced), s.gust_t);
+    let starts = gust_t.lt(zero) & T::uniform01(b[2]).lt(p.gust_p);
+    gust_t = T::select(starts, zero, gust_t);
+    let gust_amp = T::select(
+        starts,
+        p.gust_amplitude * (T::c(0.5) + T::uniform01(b[3])),
+        s.gust_amp,
+    );
     WindState {
         drift_speed: p.drift_speed_a * s.drift_speed + p.drift_speed_b * n0,
         drift_dir: p.drift_dir_a * s.drift_dir + p.drift_dir_b * n1,
@@ -155,18 +161,16 @@ pub fn wind_step<R: Real>(
 
 /// Lateral turbulence, m/s.
 #[inline(always)]
-pub fn turb_v<R: Real>(p: &WindParams<R>, s: &WindState<R>) -> R {
-    p.turb_v_gain * (s.x1 + R::c(3f64.sqrt()) * s.x2)
+pub fn turb_v<T: Num>(p: &WindParams<T>, s: &WindState<T>) -> T {
+    p.turb_v_gain * (s.x1 + T::c(3f64.sqrt()) * s.x2)
 }
 
-/// Current gust speed along the mean wind, m/s.
+/// Current gust speed along the mean wind, m/s (zero between gusts).
 #[inline(always)]
-pub fn gust<R: Real>(p: &WindParams<R>, s: &WindState<R>) -> R {
-    if s.gust_t < R::zero() {
-        return R::zero();
-    }
-    let phase = R::c(2.0 * std::f64::consts::PI) * s.gust_t / p.gust_duration;
-    R::c(0.5) * s.gust_amp * (R::one() - phase.sin_cos_fast().1)
+pub fn gust<T: Num>(p: &WindParams<T>, s: &WindState<T>) -> T {
+    let phase = T::c(2.0 * std::f64::consts::PI) * s.gust_t / p.gust_duration;
+    let on = T::c(0.5) * s.gust_amp * (T::one() - phase.sin_cos().1);
+    T::select(s.gust_t.lt(T::zero()), T::zero(), on)
 }
 
 /// One point of a measured record as the engines read it: its time, s from
@@ -200,19 +204,46 @@ fn record_since<R: Real>(rec: &[RecordPoint<R>], i: usize, j: usize) -> R {
 /// record's, linear in the wind vector between points, `j` (the point at
 /// or before the time, carried along the trajectory) advanced as time
 /// passes. A calm gives the trajectory's mean direction to the turbulence.
+/// Of lanes, lane `lane`'s (each lane's record time its own).
 #[inline]
-pub fn mean_wind<R: Real>(
-    p: &WindParams<R>,
+pub fn mean_wind<T: Num>(
+    p: &WindParams<T>,
+    lane: usize,
+    rec: &[RecordPoint<T::R>],
+    j: &mut u32,
+    k: u32,
+) -> (T::R, T::R) {
+    let start = T::get(&p.record_start, lane);
+    let (mean_speed, from_rad) = (p.mean_speed.lane(lane), p.from_rad.lane(lane));
+    if start == NO_RECORD {
+        return (mean_speed, from_rad);
+    }
+    record_wind(
+        start,
+        p.record_offset.lane(lane),
+        p.dt.lane(lane),
+        from_rad,
+        rec,
+        j,
+        k,
+    )
+}
+
+/// `mean_wind` in a measured record, from point `start` on, `offset` s after
+/// it, in steps of `dt` s (`from_rad` in a calm).
+#[inline]
+fn record_wind<R: Real>(
+    start: u32,
+    offset: R,
+    dt: R,
+    from_rad: R,
     rec: &[RecordPoint<R>],
     j: &mut u32,
     k: u32,
 ) -> (R, R) {
-    if p.record_start == NO_RECORD {
-        return (p.mean_speed, p.from_rad);
-    }
-    let i0 = p.record_start as usize;
-    let t = p.record_offset + R::c(k as f64) * p.dt;
-    let mut i = (*j).max(p.record_start) as usize;
+    let i0 = start as usize;
+    let t = offset + R::c(k as f64) * dt;
+    let mut i = (*j).max(start) as usize;
     while i + 2 < rec.len() && record_since(rec, i0, i + 1) <= t {
         i += 1;
     }
@@ -225,20 +256,20 @@ pub fn mean_wind<R: Real>(
     let vy = a[3] + (b[3] - a[3]) * f;
     let speed = (vx * vx + vy * vy).sqrt();
     if speed < R::c(1e-3) {
-        return (speed, p.from_rad);
+        return (speed, from_rad);
     }
     (speed, (-vx).atan2(-vy))
 }
 
 /// The wind vector (x east, y north, m/s) of state `s` about the mean wind
 /// `mean` = (speed, from-direction) of `mean_wind`.
-#[inline]
-pub fn wind_vector<R: Real>(p: &WindParams<R>, s: &WindState<R>, mean: (R, R)) -> V2<R> {
-    let along = (mean.0 + s.drift_speed).max(R::zero()) + s.turb_u + gust(p, s);
+#[inline(always)]
+pub fn wind_vector<T: Num>(p: &WindParams<T>, s: &WindState<T>, mean: (T, T)) -> V2<T> {
+    let along = (mean.0 + s.drift_speed).max(T::zero()) + s.turb_u + gust(p, s);
     let lateral = turb_v(p, s);
     // Meteorological from-direction phi (clockwise from north): the wind
     // blows towards (-sin phi, -cos phi).
-    let (sf, cf) = (mean.1 + s.drift_dir).sin_cos_fast();
+    let (sf, cf) = (mean.1 + s.drift_dir).sin_cos();
     let to = V2::new(-sf, -cf);
     to.scale(along) + to.perp().scale(lateral)
 }

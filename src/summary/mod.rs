@@ -1,8 +1,15 @@
-//! `summary.json`: what was run, how fast, and the statistics of every metric.
+//! The summary stage, between the engines and the report: what was run,
+//! how fast, the outcomes, the statistics of every metric with their
+//! intervals, the wind limit and the gates' verdicts (`summary.json`), from
+//! the plan and the engine's per-trajectory results alone. The report
+//! renders what this stage decided; nothing here reads a scenario file or
+//! writes one.
+
+pub mod gates;
 
 use crate::engine::RunOutput;
 use crate::model::flight::{FlightResult, Outcome};
-use crate::scenario::Run;
+use crate::model::Plan;
 use crate::stats::binomial::Proportion;
 use crate::stats::logistic::{self, WindLimit};
 use crate::stats::{bootstrap, Metric};
@@ -103,7 +110,7 @@ impl<'de> Deserialize<'de> for MetricSet {
             serde_json::from_value(take(&mut map, "over")?).map_err(D::Error::custom)?;
         let n: usize = serde_json::from_value(take(&mut map, "n")?).map_err(D::Error::custom)?;
         let order = |k: &str| {
-            super::csv::TRAJECTORY_COLUMNS
+            crate::model::result::TRAJECTORY_COLUMNS
                 .iter()
                 .position(|c| *c == k)
                 .unwrap_or(usize::MAX)
@@ -427,18 +434,26 @@ pub struct Summary {
     pub replayed_ids: Option<Vec<u32>>,
     /// The run's acceptance gates and their verdicts (docs/ci.md).
     #[serde(default)]
-    pub gates: Vec<crate::report::gates::Verdict>,
+    pub gates: Vec<gates::Verdict>,
     /// The shard of a run this is (`skysail run --shard`); absent for a
     /// whole run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub shard: Option<crate::scenario::Shard>,
+    pub shard: Option<Shard>,
     #[serde(flatten)]
     pub stats: Statistics,
 }
 
 impl Summary {
-    pub fn new(run: &Run, out: &RunOutput, wall_s: f64) -> Self {
-        let plan = &run.plan;
+    /// The summary of the run `name` (`description`) of `plan` that gave
+    /// `out` in `wall_s` seconds, judged by `gates`.
+    pub fn new(
+        name: &str,
+        description: &str,
+        plan: &Plan,
+        gates: &[gates::Gate],
+        out: &RunOutput,
+        wall_s: f64,
+    ) -> Self {
         let integrated: u64 = out
             .results
             .iter()
@@ -449,8 +464,8 @@ impl Summary {
             crate::model::aero::Source::Imported { path, policy } => format!("{path} ({policy})"),
         };
         Self {
-            scenario: run.name.clone(),
-            description: run.description.clone(),
+            scenario: name.to_string(),
+            description: description.to_string(),
             skysail_version: env!("CARGO_PKG_VERSION").to_string(),
             backend: out.backend.clone(),
             adapter: out.adapter.clone(),
@@ -502,18 +517,68 @@ impl Summary {
             shard: None,
             stats: Statistics::of(&out.results, plan.seed),
         }
-        .judged(&run.gates)
+        .judged(gates)
     }
 
     /// The summary with `gates` evaluated on it.
-    pub fn judged(mut self, gates: &[crate::report::gates::Gate]) -> Self {
+    pub fn judged(mut self, gates: &[gates::Gate]) -> Self {
         let value = serde_json::to_value(&self).expect("summary serialises");
-        self.gates = crate::report::gates::evaluate(gates, &value);
+        self.gates = gates::evaluate(gates, &value);
         self
     }
 
     /// The gates that failed.
-    pub fn failed_gates(&self) -> impl Iterator<Item = &crate::report::gates::Verdict> {
+    pub fn failed_gates(&self) -> impl Iterator<Item = &gates::Verdict> {
         self.gates.iter().filter(|v| !v.pass)
     }
+}
+
+/// One shard of a run: the trajectories `first_id .. first_id + count` of
+/// `total`, shard `index` (from 0) of `shards`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: u32,
+    pub shards: u32,
+    pub first_id: u32,
+    pub count: u32,
+    pub total: u32,
+}
+
+impl Shard {
+    /// Shard `index` of `shards` of a run of `total` trajectories: the
+    /// contiguous block [index total / shards, (index + 1) total / shards).
+    pub fn of(index: u32, shards: u32, total: u32) -> Self {
+        let bound = |i: u32| (i as u64 * total as u64 / shards as u64) as u32;
+        Self {
+            index,
+            shards,
+            first_id: bound(index),
+            count: bound(index + 1) - bound(index),
+            total,
+        }
+    }
+}
+
+/// Trajectories drawn in the track figure (the first ones of the run).
+pub const TRACK_SAMPLE: u32 = 20;
+
+/// Failures of each kind beyond the first trajectories added to the track
+/// figure, so that failures are seen when they occur.
+pub const FAILED_SAMPLE: usize = 5;
+
+/// Ids of failed trajectories to add to the track sample (re-flown with
+/// traces when the run did not trace them).
+pub fn failed_sample(results: &[FlightResult]) -> Vec<u32> {
+    let first = results.first().map_or(0, |r| r.id);
+    let pick = |o: Outcome| {
+        results
+            .iter()
+            .filter(move |r| r.id >= first + TRACK_SAMPLE && r.outcome == o)
+            .take(FAILED_SAMPLE)
+            .map(|r| r.id)
+    };
+    pick(Outcome::TimedOut)
+        .chain(pick(Outcome::BlownOff))
+        .chain(pick(Outcome::Numerical))
+        .collect()
 }

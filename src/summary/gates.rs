@@ -8,7 +8,7 @@
 //! for `metrics_flown.`. Gates are parsed and checked against the keys a
 //! summary has before anything flies, and evaluated on the summary after.
 
-use crate::report::summary::{COMPLETED_METRICS, FLOWN_METRICS};
+use crate::summary::{COMPLETED_METRICS, FLOWN_METRICS};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 

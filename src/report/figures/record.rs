@@ -2,11 +2,11 @@
 //! sampled starts' (so that the resampling can be seen to be faithful), and
 //! mission success by month and by hour of day of the start.
 
-use super::data::RunData;
-use super::figures::{draw_rates, legend, rates, svg, Plot, BLUE, FONT, GREY, ORANGE};
-use super::summary::{RecordSummary, CALM_MPS, RECORD_SPEED_BIN_MPS};
+use super::toolkit::{draw_rates, legend, rates, svg, Plot, BLUE, FONT, GREY, ORANGE};
 use crate::model::flight::Outcome;
 use crate::model::wind::fit::{sector_of, SECTORS};
+use crate::report::data::RunData;
+use crate::summary::{RecordSummary, CALM_MPS, RECORD_SPEED_BIN_MPS};
 use chrono::{Datelike, Timelike};
 use plotters::prelude::*;
 
