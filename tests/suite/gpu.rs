@@ -406,9 +406,8 @@ fn rust_layouts() -> Vec<(String, Fields)> {
 
 /// Every Rust struct shared with the kernel against the WGSL struct of the
 /// same name, through naga's layouter (no GPU needed): the same size, and
-/// each Rust field starting where a WGSL member starts, with the same name
-/// and scalar type where the Rust field is a scalar; an array field spans
-/// whole WGSL members of its element type.
+/// each Rust field a scalar starting where the WGSL member of the same name
+/// and scalar type starts, the fields covering the struct.
 #[test]
 fn rust_and_wgsl_structs_have_one_layout() {
     let module = naga::front::wgsl::parse_str(SHADER).unwrap();
@@ -462,27 +461,17 @@ fn rust_and_wgsl_structs_have_one_layout() {
                 .iter()
                 .position(|m| m.offset == offset)
                 .unwrap_or_else(|| panic!("{name}.{field}: no WGSL member at offset {offset}"));
-            if !array {
-                let m = &members[at];
-                assert_eq!(
-                    m.name.as_deref(),
-                    Some(field.as_str()),
-                    "{name} at offset {offset}"
-                );
-                assert_eq!(kind(m), elem, "{name}.{field}: scalar type");
-            } else {
-                for m in &members[at..] {
-                    if m.offset >= offset + 4 * n {
-                        break;
-                    }
-                    assert_eq!(
-                        kind(m),
-                        "f32",
-                        "{name}.{field}: member {:?} in an f32 array",
-                        m.name
-                    );
-                }
-            }
+            assert!(
+                !array,
+                "{name}.{field}: an array; name each field as the WGSL does"
+            );
+            let m = &members[at];
+            assert_eq!(
+                m.name.as_deref(),
+                Some(field.as_str()),
+                "{name} at offset {offset}"
+            );
+            assert_eq!(kind(m), elem, "{name}.{field}: scalar type");
             offset += 4 * n;
         }
         assert_eq!(

@@ -1,6 +1,9 @@
-//! Structures shared with the WGSL kernel, field for field
-//! (`shaders/common.wgsl`). Scalars only (no vec3, no implicit padding), so
-//! the Rust and WGSL layouts agree by construction; sizes are asserted.
+//! Structures shared with the WGSL kernel, field for field and by the same
+//! names (`shaders/common.wgsl`). Scalars only (no vec3, no implicit
+//! padding), so the Rust and WGSL layouts agree by construction; sizes are
+//! asserted here, and a test holds every field's name, offset and type to
+//! the WGSL struct's through naga's layouter
+//! (`gpu::rust_and_wgsl_structs_have_one_layout`).
 
 use crate::model::control::Mode;
 use crate::model::flight::{Accumulated, Context, Outcome, TrajectoryConsts};
@@ -85,44 +88,95 @@ pub struct Params {
     pub anchor_first: u32,
     pub anchor_count: u32,
     pub anchor_speed: f32,
-    pub pad_t: [f32; 3],
+    pub pad1: f32,
+    pub pad2: f32,
+    pub pad3: f32,
 }
 const _: () = assert!(std::mem::size_of::<Params>() == 288);
 
-/// Per-trajectory constants.
+/// Per-trajectory constants: the wind's (`WindParams`), the body's
+/// (`Body`) and the controller's that vary by trajectory.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct TrajIn {
-    pub wind: [f32; 22],
-    pub body: [f32; 9],
+    pub mean_speed: f32,
+    pub from_rad: f32,
+    pub drift_speed_a: f32,
+    pub drift_speed_b: f32,
+    pub drift_speed_sigma: f32,
+    pub drift_dir_a: f32,
+    pub drift_dir_b: f32,
+    pub drift_dir_sigma: f32,
+    pub turb_u_a: f32,
+    pub turb_u_b: f32,
+    pub turb_u_sigma: f32,
+    pub phi0: f32,
+    pub phi1: f32,
+    pub phi2: f32,
+    pub phi3: f32,
+    pub chol0: f32,
+    pub chol1: f32,
+    pub chol2: f32,
+    pub turb_v_gain: f32,
+    pub gust_p: f32,
+    pub gust_amplitude: f32,
+    pub gust_duration: f32,
+    pub mass_axial: f32,
+    pub mass_lateral: f32,
+    pub added_diff: f32,
+    pub wind_axial: f32,
+    pub wind_lateral: f32,
+    pub inertia: f32,
+    pub arm: f32,
+    pub drag_scale: f32,
+    pub yaw_damping: f32,
     pub control_mass: f32,
     pub force_ref: f32,
     /// Measured climate: the record point at or before the start
     /// (`NO_RECORD` for none) and the start's offset from it, s.
     pub record_start: u32,
     pub record_offset: f32,
-    pub pad: [f32; 1],
+    pub pad0: f32,
 }
 const _: () = assert!(std::mem::size_of::<TrajIn>() == 144);
 
-/// Per-trajectory evolving state, read back at the end of a chunk.
+/// Per-trajectory evolving state (`flight::Flight`), read back at the end
+/// of a chunk; a Kahan sum is its sum and its compensation (`_c`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct TrajState {
-    pub state: [f32; 6],
-    pub wind: [f32; 7],
-    pub w0: [f32; 2],
-    pub controls: [f32; 3],
+    pub px: f32,
+    pub py: f32,
+    pub heading: f32,
+    pub vx: f32,
+    pub vy: f32,
+    pub yaw_rate: f32,
+    pub drift_speed: f32,
+    pub drift_dir: f32,
+    pub turb_u: f32,
+    pub x1: f32,
+    pub x2: f32,
+    pub gust_t: f32,
+    pub gust_amp: f32,
+    pub w0x: f32,
+    pub w0y: f32,
+    pub sail: f32,
+    pub f1: f32,
+    pub f2: f32,
     pub seg: u32,
     pub saturated_steps: u32,
     pub mseg: u32,
     pub path_error: f32,
     pub p0: f32,
     pub wr0: f32,
-    pub energy: [f32; 2],
-    pub work: [f32; 2],
-    pub e2: [f32; 2],
-    pub distance: [f32; 2],
+    pub energy: f32,
+    pub energy_c: f32,
+    pub work: f32,
+    pub work_c: f32,
+    pub e2: f32,
+    pub e2_c: f32,
+    pub distance: f32,
+    pub distance_c: f32,
     pub corridor_steps: u32,
     pub max_e: f32,
     pub progress: f32,
@@ -142,7 +196,8 @@ pub struct TrajState {
     pub max_tension: f32,
     pub min_margin: f32,
     pub slack_steps: u32,
-    pub winch_energy: [f32; 2],
+    pub winch_energy: f32,
+    pub winch_energy_c: f32,
 }
 const _: () = assert!(std::mem::size_of::<TrajState>() == 200);
 
@@ -160,14 +215,18 @@ pub const FLAG_PULLED_DOWN: u32 = 32;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Segment {
-    pub start: [f32; 2],
-    pub tangent: [f32; 2],
+    pub sx: f32,
+    pub sy: f32,
+    pub tx: f32,
+    pub ty: f32,
     pub length: f32,
     pub s0: f32,
     pub turn_tangent: f32,
     pub turn_speed: f32,
     pub turn_curvature: f32,
-    pub pad: [f32; 3],
+    pub pad0: f32,
+    pub pad1: f32,
+    pub pad2: f32,
 }
 const _: () = assert!(std::mem::size_of::<Segment>() == 48);
 
@@ -271,46 +330,42 @@ impl TrajIn {
         let w = &tc.wind;
         let b = &tc.body;
         Self {
-            wind: [
-                w.mean_speed,
-                w.from_rad,
-                w.drift_speed_a,
-                w.drift_speed_b,
-                w.drift_speed_sigma,
-                w.drift_dir_a,
-                w.drift_dir_b,
-                w.drift_dir_sigma,
-                w.turb_u_a,
-                w.turb_u_b,
-                w.turb_u_sigma,
-                w.phi[0],
-                w.phi[1],
-                w.phi[2],
-                w.phi[3],
-                w.chol[0],
-                w.chol[1],
-                w.chol[2],
-                w.turb_v_gain,
-                w.gust_p,
-                w.gust_amplitude,
-                w.gust_duration,
-            ],
-            body: [
-                b.mass_axial,
-                b.mass_lateral,
-                b.added_diff,
-                b.wind_axial,
-                b.wind_lateral,
-                b.inertia,
-                b.arm,
-                b.drag_scale,
-                b.yaw_damping,
-            ],
+            mean_speed: w.mean_speed,
+            from_rad: w.from_rad,
+            drift_speed_a: w.drift_speed_a,
+            drift_speed_b: w.drift_speed_b,
+            drift_speed_sigma: w.drift_speed_sigma,
+            drift_dir_a: w.drift_dir_a,
+            drift_dir_b: w.drift_dir_b,
+            drift_dir_sigma: w.drift_dir_sigma,
+            turb_u_a: w.turb_u_a,
+            turb_u_b: w.turb_u_b,
+            turb_u_sigma: w.turb_u_sigma,
+            phi0: w.phi[0],
+            phi1: w.phi[1],
+            phi2: w.phi[2],
+            phi3: w.phi[3],
+            chol0: w.chol[0],
+            chol1: w.chol[1],
+            chol2: w.chol[2],
+            turb_v_gain: w.turb_v_gain,
+            gust_p: w.gust_p,
+            gust_amplitude: w.gust_amplitude,
+            gust_duration: w.gust_duration,
+            mass_axial: b.mass_axial,
+            mass_lateral: b.mass_lateral,
+            added_diff: b.added_diff,
+            wind_axial: b.wind_axial,
+            wind_lateral: b.wind_lateral,
+            inertia: b.inertia,
+            arm: b.arm,
+            drag_scale: b.drag_scale,
+            yaw_damping: b.yaw_damping,
             control_mass: tc.control.mass,
             force_ref: tc.control.force_ref,
             record_start: w.record_start,
             record_offset: w.record_offset,
-            pad: [0.0; 1],
+            pad0: 0.0,
         }
     }
 }
@@ -320,10 +375,10 @@ impl TrajState {
     /// trajectory's tension histogram when the design is tethered.
     pub fn accumulated(&self, hist: Option<&[u32]>) -> Accumulated {
         Accumulated {
-            energy_j: self.energy[0] as f64,
-            work_j: self.work[0] as f64,
-            e2: self.e2[0] as f64,
-            distance_m: self.distance[0] as f64,
+            energy_j: self.energy as f64,
+            work_j: self.work as f64,
+            e2: self.e2 as f64,
+            distance_m: self.distance as f64,
             in_corridor_steps: self.corridor_steps,
             max_e: self.max_e as f64,
             progress_m: self.progress as f64,
@@ -342,7 +397,7 @@ impl TrajState {
                 Outcome::TimedOut
             },
             tether: hist.map(|h| crate::model::flight::TetherAccumulated {
-                winch_energy_j: self.winch_energy[0] as f64,
+                winch_energy_j: self.winch_energy as f64,
                 max_tension_n: self.max_tension as f64,
                 p99_tension_n: crate::model::tether::tension_quantile(h, self.flown, 0.99),
                 slack_steps: self.slack_steps,
@@ -356,18 +411,22 @@ impl TrajState {
 /// The mission path's segments, then the tether anchor's.
 pub fn segments(ctx: &Context<f32>) -> Vec<Segment> {
     let path = ctx.path.segments.iter().map(|s| Segment {
-        start: [s.start.x, s.start.y],
-        tangent: [s.tangent.x, s.tangent.y],
+        sx: s.start.x,
+        sy: s.start.y,
+        tx: s.tangent.x,
+        ty: s.tangent.y,
         length: s.length,
         s0: s.s0,
         turn_tangent: s.turn_tangent,
         turn_speed: s.turn_speed,
         turn_curvature: s.turn_curvature,
-        pad: [0.0; 3],
+        ..Default::default()
     });
     let anchor = ctx.tether.anchor.iter().map(|a| Segment {
-        start: [a.start.x, a.start.y],
-        tangent: [a.tangent.x, a.tangent.y],
+        sx: a.start.x,
+        sy: a.start.y,
+        tx: a.tangent.x,
+        ty: a.tangent.y,
         length: a.length,
         s0: a.s0,
         ..Default::default()
