@@ -274,12 +274,12 @@ proptest! {
         let before: Vec<String> = (0..16).map(|i| format!("{:?}", lanes.lane(i))).collect();
         let f = flight_of(&x, lane);
         lanes.set_lane(lane, &f);
-        for i in 0..16 {
+        for (i, was) in before.iter().enumerate() {
             let got = format!("{:?}", lanes.lane(i));
             if i == lane {
                 prop_assert_eq!(got, format!("{f:?}"));
             } else {
-                prop_assert_eq!(&got, &before[i]);
+                prop_assert_eq!(&got, was);
             }
         }
         let all = Flight::<L<f32, 16>>::splat(&f);
