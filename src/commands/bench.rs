@@ -6,6 +6,19 @@ pub use crate::cli::BenchArgs;
 
 /// `skysail bench --compare A,B,...`: the scenario flown on each backend in
 /// turn, `rounds` times, each backend's median rate against the first's.
+/// The scenario at `path` with `trajectories` and no traces: a benchmark
+/// times the flying alone.
+fn untraced(path: &Path, trajectories: Option<u32>) -> Result<scenario::Run> {
+    Ok(scenario::load(
+        path,
+        &Overrides {
+            trajectories,
+            traces: Some(0),
+            ..Default::default()
+        },
+    )?)
+}
+
 fn bench_compare(
     path: &Path,
     trajectories: Option<u32>,
@@ -14,14 +27,7 @@ fn bench_compare(
     rounds: u32,
     json: bool,
 ) -> Result<()> {
-    let run = scenario::load(
-        path,
-        &Overrides {
-            trajectories,
-            traces: Some(0),
-            ..Default::default()
-        },
-    )?;
+    let run = untraced(path, trajectories)?;
     let engines = backends
         .iter()
         .map(|&b| choose_engine(b, threads, Precision::F32, false, true))
@@ -35,14 +41,7 @@ fn bench_compare(
             let t0 = Instant::now();
             let out = e.run(&run.plan, 0, &|_| {})?;
             let wall = t0.elapsed().as_secs_f64();
-            let summary = Summary::new(
-                &run.name,
-                &run.description,
-                &run.plan,
-                &run.gates,
-                &out,
-                wall,
-            );
+            let summary = run.summary(&out, wall);
             rates[i].push(summary.throughput_traj_steps_per_s);
             names[i] = format!("{} ({})", out.backend, out.adapter);
             steps[i] = summary.integrated_steps;
@@ -293,28 +292,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     if !compare.is_empty() {
         return bench_compare(path, trajectories, threads, compare, rounds, json);
     }
-    let run = scenario::load(
-        path,
-        &Overrides {
-            trajectories,
-            traces: Some(0),
-            ..Default::default()
-        },
-    )?;
+    let run = untraced(path, trajectories)?;
     let table_build_s = t_build.elapsed().as_secs_f64();
     let engine = choose_engine(backend, threads, Precision::F32, filtered_table, json)?;
     let t0 = Instant::now();
     let out = engine.run(&run.plan, 0, &|_| {})?;
     let wall = t0.elapsed().as_secs_f64();
     let t_stats = Instant::now();
-    let summary = Summary::new(
-        &run.name,
-        &run.description,
-        &run.plan,
-        &run.gates,
-        &out,
-        wall,
-    );
+    let summary = run.summary(&out, wall);
     let stats_s = t_stats.elapsed().as_secs_f64();
     let t = &out.timings;
     let report = serde_json::json!({

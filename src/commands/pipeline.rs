@@ -81,14 +81,7 @@ pub fn complete_run(
     wall: f64,
     how: &Execution,
 ) -> Result<Summary> {
-    let mut summary = Summary::new(
-        &run.name,
-        &run.description,
-        &run.plan,
-        &run.gates,
-        out,
-        wall,
-    );
+    let mut summary = run.summary(out, wall);
     if let Some(s) = run.shard {
         // A shard's trajectories are not the run's population: its gates
         // are judged on the merged run.

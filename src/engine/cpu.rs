@@ -18,7 +18,7 @@ use crate::model::flight::{
 };
 use crate::model::flight::{flight_step, Consts};
 use crate::model::lanes::{L, M};
-use crate::model::num::Lanes;
+use crate::model::num::{Lanes, Mask};
 use crate::model::real::Real;
 use crate::model::Plan;
 use rayon::prelude::*;
@@ -250,7 +250,7 @@ fn fly_lanes<R: Real, const N: usize>(w: &Work<R>) -> Flown {
     let mut consts_now: [Consts<R>; N] = std::array::from_fn(|_| first.tc.consts(first.id));
     let mut slots: [Option<Slot<R>>; N] = std::array::from_fn(|_| None);
     slots[0] = Some(first);
-    let mut active = M::<N>::splat(false);
+    let mut active: M<N> = Mask::splat(false);
     active.0[0] = true;
     let mut fresh = false;
     // Lanes start their trajectories only at control instants of the

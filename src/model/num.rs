@@ -189,10 +189,6 @@ impl<R: Real> Num for R {
         x
     }
     #[inline(always)]
-    fn c(x: f64) -> Self {
-        <R as Real>::c(x)
-    }
-    #[inline(always)]
     fn lane(&self, _: usize) -> R {
         *self
     }

@@ -312,14 +312,15 @@ pub fn path_track<T: Num>(
     }
     let s = Segments::<T>::gather(&g.segments, &idx);
     let mut prev_idx = idx;
-    let mut next_idx = idx;
+    let mut next_start = V2::new(T::zero(), T::zero());
     for i in 0..T::LANES {
         let at = T::get(&idx, i);
         *T::get_mut(&mut prev_idx, i) = at.max(1) - 1;
-        *T::get_mut(&mut next_idx, i) = (at + 1).min(last);
+        let start = g.segments[(at + 1).min(last)].start;
+        next_start.x.set_lane(i, start.x);
+        next_start.y.set_lane(i, start.y);
     }
     let prev = Segments::<T>::gather(&g.segments, &prev_idx);
-    let next_start = Segments::<T>::gather(&g.segments, &next_idx).start;
     let has_prev = T::mask_from_fn(|i| T::get(&idx, i) > 0);
     let has_next = T::mask_from_fn(|i| T::get(&idx, i) < last);
     let along = (pos - s.start).dot(s.tangent);

@@ -54,6 +54,19 @@ pub struct Run {
 pub use crate::summary::Shard;
 
 impl Run {
+    /// The summary stage of this run, which gave `out` in `wall_s` seconds,
+    /// judged by its gates.
+    pub fn summary(&self, out: &crate::engine::RunOutput, wall_s: f64) -> crate::summary::Summary {
+        crate::summary::Summary::new(
+            &self.name,
+            &self.description,
+            &self.plan,
+            &self.gates,
+            out,
+            wall_s,
+        )
+    }
+
     /// This run cut down to `shard` of it.
     pub fn sharded(mut self, index: u32, shards: u32) -> Result<Self> {
         let total = self.plan.trajectories;

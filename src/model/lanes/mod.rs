@@ -44,41 +44,6 @@ impl<R: Real, const N: usize> L<R, N> {
     pub fn splat(x: R) -> Self {
         Self([x; N])
     }
-    /// Every lane the constant `x`, rounded once to the precision (as
-    /// `Real::c`).
-    #[inline(always)]
-    pub fn c(x: f64) -> Self {
-        Self::splat(R::c(x))
-    }
-    #[inline(always)]
-    pub fn zero() -> Self {
-        Self::splat(R::zero())
-    }
-    #[inline(always)]
-    pub fn one() -> Self {
-        Self::splat(R::one())
-    }
-    /// Lanes from a function of the lane index (a loop, not
-    /// `array::from_fn`, which is not always inlined).
-    #[inline(always)]
-    pub fn from_fn(mut f: impl FnMut(usize) -> R) -> Self {
-        let mut out = [R::zero(); N];
-        for (i, v) in out.iter_mut().enumerate() {
-            *v = f(i);
-        }
-        Self(out)
-    }
-    /// Applies a scalar function lane by lane.
-    #[inline(always)]
-    pub fn map(self, f: impl Fn(R) -> R) -> Self {
-        // A loop, not `array::map`, which is not always inlined (and then
-        // runs without the instruction set of the caller).
-        let mut out = self.0;
-        for v in out.iter_mut() {
-            *v = f(*v);
-        }
-        Self(out)
-    }
     #[inline(always)]
     fn zip(self, o: Self, f: impl Fn(R, R) -> R) -> Self {
         Self(std::array::from_fn(|i| f(self.0[i], o.0[i])))
@@ -86,88 +51,6 @@ impl<R: Real, const N: usize> L<R, N> {
     #[inline(always)]
     fn test(self, o: Self, f: impl Fn(R, R) -> bool) -> M<N> {
         M(std::array::from_fn(|i| f(self.0[i], o.0[i])))
-    }
-    #[inline(always)]
-    pub fn sqrt(self) -> Self {
-        self.map(R::sqrt)
-    }
-    #[inline(always)]
-    pub fn abs(self) -> Self {
-        self.map(R::abs)
-    }
-    #[inline(always)]
-    pub fn max(self, o: Self) -> Self {
-        self.zip(o, R::max)
-    }
-    #[inline(always)]
-    pub fn min(self, o: Self) -> Self {
-        self.zip(o, R::min)
-    }
-    /// `Real::floor_fast` lane by lane.
-    #[inline(always)]
-    pub fn floor_fast(self) -> Self {
-        self.map(R::floor_fast)
-    }
-    /// `Real::sin_cos_fast` of every lane.
-    #[inline(always)]
-    pub fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = R::sin_cos_lanes(self.0);
-        (Self(s), Self(c))
-    }
-    #[inline(always)]
-    pub fn lt(self, o: Self) -> M<N> {
-        self.test(o, |a, b| a < b)
-    }
-    #[inline(always)]
-    pub fn gt(self, o: Self) -> M<N> {
-        self.test(o, |a, b| a > b)
-    }
-    #[inline(always)]
-    pub fn le(self, o: Self) -> M<N> {
-        self.test(o, |a, b| a <= b)
-    }
-    #[inline(always)]
-    pub fn ge(self, o: Self) -> M<N> {
-        self.test(o, |a, b| a >= b)
-    }
-    #[inline(always)]
-    pub fn ne(self, o: Self) -> M<N> {
-        self.test(o, |a, b| a != b)
-    }
-    /// Whether each lane is finite.
-    #[inline(always)]
-    pub fn is_finite(self) -> M<N> {
-        let mut m = M::splat(false);
-        for i in 0..N {
-            m.0[i] = self.0[i].is_finite();
-        }
-        m
-    }
-    /// `a` where `m` holds, else `b`, lane by lane.
-    #[inline(always)]
-    pub fn select(m: M<N>, a: Self, b: Self) -> Self {
-        Self(std::array::from_fn(
-            |i| if m.0[i] { a.0[i] } else { b.0[i] },
-        ))
-    }
-}
-
-impl<const N: usize> M<N> {
-    #[inline(always)]
-    pub fn splat(b: bool) -> Self {
-        Self([b; N])
-    }
-    /// Whether any lane holds.
-    #[inline(always)]
-    pub fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
-    }
-    /// `a` where `m` holds, else `b`, lane by lane.
-    #[inline(always)]
-    pub fn select(m: Self, a: Self, b: Self) -> Self {
-        Self(std::array::from_fn(
-            |i| if m.0[i] { a.0[i] } else { b.0[i] },
-        ))
     }
 }
 
@@ -230,10 +113,6 @@ impl<R: Real, const N: usize> Num for L<R, N> {
         Self([x; N])
     }
     #[inline(always)]
-    fn c(x: f64) -> Self {
-        Self::splat(R::c(x))
-    }
-    #[inline(always)]
     fn lane(&self, i: usize) -> R {
         self.0[i]
     }
@@ -242,36 +121,48 @@ impl<R: Real, const N: usize> Num for L<R, N> {
         self.0[i] = x;
     }
     #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> R) -> Self {
-        L::from_fn(f)
+    fn from_fn(mut f: impl FnMut(usize) -> R) -> Self {
+        // A loop, not `array::from_fn`, which is not always inlined.
+        let mut out = [R::zero(); N];
+        for (i, v) in out.iter_mut().enumerate() {
+            *v = f(i);
+        }
+        Self(out)
     }
     #[inline(always)]
     fn map(self, f: impl Fn(R) -> R) -> Self {
-        L::map(self, f)
+        // A loop, not `array::map`, which is not always inlined (and then
+        // runs without the instruction set of the caller).
+        let mut out = self.0;
+        for v in out.iter_mut() {
+            *v = f(*v);
+        }
+        Self(out)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        L::sqrt(self)
+        self.map(R::sqrt)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        L::abs(self)
+        self.map(R::abs)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        L::max(self, o)
+        self.zip(o, R::max)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        L::min(self, o)
+        self.zip(o, R::min)
     }
     #[inline(always)]
     fn floor_fast(self) -> Self {
-        L::floor_fast(self)
+        self.map(R::floor_fast)
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        L::sin_cos(self)
+        let (s, c) = R::sin_cos_lanes(self.0);
+        (Self(s), Self(c))
     }
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
@@ -285,31 +176,37 @@ impl<R: Real, const N: usize> Num for L<R, N> {
     }
     #[inline(always)]
     fn lt(self, o: Self) -> M<N> {
-        L::lt(self, o)
+        self.test(o, |a, b| a < b)
     }
     #[inline(always)]
     fn gt(self, o: Self) -> M<N> {
-        L::gt(self, o)
+        self.test(o, |a, b| a > b)
     }
     #[inline(always)]
     fn le(self, o: Self) -> M<N> {
-        L::le(self, o)
+        self.test(o, |a, b| a <= b)
     }
     #[inline(always)]
     fn ge(self, o: Self) -> M<N> {
-        L::ge(self, o)
+        self.test(o, |a, b| a >= b)
     }
     #[inline(always)]
     fn ne(self, o: Self) -> M<N> {
-        L::ne(self, o)
+        self.test(o, |a, b| a != b)
     }
     #[inline(always)]
     fn is_finite(self) -> M<N> {
-        L::is_finite(self)
+        let mut m = [false; N];
+        for (m, x) in m.iter_mut().zip(self.0) {
+            *m = x.is_finite();
+        }
+        M(m)
     }
     #[inline(always)]
     fn select(m: M<N>, a: Self, b: Self) -> Self {
-        L::select(m, a, b)
+        Self(std::array::from_fn(
+            |i| if m.0[i] { a.0[i] } else { b.0[i] },
+        ))
     }
     #[inline(always)]
     fn mask_from_fn(mut f: impl FnMut(usize) -> bool) -> M<N> {
@@ -330,7 +227,7 @@ impl<R: Real, const N: usize> Num for L<R, N> {
     }
     #[inline(always)]
     fn uniform01(x: [u32; N]) -> Self {
-        L::from_fn(|i| R::c(philox::uniform01(x[i])))
+        Num::from_fn(|i| R::c(philox::uniform01(x[i])))
     }
     #[inline(always)]
     fn each<X: Copy + Debug + PartialEq + Send + Sync + 'static>(x: X) -> [X; N] {
@@ -356,7 +253,7 @@ impl<const N: usize> Mask for M<N> {
     }
     #[inline(always)]
     fn any(self) -> bool {
-        M::any(self)
+        self.0.iter().any(|&b| b)
     }
     #[inline(always)]
     fn lane(&self, i: usize) -> bool {
@@ -368,7 +265,9 @@ impl<const N: usize> Mask for M<N> {
     }
     #[inline(always)]
     fn select(m: Self, a: Self, b: Self) -> Self {
-        M::select(m, a, b)
+        Self(std::array::from_fn(
+            |i| if m.0[i] { a.0[i] } else { b.0[i] },
+        ))
     }
 }
 
