@@ -72,7 +72,23 @@ struct Params {
     anchor_first: u32,
     anchor_count: u32,
     anchor_speed: f32,
-    pad1: f32,
+    t_weight: f32,
+    t_vertical: u32,
+    vertical_on: u32,
+    v_control: u32,
+    v_drag_k: f32,
+    v_lift: f32,
+    v_target: f32,
+    v_floor: f32,
+    v_lift_min: f32,
+    v_lift_max: f32,
+    v_lift_step: f32,
+    v_cost: f32,
+    v_k_p: f32,
+    v_k_d: f32,
+    t_ceiling_lift: f32,
+    v_ff_gain: f32,
+    v_deadband: f32,
     pad2: f32,
     pad3: f32,
 }
@@ -114,6 +130,14 @@ struct TrajIn {
     force_ref: f32,
     record_start: u32,
     record_offset: f32,
+    phi_w0: f32,
+    phi_w1: f32,
+    phi_w2: f32,
+    phi_w3: f32,
+    chol_w0: f32,
+    chol_w1: f32,
+    chol_w2: f32,
+    turb_w_gain: f32,
     pad0: f32,
 }
 
@@ -169,6 +193,25 @@ struct TrajState {
     slack_steps: u32,
     winch_energy: f32,
     winch_energy_c: f32,
+    z: f32,
+    vz: f32,
+    z1: f32,
+    z2: f32,
+    lift: f32,
+    lift_cmd: f32,
+    wz0: f32,
+    elevation: f32,
+    alt_e2: f32,
+    alt_e2_c: f32,
+    max_alt_e: f32,
+    min_alt: f32,
+    min_elev: f32,
+    max_elev: f32,
+    min_lift: f32,
+    max_lift: f32,
+    buoyancy_energy: f32,
+    buoyancy_energy_c: f32,
+    lift_ff: f32,
 }
 
 struct Segment {
@@ -195,8 +238,9 @@ struct Segment {
 // The measured record: (time hi, time lo, wind x, wind y) per point
 // (RecordPoint in src/model/wind/generator.rs).
 @group(0) @binding(7) var<storage, read> wind_record: array<vec4<f32>>;
-// Tethered flight: each trajectory's tension histogram (TENSION_BINS steps
-// counts, invocation i at i * TENSION_BINS).
+// Tethered flight: each trajectory's tension histogram (TENSION_BINS step
+// counts) then its elevation histogram (ELEVATION_BINS), invocation i at
+// i * HIST_WORDS.
 @group(0) @binding(8) var<storage, read_write> tension_hist: array<u32>;
 
 const PI: f32 = 3.1415927;

@@ -1,11 +1,13 @@
-// Equations of motion and RK4, twin of src/model/dynamics.rs and
-// src/model/engines.rs.
+// Equations of motion and RK4, twin of src/model/dynamics.rs,
+// src/model/vertical.rs and src/model/engines.rs.
 
 struct State {
     pos: vec2<f32>,
     heading: f32,
     vel: vec2<f32>,
     yaw_rate: f32,
+    z: f32,
+    vz: f32,
 }
 
 struct Controls {
@@ -19,6 +21,8 @@ struct Deriv {
     yaw_rate: f32,
     acc: vec2<f32>,
     yaw_acc: f32,
+    vz: f32,
+    acc_z: f32,
     mask: f32,
 }
 
@@ -68,11 +72,36 @@ fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>, ts:
         kept(axis.y * (b1 / b.mass_axial) + axis.x * (b2 / b.mass_lateral)));
     let m_thrust = (c.f2 - c.f1) * b.arm;
     let m_damp = b.yaw_damping * air.speed * r;
-    return Deriv(s.vel, r, acc, (a.moment + m_thrust + line.moment - m_damp) / b.inertia, a.mask);
+    var vz = 0.0;
+    var acc_z = 0.0;
+    if (P.vertical_on != 0u) {
+        vz = s.vz;
+        acc_z = vertical_acc(b, s, ts.lift, line.pull_down, ts.wz + ts.dwz * tau, ts.dwz);
+    }
+    return Deriv(s.vel, r, acc, (a.moment + m_thrust + line.moment - m_damp) / b.inertia, vz, acc_z, a.mask);
 }
 
 fn advance(s: State, d: Deriv, h: f32) -> State {
-    return State(s.pos + d.vel * h, s.heading + d.yaw_rate * h, s.vel + d.acc * h, s.yaw_rate + d.yaw_acc * h);
+    return State(s.pos + d.vel * h, s.heading + d.yaw_rate * h, s.vel + d.acc * h, s.yaw_rate + d.yaw_acc * h,
+        s.z + d.vz * h, s.vz + d.acc_z * h);
+}
+
+fn vertical_acc(b: TrajIn, s: State, lift: f32, pull_down: f32, wz: f32, dwz: f32) -> f32 {
+    let rel = s.vz - wz;
+    let drag = -P.v_drag_k * abs(rel) * rel;
+    return (lift - pull_down + drag + b.wind_lateral * dwz) / b.mass_lateral;
+}
+
+fn buoyancy_command(s: State, pull_down: f32, lift_ff: f32) -> f32 {
+    let raw = pull_down + P.v_k_p * (P.v_target - s.z) - P.v_k_d * s.vz;
+    let cmd = lift_ff + P.v_ff_gain * (raw - lift_ff);
+    return min(max(cmd, P.v_lift_min), P.v_lift_max);
+}
+
+fn buoyancy_lift(lift: f32, cmd: f32) -> f32 {
+    let off = cmd - lift;
+    let moved = lift + min(max(off, -P.v_lift_step), P.v_lift_step);
+    return select(lift, moved, abs(off) > P.v_deadband);
 }
 
 fn comb(a: f32, b: f32, c: f32, d: f32, sixth: f32) -> f32 {
@@ -103,7 +132,9 @@ fn rk4_step(b: TrajIn, s: State, c: Controls, w0: vec2<f32>, w1: vec2<f32>, dt: 
         comb(k1.acc.y, k2.acc.y, k3.acc.y, k4.acc.y, sixth),
     );
     let yaw_rate = s.yaw_rate + comb(k1.yaw_acc, k2.yaw_acc, k3.yaw_acc, k4.yaw_acc, sixth);
-    return Step(State(pos, heading, vel, yaw_rate), k1.mask);
+    let z = s.z + comb(k1.vz, k2.vz, k3.vz, k4.vz, sixth);
+    let vz = s.vz + comb(k1.acc_z, k2.acc_z, k3.acc_z, k4.acc_z, sixth);
+    return Step(State(pos, heading, vel, yaw_rate, z, vz), k1.mask);
 }
 
 fn engine_power(thrust: f32, axial_airspeed: f32) -> f32 {

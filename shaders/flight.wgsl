@@ -3,14 +3,22 @@
 // between dispatches. Twin of flight_init / flight_step in
 // src/model/flight.rs.
 
-const TRACE_WIDTH: u32 = 14u;
+const TRACE_WIDTH: u32 = 17u;
+const ELEVATION_BINS: u32 = 45u;
+// 180 / pi / 2 degrees per bin.
+const ELEVATION_PER_RAD: f32 = 28.64789;
+const HIST_WORDS: u32 = 109u;
 
 fn load_state(t: TrajState) -> State {
-    return State(vec2<f32>(t.px, t.py), t.heading, vec2<f32>(t.vx, t.vy), t.yaw_rate);
+    return State(vec2<f32>(t.px, t.py), t.heading, vec2<f32>(t.vx, t.vy), t.yaw_rate, t.z, t.vz);
 }
 
 fn load_wind(t: TrajState) -> WindState {
-    return WindState(t.drift_speed, t.drift_dir, t.turb_u, t.x1, t.x2, t.gust_t, t.gust_amp);
+    return WindState(t.drift_speed, t.drift_dir, t.turb_u, t.x1, t.x2, t.gust_t, t.gust_amp, t.z1, t.z2);
+}
+
+fn elevation_bin(e: f32) -> u32 {
+    return min(u32(max(e * ELEVATION_PER_RAD, 0.0)), ELEVATION_BINS - 1u);
 }
 
 // Stores the motion, the wind processes and the wind at the step boundary:
@@ -22,6 +30,10 @@ fn store_motion(t: ptr<function, TrajState>, s: State, ws: WindState, w: vec2<f3
     (*t).vx = s.vel.x;
     (*t).vy = s.vel.y;
     (*t).yaw_rate = s.yaw_rate;
+    (*t).z = s.z;
+    (*t).vz = s.vz;
+    (*t).z1 = ws.z1;
+    (*t).z2 = ws.z2;
     (*t).drift_speed = ws.drift_speed;
     (*t).drift_dir = ws.drift_dir;
     (*t).turb_u = ws.turb_u;
@@ -57,6 +69,9 @@ fn write_trace(i: u32, t: TrajState) {
     traces[base + 11u] = t.path_error;
     traces[base + 12u] = t.tension;
     traces[base + 13u] = t.l0;
+    traces[base + 14u] = t.z;
+    traces[base + 15u] = t.elevation;
+    traces[base + 16u] = t.lift;
 }
 
 fn rates(s: State, c: Controls, w: vec2<f32>) -> vec2<f32> {
@@ -78,16 +93,32 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     }
     let pos = vec2<f32>(first.sx, first.sy);
     let near = path_nearest(0u, 0.0, pos);
+    let s0 = State(pos, heading, vec2<f32>(0.0, 0.0), 0.0, P.v_target, 0.0);
+    var wz0 = 0.0;
+    if (P.vertical_on != 0u) {
+        wz0 = turb_w(p, ws);
+    }
     // The winch starts with the length given, or the line just taut.
     var l0 = 0.0;
     if (P.tether_on != 0u && P.t_l_start > 0.0) {
         l0 = P.t_l_start;
     } else if (P.tether_on != 0u) {
-        let at_rest = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), 1.0, 0.0);
-        l0 = min(max(tether_force(at_rest, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), w0, 0.0).length, P.t_l_min), P.t_l_max);
+        let at_rest = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), 1.0, 0.0, P.v_lift, 0.0, 0.0);
+        let line0 = tether_force(at_rest, s0, w0, 0.0);
+        l0 = min(max(starting_length(line0.length, line0.horizontal / line0.length), P.t_l_min), P.t_l_max);
+    }
+    var elevation = 0.0;
+    var lift_ff = 0.0;
+    var tension = 0.0;
+    if (P.tether_on != 0u) {
+        let at = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), l0, 0.0, P.v_lift, wz0, 0.0);
+        let line = tether_force(at, s0, w0, 0.0);
+        elevation = fast_atan2(line.height, line.horizontal);
+        lift_ff = line.pull_down;
+        tension = line.tension;
     }
     var t: TrajState;
-    store_motion(&t, State(pos, heading, vec2<f32>(0.0, 0.0), 0.0), ws, w0);
+    store_motion(&t, s0, ws, w0);
     t.sail = 0.0;
     t.f1 = 0.0;
     t.f2 = 0.0;
@@ -117,12 +148,27 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.l0 = l0;
     t.reel = 0.0;
     t.reel_cmd = 0.0;
-    t.tension = 0.0;
+    t.tension = tension;
     t.max_tension = 0.0;
     t.min_margin = P.t_free_lift;
     t.slack_steps = 0u;
     t.winch_energy = 0.0;
     t.winch_energy_c = 0.0;
+    t.lift = P.v_lift;
+    t.lift_cmd = P.v_lift;
+    t.wz0 = wz0;
+    t.elevation = elevation;
+    t.alt_e2 = 0.0;
+    t.alt_e2_c = 0.0;
+    t.max_alt_e = 0.0;
+    t.min_alt = s0.z;
+    t.min_elev = elevation;
+    t.max_elev = elevation;
+    t.min_lift = P.v_lift;
+    t.max_lift = P.v_lift;
+    t.buoyancy_energy = 0.0;
+    t.buoyancy_energy_c = 0.0;
+    t.lift_ff = lift_ff;
     return t;
 }
 
@@ -136,7 +182,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
     // The tether over this step: the anchor's chord and the winch's length.
     let t_k = f32(k) * dt;
     let a0 = anchor_at(t_k);
-    var ts = TetherStep(a0, (anchor_at(t_k + dt) - a0) * (1.0 / dt), t.l0, t.reel);
+    var ts = TetherStep(a0, (anchor_at(t_k + dt) - a0) * (1.0 / dt), t.l0, t.reel, t.lift, t.wz0, 0.0);
     if (k % P.control_every == 0u) {
         let track = path_track(t.seg, s.pos, norm2(w0));
         t.seg = track.seg;
@@ -144,6 +190,11 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
         let cmd = control_allocate(p, control_begin(p, s, w0, track, c, abandoned, line));
         t.reel_cmd = winch_command(ts, s, track, line, abandoned);
+        if (P.v_control != 0u) {
+            let b = buoyancy_command(s, line.pull_down, t.lift_ff);
+            t.lift_cmd = b;
+            t.lift_ff = b;
+        }
         c = cmd.c;
         t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);
         let r0 = rates(s, c, w0);
@@ -157,14 +208,23 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.reel = winch_reel(t.reel, t.reel_cmd, t.l0, dt);
         ts.reel = t.reel;
     }
+    if (P.v_control != 0u) {
+        ts.lift = buoyancy_lift(t.lift, t.lift_cmd);
+    }
     let ws = wind_step(p, load_wind(t), id, k + 1u);
     var record_j = t.record_j;
     let w1 = wind_vector(p, ws, mean_wind(p, &record_j, k + 1u));
     t.record_j = record_j;
+    var wz1 = 0.0;
+    if (P.vertical_on != 0u) {
+        wz1 = turb_w(p, ws);
+        ts.dwz = (wz1 - t.wz0) / dt;
+    }
     let step = rk4_step(p, s, c, w0, w1, dt, ts);
     var next = step.s;
     next.heading = wrap_pi(next.heading);
-    if (!is_finite(next.pos.x + next.pos.y + next.heading + next.vel.x + next.vel.y + next.yaw_rate)) {
+    if (!is_finite(next.pos.x + next.pos.y + next.heading + next.vel.x + next.vel.y + next.yaw_rate)
+        || !is_finite(next.z + next.vz)) {
         t.flags = t.flags | FLAG_NUMERICAL;
         *st = t;
         return;
@@ -183,7 +243,12 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         let end = tether_force(ts, next, w1, dt);
         // The step on which the line's pull exceeds the free lift is flown:
         // its state, energy and (negative) lift margin are the flight's last.
-        if (end.pull_down > P.t_free_lift) {
+        // With the vertical balance on, the pull moves the aerostat instead
+        // and the floor ends the flight.
+        var free_lift = P.t_free_lift;
+        if (P.vertical_on != 0u) {
+            free_lift = ts.lift;
+        } else if (end.pull_down > free_lift) {
             t.flags = t.flags | FLAG_PULLED_DOWN;
         }
         let e_w = half_dt * (winch_power(t0, ts.reel) + winch_power(end.tension, ts.reel));
@@ -199,13 +264,49 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.l0 = t.l0 + ts.reel * dt;
         t.max_tension = max(t.max_tension, end.tension);
         t.tension = end.tension;
-        t.min_margin = min(t.min_margin, P.t_free_lift - end.pull_down);
+        t.min_margin = min(t.min_margin, free_lift - end.pull_down);
         if (end.tension > 0.0) {
-            let slot = i * TENSION_BINS + tension_bin(end.tension);
+            let slot = i * HIST_WORDS + tension_bin(end.tension);
             tension_hist[slot] = tension_hist[slot] + 1u;
         } else {
             t.slack_steps = t.slack_steps + 1u;
         }
+        if (P.vertical_on != 0u) {
+            let elevation = fast_atan2(end.height, end.horizontal);
+            t.elevation = elevation;
+            t.min_elev = min(t.min_elev, elevation);
+            t.max_elev = max(t.max_elev, elevation);
+            let slot = i * HIST_WORDS + TENSION_BINS + elevation_bin(elevation);
+            tension_hist[slot] = tension_hist[slot] + 1u;
+        }
+    }
+    if (P.vertical_on != 0u) {
+        if (next.z < P.v_floor) {
+            t.flags = t.flags | FLAG_PULLED_DOWN;
+        }
+        let e0 = s.z - P.v_target;
+        let e1 = next.z - P.v_target;
+        let ae = kahan_add(t.alt_e2, t.alt_e2_c, half_dt * (e0 * e0 + e1 * e1));
+        t.alt_e2 = ae.x;
+        t.alt_e2_c = ae.y;
+        t.max_alt_e = max(t.max_alt_e, abs(e1));
+        t.min_alt = min(t.min_alt, next.z);
+        if (P.v_control != 0u) {
+            let e_b = P.v_cost * abs(ts.lift - t.lift);
+            let be = kahan_add(t.buoyancy_energy, t.buoyancy_energy_c, e_b);
+            t.buoyancy_energy = be.x;
+            t.buoyancy_energy_c = be.y;
+            let en_b = kahan_add(t.energy, t.energy_c, e_b);
+            t.energy = en_b.x;
+            t.energy_c = en_b.y;
+            let wk_b = kahan_add(t.work, t.work_c, e_b);
+            t.work = wk_b.x;
+            t.work_c = wk_b.y;
+            t.lift = ts.lift;
+            t.min_lift = min(t.min_lift, ts.lift);
+            t.max_lift = max(t.max_lift, ts.lift);
+        }
+        t.wz0 = wz1;
     }
     let en = kahan_add(t.energy, t.energy_c, half_dt * (t.p0 + r1.x));
     t.energy = en.x;

@@ -6,6 +6,7 @@ const STREAM_TRAJECTORY: u32 = 0u;
 const STREAM_STEP_A: u32 = 1u;
 const STREAM_STEP_B: u32 = 2u;
 const STREAM_INIT: u32 = 3u;
+const STREAM_STEP_W: u32 = 4u;
 
 // (hi, lo) of a * b.
 fn mulhilo(a: u32, b: u32) -> vec2<u32> {

@@ -12,11 +12,16 @@ const WINCH_PRETENSION_N: f32 = 5.0;
 const WINCH_CEILING_LIFT_FRAC: f32 = 0.5;
 const CONTROL_FLOOR_FACTOR: f32 = 1.0;
 
+const CATENARY_ITERATIONS: u32 = 8u;
+
 struct TetherStep {
     anchor: vec2<f32>,
     anchor_vel: vec2<f32>,
     l0: f32,
     reel: f32,
+    lift: f32,
+    wz: f32,
+    dwz: f32,
 }
 
 struct TetherLoad {
@@ -29,6 +34,72 @@ struct TetherLoad {
     radial: vec2<f32>,
     hold_min: f32,
     hold_max: f32,
+    height: f32,
+    horizontal: f32,
+}
+
+struct Catenary {
+    h: f32,
+    v: f32,
+    stretch_share: f32,
+}
+
+fn asinh_over(y: f32) -> f32 {
+    let y2 = y * y;
+    let series = 1.0 + y2 * (-0.16666667 + y2 * (0.075 + y2 * (-0.044642857 + y2 * 0.030381944)));
+    let a = max(abs(y), 0.25);
+    let big = ln_f32(a + sqrt(a * a + 1.0)) / a;
+    return select(big, series, abs(y) < 0.25);
+}
+
+fn cbrt(x: f32) -> f32 {
+    var y = max(sqrt(sqrt(x)), 1e-6);
+    for (var i = 0u; i < 4u; i++) {
+        y = (2.0 * y + x / (y * y)) / 3.0;
+    }
+    return y;
+}
+
+fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32) -> Catenary {
+    let total = w * l0;
+    let chord = sqrt(span * span + rise * rise);
+    let cos = span / chord;
+    let sin = rise / chord;
+    let q = w * cos;
+    let b = q * q * chord * chord * chord / 24.0;
+    let stretch = ea * (chord - l0) / l0;
+    let sag = sqrt(b / max(l0 - chord, 1e-9 * l0));
+    let meet = cbrt(ea * b / l0);
+    let t0 = select(min(sag, meet), max(stretch, meet), chord > l0);
+    var h = max(t0 * cos, 1e-3 * (total + 1.0));
+    var v = t0 * sin + 0.5 * total;
+    let inv_ea = 1.0 / ea;
+    var share = 1.0;
+    for (var i = 0u; i < CATENARY_ITERATIONS; i++) {
+        let a = v / h;
+        let b = (v - total) / h;
+        let sa = sqrt(1.0 + a * a);
+        let sb = sqrt(1.0 + b * b);
+        let g = select((a * sb - b * sa) / total, (a + b) / (h * (a * sb + b * sa)), a * b > 0.0);
+        let y = g * total;
+        let s_y = asinh_over(y);
+        let x = h * l0 * (inv_ea + g * s_y);
+        let z = l0 * ((v - 0.5 * total) * inv_ea + (a + b) / (sa + sb));
+        let prod = sa * sb;
+        let j11 = l0 * (inv_ea + g * (s_y - 1.0 / prod));
+        let j12 = -l0 * (a + b) / (h * (sa + sb) * prod);
+        let j22 = l0 * (inv_ea + g / prod);
+        let fx = x - span;
+        let fz = z - rise;
+        let det = j11 * j22 - j12 * j12;
+        let dh = (j22 * fx - j12 * fz) / det;
+        let dv = (j11 * fz - j12 * fx) / det;
+        h = min(max(h - dh, 0.25 * h), 4.0 * h);
+        v = v - dv;
+        let along = j11 * cos * cos + 2.0 * j12 * cos * sin + j22 * sin * sin;
+        share = min(l0 * inv_ea / along, 1.0);
+    }
+    return Catenary(h, v, share);
 }
 
 fn tension_bin(t: f32) -> u32 {
@@ -49,7 +120,7 @@ fn anchor_at(t: f32) -> vec2<f32> {
 }
 
 fn no_load() -> TetherLoad {
-    return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0), 0.0, 0.0);
+    return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0);
 }
 
 fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad {
@@ -61,23 +132,52 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
     let v_attach = s.vel + perp(axis) * (s.yaw_rate * P.t_arm);
     let anchor = ts.anchor + ts.anchor_vel * tau;
     let rel = attach - anchor;
-    let h = P.t_height;
+    var h = P.t_height;
+    if (P.t_vertical != 0u) {
+        h = s.z;
+    }
     let length = sqrt(dot2(rel, rel) + h * h);
     let inv_l = 1.0 / length;
-    let l_dot = dot2(rel, v_attach - ts.anchor_vel) * inv_l;
+    var l_dot = dot2(rel, v_attach - ts.anchor_vel) * inv_l;
+    if (P.t_vertical != 0u) {
+        l_dot = l_dot + h * s.vz * inv_l;
+    }
     let l0 = ts.l0 + ts.reel * tau;
+    let horizontal = sqrt(dot2(rel, rel));
+    var pull: vec2<f32>;
     var tension = 0.0;
-    if (length > l0) {
-        tension = max(P.t_ea * (length - l0) / l0 + P.t_damping * (l_dot - ts.reel), 0.0);
+    var pull_v: f32;
+    if (P.t_weight > 0.0) {
+        let cat = catenary(horizontal, h, l0, P.t_weight, P.t_ea);
+        let top = sqrt(cat.h * cat.h + cat.v * cat.v);
+        let damped = top + P.t_damping * (l_dot - ts.reel) * cat.stretch_share;
+        let k = max(damped, 0.0) / top;
+        let radial = rel * (1.0 / (horizontal + 1e-9));
+        pull = radial * (cat.h * k);
+        tension = top * k;
+        pull_v = cat.v * k;
+    } else {
+        if (length > l0) {
+            tension = max(P.t_ea * (length - l0) / l0 + P.t_damping * (l_dot - ts.reel), 0.0);
+        }
+        pull = rel * (tension * inv_l);
+        pull_v = tension * h * inv_l;
     }
     let v_rel = w - (v_attach + ts.anchor_vel) * 0.5;
-    let along = dot2(v_rel, rel) * inv_l;
+    var along: f32;
+    var vn_z: f32;
+    if (P.t_vertical != 0u) {
+        let vr_z = ts.wz + ts.dwz * tau - 0.5 * s.vz;
+        along = (dot2(v_rel, rel) + vr_z * h) * inv_l;
+        vn_z = vr_z - along * h * inv_l;
+    } else {
+        along = dot2(v_rel, rel) * inv_l;
+        vn_z = -along * h * inv_l;
+    }
     let vn = v_rel - rel * (along * inv_l);
-    let vn_z = -along * h * inv_l;
     let vn_abs = sqrt(dot2(vn, vn) + vn_z * vn_z);
     let drag = 0.5 * P.t_drag_k * length * vn_abs;
-    let force = vn * drag - rel * (tension * inv_l);
-    let horizontal = sqrt(dot2(rel, rel));
+    let force = vn * drag - pull;
     var taut = 0.0;
     if (tension > 0.0) {
         taut = 1.0;
@@ -86,12 +186,14 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         force,
         P.t_arm * (axis.x * force.y - axis.y * force.x),
         tension,
-        tension * h * inv_l - drag * vn_z,
+        pull_v - drag * vn_z,
         length,
         l_dot,
         rel * (1.0 / (horizontal + 1e-9)),
         CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N * horizontal * inv_l * taut,
-        tension_ceiling(length) * horizontal * inv_l * taut,
+        tension_ceiling(h, length) * horizontal * inv_l * taut,
+        h,
+        horizontal,
     );
 }
 
@@ -102,8 +204,8 @@ fn winch_power(t: f32, reel: f32) -> f32 {
     return -t * reel * P.t_efficiency * P.t_regen;
 }
 
-fn tension_ceiling(length: f32) -> f32 {
-    return WINCH_CEILING_LIFT_FRAC * P.t_free_lift * length / P.t_height;
+fn tension_ceiling(height: f32, length: f32) -> f32 {
+    return WINCH_CEILING_LIFT_FRAC * P.t_ceiling_lift * length / max(height, 1.0);
 }
 
 fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, abandoned: bool) -> f32 {
@@ -112,16 +214,36 @@ fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, ab
     }
     let nearest = s.pos - perp(track.tangent) * track.cross_track;
     let r = nearest + from_angle(s.heading) * P.t_arm - ts.anchor;
-    let path_len = sqrt(dot2(r, r) + P.t_height * P.t_height);
+    let h = line.height;
+    let path_len = sqrt(dot2(r, r) + h * h);
     let path_rate = dot2(track.tangent * track.speed, r) / path_len;
     let stretch = 1.0 + line.tension / P.t_ea;
-    let to_path = path_len / stretch;
+    let cos_path = sqrt(dot2(r, r)) / path_len;
+    let to_path = unstretched_for(path_len, cos_path, line.tension);
     let radius = path_rate / stretch + max(WINCH_RADIUS_GAIN_PER_S * (to_path - ts.l0), -WINCH_PULL_MPS);
-    let floor = line.length / (1.0 + WINCH_PRETENSION_N / P.t_ea);
-    let ceiling = line.length / (1.0 + tension_ceiling(line.length) / P.t_ea);
+    let cos_line = line.horizontal / line.length;
+    let floor = unstretched_for(line.length, cos_line, WINCH_PRETENSION_N);
+    let ceiling = unstretched_for(line.length, cos_line, tension_ceiling(h, line.length));
     let fastest_out = line.length_rate + WINCH_TENSION_GAIN_PER_S * (floor - ts.l0);
     let fastest_in = line.length_rate + WINCH_TENSION_GAIN_PER_S * (ceiling - ts.l0);
     return min(max(max(min(radius, fastest_out), fastest_in), -P.t_reel_max), P.t_reel_max);
+}
+
+fn unstretched_for(chord: f32, cos: f32, t: f32) -> f32 {
+    let stretch = 1.0 + t / P.t_ea;
+    if (P.t_weight > 0.0) {
+        let q = P.t_weight * cos;
+        let tt = max(t, WINCH_PRETENSION_N);
+        return (chord + q * q * chord * chord * chord / (24.0 * tt * tt)) / stretch;
+    }
+    return chord / stretch;
+}
+
+fn starting_length(chord: f32, cos: f32) -> f32 {
+    if (P.t_weight > 0.0) {
+        return unstretched_for(chord, cos, P.t_weight * chord);
+    }
+    return chord;
 }
 
 fn winch_reel(reel: f32, cmd: f32, l0: f32, dt: f32) -> f32 {

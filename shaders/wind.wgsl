@@ -8,6 +8,8 @@ struct WindState {
     x2: f32,
     gust_t: f32,
     gust_amp: f32,
+    z1: f32,
+    z2: f32,
 }
 
 fn wind_init(p: TrajIn, id: u32) -> WindState {
@@ -17,6 +19,11 @@ fn wind_init(p: TrajIn, id: u32) -> WindState {
     let n23 = normal_pair(a.z, a.w);
     let n4 = normal_pair(b.x, b.y).x;
     let unit = select(0.0, 1.0, p.turb_u_sigma > 0.0);
+    var zw = vec2<f32>(0.0, 0.0);
+    if (P.vertical_on != 0u) {
+        let c = draw(id, STREAM_INIT, 2u);
+        zw = unit * normal_pair(c.x, c.y);
+    }
     return WindState(
         p.drift_speed_sigma * n01.x,
         p.drift_dir_sigma * n01.y,
@@ -25,6 +32,8 @@ fn wind_init(p: TrajIn, id: u32) -> WindState {
         unit * n4,
         -1.0,
         0.0,
+        zw.x,
+        zw.y,
     );
 }
 
@@ -48,6 +57,14 @@ fn wind_step(p: TrajIn, s: WindState, id: u32, k: u32) -> WindState {
         gust_t = 0.0;
         gust_amp = p.gust_amplitude * (0.5 + uniform01(b.w));
     }
+    var z1 = s.z1;
+    var z2 = s.z2;
+    if (P.vertical_on != 0u) {
+        let c = draw(id, STREAM_STEP_W, k);
+        let m = normal_pair(c.x, c.y);
+        z1 = p.phi_w0 * s.z1 + p.phi_w1 * s.z2 + p.chol_w0 * m.x;
+        z2 = p.phi_w2 * s.z1 + p.phi_w3 * s.z2 + p.chol_w1 * m.x + p.chol_w2 * m.y;
+    }
     return WindState(
         p.drift_speed_a * s.drift_speed + p.drift_speed_b * n01.x,
         p.drift_dir_a * s.drift_dir + p.drift_dir_b * n01.y,
@@ -56,11 +73,17 @@ fn wind_step(p: TrajIn, s: WindState, id: u32, k: u32) -> WindState {
         x2,
         gust_t,
         gust_amp,
+        z1,
+        z2,
     );
 }
 
 fn turb_v(p: TrajIn, s: WindState) -> f32 {
     return p.turb_v_gain * (s.x1 + 1.7320508 * s.x2);
+}
+
+fn turb_w(p: TrajIn, s: WindState) -> f32 {
+    return p.turb_w_gain * (s.z1 + 1.7320508 * s.z2);
 }
 
 fn gust(p: TrajIn, s: WindState) -> f32 {

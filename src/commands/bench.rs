@@ -149,6 +149,7 @@ fn bench_kernel(path: &Path, json: bool) -> Result<()> {
                 wind[i],
                 dt,
                 &ctx.tether,
+                &ctx.vertical,
                 &ts,
             )
             .0;
@@ -176,6 +177,7 @@ fn bench_kernel(path: &Path, json: bool) -> Result<()> {
                 w,
                 L::splat(dt),
                 &ctx.tether,
+                &ctx.vertical,
                 &lts,
             )
             .0;

@@ -55,11 +55,11 @@ pub fn wind(
         w.write_all(WIND_SAMPLE_HEADER)?;
         for id in 0..trajectories {
             let p = WindParams::<f64>::new(&trajectory_wind(plan, id), dt);
-            let mut s = wind_init(&p, key, id);
+            let mut s = wind_init(&p, key, id, plan.vertical.is_some());
             let mut j = p.record_start;
             for k in 0..=plan.steps() {
                 if k > 0 {
-                    s = wind_step(&p, &s, key, id, k);
+                    s = wind_step(&p, &s, key, id, k, plan.vertical.is_some());
                 }
                 let mean = mean_wind(&p, 0, &record, &mut j, k);
                 if k % stride == 0 {

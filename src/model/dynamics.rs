@@ -8,6 +8,8 @@
 //!     (m + A) vdot = P + F + (rho Vol + A) wdot - Adot u_r,
 //!     Adot u_r = R r (a1 - a2) (y2, y1)  with body components y = R^T u_r.
 //! The Munk moment is part of the aerodynamic table and is not added here.
+//! With the vertical balance on, the altitude and its rate join the state
+//! (`vertical::vertical_acc`); else they stay as they start.
 //! `derivative` and `rk4_step` are the twins of the WGSL functions.
 
 use crate::model::aero::{Lookup, TableRow};
@@ -15,6 +17,7 @@ use crate::model::num::{lanes, Num};
 use crate::model::real::{fast_atan2, Real, V2};
 pub use crate::model::state::{Controls, State};
 use crate::model::tether::{tether_force, TetherParams, TetherStep};
+use crate::model::vertical::{vertical_acc, VerticalParams};
 
 lanes! {
 /// Mass constants of one trajectory (or N) in the working precision.
@@ -71,6 +74,8 @@ pub struct Deriv<T: Num> {
     pub yaw_rate: T,
     pub acc: V2<T>,
     pub yaw_acc: T,
+    pub vz: T,
+    pub acc_z: T,
 }
 
 /// Relative airflow seen by the hull.
@@ -136,8 +141,9 @@ pub fn aero_force_at<T: Num>(
 }
 
 /// State derivative under controls `c`, wind `w` and wind rate `dw` (m/s^2),
-/// with the tether (if any) `tau` seconds into the step. Returns the
-/// derivative and the table's fallback mask at this evaluation.
+/// with the tether (if any) and the vertical balance `tau` seconds into the
+/// step. Returns the derivative and the table's fallback mask at this
+/// evaluation.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn derivative<T: Num>(
@@ -148,6 +154,7 @@ pub fn derivative<T: Num>(
     w: V2<T>,
     dw: V2<T>,
     tp: &TetherParams<T::R>,
+    vp: &VerticalParams<T::R>,
     ts: &TetherStep<T>,
     tau: T,
 ) -> (Deriv<T>, T) {
@@ -165,12 +172,23 @@ pub fn derivative<T: Num>(
     let acc = axis.scale(b1 / body.mass_axial) + left.scale(b2 / body.mass_lateral);
     let m_thrust = (c.f2 - c.f1) * body.arm;
     let m_damp = body.yaw_damping * air.speed * r;
+    let (vz, acc_z) = if vp.on {
+        let wz = ts.wz + ts.dwz * tau;
+        (
+            s.vz,
+            vertical_acc(vp, body, s, ts.lift, line.pull_down, wz, ts.dwz),
+        )
+    } else {
+        (T::zero(), T::zero())
+    };
     (
         Deriv {
             vel: s.vel,
             yaw_rate: r,
             acc,
             yaw_acc: (m_aero + m_thrust + line.moment - m_damp) / body.inertia,
+            vz,
+            acc_z,
         },
         mask,
     )
@@ -183,6 +201,8 @@ fn advance<T: Num>(s: &State<T>, d: &Deriv<T>, h: T) -> State<T> {
         heading: s.heading + d.yaw_rate * h,
         vel: s.vel + d.acc.scale(h),
         yaw_rate: s.yaw_rate + d.yaw_acc * h,
+        z: s.z + d.vz * h,
+        vz: s.vz + d.acc_z * h,
     }
 }
 
@@ -201,16 +221,19 @@ pub fn rk4_step<T: Num>(
     w1: V2<T>,
     dt: T,
     tp: &TetherParams<T::R>,
+    vp: &VerticalParams<T::R>,
     ts: &TetherStep<T>,
 ) -> (State<T>, T) {
     let half = T::c(0.5) * dt;
     let dw = (w1 - w0).scale(T::one() / dt);
     let wm = (w0 + w1).scale(T::c(0.5));
     let z = T::zero();
-    let (k1, mask) = derivative(table, body, s, c, w0, dw, tp, ts, z);
-    let (k2, _) = derivative(table, body, &advance(s, &k1, half), c, wm, dw, tp, ts, half);
-    let (k3, _) = derivative(table, body, &advance(s, &k2, half), c, wm, dw, tp, ts, half);
-    let (k4, _) = derivative(table, body, &advance(s, &k3, dt), c, w1, dw, tp, ts, dt);
+    let stage =
+        |s: &State<T>, w: V2<T>, tau: T| derivative(table, body, s, c, w, dw, tp, vp, ts, tau);
+    let (k1, mask) = stage(s, w0, z);
+    let (k2, _) = stage(&advance(s, &k1, half), wm, half);
+    let (k3, _) = stage(&advance(s, &k2, half), wm, half);
+    let (k4, _) = stage(&advance(s, &k3, dt), w1, dt);
     let sixth = dt / T::c(6.0);
     let two = T::c(2.0);
     let comb = |a: T, b: T, c: T, d: T| (a + two * (b + c) + d) * sixth;
@@ -227,6 +250,8 @@ pub fn rk4_step<T: Num>(
                 comb(k1.acc.y, k2.acc.y, k3.acc.y, k4.acc.y),
             ),
         yaw_rate: s.yaw_rate + comb(k1.yaw_acc, k2.yaw_acc, k3.yaw_acc, k4.yaw_acc),
+        z: s.z + comb(k1.vz, k2.vz, k3.vz, k4.vz),
+        vz: s.vz + comb(k1.acc_z, k2.acc_z, k3.acc_z, k4.acc_z),
     };
     (next, mask)
 }

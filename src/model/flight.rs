@@ -13,18 +13,22 @@ use crate::model::dynamics::{rk4_step, Body, Controls, State};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::num::{lanes, Mask, Num};
 use crate::model::path::{path_completed, path_nearest, path_track, PathGeom};
-use crate::model::real::{wrap_pi, Kahan, Real, V2};
+use crate::model::real::{fast_atan2, wrap_pi, Kahan, Real, V2};
 pub use crate::model::result::{
     summarize, Accumulated, FlightResult, Outcome, RecordStartInfo, TetherAccumulated,
-    TetherResult, TraceRow,
+    TetherResult, TraceRow, VerticalAccumulated,
 };
 use crate::model::tether::{
-    anchor_at, tension_bin, tension_quantile, tether_force, winch_command, winch_power, winch_reel,
-    TetherParams, TetherStep, TENSION_BINS,
+    anchor_at, starting_length, tension_bin, tension_quantile, tether_force, winch_command,
+    winch_power, winch_reel, TetherParams, TetherStep, TENSION_BINS,
+};
+use crate::model::vertical::{
+    buoyancy_command, buoyancy_lift, elevation_bin, elevation_quantile, VerticalParams,
+    ELEVATION_BINS,
 };
 use crate::model::wind::generator::WindState;
 use crate::model::wind::generator::{
-    mean_wind, record_points, wind_init, wind_step, wind_vector, RecordPoint, WindParams,
+    mean_wind, record_points, turb_w, wind_init, wind_step, wind_vector, RecordPoint, WindParams,
 };
 use crate::model::wind::TrajectoryWind;
 use crate::model::Plan;
@@ -53,6 +57,8 @@ pub struct Context<'a, R> {
     pub record: Vec<RecordPoint<R>>,
     /// The tether (`on` false for a free aerostat).
     pub tether: TetherParams<R>,
+    /// The vertical balance (`on` false: the altitude pinned).
+    pub vertical: VerticalParams<R>,
 }
 
 impl<'a, R: Real> Context<'a, R> {
@@ -101,6 +107,7 @@ impl<'a, R: Real> Context<'a, R> {
                 .as_ref()
                 .map_or_else(Vec::new, |m| record_points(m)),
             tether: TetherParams::new(plan, origin),
+            vertical: VerticalParams::new(plan),
         }
     }
 }
@@ -109,6 +116,7 @@ impl<'a, R: Real> Context<'a, R> {
 #[inline(always)]
 fn finite<T: Num>(s: &State<T>) -> T::Mask {
     (s.pos.x + s.pos.y + s.heading + s.vel.x + s.vel.y + s.yaw_rate).is_finite()
+        & (s.z + s.vz).is_finite()
 }
 
 /// The engines' electrical power and their thrust's work rate, W.
@@ -130,6 +138,7 @@ fn trace_row<R: Real>(
     c: &Controls<R>,
     e: R,
     tether: Option<(R, R)>,
+    vertical: Option<(R, R, R)>,
 ) -> TraceRow {
     TraceRow {
         t_s: t,
@@ -146,6 +155,11 @@ fn trace_row<R: Real>(
         cross_track_m: e.f64(),
         tension_n: tether.map(|t| t.0.f64()),
         line_length_m: tether.map(|t| t.1.f64()),
+        altitude_m: vertical.map(|v| v.0.f64()),
+        elevation_deg: vertical
+            .filter(|_| tether.is_some())
+            .map(|v| v.1.f64().to_degrees()),
+        free_lift_n: vertical.map(|v| v.2.f64()),
     }
 }
 
@@ -220,6 +234,27 @@ pub struct Flight<T: Num> {
     pub slack_steps: T::Each<u32>,
     pub winch_energy: Kahan<T>,
     pub tension_hist: T::Each<[u32; TENSION_BINS]>,
+    /// Vertical balance: the free lift in force, N, and its command, the
+    /// vertical wind at the step boundary, m/s, the line's elevation at
+    /// the anchor there, rad; the integral of the squared altitude error,
+    /// m^2 s, its largest size, m, the lowest altitude, m, the line's
+    /// lowest and highest elevation, rad, and its histogram, the free
+    /// lift's extremes, N, and the buoyancy control's energy, J.
+    pub lift: T,
+    pub lift_cmd: T,
+    /// The buoyancy control's filtered command before its range, N.
+    pub lift_ff: T,
+    pub wz0: T,
+    pub elevation: T,
+    pub alt_e2: Kahan<T>,
+    pub max_alt_e: T,
+    pub min_alt: T,
+    pub min_elev: T,
+    pub max_elev: T,
+    pub elev_hist: T::Each<[u32; ELEVATION_BINS]>,
+    pub min_lift: T,
+    pub max_lift: T,
+    pub buoyancy_energy: Kahan<T>,
 }
 }
 
@@ -292,7 +327,8 @@ impl<R: Real> TrajectoryConsts<R> {
 /// The state of trajectory `id` at t = 0: at rest on the first waypoint,
 /// nose into the initial wind.
 pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32) -> Flight<R> {
-    let ws = wind_init(&tc.wind, ctx.plan.key(), id);
+    let vp = &ctx.vertical;
+    let ws = wind_init(&tc.wind, ctx.plan.key(), id, vp.on);
     let mut record_j = tc.wind.record_start;
     let w0 = wind_vector(
         &tc.wind,
@@ -310,6 +346,13 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         heading,
         vel: V2::zero(),
         yaw_rate: R::zero(),
+        z: vp.target,
+        vz: R::zero(),
+    };
+    let wz0 = if vp.on {
+        turb_w(&tc.wind, &ws)
+    } else {
+        R::zero()
     };
     let mut mseg = 0usize;
     let near = path_nearest(&ctx.path, &mut mseg, R::zero(), s.pos, true);
@@ -320,16 +363,33 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
     } else if tp.on {
         let at_rest = TetherStep {
             anchor: anchor_at(tp, R::zero()),
-            anchor_vel: V2::zero(),
             l0: R::one(),
-            reel: R::zero(),
+            lift: vp.lift,
+            ..TetherStep::default()
         };
-        tether_force(tp, &at_rest, &s, w0, R::zero())
-            .length
+        let line = tether_force(tp, &at_rest, &s, w0, R::zero());
+        starting_length(tp, line.length, line.horizontal / line.length)
             .max(tp.l_min)
             .min(tp.l_max)
     } else {
         R::zero()
+    };
+    let (elevation, lift_ff, tension) = if tp.on {
+        let at = TetherStep {
+            anchor: anchor_at(tp, R::zero()),
+            l0,
+            lift: vp.lift,
+            wz: wz0,
+            ..TetherStep::default()
+        };
+        let line = tether_force(tp, &at, &s, w0, R::zero());
+        (
+            fast_atan2(line.height, line.horizontal),
+            line.pull_down,
+            line.tension,
+        )
+    } else {
+        (R::zero(), R::zero(), R::zero())
     };
     Flight {
         k: 0,
@@ -362,11 +422,25 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         reel: R::zero(),
         reel_cmd: R::zero(),
         max_tension: R::zero(),
-        tension: R::zero(),
+        tension,
         min_margin: tp.free_lift,
         slack_steps: 0,
         winch_energy: Kahan::default(),
         tension_hist: [0; TENSION_BINS],
+        lift: vp.lift,
+        lift_cmd: vp.lift,
+        lift_ff,
+        wz0,
+        elevation,
+        alt_e2: Kahan::default(),
+        max_alt_e: R::zero(),
+        min_alt: s.z,
+        min_elev: elevation,
+        max_elev: elevation,
+        elev_hist: [0; ELEVATION_BINS],
+        min_lift: vp.lift,
+        max_lift: vp.lift,
+        buoyancy_energy: Kahan::default(),
     }
 }
 
@@ -376,6 +450,9 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
 pub struct StepInput<T: Num> {
     pub ts: TetherStep<T>,
     pub w1: V2<T>,
+    /// The vertical wind at the step's end, m/s (0 with the vertical
+    /// balance off).
+    pub wz1: T,
 }
 
 /// Integrates step `f.k` (from t_k to t_k+1) of each trajectory where
@@ -398,6 +475,7 @@ pub fn flight_step<T: Num>(
         input.w1,
         T::splat(ctx.dt),
         &ctx.tether,
+        &ctx.vertical,
         &input.ts,
     );
     step_end(ctx, f, &input, next, mask, active);
@@ -432,6 +510,8 @@ pub fn tether_step<T: Num>(ctx: &Context<T::R>, f: &Flight<T>) -> TetherStep<T> 
     let mut ts = TetherStep {
         l0: f.l0,
         reel: f.reel,
+        lift: f.lift,
+        wz: f.wz0,
         ..TetherStep::default()
     };
     if tp.on {
@@ -479,6 +559,12 @@ pub fn step_guide<T: Num>(
         let cmd = winch_command(tp, ts, &f.s, &track, &line, f.abandoned);
         f.reel_cmd = T::select(m, cmd, f.reel_cmd);
     }
+    let vp = &ctx.vertical;
+    if vp.control {
+        let cmd = buoyancy_command(vp, &f.s, line.pull_down, f.lift_ff);
+        f.lift_cmd = T::select(m, cmd, f.lift_cmd);
+        f.lift_ff = T::select(m, cmd, f.lift_ff);
+    }
     a
 }
 
@@ -520,7 +606,7 @@ pub fn step_wind<T: Num>(
     for i in 0..T::LANES {
         *T::get_mut(&mut k1, i) += 1;
     }
-    let next = wind_step(&tc.wind, &f.ws, ctx.plan.key(), tc.id, k1);
+    let next = wind_step(&tc.wind, &f.ws, ctx.plan.key(), tc.id, k1, ctx.vertical.on);
     let ws = &f.ws;
     f.ws = WindState {
         drift_speed: T::select(m, next.drift_speed, ws.drift_speed),
@@ -530,14 +616,23 @@ pub fn step_wind<T: Num>(
         x2: T::select(m, next.x2, ws.x2),
         gust_t: T::select(m, next.gust_t, ws.gust_t),
         gust_amp: T::select(m, next.gust_amp, ws.gust_amp),
+        z1: T::select(m, next.z1, ws.z1),
+        z2: T::select(m, next.z2, ws.z2),
     };
     let mean = step_mean_wind(ctx, tc, f, m);
     let w1 = wind_vector(&tc.wind, &next, mean);
-    StepInput { ts, w1 }
+    let mut ts = ts;
+    let mut wz1 = T::zero();
+    if ctx.vertical.on {
+        wz1 = turb_w(&tc.wind, &next);
+        ts.dwz = (wz1 - f.wz0) / T::splat(ctx.dt);
+    }
+    StepInput { ts, w1, wz1 }
 }
 
 /// The winch's reel speed over the step of tether `ts` in the trajectories
-/// `m`, and the tether with it.
+/// `m`, and the free lift the buoyancy control gives the step, and the
+/// tether with them (`step_end` takes the free lift on).
 #[inline(always)]
 pub fn step_reel<T: Num>(
     ctx: &Context<T::R>,
@@ -551,6 +646,9 @@ pub fn step_reel<T: Num>(
         let reel = winch_reel(tp, f.reel, f.reel_cmd, f.l0, T::splat(ctx.dt));
         f.reel = T::select(m, reel, f.reel);
         ts.reel = f.reel;
+    }
+    if ctx.vertical.control {
+        ts.lift = buoyancy_lift(&ctx.vertical, f.lift, f.lift_cmd);
     }
     ts
 }
@@ -604,6 +702,7 @@ pub fn step_end<T: Num>(
     let dt = T::splat(ctx.dt);
     let half_dt = T::c(0.5) * dt;
     let tp = &ctx.tether;
+    let vp = &ctx.vertical;
     let (ts, w1) = (input.ts, input.w1);
     let mut next = next;
     next.heading = wrap_pi(next.heading);
@@ -628,13 +727,21 @@ pub fn step_end<T: Num>(
         // times reel-in speed, the paper's work term).
         let t0 = tether_force(tp, &ts, &f.s, f.w0, zero).tension;
         let end = tether_force(tp, &ts, &next, w1, dt);
-        let free_lift = T::splat(tp.free_lift);
+        let free_lift = if vp.on {
+            ts.lift
+        } else {
+            T::splat(tp.free_lift)
+        };
         // The step on which the line's pull exceeds the free lift is flown:
         // its state, energy and (negative) lift margin are the flight's last.
-        let pulled = end.pull_down.gt(free_lift);
-        for i in 0..T::LANES {
-            if go.lane(i) && pulled.lane(i) {
-                *T::get_mut(&mut end_state, i) = Some(Outcome::PulledDown);
+        // With the vertical balance on, the pull moves the aerostat instead
+        // and the floor ends the flight.
+        if !vp.on {
+            let pulled = end.pull_down.gt(free_lift);
+            for i in 0..T::LANES {
+                if go.lane(i) && pulled.lane(i) {
+                    *T::get_mut(&mut end_state, i) = Some(Outcome::PulledDown);
+                }
             }
         }
         let e_w = half_dt * (winch_power(tp, t0, ts.reel) + winch_power(tp, end.tension, ts.reel));
@@ -660,6 +767,40 @@ pub fn step_end<T: Num>(
                 }
             }
         }
+        if vp.on {
+            let elevation = fast_atan2(end.height, end.horizontal);
+            f.elevation = T::select(go, elevation, f.elevation);
+            f.min_elev = T::select(go, f.min_elev.min(elevation), f.min_elev);
+            f.max_elev = T::select(go, f.max_elev.max(elevation), f.max_elev);
+            for i in 0..T::LANES {
+                if go.lane(i) {
+                    T::get_mut(&mut f.elev_hist, i)[elevation_bin(elevation.lane(i))] += 1;
+                }
+            }
+        }
+    }
+    if vp.on {
+        let below = next.z.lt(T::splat(vp.floor));
+        for i in 0..T::LANES {
+            if go.lane(i) && below.lane(i) {
+                *T::get_mut(&mut end_state, i) = Some(Outcome::PulledDown);
+            }
+        }
+        let target = T::splat(vp.target);
+        let (e0, e1) = (f.s.z - target, next.z - target);
+        f.alt_e2.add_where(half_dt * (e0 * e0 + e1 * e1), go);
+        f.max_alt_e = T::select(go, f.max_alt_e.max(e1.abs()), f.max_alt_e);
+        f.min_alt = T::select(go, f.min_alt.min(next.z), f.min_alt);
+        if vp.control {
+            let e_b = T::splat(vp.cost) * (ts.lift - f.lift).abs();
+            f.buoyancy_energy.add_where(e_b, go);
+            f.energy.add_where(e_b, go);
+            f.work.add_where(e_b, go);
+            f.lift = T::select(go, ts.lift, f.lift);
+            f.min_lift = T::select(go, f.min_lift.min(ts.lift), f.min_lift);
+            f.max_lift = T::select(go, f.max_lift.max(ts.lift), f.max_lift);
+        }
+        f.wz0 = T::select(go, input.wz1, f.wz0);
     }
     f.energy.add_where(half_dt * (f.p0 + p1), go);
     f.work.add_where(half_dt * (f.wr0 + wr1), go);
@@ -710,6 +851,8 @@ pub fn step_end<T: Num>(
         heading: T::select(go, next.heading, f.s.heading),
         vel: V2::select(go, next.vel, f.s.vel),
         yaw_rate: T::select(go, next.yaw_rate, f.s.yaw_rate),
+        z: T::select(go, next.z, f.s.z),
+        vz: T::select(go, next.vz, f.s.vz),
     };
     f.w0 = V2::select(go, w1, f.w0);
     f.p0 = T::select(go, p1, f.p0);
@@ -743,6 +886,7 @@ pub fn flight_trace_row<R: Real>(ctx: &Context<R>, f: &Flight<R>) -> TraceRow {
         &f.c,
         f.path_error,
         ctx.tether.on.then_some((f.tension, f.l0)),
+        ctx.vertical.on.then_some((f.s.z, f.elevation, f.lift)),
     )
 }
 
@@ -775,6 +919,21 @@ pub fn flight_result<R: Real>(
                 p99_tension_n: tension_quantile(&f.tension_hist, f.flown, 0.99),
                 slack_steps: f.slack_steps,
                 min_margin_n: f.min_margin.f64(),
+            }),
+            vertical: ctx.vertical.on.then(|| VerticalAccumulated {
+                alt_e2: f.alt_e2.sum.f64(),
+                max_alt_error_m: f.max_alt_e.f64(),
+                min_altitude_m: f.min_alt.f64(),
+                elevation_deg: ctx.tether.on.then(|| {
+                    [
+                        f.min_elev.f64().to_degrees(),
+                        elevation_quantile(&f.elev_hist, 0.5),
+                        f.max_elev.f64().to_degrees(),
+                    ]
+                }),
+                min_free_lift_n: f.min_lift.f64(),
+                max_free_lift_n: f.max_lift.f64(),
+                buoyancy_energy_j: f.buoyancy_energy.sum.f64(),
             }),
         },
     )

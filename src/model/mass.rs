@@ -55,16 +55,21 @@ pub struct MassProps {
 }
 
 impl MassProps {
-    /// Mass properties of `design` in air of density `rho` (kg/m^3).
+    /// Mass properties of `design` in air of density `rho` (kg/m^3) with
+    /// free lift `free_lift_n` (N): unless the design gives its mass, the
+    /// aerostat weighs its displaced air less its free lift, m = rho Vol -
+    /// FL / g (MODEL.md section 15).
     ///
     /// The non-payload mass is spread as a uniform solid ellipsoid (yaw
     /// inertia m (a^2 + b^2) / 5); the payload sits at G. The added inertia is
     /// k' times the yaw inertia of the displaced air taken as the same solid.
-    pub fn new(design: &Design, rho: f64) -> Self {
+    pub fn new(design: &Design, rho: f64, free_lift_n: f64) -> Self {
         let hull = &design.hull;
         let vol = hull.volume_m3();
         let displaced = rho * vol;
-        let mass = design.mass_kg.unwrap_or(displaced);
+        let mass = design
+            .mass_kg
+            .unwrap_or(displaced - free_lift_n / crate::model::vertical::G_MPS2);
         let (a, b) = (hull.semi_length_m, hull.semi_diameter_m);
         let shell = (a * a + b * b) / 5.0;
         let inertia = (mass - design.payload_kg).max(0.0) * shell;
@@ -106,7 +111,7 @@ mod tests {
     #[test]
     fn neutral_buoyancy_mass() {
         let d = Design::reference();
-        let m = MassProps::new(&d, 1.2);
+        let m = MassProps::new(&d, 1.2, 0.0);
         assert!((d.hull.volume_m3() - 56.55).abs() < 0.01);
         assert!((m.mass_kg - 1.2 * 56.549).abs() < 0.01);
         assert!(m.added_lateral_kg > 10.0 * m.added_axial_kg);

@@ -20,6 +20,7 @@ pub mod real;
 pub mod result;
 pub mod state;
 pub mod tether;
+pub mod vertical;
 pub mod wind;
 
 use aero::AeroTable;
@@ -60,6 +61,8 @@ pub struct Plan {
     pub first_id: u32,
     /// The tether, for a tethered design.
     pub tether: Option<tether::Tether>,
+    /// The vertical balance (`None`: the altitude pinned).
+    pub vertical: Option<vertical::Vertical>,
 }
 
 impl Plan {
@@ -77,7 +80,7 @@ impl Plan {
         trajectories: u32,
     ) -> Self {
         let rho = atmosphere::glenn(design.altitude_m).density_kg_m3;
-        let mass = MassProps::new(&design, rho);
+        let mass = MassProps::new(&design, rho, 0.0);
         Self {
             design,
             rho_kg_m3: rho,
@@ -92,6 +95,29 @@ impl Plan {
             trajectories,
             first_id: 0,
             tether: None,
+            vertical: None,
+        }
+    }
+
+    /// Gives the plan its tether and vertical balance; the mass follows the
+    /// free lift (`MassProps::new`).
+    pub fn set_balance(
+        &mut self,
+        tether: Option<tether::Tether>,
+        vertical: Option<vertical::Vertical>,
+    ) {
+        self.tether = tether;
+        self.vertical = vertical;
+        self.mass = MassProps::new(&self.design, self.rho_kg_m3, self.free_lift_n());
+    }
+
+    /// The design's free lift at the start, N: the vertical balance's, else
+    /// the tether's, else 0 (neutral buoyancy).
+    pub fn free_lift_n(&self) -> f64 {
+        match (&self.vertical, &self.tether) {
+            (Some(v), _) => v.free_lift_n,
+            (None, Some(t)) => t.free_lift_n,
+            (None, None) => 0.0,
         }
     }
     pub fn key(&self) -> [u32; 2] {

@@ -91,6 +91,28 @@ pub struct FlightResult {
     pub start: Option<RecordStartInfo>,
     /// Tethered flight: the line's loads and the winch's energy.
     pub tether: Option<TetherResult>,
+    /// The vertical balance on: altitude, line elevation and buoyancy.
+    pub vertical: Option<VerticalResult>,
+}
+
+/// The vertical columns of a trajectory flown with the vertical balance.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VerticalResult {
+    /// RMS over time and largest size of the altitude less the mission
+    /// altitude, m, and the lowest altitude, m.
+    pub rms_altitude_error_m: f64,
+    pub max_altitude_error_m: f64,
+    pub min_altitude_m: f64,
+    /// Tethered: the line's elevation at the anchor, deg: lowest, median
+    /// over the flight time (2-degree histogram), highest.
+    pub min_elevation_deg: f64,
+    pub median_elevation_deg: f64,
+    pub max_elevation_deg: f64,
+    /// Smallest and largest free lift in force, N.
+    pub min_free_lift_n: f64,
+    pub max_free_lift_n: f64,
+    /// The buoyancy control's energy (included in `energy_j`), J.
+    pub buoyancy_energy_j: f64,
 }
 
 /// The tether columns of a tethered trajectory.
@@ -127,6 +149,25 @@ pub struct TraceRow {
     /// paid out, m.
     pub tension_n: Option<f64>,
     pub line_length_m: Option<f64>,
+    /// The vertical balance on: altitude of G, m, the line's elevation at
+    /// the anchor (tethered), deg, and the free lift in force, N.
+    pub altitude_m: Option<f64>,
+    pub elevation_deg: Option<f64>,
+    pub free_lift_n: Option<f64>,
+}
+
+/// Vertical accumulators at the end of a flight.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VerticalAccumulated {
+    /// Integral of the squared altitude error, m^2 s.
+    pub alt_e2: f64,
+    pub max_alt_error_m: f64,
+    pub min_altitude_m: f64,
+    /// Tethered: lowest, median and highest elevation, deg.
+    pub elevation_deg: Option<[f64; 3]>,
+    pub min_free_lift_n: f64,
+    pub max_free_lift_n: f64,
+    pub buoyancy_energy_j: f64,
 }
 
 /// Tether accumulators at the end of a flight.
@@ -158,6 +199,7 @@ pub struct Accumulated {
     pub flown: u32,
     pub outcome: Outcome,
     pub tether: Option<TetherAccumulated>,
+    pub vertical: Option<VerticalAccumulated>,
 }
 
 /// Turns accumulators into the reported metrics (in f64, for every backend).
@@ -194,6 +236,20 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
             winch_energy_j: t.winch_energy_j,
             min_lift_margin_n: t.min_margin_n,
         }),
+        vertical: a.vertical.map(|v| {
+            let e = v.elevation_deg.unwrap_or([f64::NAN; 3]);
+            VerticalResult {
+                rms_altitude_error_m: (v.alt_e2 / t).sqrt(),
+                max_altitude_error_m: v.max_alt_error_m,
+                min_altitude_m: v.min_altitude_m,
+                min_elevation_deg: e[0],
+                median_elevation_deg: e[1],
+                max_elevation_deg: e[2],
+                min_free_lift_n: v.min_free_lift_n,
+                max_free_lift_n: v.max_free_lift_n,
+                buoyancy_energy_j: v.buoyancy_energy_j,
+            }
+        }),
     }
 }
 
@@ -225,7 +281,7 @@ pub struct RecordStartInfo {
 }
 
 /// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
-pub const TRAJECTORY_COLUMNS: [&str; 27] = [
+pub const TRAJECTORY_COLUMNS: [&str; 36] = [
     "id",
     "outcome",
     "energy_j",
@@ -253,4 +309,13 @@ pub const TRAJECTORY_COLUMNS: [&str; 27] = [
     "slack_frac",
     "winch_energy_j",
     "min_lift_margin_n",
+    "rms_altitude_error_m",
+    "max_altitude_error_m",
+    "min_altitude_m",
+    "min_elevation_deg",
+    "median_elevation_deg",
+    "max_elevation_deg",
+    "min_free_lift_n",
+    "max_free_lift_n",
+    "buoyancy_energy_j",
 ];

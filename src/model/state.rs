@@ -18,6 +18,11 @@ pub struct State<T: Num> {
     pub vel: V2<T>,
     /// Yaw rate, rad/s.
     pub yaw_rate: T,
+    /// Altitude of G above the anchor's ground, m, and its rate (up), m/s:
+    /// integrated with the vertical balance on (`vertical::VerticalParams`),
+    /// else held at the flight altitude and 0.
+    pub z: T,
+    pub vz: T,
 }
 }
 

@@ -1,17 +1,26 @@
-//! The tether and its winch: one massless, straight, elastic line from an
-//! anchor on the ground (fixed, or a vehicle driving a ground polyline) to an
-//! attachment point on the hull axis at the flight altitude (MODEL.md
-//! section 13; Lambert & Nahon's tethered aerostat and KiteModels.jl's KPS3
-//! reduce to this with one segment).
+//! The tether and its winch: one elastic line from an anchor on the ground
+//! (fixed, or a vehicle driving a ground polyline) to an attachment point
+//! on the hull axis at the aerostat's altitude (MODEL.md sections 13 and
+//! 15).
 //!
 //! With the attachment point P at horizontal offset r from the anchor A and
-//! altitude h, the line's length is L = sqrt(|r|^2 + h^2) and its tension
+//! altitude h (the state's with the vertical balance on, else the flight
+//! altitude), the chord is L = sqrt(|r|^2 + h^2); L0 is the unstretched
+//! length the winch pays out. A massless line is straight: its tension is
 //! T = EA (L - L0) / L0 + c (dL/dt - dL0/dt) while L > L0, floored at zero
-//! (never compressive), zero when L <= L0 (slack); L0 is the unstretched
-//! length the winch pays out. The line pulls P towards A: its horizontal
-//! part -T r / L acts on the planar equations (force, and moment about G
-//! through the attachment point's lever), its vertical part T h / L is what
-//! the aerostat's free lift must carry. The line's normal drag, the
+//! (never compressive), zero when L <= L0 (slack), and it pulls P towards
+//! A. A line with weight w per unit length hangs in Irvine's elastic
+//! catenary (Cable Structures, 1981), solved at every evaluation for the
+//! horizontal and vertical tension (H, V) at P that put P at (|r|, h)
+//! (`catenary`); its damping acts on the strain rate, the chord's rate
+//! times the part of the chord's compliance that is the line's stretch.
+//! The catenary is quasi-static (the line's own waves, at several hertz on
+//! these lines, are faster than the aerostat's motion): a few Newton steps
+//! per evaluation instead of a lumped-mass line's stiff states and short
+//! steps. The line's pull at P, horizontal -H r / |r| on the planar
+//! equations (force, and moment about G through the attachment point's
+//! lever) and vertical V down, is what the free lift carries. Its normal
+//! drag, the
 //! integral of 0.5 rho C_d d v_n^2 along it with the relative wind taken
 //! uniform at the flight altitude's (conservative: the wind is weaker
 //! lower down) and the line moving as the mean of its ends, is lumped half
@@ -56,6 +65,8 @@ pub struct Tether {
     /// Line diameter, m, and normal drag coefficient.
     pub diameter_m: f64,
     pub drag_coefficient: f64,
+    /// Mass per unit length, kg/m (0: a massless, straight line).
+    pub mass_per_length_kg_m: f64,
     /// Free lift of the aerostat (buoyancy minus weight), N.
     pub free_lift_n: f64,
     /// Winch reel speed and acceleration limits, m/s and m/s^2.
@@ -127,6 +138,11 @@ pub struct AnchorSegment<R> {
 pub struct TetherParams<R> {
     /// Whether the design is tethered (all else zero when not).
     pub on: bool,
+    /// Whether the attachment point's altitude is the state's (the vertical
+    /// balance on) rather than `height`.
+    pub vertical: bool,
+    /// The line's weight per unit length, N/m (0: massless).
+    pub weight: R,
     /// Attachment point ahead of G along the hull axis, m.
     pub arm: R,
     /// Altitude of the attachment point above the anchor, m.
@@ -136,6 +152,9 @@ pub struct TetherParams<R> {
     /// 0.5 rho C_d d, kg/m^2.
     pub drag_k: R,
     pub free_lift: R,
+    /// The free lift the winch's tension ceiling is a share of, N: the
+    /// buoyancy control's most when there is one, else the design's.
+    pub ceiling_lift: R,
     pub reel_max: R,
     /// Reel speed change per step, m/s.
     pub reel_step: R,
@@ -187,12 +206,20 @@ impl<R: Real> TetherParams<R> {
         let dt = plan.mission.step_s;
         Self {
             on: true,
+            vertical: plan.vertical.is_some(),
+            weight: R::c(t.mass_per_length_kg_m * crate::model::vertical::G_MPS2),
             arm: R::c(plan.design.hull.cg_from_nose_m - t.attach_from_nose_m),
             height: R::c(plan.design.altitude_m),
             ea: R::c(t.ea_n),
             damping: R::c(t.damping_n_s_per_m),
             drag_k: R::c(0.5 * plan.rho_kg_m3 * t.drag_coefficient * t.diameter_m),
             free_lift: R::c(t.free_lift_n),
+            ceiling_lift: R::c(
+                plan.vertical
+                    .as_ref()
+                    .and_then(|v| v.buoyancy.as_ref())
+                    .map_or(t.free_lift_n, |b| b.max_free_lift_n),
+            ),
             reel_max: R::c(t.reel_speed_mps),
             reel_step: R::c(t.reel_accel_mps2 * dt),
             l_min: R::c(MIN_LENGTH_M),
@@ -212,12 +239,15 @@ impl<R: Real> TetherParams<R> {
     pub fn off() -> Self {
         Self {
             on: false,
+            vertical: false,
+            weight: R::zero(),
             arm: R::zero(),
             height: R::zero(),
             ea: R::zero(),
             damping: R::zero(),
             drag_k: R::zero(),
             free_lift: R::zero(),
+            ceiling_lift: R::zero(),
             reel_max: R::zero(),
             reel_step: R::zero(),
             l_min: R::zero(),
@@ -247,16 +277,134 @@ pub fn anchor_at<R: Real>(tp: &TetherParams<R>, t: R) -> V2<R> {
 }
 
 lanes! {
-/// The tether during one integration step: the anchor at the step's start
-/// and its velocity over the step (the chord), the unstretched length at
-/// the start and the reel speed held over the step.
+/// The tether and the vertical balance during one integration step: the
+/// anchor at the step's start and its velocity over the step (the chord),
+/// the unstretched length at the start and the reel speed held over the
+/// step; the free lift held over the step, N, and the vertical wind at the
+/// step's start, m/s, and its rate over the step, m/s^2.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TetherStep<T: Num> {
     pub anchor: V2<T>,
     pub anchor_vel: V2<T>,
     pub l0: T,
     pub reel: T,
+    pub lift: T,
+    pub wz: T,
+    pub dwz: T,
 }
+}
+
+/// Newton steps of the catenary solve: from the straight line's tension
+/// the residual falls below f32's resolution in 4 on a taut line and in 6
+/// from a slack one (`catenary_solves_irvines_equations`).
+pub const CATENARY_ITERATIONS: usize = 8;
+
+/// Irvine's elastic catenary at its upper end.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Catenary<T: Num> {
+    /// Horizontal and vertical tension at the upper end, N.
+    pub h: T,
+    pub v: T,
+    /// The line's stretch compliance L0 / EA over the chord's compliance
+    /// along itself (1 for a straight line, towards 0 as it sags).
+    pub stretch_share: T,
+}
+
+/// The cube root of `x` >= 0 to about 1e-4: x^(1/4) and four of
+/// Newton's steps (the catenary's start needs no more).
+#[inline(always)]
+fn cbrt<T: Num>(x: T) -> T {
+    let mut y = x.sqrt().sqrt().max(T::c(1e-6));
+    for _ in 0..4 {
+        y = (T::c(2.0) * y + x / (y * y)) / T::c(3.0);
+    }
+    y
+}
+
+/// asinh(y) / y for |y| up to a few: the series below 0.25 (error below
+/// 1e-8), the logarithm above, through `Real::ln_lanes` (the twin of the
+/// WGSL `ln_f32`).
+#[inline(always)]
+fn asinh_over<T: Num>(y: T) -> T {
+    let y2 = y * y;
+    let series = T::one()
+        + y2 * (T::c(-1.0 / 6.0)
+            + y2 * (T::c(3.0 / 40.0) + y2 * (T::c(-5.0 / 112.0) + y2 * T::c(35.0 / 1152.0))));
+    let a = y.abs().max(T::c(0.25));
+    let big = (a + (a * a + T::one()).sqrt()).map(|x| <T::R as Real>::ln_lanes([x])[0]) / a;
+    T::select(y.abs().lt(T::c(0.25)), series, big)
+}
+
+/// The tension (H, V) at the upper end of a line of unstretched length
+/// `l0` (m), weight `w` (N/m) and stiffness `ea` (N) whose upper end is
+/// `span` (m) along and `rise` (m) above its lower end. Irvine's equations
+///     span = H L0 / EA + (H L0 / W) [asinh a - asinh b],
+///     rise = (V - W / 2) L0 / EA + (H L0 / W) [sqrt(1 + a^2) - sqrt(1 + b^2)],
+/// a = V / H, b = (V - W) / H, W = w L0, are written without the
+/// differences of nearly equal terms that a taut line gives them (the
+/// difference of the asinh is asinh of a sqrt(1 + b^2) - b sqrt(1 + a^2),
+/// of the roots (a + b)(a - b) / (sum of the roots)), and solved by
+/// Newton's method from the straight line's tension, the horizontal
+/// tension kept within a factor 4 of its last value per step.
+#[inline(always)]
+pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T) -> Catenary<T> {
+    let one = T::one();
+    let zero = T::zero();
+    let total = w * l0;
+    let chord = (span * span + rise * rise).sqrt();
+    let cos = span / chord;
+    let sin = rise / chord;
+    // The start, from the shallow-sag cable equation chord = L0 (1 + T /
+    // EA) - b / T^2, b = q^2 chord^3 / 24 with the transverse load q = w
+    // cos: a taut line's stretch tension EA (chord - L0) / L0, a slack
+    // one's sag tension sqrt(b / (L0 - chord)), and where the two meet
+    // (chord = L0) the root (EA b / L0)^(1/3), which bounds the first
+    // from below and the second from above.
+    let q = w * cos;
+    let b = q * q * chord * chord * chord / T::c(24.0);
+    let stretch = ea * (chord - l0) / l0;
+    let sag = (b / (l0 - chord).max(T::c(1e-9) * l0)).sqrt();
+    let meet = cbrt(ea * b / l0);
+    let t0 = T::select(chord.gt(l0), stretch.max(meet), sag.min(meet));
+    let mut h = (t0 * cos).max(T::c(1e-3) * (total + one));
+    let mut v = t0 * sin + T::c(0.5) * total;
+    let inv_ea = one / ea;
+    let mut share = one;
+    for _ in 0..CATENARY_ITERATIONS {
+        let a = v / h;
+        let b = (v - total) / h;
+        let sa = (one + a * a).sqrt();
+        let sb = (one + b * b).sqrt();
+        // g = sinh(asinh a - asinh b) / W, without cancellation.
+        let same = (a * b).gt(zero);
+        let g = T::select(
+            same,
+            (a + b) / (h * (a * sb + b * sa)),
+            (a * sb - b * sa) / total,
+        );
+        let y = g * total;
+        let s_y = asinh_over(y);
+        let x = h * l0 * (inv_ea + g * s_y);
+        let z = l0 * ((v - T::c(0.5) * total) * inv_ea + (a + b) / (sa + sb));
+        let prod = sa * sb;
+        let j11 = l0 * (inv_ea + g * (s_y - one / prod));
+        let j12 = -l0 * (a + b) / (h * (sa + sb) * prod);
+        let j22 = l0 * (inv_ea + g / prod);
+        let (fx, fz) = (x - span, z - rise);
+        let det = j11 * j22 - j12 * j12;
+        let dh = (j22 * fx - j12 * fz) / det;
+        let dv = (j11 * fz - j12 * fx) / det;
+        h = (h - dh).max(T::c(0.25) * h).min(T::c(4.0) * h);
+        v = v - dv;
+        // Along the chord (cos, sin): u^T J u.
+        let along = j11 * cos * cos + T::c(2.0) * j12 * cos * sin + j22 * sin * sin;
+        share = (l0 * inv_ea / along).min(one);
+    }
+    Catenary {
+        h,
+        v,
+        stretch_share: share,
+    }
 }
 
 /// What the line does to the aerostat at one instant.
@@ -281,6 +429,10 @@ pub struct TetherLoad<T: Num> {
     /// ceiling while the line is taut (zero when slack or untethered).
     pub hold_min: T,
     pub hold_max: T,
+    /// Altitude of the attachment point above the anchor, m, and its
+    /// horizontal distance from it, m.
+    pub height: T,
+    pub horizontal: T,
 }
 
 /// The line's load on state `s` in wind `w`, `tau` seconds into the step.
@@ -302,36 +454,64 @@ pub fn tether_force<T: Num>(
     let v_attach = s.vel + axis.perp().scale(s.yaw_rate * arm);
     let anchor = ts.anchor + ts.anchor_vel.scale(tau);
     let rel = attach - anchor;
-    let h = T::splat(tp.height);
+    let h = if tp.vertical {
+        s.z
+    } else {
+        T::splat(tp.height)
+    };
     let length = (rel.dot(rel) + h * h).sqrt();
     let inv_l = T::one() / length;
-    let l_dot = rel.dot(v_attach - ts.anchor_vel) * inv_l;
+    let mut l_dot = rel.dot(v_attach - ts.anchor_vel) * inv_l;
+    if tp.vertical {
+        l_dot = l_dot + h * s.vz * inv_l;
+    }
     let l0 = ts.l0 + ts.reel * tau;
-    let stretched =
-        (T::splat(tp.ea) * (length - l0) / l0 + T::splat(tp.damping) * (l_dot - ts.reel)).max(zero);
-    let tension = T::select(length.gt(l0), stretched, zero);
+    let horizontal = rel.dot(rel).sqrt();
+    let (pull, tension, pull_v) = if tp.weight > <T::R as num_traits::Zero>::zero() {
+        // The catenary's (H, V) at P, the strain rate's damping along its
+        // tangent there, the whole never compressive.
+        let cat = catenary(horizontal, h, l0, T::splat(tp.weight), T::splat(tp.ea));
+        let top = (cat.h * cat.h + cat.v * cat.v).sqrt();
+        let damped = top + T::splat(tp.damping) * (l_dot - ts.reel) * cat.stretch_share;
+        let k = damped.max(zero) / top;
+        let radial = rel.scale(T::one() / (horizontal + T::c(1e-9)));
+        (radial.scale(cat.h * k), top * k, cat.v * k)
+    } else {
+        let stretched = (T::splat(tp.ea) * (length - l0) / l0
+            + T::splat(tp.damping) * (l_dot - ts.reel))
+            .max(zero);
+        let tension = T::select(length.gt(l0), stretched, zero);
+        (rel.scale(tension * inv_l), tension, tension * h * inv_l)
+    };
     // Normal relative wind of the line (unit vector e = (rel, h) / L),
     // drag over its length, half of it here.
     let v_rel = w - (v_attach + ts.anchor_vel).scale(T::c(0.5));
-    let along = v_rel.dot(rel) * inv_l;
+    let (along, vn_z) = if tp.vertical {
+        let vr_z = ts.wz + ts.dwz * tau - T::c(0.5) * s.vz;
+        let along = (v_rel.dot(rel) + vr_z * h) * inv_l;
+        (along, vr_z - along * h * inv_l)
+    } else {
+        let along = v_rel.dot(rel) * inv_l;
+        (along, -along * h * inv_l)
+    };
     let vn = v_rel - rel.scale(along * inv_l);
-    let vn_z = -along * h * inv_l;
     let vn_abs = (vn.dot(vn) + vn_z * vn_z).sqrt();
     let drag = T::c(0.5) * T::splat(tp.drag_k) * length * vn_abs;
-    let force = vn.scale(drag) - rel.scale(tension * inv_l);
-    let horizontal = rel.dot(rel).sqrt();
+    let force = vn.scale(drag) - pull;
     // A slack line holds nothing.
     let taut = T::select(tension.gt(zero), T::one(), zero);
     TetherLoad {
         force,
         moment: arm * (axis.x * force.y - axis.y * force.x),
         tension,
-        pull_down: tension * h * inv_l - drag * vn_z,
+        pull_down: pull_v - drag * vn_z,
         length,
         length_rate: l_dot,
         radial: rel.scale(T::one() / (horizontal + T::c(1e-9))),
         hold_min: T::c(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N) * horizontal * inv_l * taut,
-        hold_max: tension_ceiling(tp, length) * horizontal * inv_l * taut,
+        hold_max: tension_ceiling(tp, h, length) * horizontal * inv_l * taut,
+        height: h,
+        horizontal,
     }
 }
 
@@ -365,17 +545,20 @@ pub const CONTROL_FLOOR_FACTOR: f64 = 1.0;
 /// downward pull may take.
 pub const WINCH_CEILING_LIFT_FRAC: f64 = 0.5;
 
-/// The tension ceiling of the winch's band at stretched length `length`, N.
+/// The tension ceiling of the winch's band with the attachment point
+/// `height` m up and the chord `length` (m), N.
 #[inline(always)]
-pub fn tension_ceiling<T: Num>(tp: &TetherParams<T::R>, length: T) -> T {
-    T::c(WINCH_CEILING_LIFT_FRAC) * T::splat(tp.free_lift) * length / T::splat(tp.height)
+pub fn tension_ceiling<T: Num>(tp: &TetherParams<T::R>, height: T, length: T) -> T {
+    T::c(WINCH_CEILING_LIFT_FRAC) * T::splat(tp.ceiling_lift) * length / height.max(T::one())
 }
 
 /// The winch's reel-speed command (m/s, positive paying out): a tension
 /// servo with a radius loop inside its band. The radius loop reels towards
 /// the unstretched length that puts the line, at its present strain, at the
 /// radius the attachment point has when G is on the path point abreast of
-/// the aerostat (that radius's rate
+/// the aerostat at its altitude, with a heavy line's sag added (the
+/// shallow-sag excess q^2 L^3 / (24 T^2) of the transverse weight q), (that
+/// radius's rate
 /// along the path fed forward, pulling in at most `WINCH_PULL_MPS` faster).
 /// The band keeps the tension between `WINCH_PRETENSION_N` and
 /// `tension_ceiling`: with the line's own rate fed forward, the reel speed
@@ -399,7 +582,7 @@ pub fn winch_command<T: Num>(
     }
     let one = T::one();
     let ea = T::splat(tp.ea);
-    let h = T::splat(tp.height);
+    let h = line.height;
     // Where the attachment point is when G is on the path point abreast of
     // it, and how fast its radius changes as the profile moves along the
     // path (fed forward).
@@ -408,11 +591,18 @@ pub fn winch_command<T: Num>(
     let path_len = (r.dot(r) + h * h).sqrt();
     let path_rate = track.tangent.scale(track.speed).dot(r) / path_len;
     let stretch = one + line.tension / ea;
-    let to_path = path_len / stretch;
+    let cos_path = r.dot(r).sqrt() / path_len;
+    let to_path = unstretched_for(tp, path_len, cos_path, line.tension);
     let radius = path_rate / stretch
         + (T::c(WINCH_RADIUS_GAIN_PER_S) * (to_path - ts.l0)).max(-T::c(WINCH_PULL_MPS));
-    let floor = line.length / (one + T::c(WINCH_PRETENSION_N) / ea);
-    let ceiling = line.length / (one + tension_ceiling(tp, line.length) / ea);
+    let cos_line = line.horizontal / line.length;
+    let floor = unstretched_for(tp, line.length, cos_line, T::c(WINCH_PRETENSION_N));
+    let ceiling = unstretched_for(
+        tp,
+        line.length,
+        cos_line,
+        tension_ceiling(tp, h, line.length),
+    );
     let k = T::c(WINCH_TENSION_GAIN_PER_S);
     let fastest_out = line.length_rate + k * (floor - ts.l0);
     let fastest_in = line.length_rate + k * (ceiling - ts.l0);
@@ -423,6 +613,35 @@ pub fn winch_command<T: Num>(
         .max(-reel_max)
         .min(reel_max);
     T::select(abandoned, zero, cmd)
+}
+
+/// The unstretched length that gives tension `t` (N) with the chord
+/// `chord` (m) at `cos` from the horizontal, m: chord / (1 + T / EA) for a
+/// massless line; for a heavy one the shallow-sag cable equation, chord =
+/// L0 (1 + T / EA) - q^2 chord^3 / (24 T^2), q = w cos (the winch's
+/// planning, not the catenary's solve), with T at least the pretension.
+#[inline(always)]
+pub fn unstretched_for<T: Num>(tp: &TetherParams<T::R>, chord: T, cos: T, t: T) -> T {
+    let stretch = T::one() + t / T::splat(tp.ea);
+    if tp.weight > <T::R as num_traits::Zero>::zero() {
+        let q = T::splat(tp.weight) * cos;
+        let t = t.max(T::c(WINCH_PRETENSION_N));
+        (chord + q * q * chord * chord * chord / (T::c(24.0) * t * t)) / stretch
+    } else {
+        chord / stretch
+    }
+}
+
+/// The unstretched length a winch starts with when the scenario gives
+/// none, m: the line just taut, or a heavy line at the tension of its own
+/// weight (at least the pretension).
+#[inline(always)]
+pub fn starting_length<T: Num>(tp: &TetherParams<T::R>, chord: T, cos: T) -> T {
+    if tp.weight > <T::R as num_traits::Zero>::zero() {
+        unstretched_for(tp, chord, cos, T::splat(tp.weight) * chord)
+    } else {
+        chord
+    }
 }
 
 /// The reel speed of the next step (m/s): towards the command within the

@@ -24,7 +24,7 @@ pub fn num(x: f64) -> String {
 }
 
 /// Columns of `traces/trace-<id>.csv`.
-pub const TRACE_COLUMNS: [&str; 14] = [
+pub const TRACE_COLUMNS: [&str; 17] = [
     "t_s",
     "x_m",
     "y_m",
@@ -39,6 +39,9 @@ pub const TRACE_COLUMNS: [&str; 14] = [
     "cross_track_m",
     "tension_n",
     "line_length_m",
+    "altitude_m",
+    "elevation_deg",
+    "free_lift_n",
 ];
 
 fn line(out: &mut String, values: &[String]) {
@@ -81,6 +84,15 @@ pub fn trajectories(results: &[FlightResult]) -> String {
                 num(r.tether.map_or(f64::NAN, |t| t.slack_frac)),
                 num(r.tether.map_or(f64::NAN, |t| t.winch_energy_j)),
                 num(r.tether.map_or(f64::NAN, |t| t.min_lift_margin_n)),
+                num(r.vertical.map_or(f64::NAN, |v| v.rms_altitude_error_m)),
+                num(r.vertical.map_or(f64::NAN, |v| v.max_altitude_error_m)),
+                num(r.vertical.map_or(f64::NAN, |v| v.min_altitude_m)),
+                num(r.vertical.map_or(f64::NAN, |v| v.min_elevation_deg)),
+                num(r.vertical.map_or(f64::NAN, |v| v.median_elevation_deg)),
+                num(r.vertical.map_or(f64::NAN, |v| v.max_elevation_deg)),
+                num(r.vertical.map_or(f64::NAN, |v| v.min_free_lift_n)),
+                num(r.vertical.map_or(f64::NAN, |v| v.max_free_lift_n)),
+                num(r.vertical.map_or(f64::NAN, |v| v.buoyancy_energy_j)),
             ],
         );
     }
@@ -109,6 +121,9 @@ pub fn trace(rows: &[TraceRow]) -> String {
                 num(r.cross_track_m),
                 num(r.tension_n.unwrap_or(f64::NAN)),
                 num(r.line_length_m.unwrap_or(f64::NAN)),
+                num(r.altitude_m.unwrap_or(f64::NAN)),
+                num(r.elevation_deg.unwrap_or(f64::NAN)),
+                num(r.free_lift_n.unwrap_or(f64::NAN)),
             ],
         );
     }

@@ -179,6 +179,17 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
                     winch_energy_j: v[25].x(),
                     min_lift_margin_n: v[26].x(),
                 }),
+                vertical: v[27].x().is_finite().then(|| crate::model::result::VerticalResult {
+                    rms_altitude_error_m: v[27].x(),
+                    max_altitude_error_m: v[28].x(),
+                    min_altitude_m: v[29].x(),
+                    min_elevation_deg: v[30].x(),
+                    median_elevation_deg: v[31].x(),
+                    max_elevation_deg: v[32].x(),
+                    min_free_lift_n: v[33].x(),
+                    max_free_lift_n: v[34].x(),
+                    buoyancy_energy_j: v[35].x(),
+                }),
             })
         })
         .collect()
@@ -205,6 +216,9 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
             cross_track_m: v[11],
             tension_n: v[12].is_finite().then_some(v[12]),
             line_length_m: v[13].is_finite().then_some(v[13]),
+            altitude_m: v[14].is_finite().then_some(v[14]),
+            elevation_deg: v[15].is_finite().then_some(v[15]),
+            free_lift_n: v[16].is_finite().then_some(v[16]),
         })
         .collect())
 }

@@ -70,6 +70,15 @@ pub fn metric_label(key: &str) -> &'static str {
         "slack_frac" => "tether slack (fraction of time)",
         "winch_energy_j" => "winch energy (J)",
         "min_lift_margin_n" => "smallest free-lift margin (N)",
+        "rms_altitude_error_m" => "RMS altitude error (m)",
+        "max_altitude_error_m" => "largest altitude error (m)",
+        "min_altitude_m" => "lowest altitude (m)",
+        "min_elevation_deg" => "lowest line elevation at the anchor (deg)",
+        "median_elevation_deg" => "median line elevation at the anchor (deg)",
+        "max_elevation_deg" => "highest line elevation at the anchor (deg)",
+        "min_free_lift_n" => "smallest free lift (N)",
+        "max_free_lift_n" => "largest free lift (N)",
+        "buoyancy_energy_j" => "buoyancy-control energy (J)",
         _ => "",
     }
 }
@@ -239,7 +248,7 @@ pub fn page(d: &RunData) -> String {
     h += &metric_table("f", &st.metrics_flown);
     if let Some(t) = &st.metrics_tether {
         h += &format!(
-            "<h2>Tether over every trajectory (n = {})</h2>\n<p>The line's loads and the winch's energy of every trajectory, failures included (a pulled-down trajectory ends at the load that ended it). The free lift is {} N.</p>\n",
+            "<h2>Tether over every trajectory (n = {})</h2>\n<p>The line's loads and the winch's energy of every trajectory, failures included (a pulled-down trajectory ends at the load that ended it). The design's free lift is {} N.</p>\n",
             t.n,
             s.free_lift_n.map_or("unknown".into(), number)
         );
@@ -247,6 +256,13 @@ pub fn page(d: &RunData) -> String {
         for f in shown_in(d, Section::Tether) {
             h += &figure(f.file, f.caption);
         }
+    }
+    if let Some(v) = &st.metrics_vertical {
+        h += &format!(
+            "<h2>Altitude and buoyancy over every trajectory (n = {})</h2>\n<p>The vertical balance is on: the altitude is a state, moved by the free lift, the line's pull and weight, the hull's vertical drag and the vertical wind (docs/model.md, \"Vertical balance\"). Altitude errors are against the mission altitude; a trajectory below the floor altitude ends pulled down.</p>\n",
+            v.n
+        );
+        h += &metric_table("v", v);
     }
     h += "<h2>Figures</h2>\n";
     for f in shown_in(d, Section::Figures) {

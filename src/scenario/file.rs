@@ -111,6 +111,9 @@ pub struct TetherFile {
     pub damping_n_s_per_m: f64,
     pub diameter_m: f64,
     pub drag_coefficient: f64,
+    /// Mass per unit length, kg/m (default: a solid polyester line of the
+    /// diameter, 1380 kg/m^3; 0 for a massless one).
+    pub mass_per_length_kg_m: Option<f64>,
     pub free_lift_n: f64,
     pub reel_speed_mps: f64,
     pub reel_accel_mps2: f64,
@@ -131,6 +134,7 @@ impl Default for TetherFile {
             damping_n_s_per_m: 100.0,
             diameter_m: 0.002,
             drag_coefficient: 1.1,
+            mass_per_length_kg_m: None,
             free_lift_n: 150.0,
             reel_speed_mps: 1.0,
             reel_accel_mps2: 0.5,
@@ -153,6 +157,9 @@ pub struct MissionFile {
     pub duration_s: f64,
     pub step_s: f64,
     pub control_period_s: f64,
+    /// With the vertical balance on: below this altitude the trajectory
+    /// ends `pulled_down`, m (default: the hull's radius, the ground).
+    pub floor_altitude_m: Option<f64>,
 }
 
 impl Default for MissionFile {
@@ -161,6 +168,53 @@ impl Default for MissionFile {
             duration_s: 1200.0,
             step_s: 0.05,
             control_period_s: 0.1,
+            floor_altitude_m: None,
+        }
+    }
+}
+
+/// `[aerostat.vertical]`: the altitude as a state (docs/model.md, "The
+/// vertical balance").
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VerticalFile {
+    /// Default: on for a tethered design or one with buoyancy control,
+    /// off (the altitude pinned) otherwise.
+    pub enabled: Option<bool>,
+    /// The design's free lift, N (default: the tether's
+    /// `tether.free_lift_n`, or 0, neutral, in free flight); given here it
+    /// is the tether's too.
+    pub free_lift_n: Option<f64>,
+    /// Default `vertical::VERTICAL_DRAG_COEFFICIENT`.
+    pub drag_coefficient: Option<f64>,
+    pub buoyancy: Option<BuoyancyFile>,
+}
+
+/// `[aerostat.vertical.buoyancy]`: buoyancy control holding the mission
+/// altitude.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BuoyancyFile {
+    pub min_free_lift_n: f64,
+    /// Default: the design's free lift.
+    pub max_free_lift_n: Option<f64>,
+    pub rate_n_per_s: f64,
+    pub cost_j_per_n: f64,
+    pub hold_frequency_rad_s: f64,
+    pub deadband_n: f64,
+}
+
+impl Default for BuoyancyFile {
+    fn default() -> Self {
+        Self {
+            min_free_lift_n: 0.0,
+            max_free_lift_n: None,
+            rate_n_per_s: 5.0,
+            // A blower filling a ballonet against 300 Pa of superpressure
+            // at 50 % efficiency: 300 Pa / (rho g) / 0.5 at 1.2 kg/m^3.
+            cost_j_per_n: 50.0,
+            hold_frequency_rad_s: 0.2,
+            deadband_n: 0.5,
         }
     }
 }
@@ -178,6 +232,7 @@ pub struct AerostatFile {
     pub sails: SailsFile,
     pub fins: FinsFile,
     pub engines: EnginesFile,
+    pub vertical: VerticalFile,
 }
 
 impl Default for AerostatFile {
@@ -193,6 +248,7 @@ impl Default for AerostatFile {
             sails: SailsFile::default(),
             fins: FinsFile::default(),
             engines: EnginesFile::default(),
+            vertical: VerticalFile::default(),
         }
     }
 }

@@ -269,7 +269,7 @@ pub fn from_file(
         model.seed,
         model.trajectories,
     );
-    plan.tether = model.tether;
+    plan.set_balance(model.tether, model.vertical);
     build::check_tether(&check, &plan)?;
     Ok(Run {
         name,

@@ -8,7 +8,7 @@
 //! for `metrics_flown.`. Gates are parsed and checked against the keys a
 //! summary has before anything flies, and evaluated on the summary after.
 
-use crate::summary::{COMPLETED_METRICS, FLOWN_METRICS, TETHER_METRICS};
+use crate::summary::{COMPLETED_METRICS, FLOWN_METRICS, TETHER_METRICS, VERTICAL_METRICS};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -126,6 +126,11 @@ const FRACTION: Quantity = Quantity {
     base: "1",
     units: &[("%", 0.01)],
 };
+const ANGLE: Quantity = Quantity {
+    name: "angle",
+    base: "deg",
+    units: &[("deg", 1.0)],
+};
 const PLAIN: Quantity = Quantity {
     name: "plain number",
     base: "1",
@@ -149,6 +154,8 @@ fn quantity_of_metric(name: &str) -> &'static Quantity {
         &FRACTION
     } else if name.ends_with("_n") {
         &FORCE
+    } else if name.ends_with("_deg") {
+        &ANGLE
     } else if name.ends_with("_s") {
         &TIME
     } else if name.ends_with("_m") {
@@ -209,6 +216,7 @@ fn resolve(key: &str) -> Result<(String, &'static Quantity), String> {
     let completed: Vec<&str> = COMPLETED_METRICS.iter().map(|(n, _)| *n).collect();
     let flown: Vec<&str> = FLOWN_METRICS.iter().map(|(n, _)| *n).collect();
     let tether: Vec<&str> = TETHER_METRICS.iter().map(|(n, _)| *n).collect();
+    let vertical: Vec<&str> = VERTICAL_METRICS.iter().map(|(n, _)| *n).collect();
     match parts.as_slice() {
         ["success", s] if ["n", "k"].contains(s) => Ok((key.to_string(), &COUNT)),
         ["success", "p"] => Ok((key.to_string(), &FRACTION)),
@@ -230,13 +238,19 @@ fn resolve(key: &str) -> Result<(String, &'static Quantity), String> {
             metric("metrics_tether", &tether, rest)
         }
         [name, ..] if completed.contains(name) => metric("metrics", &completed, &parts),
+        ["metrics_vertical", rest @ ..] | ["vertical", rest @ ..] => {
+            metric("metrics_vertical", &vertical, rest)
+        }
         [name, ..] if tether.contains(name) => metric("metrics_tether", &tether, &parts),
+        [name, ..] if vertical.contains(name) => metric("metrics_vertical", &vertical, &parts),
         _ => Err(format!(
             "unknown key `{key}`; keys are success.p, success.ci95.lo|hi, success.n|k, \
              outcomes.<outcome>, wind_limit_mps.p90|p50, wind_limit_mps.p90_ci95.lo|hi, \
              <metric>.<statistic> for completed missions (for example energy_j.p50), \
              flown.<metric>.<statistic>, <tether metric>.<statistic> over every \
-             trajectory of a tethered run (for example max_tension_n.max), wall_s, \
+             trajectory of a tethered run (for example max_tension_n.max), \
+             <vertical metric>.<statistic> over every trajectory flown with the \
+             vertical balance (for example min_altitude_m.min), wall_s, \
              throughput_traj_steps_per_s"
         )),
     }

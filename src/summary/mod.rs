@@ -65,6 +65,38 @@ pub const TETHER_METRICS: [Column; 5] = [
     }),
 ];
 
+/// The vertical balance: altitude, line elevation and buoyancy, summarised
+/// over every trajectory (`docs/outputs.md` defines each).
+pub const VERTICAL_METRICS: [Column; 9] = [
+    ("rms_altitude_error_m", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.rms_altitude_error_m)
+    }),
+    ("max_altitude_error_m", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.max_altitude_error_m)
+    }),
+    ("min_altitude_m", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.min_altitude_m)
+    }),
+    ("min_elevation_deg", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.min_elevation_deg)
+    }),
+    ("median_elevation_deg", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.median_elevation_deg)
+    }),
+    ("max_elevation_deg", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.max_elevation_deg)
+    }),
+    ("min_free_lift_n", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.min_free_lift_n)
+    }),
+    ("max_free_lift_n", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.max_free_lift_n)
+    }),
+    ("buoyancy_energy_j", |r| {
+        r.vertical.map_or(f64::NAN, |v| v.buoyancy_energy_j)
+    }),
+];
+
 /// Statistics of a set of metrics over one set of trajectories. In JSON an
 /// object: `over`, `n`, then one key per metric (its `trajectories.csv`
 /// column) in column order.
@@ -246,6 +278,9 @@ pub struct Statistics {
     /// Tethered flight: the line's metrics over every trajectory.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics_tether: Option<MetricSet>,
+    /// The vertical balance's metrics over every trajectory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics_vertical: Option<MetricSet>,
     /// Mean wind speed at 90 % and 50 % success.
     pub wind_limit_mps: WindLimit,
     pub representatives: Representatives,
@@ -278,6 +313,10 @@ impl Statistics {
             metrics_tether: results.iter().any(|r| r.tether.is_some()).then(|| {
                 let all: Vec<&FlightResult> = results.iter().collect();
                 MetricSet::of("all", &all, &TETHER_METRICS, seed ^ 4)
+            }),
+            metrics_vertical: results.iter().any(|r| r.vertical.is_some()).then(|| {
+                let all: Vec<&FlightResult> = results.iter().collect();
+                MetricSet::of("all", &all, &VERTICAL_METRICS, seed ^ 5)
             }),
             wind_limit_mps: logistic::wind_limit(&u, &ok, seed ^ 3),
             representatives: Representatives::of(results),

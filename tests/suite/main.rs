@@ -18,6 +18,7 @@ mod scale;
 mod study;
 mod table_io;
 mod tether;
+mod vertical;
 mod wind_stats;
 
 /// A short scenario used where the bundled ones would be slow.

@@ -6,10 +6,11 @@ use skysail::model::dynamics::{rk4_step, Body, Controls, State};
 use skysail::model::mass::MassProps;
 use skysail::model::real::V2;
 use skysail::model::tether::{TetherParams, TetherStep};
+use skysail::model::vertical::VerticalParams;
 
 fn reference_body(rho: f64) -> (Design, MassProps, Body<f64>) {
     let d = Design::reference();
-    let m = MassProps::new(&d, rho);
+    let m = MassProps::new(&d, rho, 0.0);
     let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
     (d, m, b)
 }
@@ -38,6 +39,7 @@ fn drifting_aerostat_reaches_wind_speed() {
             w,
             dt,
             &TetherParams::off(),
+            &VerticalParams::off(),
             &TetherStep::default(),
         )
         .0;
@@ -83,6 +85,7 @@ fn terminal_speed_matches_table_drag_balance() {
             V2::zero(),
             0.05,
             &TetherParams::off(),
+            &VerticalParams::off(),
             &TetherStep::default(),
         )
         .0;
@@ -140,6 +143,7 @@ fn fly_smooth(dt: f64) -> State<f64> {
             w,
             dt,
             &TetherParams::off(),
+            &VerticalParams::off(),
             &TetherStep::default(),
         )
         .0;
@@ -174,7 +178,7 @@ fn added_mass_off_is_paper_equation_6() {
     // Without added mass, m a = P + F exactly.
     let mut d = Design::reference();
     d.added_mass = false;
-    let m = MassProps::new(&d, 1.2);
+    let m = MassProps::new(&d, 1.2, 0.0);
     let body = Body::<f64>::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
     let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(1.2);
     let s = State {
@@ -197,6 +201,7 @@ fn added_mass_off_is_paper_equation_6() {
         w,
         V2::new(0.3, 0.1),
         &TetherParams::off(),
+        &VerticalParams::off(),
         &TetherStep::default(),
         0.0,
     );

@@ -231,10 +231,22 @@ fn an_empty_replacing_option_removes_the_table() {
         &[],
     )
     .unwrap();
-    assert_eq!(s.cases.len(), 12);
+    assert_eq!(s.cases.len(), 36);
     for c in &s.cases {
         let free = c.labels.iter().any(|(a, l)| a == "flight" && l == "free");
         assert_eq!(c.run.plan.tether.is_none(), free, "{}", c.name);
+        // The free-lift axis reaches free and tethered cases alike, and
+        // the buoyancy control holds the altitude in both.
+        let lift: f64 = c
+            .labels
+            .iter()
+            .find(|(a, _)| a == "free lift")
+            .unwrap()
+            .1
+            .parse()
+            .unwrap();
+        assert_eq!(c.run.plan.free_lift_n(), lift, "{}", c.name);
+        assert!(c.run.plan.vertical.as_ref().unwrap().buoyancy.is_some());
         assert_eq!(c.toml.contains("[tether]"), !free, "{}", c.name);
         assert_eq!(c.run.plan.design.fins.count, 2, "{}", c.name);
     }

@@ -12,6 +12,7 @@ use skysail::model::dynamics::{rk4_step, Body, Controls, State};
 use skysail::model::mass::MassProps;
 use skysail::model::real::V2;
 use skysail::model::tether::{anchor_at, tether_force, AnchorSegment, TetherParams, TetherStep};
+use skysail::model::vertical::VerticalParams;
 use skysail::scenario::{self, Overrides};
 use std::path::Path;
 
@@ -19,7 +20,7 @@ const RHO: f64 = 1.2;
 
 fn body() -> (Design, MassProps, Body<f64>) {
     let d = Design::reference();
-    let m = MassProps::new(&d, RHO);
+    let m = MassProps::new(&d, RHO, 0.0);
     let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
     (d, m, b)
 }
@@ -30,12 +31,15 @@ fn body() -> (Design, MassProps, Body<f64>) {
 fn line(arm: f64, h: f64, ea: f64, c: f64, drag_k: f64) -> TetherParams<f64> {
     TetherParams {
         on: true,
+        vertical: false,
+        weight: 0.0,
         arm,
         height: h,
         ea,
         damping: c,
         drag_k,
         free_lift: 1e9,
+        ceiling_lift: 1e9,
         reel_max: 0.0,
         reel_step: 0.0,
         l_min: 1.0,
@@ -67,6 +71,7 @@ fn settle(
         anchor_vel: V2::zero(),
         l0,
         reel: 0.0,
+        ..TetherStep::default()
     };
     let mut s = State {
         pos: start,
@@ -74,7 +79,19 @@ fn settle(
         ..Default::default()
     };
     for _ in 0..steps {
-        s = rk4_step(&table, &b, &s, c, w, w, 0.02, tp, &ts).0;
+        s = rk4_step(
+            &table,
+            &b,
+            &s,
+            c,
+            w,
+            w,
+            0.02,
+            tp,
+            &VerticalParams::off(),
+            &ts,
+        )
+        .0;
         s.heading = heading;
         s.yaw_rate = 0.0;
     }
@@ -118,6 +135,7 @@ fn static_blow_down_balances_the_tables_drag() {
         anchor_vel: V2::zero(),
         l0,
         reel: 0.0,
+        ..TetherStep::default()
     };
     let load = tether_force(&tp, &ts, &s, w, 0.0);
     let len = (r * r + h * h).sqrt();
@@ -193,6 +211,7 @@ fn a_stiff_line_oscillates_at_sqrt_k_over_m() {
         anchor_vel: V2::zero(),
         l0,
         reel: 0.0,
+        ..TetherStep::default()
     };
     let mut s = State {
         pos: V2::new(r + 0.01, 0.0),
@@ -203,7 +222,19 @@ fn a_stiff_line_oscillates_at_sqrt_k_over_m() {
     let (mut crossings, mut first, mut last) = (0, 0.0, 0.0);
     let mut prev = s.pos.x - r;
     for i in 1..200_000 {
-        s = rk4_step(&table, &b, &s, &c, V2::zero(), V2::zero(), dt, &tp, &ts).0;
+        s = rk4_step(
+            &table,
+            &b,
+            &s,
+            &c,
+            V2::zero(),
+            V2::zero(),
+            dt,
+            &tp,
+            &VerticalParams::off(),
+            &ts,
+        )
+        .0;
         s.heading = 0.0;
         s.yaw_rate = 0.0;
         let x = s.pos.x - r;
@@ -260,6 +291,7 @@ fn slack_tether() -> skysail::model::tether::Tether {
         damping_n_s_per_m: 100.0,
         diameter_m: 0.0,
         drag_coefficient: 1.1,
+        mass_per_length_kg_m: 0.0,
         free_lift_n: 150.0,
         reel_speed_mps: 0.0,
         reel_accel_mps2: 0.0,
@@ -550,7 +582,7 @@ fn fins_make_the_hull_a_weathervane_and_damp_its_yaw() {
     );
     // In the equations of motion: the moment -c V r at airspeed V and yaw
     // rate r, nothing else changed.
-    let m = MassProps::new(&d, RHO);
+    let m = MassProps::new(&d, RHO, 0.0);
     let (with, without) = (
         Body::new(&m, d.engines.arm_m, 1.0, 1.0, c),
         Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0),
@@ -561,24 +593,26 @@ fn fins_make_the_hull_a_weathervane_and_damp_its_yaw() {
         ..Default::default()
     };
     let off = TetherParams::off();
+    let voff = VerticalParams::off();
     let ts = TetherStep::default();
     let w = V2::new(v, 0.0);
     let c0 = Controls::default();
-    let d1 =
-        skysail::model::dynamics::derivative(&table, &with, &s, &c0, w, V2::zero(), &off, &ts, 0.0)
-            .0;
-    let d0 = skysail::model::dynamics::derivative(
-        &table,
-        &without,
-        &s,
-        &c0,
-        w,
-        V2::zero(),
-        &off,
-        &ts,
-        0.0,
-    )
-    .0;
+    let d = |b: &Body<f64>| {
+        skysail::model::dynamics::derivative(
+            &table,
+            b,
+            &s,
+            &c0,
+            w,
+            V2::zero(),
+            &off,
+            &voff,
+            &ts,
+            0.0,
+        )
+        .0
+    };
+    let (d1, d0) = (d(&with), d(&without));
     let expected = -c * v * 0.2 / with.inertia;
     assert!((d1.yaw_acc - d0.yaw_acc - expected).abs() < 1e-12 * expected.abs());
     assert_eq!((d1.acc.x, d1.acc.y), (d0.acc.x, d0.acc.y));
@@ -610,12 +644,12 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
     // The fixed-anchor sweep: the sails and engines together complete it
     // on the line; the sail alone, engines off, flies lines inside the wind
     // window on the line's reaction; the engines alone, the hull
-    // weathervaning on the line, most of it (docs/tethered.md gives the
-    // rates over 200 trajectories: 99.5 %, 49 % and 74 %).
+    // weathervaning on the line, half of it; the line's weight (docs/tethered.md
+    // gives the rates over 200 trajectories).
     for (mode, least, rms_max) in [
-        ("combined", 0.9, 4.0),
-        ("sail", 0.25, 8.0),
-        ("engines", 0.5, 12.0),
+        ("combined", 0.55, 4.0),
+        ("sail", 0.25, 12.0),
+        ("engines", 0.3, 10.0),
     ] {
         let run = bundled("tethered-sweep", mode, 1200.0, 24);
         let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
@@ -633,11 +667,12 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
             "{mode}: median RMS {}",
             rms[rms.len() / 2]
         );
-        // The engines are off in the sail mode: its energy is the winch's.
+        // The engines are off in the sail mode: its energy is the winch's
+        // and the buoyancy control's.
         if mode == "sail" {
             for r in &out.results {
-                let w = r.tether.unwrap().winch_energy_j;
-                assert!((r.energy_j - w).abs() <= 1e-6 * w.abs().max(1.0), "{r:?}");
+                let w = r.tether.unwrap().winch_energy_j + r.vertical.unwrap().buoyancy_energy_j;
+                assert!((r.energy_j - w).abs() <= 1e-5 * w.abs().max(1.0), "{r:?}");
             }
         }
     }
@@ -692,7 +727,11 @@ fn a_pulled_down_trajectory_ends_on_the_step_that_pulls_it_down() {
     use skysail::engine::{cpu::CpuEngine, Engine};
     use skysail::model::flight::Outcome;
     let run = scenario::from_str(
-        &with_tether("free_lift_n = 4.0\n"),
+        // The altitude pinned, the line massless: the pull-down is the
+        // line's pull exceeding the free lift.
+        &with_tether(
+            "free_lift_n = 4.0\nmass_per_length_kg_m = 0.0\n[aerostat.vertical]\nenabled = false\n",
+        ),
         "t.toml",
         Path::new("."),
         &Overrides::default(),

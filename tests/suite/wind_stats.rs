@@ -27,27 +27,30 @@ fn turbulent_climate_of(sigma: Sigma, length_m: f64) -> Climate {
     }
 }
 
-/// Longitudinal and lateral turbulence series of `n` trajectories.
-fn series(n: u32, steps: u32, dt: f64, length_m: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
+/// Longitudinal, lateral and vertical turbulence series of `n` trajectories.
+type Series = Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>;
+
+fn series(n: u32, steps: u32, dt: f64, length_m: f64) -> Series {
     series_of(&turbulent_climate(length_m), n, steps, dt)
 }
 
-fn series_of(climate: &Climate, n: u32, steps: u32, dt: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
+fn series_of(climate: &Climate, n: u32, steps: u32, dt: f64) -> Series {
     let key = key_for_seed(99);
     (0..n)
         .map(|id| {
             let tw = climate.trajectory(key, id, dt, 100.0, &Uncertainty::default());
             let p = WindParams::<f64>::new(&tw, dt);
-            let mut s = wind_init(&p, key, id);
-            let (mut u, mut v) = (Vec::new(), Vec::new());
+            let mut s = wind_init(&p, key, id, true);
+            let (mut u, mut v, mut w) = (Vec::new(), Vec::new(), Vec::new());
             for k in 0..steps {
                 if k > 0 {
-                    s = wind_step(&p, &s, key, id, k);
+                    s = wind_step(&p, &s, key, id, k, true);
                 }
                 u.push(s.turb_u);
                 v.push(turb_v(&p, &s));
+                w.push(skysail::model::wind::generator::turb_w(&p, &s));
             }
-            (u, v)
+            (u, v, w)
         })
         .collect()
 }
@@ -109,10 +112,18 @@ fn iec_turbulence_has_the_standards_sigmas() {
     let data = series_of(&climate, 300, 3000, 0.1);
     let us: Vec<Vec<f64>> = data.iter().map(|d| d.0.clone()).collect();
     let vs: Vec<Vec<f64>> = data.iter().map(|d| d.1.clone()).collect();
+    let ws: Vec<Vec<f64>> = data.iter().map(|d| d.2.clone()).collect();
     let sigma_1 = i_ref * (0.75 * 5.0 + 5.6);
-    let (su, sv) = (
+    let (su, sv, sw) = (
         autocorrelation(&us, 0).sqrt(),
         autocorrelation(&vs, 0).sqrt(),
+        autocorrelation(&ws, 0).sqrt(),
+    );
+    // sigma_3 = 0.5 sigma_1 (IEC 61400-1, Kaimal model).
+    assert!(
+        (sw / (0.5 * sigma_1) - 1.0).abs() < 0.03,
+        "sigma_3 {sw} vs {}",
+        0.5 * sigma_1
     );
     assert!(
         (su / sigma_1 - 1.0).abs() < 0.03,
@@ -198,9 +209,9 @@ fn gust_rate_per_hour(rate_per_hour: f64, duration_s: f64, dt: f64, n: u32, hour
     for id in 0..n {
         let tw = climate.trajectory(key, id, dt, 100.0, &Uncertainty::default());
         let p = WindParams::<f32>::new(&tw, dt);
-        let mut s = wind_init(&p, key, id);
+        let mut s = wind_init(&p, key, id, false);
         for k in 1..=steps {
-            s = wind_step(&p, &s, key, id, k);
+            s = wind_step(&p, &s, key, id, k, false);
             if s.gust_t == 0.0 {
                 starts += 1;
             }

@@ -88,11 +88,30 @@ pub struct Params {
     pub anchor_first: u32,
     pub anchor_count: u32,
     pub anchor_speed: f32,
-    pub pad1: f32,
+    /// The line's weight per length, N/m, and whether its altitude is the
+    /// state's (`TetherParams::weight`, `vertical`).
+    pub t_weight: f32,
+    pub t_vertical: u32,
+    /// The vertical balance (`VerticalParams`; `vertical_on` 0: pinned).
+    pub vertical_on: u32,
+    pub v_control: u32,
+    pub v_drag_k: f32,
+    pub v_lift: f32,
+    pub v_target: f32,
+    pub v_floor: f32,
+    pub v_lift_min: f32,
+    pub v_lift_max: f32,
+    pub v_lift_step: f32,
+    pub v_cost: f32,
+    pub v_k_p: f32,
+    pub v_k_d: f32,
+    pub t_ceiling_lift: f32,
+    pub v_ff_gain: f32,
+    pub v_deadband: f32,
     pub pad2: f32,
     pub pad3: f32,
 }
-const _: () = assert!(std::mem::size_of::<Params>() == 288);
+const _: () = assert!(std::mem::size_of::<Params>() == 352);
 
 /// Per-trajectory constants: the wind's (`WindParams`), the body's
 /// (`Body`) and the controller's that vary by trajectory.
@@ -136,9 +155,18 @@ pub struct TrajIn {
     /// (`NO_RECORD` for none) and the start's offset from it, s.
     pub record_start: u32,
     pub record_offset: f32,
+    /// Vertical turbulence (`WindParams::phi_w`, `chol_w`, `turb_w_gain`).
+    pub phi_w0: f32,
+    pub phi_w1: f32,
+    pub phi_w2: f32,
+    pub phi_w3: f32,
+    pub chol_w0: f32,
+    pub chol_w1: f32,
+    pub chol_w2: f32,
+    pub turb_w_gain: f32,
     pub pad0: f32,
 }
-const _: () = assert!(std::mem::size_of::<TrajIn>() == 144);
+const _: () = assert!(std::mem::size_of::<TrajIn>() == 176);
 
 /// Per-trajectory evolving state (`flight::Flight`), read back at the end
 /// of a chunk; a Kahan sum is its sum and its compensation (`_c`).
@@ -198,8 +226,30 @@ pub struct TrajState {
     pub slack_steps: u32,
     pub winch_energy: f32,
     pub winch_energy_c: f32,
+    /// Vertical balance: altitude and its rate, the vertical filter's
+    /// states, the free lift and its command, the vertical wind, the
+    /// line's elevation, and the accumulators of `Flight`.
+    pub z: f32,
+    pub vz: f32,
+    pub z1: f32,
+    pub z2: f32,
+    pub lift: f32,
+    pub lift_cmd: f32,
+    pub wz0: f32,
+    pub elevation: f32,
+    pub alt_e2: f32,
+    pub alt_e2_c: f32,
+    pub max_alt_e: f32,
+    pub min_alt: f32,
+    pub min_elev: f32,
+    pub max_elev: f32,
+    pub min_lift: f32,
+    pub max_lift: f32,
+    pub buoyancy_energy: f32,
+    pub buoyancy_energy_c: f32,
+    pub lift_ff: f32,
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 200);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 276);
 
 pub const FLAG_COMPLETED: u32 = 1;
 pub const FLAG_BLOWN_OFF: u32 = 2;
@@ -231,8 +281,9 @@ pub struct Segment {
 const _: () = assert!(std::mem::size_of::<Segment>() == 48);
 
 /// Floats per trace row: step, x, y, heading (rad), vx, vy, wind x, wind y,
-/// sail (rad), F1, F2, cross-track, tether tension, unstretched length.
-pub const TRACE_WIDTH: usize = 14;
+/// sail (rad), F1, F2, cross-track, tether tension, unstretched length,
+/// altitude, line elevation (rad), free lift.
+pub const TRACE_WIDTH: usize = 17;
 
 impl Params {
     /// The parameters shared by every dispatch of a run.
@@ -289,6 +340,23 @@ impl Params {
             anchor_first: ctx.path.segments.len() as u32,
             anchor_count: ctx.tether.anchor.len() as u32,
             anchor_speed: ctx.tether.anchor_speed,
+            t_weight: ctx.tether.weight,
+            t_vertical: ctx.tether.vertical as u32,
+            vertical_on: ctx.vertical.on as u32,
+            v_control: ctx.vertical.control as u32,
+            v_drag_k: ctx.vertical.drag_k,
+            v_lift: ctx.vertical.lift,
+            v_target: ctx.vertical.target,
+            v_floor: ctx.vertical.floor,
+            v_lift_min: ctx.vertical.lift_min,
+            v_lift_max: ctx.vertical.lift_max,
+            v_lift_step: ctx.vertical.lift_step,
+            v_cost: ctx.vertical.cost,
+            v_k_p: ctx.vertical.k_p,
+            v_k_d: ctx.vertical.k_d,
+            t_ceiling_lift: ctx.tether.ceiling_lift,
+            v_ff_gain: ctx.vertical.ff_gain,
+            v_deadband: ctx.vertical.deadband,
             window: ctx.path.window,
             total_length: ctx.path.total_length,
             bound_x0: ctx.bounds[0],
@@ -365,6 +433,14 @@ impl TrajIn {
             force_ref: tc.control.force_ref,
             record_start: w.record_start,
             record_offset: w.record_offset,
+            phi_w0: w.phi_w[0],
+            phi_w1: w.phi_w[1],
+            phi_w2: w.phi_w[2],
+            phi_w3: w.phi_w[3],
+            chol_w0: w.chol_w[0],
+            chol_w1: w.chol_w[1],
+            chol_w2: w.chol_w[2],
+            turb_w_gain: w.turb_w_gain,
             pad0: 0.0,
         }
     }
@@ -372,8 +448,10 @@ impl TrajIn {
 
 impl TrajState {
     /// The accumulators the CPU turns into metrics; `hist` is the
-    /// trajectory's tension histogram when the design is tethered.
-    pub fn accumulated(&self, hist: Option<&[u32]>) -> Accumulated {
+    /// trajectory's tension histogram, then its elevation histogram, when
+    /// the design is tethered; `vertical` whether the vertical balance is on.
+    pub fn accumulated(&self, hist: Option<&[u32]>, vertical: bool) -> Accumulated {
+        use crate::model::tether::TENSION_BINS;
         Accumulated {
             energy_j: self.energy as f64,
             work_j: self.work as f64,
@@ -399,9 +477,28 @@ impl TrajState {
             tether: hist.map(|h| crate::model::flight::TetherAccumulated {
                 winch_energy_j: self.winch_energy as f64,
                 max_tension_n: self.max_tension as f64,
-                p99_tension_n: crate::model::tether::tension_quantile(h, self.flown, 0.99),
+                p99_tension_n: crate::model::tether::tension_quantile(
+                    &h[..TENSION_BINS],
+                    self.flown,
+                    0.99,
+                ),
                 slack_steps: self.slack_steps,
                 min_margin_n: self.min_margin as f64,
+            }),
+            vertical: vertical.then(|| crate::model::flight::VerticalAccumulated {
+                alt_e2: self.alt_e2 as f64,
+                max_alt_error_m: self.max_alt_e as f64,
+                min_altitude_m: self.min_alt as f64,
+                elevation_deg: hist.map(|h| {
+                    [
+                        (self.min_elev as f64).to_degrees(),
+                        crate::model::vertical::elevation_quantile(&h[TENSION_BINS..], 0.5),
+                        (self.max_elev as f64).to_degrees(),
+                    ]
+                }),
+                min_free_lift_n: self.min_lift as f64,
+                max_free_lift_n: self.max_lift as f64,
+                buoyancy_energy_j: self.buoyancy_energy as f64,
             }),
         }
     }

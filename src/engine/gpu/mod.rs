@@ -587,7 +587,7 @@ impl GpuEngine {
         }
         let traces_buf = self.empty("traces", trace_bytes, storage);
         let hist_words = if ctx.tether.on {
-            crate::model::tether::TENSION_BINS
+            crate::model::tether::TENSION_BINS + crate::model::vertical::ELEVATION_BINS
         } else {
             0
         };
@@ -708,7 +708,8 @@ impl GpuEngine {
             for (i, st) in states.iter().enumerate() {
                 let id = first + i as u32;
                 let h = (hist_words > 0).then(|| &hist[i * hist_words..(i + 1) * hist_words]);
-                results.push(summarize(plan, id, &consts[i].draws, &st.accumulated(h)));
+                let acc = st.accumulated(h, ctx.vertical.on);
+                results.push(summarize(plan, id, &consts[i].draws, &acc));
             }
             timings.readback_s += t_read.elapsed().as_secs_f64();
             progress(n as u64 - reported);
@@ -726,6 +727,7 @@ impl GpuEngine {
             // The kernel works in the path's local frame (Context::origin).
             let origin = plan.path.waypoints[0];
             let tethered = plan.tether.is_some();
+            let vertical = plan.vertical.is_some();
             let bytes = self.read_back(&traces_buf, trace_bytes)?;
             let f: &[f32] = bytemuck::cast_slice(&bytes);
             // Traced ids are global (below `traces`), so only a shard that
@@ -753,6 +755,10 @@ impl GpuEngine {
                             cross_track_m: v[11] as f64,
                             tension_n: tethered.then_some(v[12] as f64),
                             line_length_m: tethered.then_some(v[13] as f64),
+                            altitude_m: vertical.then_some(v[14] as f64),
+                            elevation_deg: (vertical && tethered)
+                                .then_some((v[15] as f64).to_degrees()),
+                            free_lift_n: vertical.then_some(v[16] as f64),
                         }
                     })
                     .collect();

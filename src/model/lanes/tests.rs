@@ -45,6 +45,8 @@ fn rk4_lanes_against_scalar<R: Real, const N: usize>(toml: &str) {
         heading: R::c(spread(i, 3, -3.2, 3.2)),
         vel: V::new(R::c(spread(i, 4, -3.0, 3.0)), R::c(spread(i, 5, -3.0, 3.0))),
         yaw_rate: R::c(spread(i, 6, -0.3, 0.3)),
+        z: R::c(spread(i, 18, 60.0, 140.0)),
+        vz: R::c(spread(i, 19, -0.5, 0.5)),
     });
     let c: [Controls<R>; N] = std::array::from_fn(|i| Controls {
         sail: R::c(spread(i, 7, -0.5, 0.5)),
@@ -69,10 +71,14 @@ fn rk4_lanes_against_scalar<R: Real, const N: usize>(toml: &str) {
         anchor: V::new(R::c(spread(i, 14, -10.0, 10.0)), R::c(60.0)),
         anchor_vel: V::new(R::zero(), R::c(spread(i, 15, 0.0, 0.5))),
         // Some lines taut, some slack.
-        l0: R::c(spread(i, 16, 120.0, 300.0)),
+        l0: R::c(spread(i, 16, 60.0, 240.0)),
         reel: R::c(spread(i, 17, -1.0, 1.0)),
+        lift: R::c(spread(i, 20, 20.0, 150.0)),
+        wz: R::c(spread(i, 21, -1.0, 1.0)),
+        dwz: R::c(spread(i, 22, -0.5, 0.5)),
     });
-    if tp.on {
+    // A massless line goes slack; a heavy one always hangs in tension.
+    if tp.on && tp.weight == R::zero() {
         let taut = (0..N)
             .filter(|&i| tether_force(tp, &ts[i], &s[i], w0[i], R::zero()).tension > R::zero())
             .count();
@@ -87,11 +93,21 @@ fn rk4_lanes_against_scalar<R: Real, const N: usize>(toml: &str) {
         V::<L<R, N>>::from_lanes(|i| w1[i]),
         L(dt),
         tp,
+        &ctx.vertical,
         &TetherStep::<L<R, N>>::from_lanes(|i| ts[i]),
     );
     for i in 0..N {
         let (want, want_mask) = rk4_step(
-            &ctx.table, &body[i], &s[i], &c[i], w0[i], w1[i], dt[i], tp, &ts[i],
+            &ctx.table,
+            &body[i],
+            &s[i],
+            &c[i],
+            w0[i],
+            w1[i],
+            dt[i],
+            tp,
+            &ctx.vertical,
+            &ts[i],
         );
         let (got, got_mask) = (next.lane(i), mask.0[i]);
         assert_eq!(
@@ -105,8 +121,12 @@ fn rk4_lanes_against_scalar<R: Real, const N: usize>(toml: &str) {
 #[test]
 fn the_rk4_step_in_lanes_equals_it_lane_by_lane_bit_for_bit() {
     let tethered = include_str!("../../../scenarios/tethered-sweep.toml");
+    let massless = tethered.replace(
+        "mass_per_length_kg_m = 0.0068",
+        "mass_per_length_kg_m = 0.0",
+    );
     let free = include_str!("../../../scenarios/crop-survey.toml");
-    for toml in [tethered, free] {
+    for toml in [tethered, &massless, free] {
         rk4_lanes_against_scalar::<f32, 8>(toml);
         rk4_lanes_against_scalar::<f64, 4>(toml);
         rk4_lanes_against_scalar::<f32, 16>(toml);
@@ -117,19 +137,28 @@ fn the_rk4_step_in_lanes_equals_it_lane_by_lane_bit_for_bit() {
 fn wind_lanes_against_scalar<R: Real, const N: usize>(toml: &str) -> usize {
     let run = plan_of(toml);
     let plan = &run.plan;
+    let vertical = plan.vertical.is_some();
     let key = plan.key();
     let id: [u32; N] = std::array::from_fn(|i| 3 * i as u32 + 1);
     let tc: [TrajectoryConsts<R>; N] = std::array::from_fn(|i| TrajectoryConsts::new(plan, id[i]));
     let p = crate::model::wind::WindParams::<L<R, N>>::from_lanes(|i| tc[i].wind);
-    let mut s: [WindState<R>; N] = std::array::from_fn(|i| wind_init(&tc[i].wind, key, id[i]));
+    let mut s: [WindState<R>; N] =
+        std::array::from_fn(|i| wind_init(&tc[i].wind, key, id[i], vertical));
     // Lanes at different steps, run long enough for gusts to start and end.
     let mut k: [u32; N] = std::array::from_fn(|i| 1 + 37 * i as u32);
     let mut gusty = 0;
     for _ in 0..4000 {
-        let ls = wind_step(&p, &WindState::<L<R, N>>::from_lanes(|i| s[i]), key, id, k);
+        let ls = wind_step(
+            &p,
+            &WindState::<L<R, N>>::from_lanes(|i| s[i]),
+            key,
+            id,
+            k,
+            vertical,
+        );
         let w = wind_vector(&p, &ls, (p.mean_speed, p.from_rad));
         for i in 0..N {
-            let want = wind_step(&tc[i].wind, &s[i], key, id[i], k[i]);
+            let want = wind_step(&tc[i].wind, &s[i], key, id[i], k[i], vertical);
             assert_eq!(
                 format!("{:?}", ls.lane(i)),
                 format!("{want:?}"),
@@ -162,6 +191,9 @@ fn the_wind_in_lanes_equals_it_lane_by_lane_bit_for_bit() {
     assert!(wind_lanes_against_scalar::<f64, 4>(forest) > 0);
     wind_lanes_against_scalar::<f32, 8>(crop);
     wind_lanes_against_scalar::<f64, 4>(crop);
+    // The tethered sweep flies the vertical balance: its vertical turbulence.
+    let tethered = include_str!("../../../scenarios/tethered-sweep.toml");
+    wind_lanes_against_scalar::<f32, 8>(tethered);
 }
 
 #[test]
@@ -207,6 +239,8 @@ fn flight_of(x: &[u32], lane: usize) -> Flight<f32> {
             heading: r(),
             vel: v(),
             yaw_rate: r(),
+            z: r(),
+            vz: r(),
         },
         ws: WindState {
             drift_speed: r(),
@@ -216,6 +250,8 @@ fn flight_of(x: &[u32], lane: usize) -> Flight<f32> {
             x2: r(),
             gust_t: r(),
             gust_amp: r(),
+            z1: r(),
+            z2: r(),
         },
         record_j: n(),
         w0: v(),
@@ -258,6 +294,26 @@ fn flight_of(x: &[u32], lane: usize) -> Flight<f32> {
             }
             hist
         },
+        lift: r(),
+        lift_cmd: r(),
+        lift_ff: r(),
+        wz0: r(),
+        elevation: r(),
+        alt_e2: kahan(),
+        max_alt_e: r(),
+        min_alt: r(),
+        min_elev: r(),
+        max_elev: r(),
+        elev_hist: {
+            let mut e = [0u32; crate::model::vertical::ELEVATION_BINS];
+            for h in e.iter_mut() {
+                *h = n();
+            }
+            e
+        },
+        min_lift: r(),
+        max_lift: r(),
+        buoyancy_energy: kahan(),
     }
 }
 

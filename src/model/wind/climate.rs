@@ -80,6 +80,21 @@ impl Sigma {
             Sigma::Intensity(_) | Sigma::W20(_) => 1.0,
         }
     }
+
+    /// The vertical standard deviation over the longitudinal at `h_m`:
+    /// 0.5 in IEC 61400-1 (sigma_3), (0.177 + 0.000823 h)^0.4 (h in ft) in
+    /// MIL-F-8785C's low-altitude model (sigma_w = 0.1 W20, sigma_u =
+    /// sigma_w / that), 1 for a given intensity.
+    pub fn vertical_ratio(&self, h_m: f64) -> f64 {
+        match self {
+            Sigma::Iec { .. } => 0.5,
+            Sigma::W20(_) => {
+                let h_ft = (h_m / 0.3048).clamp(10.0, 1000.0);
+                (0.177 + 0.000823 * h_ft).powf(0.4)
+            }
+            Sigma::Intensity(_) => 1.0,
+        }
+    }
 }
 
 /// Dryden turbulence.
@@ -138,6 +153,11 @@ pub struct TrajectoryWind {
     pub turb_v_phi: [f64; 4],
     pub turb_v_chol: [f64; 3],
     pub turb_v_gain: f64,
+    /// Vertical Dryden in the lateral's form (`turb_w` in the generator),
+    /// with L_w and sigma_w (`Sigma::vertical_ratio`).
+    pub turb_w_phi: [f64; 4],
+    pub turb_w_chol: [f64; 3],
+    pub turb_w_gain: f64,
     /// Probability that a gust starts in one step.
     pub gust_p: f64,
     pub gust_amplitude_mps: f64,
@@ -322,6 +342,7 @@ impl Climate {
             },
             turb_u_a: 1.0,
             turb_v_phi: [1.0, 0.0, 0.0, 1.0],
+            turb_w_phi: [1.0, 0.0, 0.0, 1.0],
             mass_scale: factor(uncertainty.mass_sigma, n_mass),
             drag_scale: factor(uncertainty.drag_sigma, n_drag),
             record: start.map(|(s, _)| s),
@@ -347,6 +368,17 @@ impl Climate {
             w.turb_v_phi = phi;
             w.turb_v_chol = chol;
             w.turb_v_gain = 0.5 * sigma_lateral;
+            // Vertical: L_w = h below 1000 ft (MIL-F-8785C), or the given
+            // scale (isotropic), IEC's Kaimal L_3 = 0.66 Lambda_1.
+            let l_w = match (t.length_m, &t.sigma) {
+                (_, Sigma::Iec { .. }) => 0.66 * 0.7 * altitude_m.clamp(1.0, 60.0),
+                (Some(l), _) => l,
+                (None, _) => (altitude_m).clamp(10.0 * 0.3048, 1000.0 * 0.3048),
+            };
+            let (phi_w, chol_w) = dryden_lateral(convection / l_w, dt);
+            w.turb_w_phi = phi_w;
+            w.turb_w_chol = chol_w;
+            w.turb_w_gain = 0.5 * sigma * t.sigma.vertical_ratio(altitude_m);
         }
         if let Some(g) = &self.gusts {
             w.gust_p = gust_start_probability(g.rate_per_s, g.duration_s, dt);
@@ -491,7 +523,7 @@ mod tests {
             let p = WindParams::<f32>::new(&tw, 0.05);
             assert_eq!(
                 streams_of(|| {
-                    wind_init(&p, key, 7);
+                    wind_init(&p, key, 7, false);
                 }),
                 vec![stream::INIT]
             );

@@ -30,6 +30,11 @@ pub struct WindParams<T: Num> {
     pub phi: [T; 4],
     pub chol: [T; 3],
     pub turb_v_gain: T,
+    /// Vertical Dryden turbulence (`TrajectoryWind::turb_w_phi`), drawn
+    /// only with the vertical balance on.
+    pub phi_w: [T; 4],
+    pub chol_w: [T; 3],
+    pub turb_w_gain: T,
     pub gust_p: T,
     pub gust_amplitude: T,
     pub gust_duration: T,
@@ -63,6 +68,9 @@ impl<R: Real> WindParams<R> {
             phi: w.turb_v_phi.map(c),
             chol: w.turb_v_chol.map(c),
             turb_v_gain: c(w.turb_v_gain),
+            phi_w: w.turb_w_phi.map(c),
+            chol_w: w.turb_w_chol.map(c),
+            turb_w_gain: c(w.turb_w_gain),
             gust_p: c(w.gust_p),
             gust_amplitude: c(w.gust_amplitude_mps),
             gust_duration: c(w.gust_duration_s),
@@ -90,11 +98,20 @@ pub struct WindState<T: Num> {
     pub gust_t: T,
     /// Peak amplitude of the current gust, m/s.
     pub gust_amp: T,
+    /// Vertical filter states (scaled; zero with the vertical balance off).
+    pub z1: T,
+    pub z2: T,
 }
 }
 
-/// The stationary initial state of trajectory `id`.
-pub fn wind_init<R: Real>(p: &WindParams<R>, key: [u32; 2], id: u32) -> WindState<R> {
+/// The stationary initial state of trajectory `id` (with the vertical
+/// turbulence's when `vertical`).
+pub fn wind_init<R: Real>(
+    p: &WindParams<R>,
+    key: [u32; 2],
+    id: u32,
+    vertical: bool,
+) -> WindState<R> {
     let a = philox::draw(key, id, stream::INIT, 0);
     let b = philox::draw(key, id, stream::INIT, 1);
     let (n0, n1) = philox::normal_pair::<R>(a[0], a[1]);
@@ -105,6 +122,13 @@ pub fn wind_init<R: Real>(p: &WindParams<R>, key: [u32; 2], id: u32) -> WindStat
     } else {
         R::zero()
     };
+    let (z1, z2) = if vertical {
+        let c = philox::draw(key, id, stream::INIT, 2);
+        let (m0, m1) = philox::normal_pair::<R>(c[0], c[1]);
+        (unit * m0, unit * m1)
+    } else {
+        (R::zero(), R::zero())
+    };
     WindState {
         drift_speed: p.drift_speed_sigma * n0,
         drift_dir: p.drift_dir_sigma * n1,
@@ -113,11 +137,14 @@ pub fn wind_init<R: Real>(p: &WindParams<R>, key: [u32; 2], id: u32) -> WindStat
         x2: unit * n4,
         gust_t: -R::one(),
         gust_amp: R::zero(),
+        z1,
+        z2,
     }
 }
 
 /// Advances the wind from step `k - 1` to step `k` (k >= 1) of trajectory
-/// `id` (each lane its own trajectory at its own step).
+/// `id` (each lane its own trajectory at its own step); the vertical
+/// turbulence when `vertical`, from its own stream.
 #[inline(always)]
 pub fn wind_step<T: Num>(
     p: &WindParams<T>,
@@ -125,6 +152,7 @@ pub fn wind_step<T: Num>(
     key: [u32; 2],
     id: T::Each<u32>,
     k: T::Each<u32>,
+    vertical: bool,
 ) -> WindState<T> {
     let a = T::draw(key, id, stream::STEP_A, k);
     let b = T::draw(key, id, stream::STEP_B, k);
@@ -148,6 +176,18 @@ pub fn wind_step<T: Num>(
         p.gust_amplitude * (T::c(0.5) + T::uniform01(b[3])),
         s.gust_amp,
     );
+    let (z1, z2) = if vertical {
+        let c = T::draw(key, id, stream::STEP_W, k);
+        let (m0, m1) = T::normal_pair(c[0], c[1]);
+        let w = &p.phi_w;
+        let l = &p.chol_w;
+        (
+            w[0] * s.z1 + w[1] * s.z2 + l[0] * m0,
+            w[2] * s.z1 + w[3] * s.z2 + l[1] * m0 + l[2] * m1,
+        )
+    } else {
+        (s.z1, s.z2)
+    };
     WindState {
         drift_speed: p.drift_speed_a * s.drift_speed + p.drift_speed_b * n0,
         drift_dir: p.drift_dir_a * s.drift_dir + p.drift_dir_b * n1,
@@ -156,7 +196,15 @@ pub fn wind_step<T: Num>(
         x2,
         gust_t,
         gust_amp,
+        z1,
+        z2,
     }
+}
+
+/// Vertical turbulence, m/s (up).
+#[inline(always)]
+pub fn turb_w<T: Num>(p: &WindParams<T>, s: &WindState<T>) -> T {
+    p.turb_w_gain * (s.z1 + T::c(3f64.sqrt()) * s.z2)
 }
 
 /// Lateral turbulence, m/s.

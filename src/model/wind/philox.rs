@@ -24,6 +24,8 @@ pub mod stream {
     /// The initial state of the wind processes only (drift and turbulence),
     /// drawn in the working precision by `wind_init` on each backend.
     pub const INIT: u32 = 3;
+    /// Per-step normals of the vertical turbulence (vertical balance on).
+    pub const STEP_W: u32 = 4;
 }
 
 /// Philox4x32 with ten rounds: `counter` under `key`.

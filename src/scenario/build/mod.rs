@@ -28,7 +28,7 @@ use crate::model::Mission;
 pub use aerostat::design;
 use aerostat::table_spec;
 use mission::{gains, mission, path};
-pub use tether::{check_tether, tether, TETHER_MAX_OMEGA_DT};
+pub use tether::{check_tether, tether, vertical, TETHER_MAX_OMEGA_DT};
 use wind::climate;
 pub use wind::{IEC_CATEGORIES, IEC_CLASSES, RECORD_HEIGHT_DEFAULT_M};
 
@@ -87,6 +87,7 @@ impl Check<'_> {
 pub struct Model {
     pub design: Design,
     pub tether: Option<Tether>,
+    pub vertical: Option<crate::model::vertical::Vertical>,
     pub table: TableSpec,
     pub climate: Climate,
     pub uncertainty: Uncertainty,
@@ -120,8 +121,10 @@ pub fn model(c: &Check, f: &ScenarioFile, base_dir: &std::path::Path) -> Result<
         ));
     }
     let mission = mission(c, &f.mission)?;
+    let mut tether = tether(c, &f.tether, &design)?;
     Ok(Model {
-        tether: tether(c, &f.tether, &design)?,
+        vertical: vertical(c, f, &design, &mut tether)?,
+        tether,
         table: table_spec(c, &f.aero, base_dir)?,
         climate: climate(c, &f.wind, design.altitude_m, mission.duration_s, base_dir)?,
         uncertainty: Uncertainty {

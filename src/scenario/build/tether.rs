@@ -2,6 +2,11 @@
 //! the path and that its stiffness fits the step.
 
 use super::*;
+use crate::model::vertical::{Buoyancy, Vertical};
+
+/// Density of polyester fibre, kg/m^3 (a line's default mass is a solid
+/// one of its diameter).
+pub const POLYESTER_KG_M3: f64 = 1380.0;
 
 /// The tether of `[tether]`, if any (the stability check needs the mass and
 /// comes with `check_tether`, once the plan is built).
@@ -88,6 +93,16 @@ pub fn tether(c: &Check, t: &Option<TetherFile>, design: &Design) -> Result<Opti
             false,
             "",
         )?,
+        mass_per_length_kg_m: c.range(
+            "tether.mass_per_length_kg_m",
+            t.mass_per_length_kg_m.unwrap_or(
+                POLYESTER_KG_M3 * std::f64::consts::FRAC_PI_4 * t.diameter_m * t.diameter_m,
+            ),
+            0.0,
+            10.0,
+            false,
+            "kg/m",
+        )?,
         free_lift_n: c.positive("tether.free_lift_n", t.free_lift_n, 0.1, 1e6, "N")?,
         reel_speed_mps: c.range(
             "tether.reel_speed_mps",
@@ -116,6 +131,135 @@ pub fn tether(c: &Check, t: &Option<TetherFile>, design: &Design) -> Result<Opti
             "",
         )?,
         regenerative: t.regenerative,
+    }))
+}
+
+/// The vertical balance of `[aerostat.vertical]` (on by default for a
+/// tethered design and with buoyancy control), its floor from
+/// `mission.floor_altitude_m`. A free lift given there is the design's,
+/// tethered or not (the tether's then follows it).
+pub fn vertical(
+    c: &Check,
+    f: &crate::scenario::file::ScenarioFile,
+    design: &Design,
+    tether: &mut Option<Tether>,
+) -> Result<Option<Vertical>> {
+    let v = &f.aerostat.vertical;
+    if !v
+        .enabled
+        .unwrap_or(tether.is_some() || v.buoyancy.is_some())
+    {
+        if v.buoyancy.is_some() {
+            return Err(c.fail(
+                "aerostat.vertical.buoyancy",
+                "given",
+                "needs the vertical balance: set aerostat.vertical.enabled = true",
+            ));
+        }
+        return Ok(None);
+    }
+    let free_lift_n = match (tether.as_mut(), v.free_lift_n) {
+        (Some(t), Some(l)) => {
+            t.free_lift_n =
+                c.positive("aerostat.vertical.free_lift_n", l, 0.1, 1e6, "N (tethered)")?;
+            l
+        }
+        (Some(t), None) => t.free_lift_n,
+        (None, l) => c.range(
+            "aerostat.vertical.free_lift_n",
+            l.unwrap_or(0.0),
+            -1e6,
+            1e6,
+            false,
+            "N",
+        )?,
+    };
+    let h = design.altitude_m;
+    let floor_m = c.range(
+        "mission.floor_altitude_m",
+        f.mission
+            .floor_altitude_m
+            .unwrap_or(design.hull.semi_diameter_m),
+        0.0,
+        h,
+        false,
+        &format!("m (the flight altitude is {h} m)"),
+    )?;
+    let buoyancy = match &v.buoyancy {
+        None => None,
+        Some(b) => {
+            let max = c.range(
+                "aerostat.vertical.buoyancy.max_free_lift_n",
+                b.max_free_lift_n.unwrap_or(free_lift_n),
+                -1e6,
+                1e6,
+                false,
+                "N",
+            )?;
+            let min = c.range(
+                "aerostat.vertical.buoyancy.min_free_lift_n",
+                b.min_free_lift_n,
+                -1e6,
+                max,
+                false,
+                &format!("N (at most max_free_lift_n = {max} N)"),
+            )?;
+            if free_lift_n < min || free_lift_n > max {
+                return Err(c.fail(
+                    "aerostat.vertical.buoyancy",
+                    format!("range [{min}, {max}] N"),
+                    format!("must hold the design's free lift {free_lift_n} N"),
+                ));
+            }
+            Some(Buoyancy {
+                min_free_lift_n: min,
+                max_free_lift_n: max,
+                rate_n_per_s: c.positive(
+                    "aerostat.vertical.buoyancy.rate_n_per_s",
+                    b.rate_n_per_s,
+                    1e-3,
+                    1e5,
+                    "N/s",
+                )?,
+                cost_j_per_n: c.range(
+                    "aerostat.vertical.buoyancy.cost_j_per_n",
+                    b.cost_j_per_n,
+                    0.0,
+                    1e6,
+                    false,
+                    "J/N",
+                )?,
+                hold_frequency_rad_s: c.positive(
+                    "aerostat.vertical.buoyancy.hold_frequency_rad_s",
+                    b.hold_frequency_rad_s,
+                    1e-3,
+                    5.0,
+                    "rad/s",
+                )?,
+                deadband_n: c.range(
+                    "aerostat.vertical.buoyancy.deadband_n",
+                    b.deadband_n,
+                    0.0,
+                    1e4,
+                    false,
+                    "N",
+                )?,
+            })
+        }
+    };
+    Ok(Some(Vertical {
+        free_lift_n,
+        drag_coefficient: c.range(
+            "aerostat.vertical.drag_coefficient",
+            v.drag_coefficient
+                .unwrap_or(crate::model::vertical::VERTICAL_DRAG_COEFFICIENT),
+            0.0,
+            5.0,
+            false,
+            "",
+        )?,
+        floor_m,
+        buoyancy,
     }))
 }
 

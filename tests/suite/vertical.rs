@@ -1,0 +1,431 @@
+//! The vertical balance against statics and dynamics computed here: the
+//! catenary solve against Irvine's equations, the static elevation on a
+//! massless line (tan e = FL / D) and on a heavy one (Irvine's elastic
+//! catenary: radius, height and both end tensions), the vertical
+//! oscillation on a taut line, buoyancy control within and beyond its
+//! authority with its energy, and free flight untouched by it.
+
+use crate::SMALL;
+use skysail::model::aero::{self, GridSpec};
+use skysail::model::design::Design;
+use skysail::model::dynamics::{rk4_step, Body, Controls, State};
+use skysail::model::flight::Outcome;
+use skysail::model::mass::MassProps;
+use skysail::model::real::V2;
+use skysail::model::tether::{catenary, tether_force, AnchorSegment, TetherParams, TetherStep};
+use skysail::model::vertical::VerticalParams;
+use skysail::scenario::{self, Overrides};
+use std::path::Path;
+
+const RHO: f64 = 1.2;
+
+/// Irvine's elastic catenary (Cable Structures, 1981) from the tensions at
+/// its upper end: the (span, rise) of a line of unstretched length `l0`
+/// (m), weight `w` (N/m) and stiffness `ea` (N) with horizontal tension `h`
+/// and vertical tension `v` (N) at the top, written as the book does.
+fn irvine(h: f64, v: f64, l0: f64, w: f64, ea: f64) -> (f64, f64) {
+    let va = v - w * l0;
+    let span = h * l0 / ea + h / w * ((v / h).asinh() - (va / h).asinh());
+    let rise = (va * l0 + 0.5 * w * l0 * l0) / ea
+        + h / w * ((1.0 + (v / h).powi(2)).sqrt() - (1.0 + (va / h).powi(2)).sqrt());
+    (span, rise)
+}
+
+#[test]
+fn catenary_solves_irvines_equations() {
+    // Taut and sagging lines, light and heavy, with the anchor end pulled
+    // up (V > W) and down (V < W, the last case).
+    let cases = [
+        (7.0, 10.0, 150.0, 0.066, 5e4),
+        (20.0, 30.0, 150.0, 0.066, 5e4),
+        (5.0, 12.0, 300.0, 0.066, 5e4),
+        (100.0, 150.0, 400.0, 0.17, 3e5),
+        (2.0, 11.0, 150.0, 0.066, 5e4),
+        (50.0, 5.0, 100.0, 0.02, 3e5),
+        (3.0, 4.0, 150.0, 0.066, 5e4),
+    ];
+    for (h, v, l0, w, ea) in cases {
+        let (span, rise) = irvine(h, v, l0, w, ea);
+        let c = catenary::<f64>(span, rise, l0, w, ea);
+        assert!(
+            (c.h - h).abs() < 1e-8 * h && (c.v - v).abs() < 1e-8 * v.abs().max(h),
+            "f64 {h} {v} {l0} {w}: got ({}, {})",
+            c.h,
+            c.v
+        );
+        // f32 resolves the ends to about 1e-7 of the span: EA times that
+        // in tension.
+        let c = catenary::<f32>(span as f32, rise as f32, l0 as f32, w as f32, ea as f32);
+        let tol = 2e-7 * ea * (span.max(rise) / l0) + 1e-4 * h;
+        assert!(
+            (c.h as f64 - h).abs() < tol && (c.v as f64 - v).abs() < tol,
+            "f32 {h} {v} {l0} {w}: got ({}, {}), tolerance {tol}",
+            c.h,
+            c.v
+        );
+    }
+    // Without weight, the straight line: T = EA (L - L0) / L0 along it.
+    let c = catenary::<f64>(80.0, 60.0, 99.0, 1e-9, 5e4);
+    let t = 5e4 * (100.0 - 99.0) / 99.0;
+    assert!((c.h - 0.8 * t).abs() < 1e-3 && (c.v - 0.6 * t).abs() < 1e-3);
+    assert!((c.stretch_share - 1.0).abs() < 1e-6);
+}
+
+fn body(free_lift: f64) -> (Design, Body<f64>) {
+    let d = Design::reference();
+    let m = MassProps::new(&d, RHO, free_lift);
+    let b = Body::new(&m, d.engines.arm_m, 1.0, 1.0, 0.0);
+    (d, b)
+}
+
+/// A fixed anchor at the origin, the line attached `arm` m ahead of G
+/// with its altitude the state's, weight `w` (N/m), stiffness `ea` and
+/// damping `c`, no drag.
+fn line(arm: f64, w: f64, ea: f64, c: f64) -> TetherParams<f64> {
+    TetherParams {
+        on: true,
+        vertical: true,
+        weight: w,
+        arm,
+        height: 0.0,
+        ea,
+        damping: c,
+        drag_k: 0.0,
+        free_lift: 1e9,
+        ceiling_lift: 1e9,
+        reel_max: 0.0,
+        reel_step: 0.0,
+        l_min: 1.0,
+        l_max: 1e4,
+        l_start: 0.0,
+        efficiency: 1.0,
+        regen: 0.0,
+        anchor: vec![AnchorSegment::default()],
+        anchor_speed: 0.0,
+    }
+}
+
+/// The vertical balance with free lift `lift` (N), no buoyancy control,
+/// the hull's vertical drag on.
+fn balance(lift: f64) -> VerticalParams<f64> {
+    let d = Design::reference();
+    VerticalParams {
+        on: true,
+        drag_k: 0.5 * RHO * 0.78 * d.hull.side_area_m2(),
+        lift,
+        target: 100.0,
+        floor: 0.0,
+        ..VerticalParams::off()
+    }
+}
+
+/// Flies `steps` steps of `dt` with the heading held at `heading` (the
+/// hull alone is unstable in yaw) from `s` in wind `w`.
+#[allow(clippy::too_many_arguments)]
+fn fly(
+    tp: &TetherParams<f64>,
+    vp: &VerticalParams<f64>,
+    b: &Body<f64>,
+    l0: f64,
+    mut s: State<f64>,
+    w: V2<f64>,
+    steps: usize,
+    dt: f64,
+    mut each: impl FnMut(usize, &State<f64>),
+) -> State<f64> {
+    let d = Design::reference();
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let ts = TetherStep {
+        l0,
+        lift: vp.lift,
+        ..TetherStep::default()
+    };
+    let heading = s.heading;
+    for i in 0..steps {
+        s = rk4_step(&table, b, &s, &Controls::default(), w, w, dt, tp, vp, &ts).0;
+        s.heading = heading;
+        s.yaw_rate = 0.0;
+        each(i, &s);
+    }
+    s
+}
+
+/// The aerostat settled on a line of unstretched length `l0` with weight
+/// `w` in a steady 5 m/s westerly, nose into it, with free lift `lift`:
+/// (attachment point's horizontal distance, its altitude, the line's load
+/// there, the hull's drag).
+fn settled(
+    lift: f64,
+    w: f64,
+    l0: f64,
+    ea: f64,
+) -> (f64, f64, skysail::model::tether::TetherLoad<f64>, f64) {
+    let (d, b) = body(lift);
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let u = 5.0;
+    let arm = 3.75;
+    let (tp, vp) = (line(arm, w, ea, 300.0), balance(lift));
+    let start = State {
+        pos: V2::new(100.0, 0.0),
+        heading: std::f64::consts::PI,
+        z: 100.0,
+        ..Default::default()
+    };
+    let wind = V2::new(u, 0.0);
+    let s = fly(&tp, &vp, &b, l0, start, wind, 60_000, 0.02, |_, _| {});
+    assert!(
+        s.vel.norm() < 1e-5 && s.vz.abs() < 1e-5,
+        "not settled: {s:?}"
+    );
+    let attach = s.pos + V2::from_angle(s.heading).scale(arm);
+    assert!(attach.y.abs() < 1e-6);
+    let ts = TetherStep {
+        l0,
+        lift,
+        ..TetherStep::default()
+    };
+    let load = tether_force(&tp, &ts, &s, wind, 0.0);
+    (attach.x, s.z, load, table.table_lookup(0.0, 0.0, u)[0])
+}
+
+#[test]
+fn on_a_massless_line_the_aerostat_rides_where_free_lift_and_drag_put_it() {
+    let (lift, l0, ea) = (10.0, 150.0, 5e4);
+    let (r, z, load, drag) = settled(lift, 0.0, l0, ea);
+    // tan e = FL / D, along a line stretched by its tension.
+    let e = (lift / drag).atan();
+    let t = lift.hypot(drag);
+    let len = l0 * (1.0 + t / ea);
+    assert!(
+        (r - len * e.cos()).abs() < 1e-3 && (z - len * e.sin()).abs() < 1e-3,
+        "({r}, {z}) against ({}, {}), elevation {} deg",
+        len * e.cos(),
+        len * e.sin(),
+        e.to_degrees()
+    );
+    assert!((load.tension - t).abs() < 1e-6 * t && (load.pull_down - lift).abs() < 1e-6 * t);
+}
+
+#[test]
+fn on_a_heavy_line_the_aerostat_rides_on_irvines_elastic_catenary() {
+    // 2.5 mm polyester (0.066 N/m) of 150 m, free lift 20 N.
+    let (lift, w, l0, ea) = (20.0, 0.066, 150.0, 5e4);
+    let (r, z, load, drag) = settled(lift, w, l0, ea);
+    // At rest the line holds the drag and the free lift at the top.
+    let (span, rise) = irvine(drag, lift, l0, w, ea);
+    assert!(
+        (r - span).abs() < 1e-3 && (z - rise).abs() < 1e-3,
+        "({r}, {z}) against Irvine's ({span}, {rise})"
+    );
+    assert!((load.tension - drag.hypot(lift)).abs() < 1e-6 * lift);
+    // The anchor's end: the same horizontal tension, the weight less.
+    let c = catenary::<f64>(r, z, l0, w, ea);
+    let bottom = c.h.hypot(c.v - w * l0);
+    let want = drag.hypot(lift - w * l0);
+    assert!((bottom - want).abs() < 1e-6 * lift, "{bottom} vs {want}");
+    // The weight draws the aerostat down against a massless line (and out:
+    // the chord lies flatter than the line's tangent at the top).
+    let (r0, z0, _, _) = settled(lift, 0.0, l0, ea);
+    assert!(z < z0 && r > r0, "heavy ({r}, {z}), massless ({r0}, {z0})");
+}
+
+#[test]
+fn on_a_taut_vertical_line_the_altitude_oscillates_at_sqrt_k_over_m() {
+    let (lift, l0, ea) = (150.0, 100.0, 2e4);
+    let (_, b) = body(lift);
+    let tp = line(0.0, 0.0, ea, 0.0);
+    let vp = VerticalParams {
+        drag_k: 0.0,
+        ..balance(lift)
+    };
+    let z_eq = l0 * (1.0 + lift / ea);
+    let start = State {
+        z: z_eq + 0.05,
+        ..Default::default()
+    };
+    let dt = 0.01;
+    let (mut crossings, mut first, mut last, mut prev) = (0, 0.0, 0.0, 0.05);
+    fly(&tp, &vp, &b, l0, start, V2::zero(), 20_000, dt, |i, s| {
+        let x = s.z - z_eq;
+        if prev > 0.0 && x <= 0.0 {
+            let t = (i + 1) as f64 * dt;
+            if crossings == 0 {
+                first = t;
+            }
+            last = t;
+            crossings += 1;
+        }
+        prev = x;
+    });
+    let omega = 2.0 * std::f64::consts::PI * (crossings - 1) as f64 / (last - first);
+    // The line's vertical stiffness EA / L0 on the vertical mass m + a2.
+    let want = (ea / l0 / b.mass_lateral).sqrt();
+    assert!(
+        (omega / want - 1.0).abs() < 2e-3,
+        "omega {omega} vs {want} ({crossings} crossings)"
+    );
+}
+
+/// The small scenario on a line from (-120, 30) with the `[aerostat.vertical]`
+/// lines `vertical` and the buoyancy control's `buoyancy`.
+fn tethered(vertical: &str, buoyancy: &str) -> skysail::scenario::Run {
+    let text = format!(
+        "{SMALL}\n[tether]\nanchor_m = [-120.0, 30.0]\n[aerostat.vertical]\n{vertical}\n\
+         [aerostat.vertical.buoyancy]\n{buoyancy}"
+    );
+    scenario::from_str(&text, "t.toml", Path::new("."), &Overrides::default()).unwrap()
+}
+
+#[test]
+fn buoyancy_control_holds_the_altitude_within_its_authority_and_counts_its_energy() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    let run = tethered(
+        "free_lift_n = 20.0\n",
+        "min_free_lift_n = -50.0\nmax_free_lift_n = 150.0\nrate_n_per_s = 10.0\ncost_j_per_n = 50.0\n",
+    );
+    let out = CpuEngine::default().run(&run.plan, 2, &|_| {}).unwrap();
+    // The same aerostat without the control rides where its balance puts it.
+    let mut passive = run.plan.clone();
+    passive.vertical.as_mut().unwrap().buoyancy = None;
+    let free = CpuEngine::default().run(&passive, 0, &|_| {}).unwrap();
+    let median = |o: &skysail::engine::RunOutput| {
+        let mut v: Vec<f64> = o
+            .results
+            .iter()
+            .map(|r| r.vertical.unwrap().rms_altitude_error_m)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (held, rode) = (median(&out), median(&free));
+    assert!(
+        held * 5.0 < rode,
+        "RMS altitude error {held} m held, {rode} m passive"
+    );
+    // Within its authority (the free lift never at its most: a strong
+    // wind's pull can exceed even 150 N), every trajectory holds.
+    let within: Vec<_> = out
+        .results
+        .iter()
+        .filter(|r| {
+            let v = r.vertical.unwrap();
+            v.max_free_lift_n < 149.0 && v.min_free_lift_n > -49.0
+        })
+        .collect();
+    assert!(
+        within.len() * 4 >= out.results.len() * 3,
+        "{} within",
+        within.len()
+    );
+    for r in within {
+        let v = r.vertical.unwrap();
+        assert!(
+            v.rms_altitude_error_m < 6.0 && v.min_altitude_m > 85.0,
+            "trajectory {}: {v:?}",
+            r.id
+        );
+    }
+    for r in &out.results {
+        let v = r.vertical.unwrap();
+        assert!(v.min_free_lift_n >= -50.0 && v.max_free_lift_n <= 150.0);
+        assert!(v.buoyancy_energy_j > 0.0 && r.energy_j > v.buoyancy_energy_j);
+    }
+    // The energy is the documented cost times the free lift changed.
+    for (id, trace) in &out.traces {
+        let changed: f64 = trace
+            .windows(2)
+            .map(|w| (w[1].free_lift_n.unwrap() - w[0].free_lift_n.unwrap()).abs())
+            .sum();
+        let e = out.results[*id as usize]
+            .vertical
+            .unwrap()
+            .buoyancy_energy_j;
+        assert!(
+            (e - 50.0 * changed).abs() < 1e-4 * e,
+            "trajectory {id}: {e} J against 50 J/N x {changed} N"
+        );
+    }
+}
+
+#[test]
+fn beyond_its_authority_the_aerostat_is_pulled_down_or_drifts_up() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    // Too little lift to carry the line: down to the floor, the margin
+    // negative on the last step.
+    let run = tethered("free_lift_n = 2.0\n", "max_free_lift_n = 2.0\n");
+    let mut plan = run.plan.clone();
+    plan.vertical.as_mut().unwrap().floor_m = 90.0;
+    let out = CpuEngine::default().run(&plan, 0, &|_| {}).unwrap();
+    let down: Vec<_> = out
+        .results
+        .iter()
+        .filter(|r| r.outcome == Outcome::PulledDown)
+        .collect();
+    assert!(
+        down.len() * 10 >= out.results.len() * 9,
+        "{} pulled down",
+        down.len()
+    );
+    for r in down {
+        assert!(r.vertical.unwrap().min_altitude_m < 90.0);
+        assert!(r.tether.unwrap().min_lift_margin_n < 0.0, "{r:?}");
+    }
+    // Unable to give lift away: it rises above the mission altitude, as a
+    // kite balloon does, unless the wind blows it down (the pull of a
+    // strong wind exceeds even 140 N of lift).
+    let run = tethered("", "min_free_lift_n = 140.0\n");
+    let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
+    let up = out
+        .results
+        .iter()
+        .filter(|r| {
+            let v = r.vertical.unwrap();
+            v.max_altitude_error_m > 10.0 && v.min_altitude_m > 99.0
+        })
+        .count();
+    assert!(
+        up * 2 >= out.results.len(),
+        "{up} of {} drifted up",
+        out.results.len()
+    );
+    for r in &out.results {
+        assert!(r.vertical.unwrap().min_free_lift_n >= 140.0);
+    }
+}
+
+#[test]
+fn free_flight_is_untouched_by_the_vertical_balance_code() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    // Off by default for a free design: no vertical columns, and the
+    // explicit switch changes nothing.
+    let base = scenario::from_str(SMALL, "s.toml", Path::new("."), &Overrides::default()).unwrap();
+    assert!(base.plan.vertical.is_none());
+    let off = scenario::from_str(
+        &format!("{SMALL}\n[aerostat.vertical]\nenabled = false\n"),
+        "s.toml",
+        Path::new("."),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let a = CpuEngine::default().run(&base.plan, 2, &|_| {}).unwrap();
+    let b = CpuEngine::default().run(&off.plan, 2, &|_| {}).unwrap();
+    assert_eq!(
+        skysail::report::csv::trajectories(&a.results),
+        skysail::report::csv::trajectories(&b.results)
+    );
+    assert!(a.results.iter().all(|r| r.vertical.is_none()));
+    for (_, t) in &a.traces {
+        assert!(t.iter().all(|r| r.altitude_m.is_none()));
+    }
+    // Switched on with no free lift, the aerostat is neutral and the
+    // vertical turbulence moves it: its altitude varies, its plan flies.
+    let on = scenario::from_str(
+        &format!("{SMALL}\n[aerostat.vertical]\nenabled = true\n"),
+        "s.toml",
+        Path::new("."),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let c = CpuEngine::default().run(&on.plan, 0, &|_| {}).unwrap();
+    assert!(c.results.iter().all(|r| r.vertical.is_some()));
+}
