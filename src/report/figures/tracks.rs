@@ -175,7 +175,8 @@ pub fn tracks(d: &RunData, overview: bool) -> Plot<String> {
     })
 }
 
-/// One trace: cross-track error, sail angle, engine thrusts and wind against time.
+/// One trace: cross-track error, sail angle, engine thrusts and wind against
+/// time, and the line's, the altitude's and the free lift's when there are.
 pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Plot<String> {
     let t1 = rows.last().map_or(1.0, |r| r.t_s).max(1e-3);
     type Get = fn(&crate::model::flight::TraceRow) -> f64;
@@ -220,6 +221,28 @@ pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Pl
                 |r| r.line_length_m.unwrap_or(f64::NAN),
                 BLACK,
             )],
+        ));
+    }
+    // The vertical balance: the altitude, the line's elevation, the free lift.
+    if rows.iter().any(|r| r.altitude_m.is_some()) {
+        panels.push((
+            "altitude of G",
+            "m",
+            vec![("altitude", |r| r.altitude_m.unwrap_or(f64::NAN), BLUE)],
+        ));
+    }
+    if rows.iter().any(|r| r.elevation_deg.is_some()) {
+        panels.push((
+            "line elevation at the anchor",
+            "deg",
+            vec![("elevation", |r| r.elevation_deg.unwrap_or(f64::NAN), PURPLE)],
+        ));
+    }
+    if rows.iter().any(|r| r.free_lift_n.is_some()) {
+        panels.push((
+            "free lift in force",
+            "N",
+            vec![("free lift", |r| r.free_lift_n.unwrap_or(f64::NAN), GREEN)],
         ));
     }
     let stride = (rows.len() / 2000).max(1);
