@@ -16,13 +16,10 @@ mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# result NAME FILE COMMAND...: runs `skysail COMMAND... --out $work/NAME`
-# and keeps FILE of its folder as docs/results/NAME.json.
-result() {
-    local name=$1 file=$2
-    shift 2
-    ./target/release/skysail "$@" --quiet --out "$work/$name" >/dev/null
-    python3 - "$name" "$file" "$work/$name/$file" "skysail $*" <<'PY'
+# store NAME COMMAND FILE PATH: keeps the JSON at PATH, the FILE the
+# command wrote, as docs/results/NAME.json.
+store() {
+    python3 - "$1" "$3" "$4" "$2" <<'PY'
 import json, sys
 name, file, path, command = sys.argv[1:]
 with open(path) as f:
@@ -31,7 +28,40 @@ with open(f"docs/results/{name}.json", "w") as f:
     json.dump({"command": command, "file": file, "result": result}, f, indent=1)
     f.write("\n")
 PY
-    echo "docs/results/$name.json: skysail $*"
+    echo "docs/results/$1.json: $2 ($3)"
+}
+
+# result NAME FILE COMMAND...: runs `skysail COMMAND... --out $work/NAME`
+# and keeps FILE of its folder as docs/results/NAME.json.
+declare -A commands
+result() {
+    local name=$1 file=$2
+    shift 2
+    flown "$name" "$@"
+    store "$name" "skysail $*" "$file" "$work/$name/$file"
+}
+
+# flown NAME COMMAND...: runs `skysail COMMAND... --out $work/NAME` for
+# `kept` to take files from.
+flown() {
+    local name=$1
+    shift
+    ./target/release/skysail "$@" --quiet --out "$work/$name" >/dev/null
+    commands[$name]="skysail $*"
+}
+
+# kept NAME FROM FILE: keeps FILE of the folder `result FROM` wrote (a study
+# case's summary) as docs/results/NAME.json.
+kept() {
+    store "$1" "${commands[$2]}" "$3" "$work/$2/$3"
+}
+
+# printed NAME COMMAND...: keeps the JSON that `skysail COMMAND...` prints.
+printed() {
+    local name=$1
+    shift
+    ./target/release/skysail "$@" >"$work/$name.json"
+    store "$name" "skysail $*" "stdout" "$work/$name.json"
 }
 
 mkdir -p docs/results
@@ -48,9 +78,27 @@ result compare-sail-size compare.json compare \
     "$work/sail-size/cases/c06-sail_scale=1.5-climate=moderate"
 result q-tradeoff study.json sweep scenarios/studies/q-tradeoff.toml --backend cpu
 result free-vs-tethered study.json sweep scenarios/studies/free-vs-tethered.toml --backend cpu
+for study in tethered-modes towed-modes; do
+    flown $study sweep scenarios/studies/$study.toml --backend cpu
+    for mode in combined sail engines; do
+        kept $study-$mode $study "$(cd "$work/$study" && ls -d cases/*-mode=$mode)/summary.json"
+    done
+done
+result vertical-balance study.json sweep scenarios/studies/vertical-balance.toml --backend cpu
+kept vertical-balance-passive vertical-balance \
+    "$(cd "$work/vertical-balance" && ls -d cases/*-altitude=passive-*)/summary.json"
+result abandon-window study.json sweep scenarios/studies/abandon-window.toml --backend cpu
+printed calm bench --calm --json scenarios/crop-survey.toml
+result climates study.json sweep scenarios/studies/climates.toml --backend cpu
+for climate in measured fitted; do
+    case=$(cd "$work/climates/cases" && ls -d *-climate=$climate)
+    result climate-$climate summary.json run "$work/climates/cases/$case/scenario.toml" \
+        --backend cpu --no-report --trajectories 2000
+done
 
 # The compare command names the case folders where the study writes them.
 sed -i "s|$work/sail-size|reports/studies/sail-size|g" docs/results/compare-sail-size.json
+sed -i "s|$work/climates|reports/studies/climates|g" docs/results/climate-*.json
 
 SKYSAIL_REFRESH_DOCS=1 cargo test --release --quiet docs:: >/dev/null
 echo "generated blocks rewritten; review with: git diff README.md docs/"

@@ -15,6 +15,10 @@
 //!   rank correlation matrix, with Fisher's z interval on n - 2 - (p - 1)
 //!   degrees of freedom.
 
+// Matrix code reads as its formulas, by index; `!(x < y)` is true for a
+// NaN, which is what the checks below need.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 /// Why a sensitivity could not be estimated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Refusal {

@@ -12,11 +12,14 @@ use std::path::{Path, PathBuf};
 const OPEN: &str = "<!-- generated from ";
 const CLOSE: &str = "<!-- end generated -->";
 
-/// One block: where it is, the result file, its template and its text.
+/// One block: where it is, the result files, its template and its text.
 struct Block {
     file: PathBuf,
     line: usize,
-    result: String,
+    /// One file, whose result the template's paths start from, or several,
+    /// whose results the paths reach by file stem first
+    /// (`{{tethered-modes-sail.success.p}}`).
+    results: Vec<String>,
     template: String,
     /// Byte range of the text between the comment and the closing marker.
     text: std::ops::Range<usize>,
@@ -31,13 +34,13 @@ fn blocks(file: &Path, doc: &str) -> Vec<Block> {
             .find('\n')
             .map(|j| i + j)
             .expect("a block's header line");
-        let head = &doc[i + OPEN.len()..head_end];
-        let result = head
-            .split_whitespace()
-            .next()
-            .unwrap_or_else(|| panic!("{}:{line}: a block names its result file", file.display()))
-            .trim_end_matches(':')
-            .to_string();
+        let head = doc[i + OPEN.len()..head_end].trim_end_matches(':');
+        let results: Vec<String> = head.split_whitespace().map(str::to_string).collect();
+        assert!(
+            !results.is_empty(),
+            "{}:{line}: a block names its result file",
+            file.display()
+        );
         let end_comment = doc[head_end..]
             .find("-->\n")
             .map(|j| head_end + j)
@@ -56,7 +59,7 @@ fn blocks(file: &Path, doc: &str) -> Vec<Block> {
         out.push(Block {
             file: file.to_path_buf(),
             line,
-            result,
+            results,
             template,
             text: start..end,
         });
@@ -105,7 +108,8 @@ fn lookup<'a>(v: &'a Value, path: &str) -> Result<&'a Value, String> {
                 .and_then(|a| {
                     a.iter().find(|e| match &e[k] {
                         Value::String(s) => s == want,
-                        other => other.to_string() == want,
+                        // A number or a bool, as JSON writes it.
+                        other => format!("{other}") == want,
                     })
                 })
                 .ok_or_else(|| format!("no element with {k} = {want} at `{path}`"))?;
@@ -114,7 +118,8 @@ fn lookup<'a>(v: &'a Value, path: &str) -> Result<&'a Value, String> {
     Ok(cur)
 }
 
-/// `x` formatted by `spec`: flags `-` (negated), `k` (thousandths),
+/// `x` formatted by `spec`: flags `-` (negated), `k` (thousandths), `M`
+/// (millionths),
 /// `%` (hundredfold), `,` (thousands separated), `+` (a sign on positive
 /// values too), then `.N` digits.
 fn format(x: f64, spec: &str) -> String {
@@ -128,6 +133,9 @@ fn format(x: f64, spec: &str) -> String {
     }
     if flags.contains('k') {
         x *= 1e-3;
+    }
+    if flags.contains('M') {
+        x *= 1e-6;
     }
     if flags.contains('%') {
         x *= 100.0;
@@ -222,6 +230,28 @@ fn load(result: &str) -> Value {
     v
 }
 
+/// What a block's template is filled from: its one file's result, or the
+/// results of its several files by file stem.
+fn results(files: &[String]) -> Value {
+    if let [one] = files {
+        return load(one)["result"].clone();
+    }
+    let mut all = serde_json::Map::new();
+    for f in files {
+        let stem = Path::new(f)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(f)
+            .to_string();
+        assert!(
+            all.insert(stem.clone(), load(f)["result"].clone())
+                .is_none(),
+            "{f}: two of a block's results are named {stem}"
+        );
+    }
+    Value::Object(all)
+}
+
 #[test]
 fn every_generated_block_is_its_template_filled_from_its_committed_result() {
     let refresh = std::env::var_os("SKYSAIL_REFRESH_DOCS").is_some();
@@ -233,8 +263,8 @@ fn every_generated_block_is_its_template_filled_from_its_committed_result() {
         // Back to front, so that earlier ranges stay valid as text changes.
         for b in blocks(&file, &doc).into_iter().rev() {
             count += 1;
-            let v = load(&b.result);
-            let want = render(&b.template, &v["result"])
+            let v = results(&b.results);
+            let want = render(&b.template, &v)
                 .unwrap_or_else(|e| panic!("{}:{}: {e}", b.file.display(), b.line));
             if doc[b.text.clone()] != want {
                 // The first line that differs, and the file line it is on.
@@ -255,7 +285,7 @@ fn every_generated_block_is_its_template_filled_from_its_committed_result() {
                 wrong.push(format!(
                     "{}:{at}: the text is not what {} gives:\n  written: {written}\n  result:  {wanted}",
                     b.file.display(),
-                    b.result,
+                    b.results.join(" and "),
                 ));
                 new.replace_range(b.text.clone(), &want);
             }
@@ -283,6 +313,12 @@ fn a_number_edited_by_hand_fails_the_check() {
     );
     let b = &blocks(Path::new("t.md"), &doc)[0];
     assert_eq!(b.line, 2);
+    assert_eq!(b.results, ["test.json"]);
+    let two = doc.replace("test.json:", "docs/results/a.json docs/results/b.json:");
+    assert_eq!(
+        blocks(Path::new("t.md"), &two)[0].results,
+        ["docs/results/a.json", "docs/results/b.json"]
+    );
     let want = render(&b.template, &result).unwrap();
     assert_eq!(doc[b.text.clone()], want);
     let edited = doc.replace("15.8 kJ", "15.9 kJ");
@@ -292,5 +328,6 @@ fn a_number_edited_by_hand_fails_the_check() {
     assert_eq!(format(-31_500.0, "-k.1"), "31.5");
     assert_eq!(format(0.561, "+.2"), "+0.56");
     assert_eq!(format(1234.5, ",.1"), "1,234.5");
+    assert_eq!(format(8_737_768.5, "M.1"), "8.7");
     assert!(render("{{a.missing}}", &result).is_err());
 }

@@ -293,16 +293,17 @@ pub fn energy_wind(d: &RunData) -> Plot<String> {
         })
         .collect();
     let (u0, u1) = bins_span(&bins);
-    let top = rows.iter().map(|r| r.3).fold(1.0, f64::max) * 1.15;
-    svg(W, 480, |root| {
+    let top = rows.iter().map(|r| r.3).fold(1.0, f64::max) * 1.05;
+    svg(W, 500, |root| {
+        let root = root.titled(
+            &format!(
+                "Electrical energy against mean wind speed, {} completed missions (bins of 5 or more)",
+                completed.len()
+            ),
+            (FONT, 18),
+        )?;
+        let root = keyed(&root, &band_key(BLUE, "P10 to P90", "median"), 2, 13)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Electrical energy against mean wind speed, {} completed missions (bins of 5 or more)",
-                    completed.len()
-                ),
-                (FONT, 18),
-            )
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
@@ -313,12 +314,11 @@ pub fn energy_wind(d: &RunData) -> Plot<String> {
             .y_desc("electrical energy (kJ)")
             .draw()?;
         let band: Vec<(f64, f64, f64, f64)> = rows.iter().map(|r| (r.0, r.1, r.2, r.3)).collect();
-        draw_band(&mut chart, &band, BLUE, "P10 to P90", "median")?;
+        draw_band(&mut chart, &band, BLUE)?;
         chart.draw_series(
             band.iter()
                 .map(|r| Circle::new((r.0, r.2), 3, BLUE.filled())),
         )?;
-        legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         Ok(())
     })
 }
@@ -356,8 +356,14 @@ pub(super) fn convergence_panel(
     let hi = shown.iter().map(|p| p.1 + p.2).fold(f64::MIN, f64::max);
     let (lo, hi) = padded(lo, hi, 0.08);
     let nmax = r.len().max(2) as f64;
-    let mut chart = ChartBuilder::on(area)
-        .caption(format!("{title} ({} completed)", values.len()), (FONT, 16))
+    let area = area.titled(&format!("{title} ({} completed)", values.len()), (FONT, 16))?;
+    let area = keyed(
+        &area,
+        &band_key(color, "95 % interval", "running mean"),
+        2,
+        13,
+    )?;
+    let mut chart = ChartBuilder::on(&area)
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(75)
@@ -371,8 +377,7 @@ pub(super) fn convergence_panel(
         .iter()
         .map(|p| (p.0, p.1 - p.2, p.1, p.1 + p.2))
         .collect();
-    draw_band(&mut chart, &band, color, "95 % interval", "running mean")?;
-    legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+    draw_band(&mut chart, &band, color)?;
     Ok(())
 }
 
@@ -417,50 +422,52 @@ pub fn tension(d: &RunData) -> Plot<String> {
         * 0.8;
     let hi = max.last().copied().unwrap_or(10.0) * 1.25;
     let n = d.results.len().max(1) as f64;
-    svg(W, 480, |root| {
+    let series = [
+        (&max, "largest tension of a trajectory", RED_),
+        (&p99, "tension it exceeded 1 % of the time", BLUE),
+    ];
+    let entries: Vec<(String, Glyph)> = series
+        .iter()
+        .map(|s| (s.1.to_string(), Glyph::Line(s.2)))
+        .collect();
+    svg(W, 500, |root| {
+        let root = root.titled(
+            &format!(
+                "Tether tension over {} trajectories (exceedance)",
+                d.results.len()
+            ),
+            (FONT, 20),
+        )?;
+        let root = keyed(&root, &entries, 2, 13)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Tether tension over {} trajectories (exceedance)",
-                    d.results.len()
-                ),
-                (FONT, 20),
-            )
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d(log_axis(lo, hi), 0.0..1.05)?;
+            .build_cartesian_2d(log_axis(lo, hi), 0.0..1.0)?;
         chart
             .configure_mesh()
             .x_label_formatter(&log_label)
+            .y_label_formatter(&|y| format!("{:.0} %", 100.0 * y))
             .x_desc("tension (N, log scale)")
-            .y_desc("fraction of trajectories above")
+            .y_desc("trajectories above (%)")
             .draw()?;
-        for (v, label, color) in [
-            (&max, "largest tension", RED_),
-            (&p99, "tension exceeded 1 % of the time", BLUE),
-        ] {
+        for (v, _, color) in series {
             let pts: Vec<(f64, f64)> = v
                 .iter()
                 .enumerate()
                 .map(|(i, &x)| (x, (v.len() - i) as f64 / n))
                 .collect();
-            chart
-                .draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+            chart.draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?;
         }
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         Ok(())
     })
 }
 
 /// The smallest lift margin of each trajectory (free lift less the line's
 /// downward pull, N), as the fraction of trajectories whose margin fell
-/// to a value or below (`lift_margin.svg`); below 0 N a trajectory is
-/// pulled down.
+/// to a value or below (`lift_margin.svg`). With the altitude pinned a
+/// margin below 0 N ends the flight pulled down; with the vertical balance
+/// it lowers the aerostat, and the floor altitude ends it.
 pub fn lift_margin(d: &RunData) -> Plot<String> {
     let mut m: Vec<f64> = finite(
         d.results
@@ -469,7 +476,26 @@ pub fn lift_margin(d: &RunData) -> Plot<String> {
     );
     m.sort_by(f64::total_cmp);
     let lift = d.summary.free_lift_n.unwrap_or(f64::NAN);
-    let pulled = m.iter().filter(|&&x| x < 0.0).count();
+    let below = m.iter().filter(|&&x| x < 0.0).count();
+    let pulled = d.summary.stats.outcomes.get(Outcome::PulledDown);
+    let vertical = d.results.iter().any(|r| r.vertical.is_some());
+    let (title, zero) = if vertical {
+        (
+            format!(
+                "Smallest lift margin over {} trajectories: {below} below 0 N at some moment, {pulled} pulled down below the floor",
+                m.len()
+            ),
+            "0 N: the line's pull exceeds the free lift and lowers the aerostat",
+        )
+    } else {
+        (
+            format!(
+                "Smallest lift margin over {} trajectories ({pulled} pulled down)",
+                m.len()
+            ),
+            "0 N: pulled down below it",
+        )
+    };
     let lo = m.first().copied().unwrap_or(0.0).min(0.0);
     let hi = m
         .last()
@@ -478,20 +504,27 @@ pub fn lift_margin(d: &RunData) -> Plot<String> {
         .max(if lift.is_finite() { lift } else { 1.0 });
     let pad = 0.05 * (hi - lo).max(1.0);
     let n = m.len().max(1) as f64;
-    svg(W, 480, |root| {
+    let mut entries = vec![
+        (
+            "smallest lift margin of a trajectory".to_string(),
+            Glyph::Line(BLUE),
+        ),
+        (zero.to_string(), Glyph::Dashed(RED_)),
+    ];
+    if lift.is_finite() {
+        entries.push((
+            format!("free lift at the start {} N (a slack line)", tick(lift)),
+            Glyph::Dashed(BLACK),
+        ));
+    }
+    svg(W, 520, |root| {
+        let root = root.titled(&title, (FONT, 18))?;
+        let root = keyed(&root, &entries, 2, 13)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Smallest lift margin over {} trajectories ({} pulled down)",
-                    m.len(),
-                    pulled
-                ),
-                (FONT, 20),
-            )
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d((lo - pad)..(hi + pad), 0.0..1.05)?;
+            .build_cartesian_2d((lo - pad)..(hi + pad), 0.0..1.0)?;
         chart
             .configure_mesh()
             .x_label_formatter(&|x| tick(*x))
@@ -504,33 +537,21 @@ pub fn lift_margin(d: &RunData) -> Plot<String> {
             .enumerate()
             .map(|(i, &x)| (x, (i + 1) as f64 / n))
             .collect();
-        chart
-            .draw_series(LineSeries::new(thin(&pts), BLUE.stroke_width(2)))?
-            .label("smallest lift margin of a trajectory")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(0.0, 0.0), (0.0, 1.05)],
+        chart.draw_series(LineSeries::new(thin(&pts), BLUE.stroke_width(2)))?;
+        chart.draw_series(DashedLineSeries::new(
+            vec![(0.0, 0.0), (0.0, 1.0)],
+            6,
+            4,
+            RED_.stroke_width(2),
+        ))?;
+        if lift.is_finite() {
+            chart.draw_series(DashedLineSeries::new(
+                vec![(lift, 0.0), (lift, 1.0)],
                 6,
                 4,
-                RED_.stroke_width(2),
-            ))?
-            .label("0 N: pulled down below it")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2)));
-        if lift.is_finite() {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(lift, 0.0), (lift, 1.05)],
-                    6,
-                    4,
-                    BLACK.stroke_width(1),
-                ))?
-                .label(format!("free lift {} N (a slack line)", tick(lift)))
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1))
-                });
+                BLACK.stroke_width(1),
+            ))?;
         }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         Ok(())
     })
 }

@@ -55,10 +55,7 @@ pub fn envelope(d: &RunData) -> Plot<String> {
             .draw()?;
         let half = 0.15 * (bins.first().map_or(1.0, |b| b.1 - b.0));
         draw_rates(&mut chart, &rates(&by_speed), half)?;
-        let mut entries = vec![
-            ("success per bin".to_string(), Glyph::Dot(BLUE)),
-            ("95 % Wilson interval".to_string(), Glyph::Bar(BLACK)),
-        ];
+        let mut entries = rates_key();
         if let Some(f) = w.fit {
             chart.draw_series(LineSeries::new(
                 (0..=200).map(|i| {
@@ -167,28 +164,33 @@ pub fn outcomes(d: &RunData) -> Plot<String> {
             ),
             (FONT, 17),
         )?;
+        // One key for both panels, above them.
+        let entries: Vec<(String, Glyph)> = Outcome::ALL
+            .iter()
+            .map(|&k| {
+                (
+                    format!("{} ({})", outcome_label(k), o.get(k)),
+                    Glyph::Block(outcome_color(k), 0.7),
+                )
+            })
+            .collect();
+        let root = keyed(&root, &entries, 3, 12)?;
         let (left, right) = root.split_horizontally(W / 2);
         let mut chart = ChartBuilder::on(&left)
+            .caption("outcome by the trajectory's mean wind speed", (FONT, 15))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(60)
-            .build_cartesian_2d(u0..u1, 0.0..1.3)?;
+            .build_cartesian_2d(u0..u1, 0.0..1.0)?;
         chart
             .configure_mesh()
-            .y_labels(7)
-            .y_label_formatter(&|y| {
-                if *y <= 1.0 + 1e-9 {
-                    format!("{y:.1}")
-                } else {
-                    String::new()
-                }
-            })
+            .y_label_formatter(&|y| format!("{:.0} %", 100.0 * y))
             .x_desc("trajectory's mean wind speed (m/s)")
-            .y_desc("fraction of the bin's trajectories")
+            .y_desc("share of the bin's trajectories")
             .draw()?;
         for (k, outcome) in Outcome::ALL.iter().enumerate() {
             let color = outcome_color(*outcome);
-            let series = chart.draw_series(bins.iter().zip(&counts).filter_map(|(b, c)| {
+            chart.draw_series(bins.iter().zip(&counts).filter_map(|(b, c)| {
                 let n: usize = c.iter().sum();
                 if n == 0 || c[k] == 0 {
                     return None;
@@ -200,20 +202,14 @@ pub fn outcomes(d: &RunData) -> Plot<String> {
                     color.mix(0.7).filled(),
                 ))
             }))?;
-            series
-                .label(format!("{} ({})", outcome_label(*outcome), o.get(*outcome)))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.7).filled())
-                });
         }
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
         let top = progress
             .iter()
             .map(|c| c.iter().sum::<usize>())
             .max()
             .unwrap_or(0)
             .max(1) as f64
-            * 1.35;
+            * 1.08;
         let mut chart = ChartBuilder::on(&right)
             .caption("where the failed trajectories ended", (FONT, 15))
             .margin(12)
@@ -227,25 +223,19 @@ pub fn outcomes(d: &RunData) -> Plot<String> {
             .draw()?;
         for (k, outcome) in Outcome::ALL.iter().enumerate().skip(1) {
             let color = outcome_color(*outcome);
-            chart
-                .draw_series(progress.iter().enumerate().filter(|(_, c)| c[k] > 0).map(
-                    |(j, c)| {
-                        let below: usize = c[1..k].iter().sum();
-                        Rectangle::new(
-                            [
-                                (j as f64 * 5.0, below as f64),
-                                ((j + 1) as f64 * 5.0, (below + c[k]) as f64),
-                            ],
-                            color.mix(0.7).filled(),
-                        )
-                    },
-                ))?
-                .label(format!("{} ({})", outcome_label(*outcome), o.get(*outcome)))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.7).filled())
-                });
+            chart.draw_series(progress.iter().enumerate().filter(|(_, c)| c[k] > 0).map(
+                |(j, c)| {
+                    let below: usize = c[1..k].iter().sum();
+                    Rectangle::new(
+                        [
+                            (j as f64 * 5.0, below as f64),
+                            ((j + 1) as f64 * 5.0, (below + c[k]) as f64),
+                        ],
+                        color.mix(0.7).filled(),
+                    )
+                },
+            ))?;
         }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)?;
         Ok(())
     })
 }
@@ -389,13 +379,37 @@ pub fn wind_speed(d: &RunData) -> Plot<String> {
         .cloned()
         .chain(curve.iter().map(|p| p.1))
         .fold(0.01, f64::max)
-        * 1.15;
-    svg(W, 480, |root| {
+        * 1.05;
+    let climate = match d.summary.wind_speed {
+        SpeedDistribution::Measured { mean_mps } => {
+            format!("record mean over the allowed starts: {mean_mps:.2} m/s")
+        }
+        SpeedDistribution::Weibull {
+            k,
+            c_mps,
+            calm_frac,
+            ..
+        } => {
+            let calms = if calm_frac > 0.0 {
+                format!(", {:.1} % calm", 100.0 * calm_frac)
+            } else {
+                String::new()
+            };
+            format!("climate: Weibull k = {k:.2}, c = {c_mps:.2} m/s{calms}")
+        }
+        SpeedDistribution::Fixed { speed_mps } => format!("climate: fixed {speed_mps} m/s"),
+    };
+    let entries = [
+        ("sampled".to_string(), Glyph::Block(BLUE, 0.45)),
+        (climate, Glyph::Line(RED_)),
+    ];
+    svg(W, 500, |root| {
+        let root = root.titled(
+            &format!("Per-trajectory mean wind speed: {} trajectories", v.len()),
+            (FONT, 20),
+        )?;
+        let root = keyed(&root, &entries, 2, 13)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("Per-trajectory mean wind speed: {} trajectories", v.len()),
-                (FONT, 20),
-            )
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
@@ -405,62 +419,22 @@ pub fn wind_speed(d: &RunData) -> Plot<String> {
             .x_desc("mean wind speed (m/s)")
             .y_desc("probability density (s/m)")
             .draw()?;
-        chart
-            .draw_series(density.iter().enumerate().map(|(i, &c)| {
-                let x = i as f64 * width;
-                Rectangle::new([(x, 0.0), (x + width, c)], BLUE.mix(0.45).filled())
-            }))?
-            .label("sampled")
-            .legend(|(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLUE.mix(0.45).filled())
-            });
+        chart.draw_series(density.iter().enumerate().map(|(i, &c)| {
+            let x = i as f64 * width;
+            Rectangle::new([(x, 0.0), (x + width, c)], BLUE.mix(0.45).filled())
+        }))?;
         match d.summary.wind_speed {
-            SpeedDistribution::Measured { mean_mps } => {
-                chart
-                    .draw_series(LineSeries::new(
-                        vec![(mean_mps, 0.0), (mean_mps, top)],
-                        RED_.stroke_width(2),
-                    ))?
-                    .label(format!(
-                        "record mean over the allowed starts: {mean_mps:.2} m/s"
-                    ))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2))
-                    });
+            SpeedDistribution::Measured { mean_mps: u }
+            | SpeedDistribution::Fixed { speed_mps: u } => {
+                chart.draw_series(LineSeries::new(
+                    vec![(u, 0.0), (u, top)],
+                    RED_.stroke_width(2),
+                ))?;
             }
-            SpeedDistribution::Weibull {
-                k,
-                c_mps,
-                calm_frac,
-                ..
-            } => {
-                let calms = if calm_frac > 0.0 {
-                    format!(", {:.1} % calm", 100.0 * calm_frac)
-                } else {
-                    String::new()
-                };
-                chart
-                    .draw_series(LineSeries::new(curve, RED_.stroke_width(2)))?
-                    .label(format!(
-                        "climate: Weibull k = {k:.2}, c = {c_mps:.2} m/s{calms}"
-                    ))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2))
-                    });
-            }
-            SpeedDistribution::Fixed { speed_mps } => {
-                chart
-                    .draw_series(LineSeries::new(
-                        vec![(speed_mps, 0.0), (speed_mps, top)],
-                        RED_.stroke_width(2),
-                    ))?
-                    .label(format!("climate: fixed {speed_mps} m/s"))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], RED_.stroke_width(2))
-                    });
+            SpeedDistribution::Weibull { .. } => {
+                chart.draw_series(LineSeries::new(curve, RED_.stroke_width(2)))?;
             }
         }
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
         Ok(())
     })
 }

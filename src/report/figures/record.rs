@@ -2,7 +2,9 @@
 //! sampled starts' (so that the resampling can be seen to be faithful), and
 //! mission success by month and by hour of day of the start.
 
-use super::toolkit::{draw_rates, legend, rates, svg, Plot, BLUE, FONT, GREY, ORANGE};
+use super::toolkit::{
+    draw_rates, keyed, legend, rates, rates_key, svg, Glyph, Plot, BLUE, FONT, GREY, ORANGE,
+};
 use crate::model::flight::Outcome;
 use crate::model::wind::fit::{sector_of, SECTORS};
 use crate::report::data::RunData;
@@ -169,11 +171,17 @@ pub fn success_calendar(d: &RunData) -> Plot<String> {
         by_hour[t.hour() as usize].2 += 1;
         n += 1;
     }
-    svg(W, 460, |root| {
+    svg(W, 490, |root| {
         let root = root.titled(
             &format!("Mission success by the start's month and hour of day (local clock), {n} trajectories"),
             (FONT, 17),
         )?;
+        let mut entries = vec![(
+            "trajectories started (right axis)".to_string(),
+            Glyph::Block(ORANGE, 0.3),
+        )];
+        entries.extend(rates_key());
+        let root = keyed(&root, &entries, 3, 12)?;
         let (left, right) = root.split_horizontally(W / 2);
         for (area, groups, x0, x1, desc) in [
             (
@@ -196,7 +204,7 @@ pub fn success_calendar(d: &RunData) -> Plot<String> {
                 .x_label_area_size(45)
                 .y_label_area_size(60)
                 .right_y_label_area_size(50)
-                .build_cartesian_2d(x0..x1, 0.0..1.05)?
+                .build_cartesian_2d(x0..x1, 0.0..1.0)?
                 .set_secondary_coord(
                     x0..x1,
                     0.0..(groups.iter().map(|g| g.2).max().unwrap_or(1) as f64 * 3.0).max(1.0),
@@ -206,26 +214,21 @@ pub fn success_calendar(d: &RunData) -> Plot<String> {
                 .x_labels(if x1 > 20.0 { 13 } else { 12 })
                 .x_label_formatter(&|x| format!("{x:.0}"))
                 .x_desc(desc)
-                .y_desc("mission success probability")
+                .y_desc("mission success")
+                .y_label_formatter(&|p| format!("{:.0} %", 100.0 * p))
                 .draw()?;
             chart
                 .configure_secondary_axes()
                 .y_label_formatter(&|y| format!("{y:.0}"))
                 .y_desc("trajectories started")
                 .draw()?;
-            chart
-                .draw_secondary_series(groups.iter().filter(|g| g.2 > 0).map(|g| {
-                    Rectangle::new(
-                        [(g.0 - 0.35, 0.0), (g.0 + 0.35, g.2 as f64)],
-                        ORANGE.mix(0.3).filled(),
-                    )
-                }))?
-                .label("trajectories started (right axis)")
-                .legend(|(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], ORANGE.mix(0.3).filled())
-                });
+            chart.draw_secondary_series(groups.iter().filter(|g| g.2 > 0).map(|g| {
+                Rectangle::new(
+                    [(g.0 - 0.35, 0.0), (g.0 + 0.35, g.2 as f64)],
+                    ORANGE.mix(0.3).filled(),
+                )
+            }))?;
             draw_rates(&mut chart, &rates(groups), 0.25)?;
-            legend(&mut chart, SeriesLabelPosition::LowerLeft, 12)?;
         }
         Ok(())
     })

@@ -146,6 +146,27 @@ pub enum Glyph {
     Dot(RGBColor),
     /// An error bar.
     Bar(RGBColor),
+    /// A filled area (a band or a bar) in its colour at the opacity given.
+    Block(RGBColor, f64),
+}
+
+/// Rows of `key` for `entries` laid out `columns` a row at `size`.
+pub fn key_height(entries: usize, columns: usize, size: u32) -> u32 {
+    let rows = entries.div_ceil(columns.max(1)) as u32;
+    rows * (size + 8) + 12
+}
+
+/// Splits a strip for the key of `entries` off the top of `area`, so that
+/// the key sits above the chart drawn on the rest, outside its data.
+pub fn keyed<'a>(
+    area: &DrawingArea<SVGBackend<'a>, plotters::coord::Shift>,
+    entries: &[(String, Glyph)],
+    columns: usize,
+    size: u32,
+) -> Plot<DrawingArea<SVGBackend<'a>, plotters::coord::Shift>> {
+    let (strip, rest) = area.split_vertically(key_height(entries.len(), columns, size));
+    key(&strip, entries, columns, size)?;
+    Ok(rest)
 }
 
 /// Draws a key on `area`, a strip beside the chart it explains, so that
@@ -179,6 +200,10 @@ pub fn key(
             Glyph::Bar(c) => area.draw(&PathElement::new(
                 vec![(x + 11, y - 6), (x + 11, y + 6)],
                 c.stroke_width(2),
+            ))?,
+            Glyph::Block(c, opacity) => area.draw(&Rectangle::new(
+                [(x, y - 5), (x + 22, y + 5)],
+                c.mix(opacity).filled(),
             ))?,
         }
         area.draw(&Text::new(
@@ -218,7 +243,13 @@ pub fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     } else {
         (0.0, 1.0)
     };
-    let span = (hi - lo).abs().max(1e-9);
+    // A constant (an engine that never ran) gets a range around it, not
+    // ticks a rounding apart.
+    if hi - lo <= 1e-9 * lo.abs().max(1.0) {
+        let half = (0.1 * lo.abs()).max(1.0);
+        return (lo - half, hi + half);
+    }
+    let span = hi - lo;
     (lo - frac * span, hi + frac * span)
 }
 
@@ -346,14 +377,20 @@ pub fn colour_bar(
     Ok(())
 }
 
-/// A line with a shaded band around it, both in the legend; rows are
+/// The key entries of `draw_band`: the band, then the line.
+pub fn band_key(color: RGBColor, band_label: &str, line_label: &str) -> Vec<(String, Glyph)> {
+    vec![
+        (band_label.to_string(), Glyph::Block(color, 0.3)),
+        (line_label.to_string(), Glyph::Line(color)),
+    ]
+}
+
+/// A line with a shaded band around it (their key: `band_key`); rows are
 /// (x, band low, line, band high).
 pub fn draw_band<CT>(
     chart: &mut ChartContext<'_, SVGBackend<'_>, CT>,
     rows: &[(f64, f64, f64, f64)],
     color: RGBColor,
-    band_label: &str,
-    line_label: &str,
 ) -> Plot
 where
     CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
@@ -363,19 +400,11 @@ where
     }
     let mut band: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.3)).collect();
     band.extend(rows.iter().rev().map(|r| (r.0, r.1)));
-    chart
-        .draw_series([Polygon::new(band, color.mix(0.2).filled())])?
-        .label(band_label)
-        .legend(move |(x, y)| {
-            Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.3).filled())
-        });
-    chart
-        .draw_series(LineSeries::new(
-            rows.iter().map(|r| (r.0, r.2)),
-            color.stroke_width(2),
-        ))?
-        .label(line_label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    chart.draw_series([Polygon::new(band, color.mix(0.2).filled())])?;
+    chart.draw_series(LineSeries::new(
+        rows.iter().map(|r| (r.0, r.2)),
+        color.stroke_width(2),
+    ))?;
     Ok(())
 }
 
@@ -429,6 +458,14 @@ pub fn rates(groups: &[(f64, usize, usize)]) -> Vec<Rate> {
         .collect()
 }
 
+/// The key entries of `draw_rates`.
+pub fn rates_key() -> Vec<(String, Glyph)> {
+    vec![
+        ("success per bin".to_string(), Glyph::Dot(BLUE)),
+        ("95 % Wilson interval".to_string(), Glyph::Bar(BLACK)),
+    ]
+}
+
 pub fn draw_rates<CT>(
     chart: &mut ChartContext<'_, SVGBackend<'_>, CT>,
     r: &[Rate],
@@ -437,18 +474,10 @@ pub fn draw_rates<CT>(
 where
     CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
 {
-    chart
-        .draw_series(
-            r.iter()
-                .map(|p| PathElement::new(vec![(p.0, p.2), (p.0, p.3)], BLACK.stroke_width(2))),
-        )?
-        .label("95 % Wilson interval")
-        .legend(|(x, y)| {
-            PathElement::new(
-                vec![(x + 10, y - 6), (x + 10, y + 6)],
-                BLACK.stroke_width(2),
-            )
-        });
+    chart.draw_series(
+        r.iter()
+            .map(|p| PathElement::new(vec![(p.0, p.2), (p.0, p.3)], BLACK.stroke_width(2))),
+    )?;
     chart.draw_series(r.iter().flat_map(|p| {
         [p.2, p.3].map(|y| {
             PathElement::new(
@@ -457,9 +486,6 @@ where
             )
         })
     }))?;
-    chart
-        .draw_series(r.iter().map(|p| Circle::new((p.0, p.1), 4, BLUE.filled())))?
-        .label("success per bin")
-        .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE.filled()));
+    chart.draw_series(r.iter().map(|p| Circle::new((p.0, p.1), 4, BLUE.filled())))?;
     Ok(())
 }

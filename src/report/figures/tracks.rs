@@ -283,7 +283,18 @@ pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Pl
                 .filter(|v| v.is_finite())
                 .collect();
             let (lo, hi) = span(vals.iter().cloned(), 0.08);
-            let mut chart = ChartBuilder::on(area)
+            // A panel of one series says what it is on its axis; one of
+            // several names them in a key above it, off the data.
+            let area = if series.len() > 1 {
+                let entries: Vec<(String, Glyph)> = series
+                    .iter()
+                    .map(|s| (s.0.to_string(), Glyph::Line(s.2)))
+                    .collect();
+                keyed(area, &entries, series.len(), 12)?
+            } else {
+                area.clone()
+            };
+            let mut chart = ChartBuilder::on(&area)
                 .margin(8)
                 .x_label_area_size(35)
                 .y_label_area_size(70)
@@ -293,18 +304,12 @@ pub fn trace(id: u32, role: &str, rows: &[crate::model::flight::TraceRow]) -> Pl
                 .x_desc("time (s)")
                 .y_desc(format!("{title} ({unit})"))
                 .draw()?;
-            for &(label, get, color) in series {
-                chart
-                    .draw_series(LineSeries::new(
-                        rows.iter().step_by(stride).map(|r| (r.t_s, get(r))),
-                        color.stroke_width(1),
-                    ))?
-                    .label(label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
+            for &(_, get, color) in series {
+                chart.draw_series(LineSeries::new(
+                    rows.iter().step_by(stride).map(|r| (r.t_s, get(r))),
+                    color.stroke_width(1),
+                ))?;
             }
-            legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
         }
         Ok(())
     })
