@@ -96,6 +96,14 @@ for climate in measured fitted; do
         --backend cpu --no-report --trajectories 2000
 done
 
+for opt in optimise-sails optimise-tether; do
+    result $opt summary.json optimize scenarios/studies/$opt.toml --backend cpu
+    sed -i "s|$work/$opt|reports/optimize/$opt|g" docs/results/$opt.json
+    for fig in "$work/$opt"/convergence.svg "$work/$opt"/pareto.svg "$work/$opt"/slice-*.svg; do
+        cp "$fig" "docs/figures/$opt-$(basename "$fig")"
+    done
+done
+
 # The compare command names the case folders where the study writes them.
 sed -i "s|$work/sail-size|reports/studies/sail-size|g" docs/results/compare-sail-size.json
 sed -i "s|$work/climates|reports/studies/climates|g" docs/results/climate-*.json

@@ -157,6 +157,30 @@ pub struct SweepArgs {
     pub shard: Option<String>,
 }
 
+/// `skysail optimize`.
+#[derive(Args, Clone, Debug)]
+pub struct OptimizeArgs {
+    /// Optimisation file (TOML, docs/optimize.md).
+    pub file: PathBuf,
+    /// Output directory (default: reports/optimize/<name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub fly: FlyFlags,
+    /// List the evaluations the search needs next that are not flown yet, a folder name a
+    /// line, and stop: the tasks of one job-array step (docs/optimize.md).
+    #[arg(long, conflicts_with = "evaluation")]
+    pub pending: bool,
+    /// Fly only this pending evaluation (a name `--pending` lists) into its folder and stop;
+    /// a later `skysail optimize` reuses it.
+    #[arg(long, value_name = "FOLDER")]
+    pub evaluation: Option<String>,
+    /// With --evaluation: fly only shard I of N of it; a later `skysail optimize` merges the
+    /// shards once all are there.
+    #[arg(long, value_name = "I/N", requires = "evaluation")]
+    pub shard: Option<String>,
+}
+
 /// `skysail bench`.
 #[derive(Args, Clone, Debug)]
 pub struct BenchArgs {
@@ -255,6 +279,17 @@ pub enum Command {
         skysail sweep scenarios/studies/q-tradeoff.toml --trajectories 50 --out reports/q-quick"
     )]
     Sweep(SweepArgs),
+    /// Find the design that maximises (or minimises) a summary key under constraints,
+    /// with the Monte Carlo in the loop.
+    #[command(
+        after_help = "Writes evaluations/<design>/ (a run each), evaluations.csv, optimum.toml, optimum/\n\
+        (the optimum's full run), summary.json, summary.md and index.html; evaluations finished\n\
+        earlier with the same settings are reused (docs/optimize.md).\n\n\
+        Examples:\n  \
+        skysail optimize scenarios/studies/optimise-sails.toml --backend cpu\n  \
+        skysail optimize scenarios/studies/optimise-tether.toml --pending"
+    )]
+    Optimize(OptimizeArgs),
     /// Compare two runs (or two study cases): B against A, paired where they share random numbers.
     #[command(
         after_help = "Writes compare.json and summary.md (the verdict and every difference with its 95 %\n\

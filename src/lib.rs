@@ -12,6 +12,7 @@ pub mod engine;
 pub mod error;
 pub mod input;
 pub mod model;
+pub mod optimize;
 pub mod report;
 pub mod scenario;
 pub mod stats;

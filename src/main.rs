@@ -19,6 +19,7 @@ fn main() {
         Command::Report { dir } => commands::report_dir(&dir),
         Command::Compare { a, b, out, quiet } => commands::compare(&a, &b, out.as_deref(), quiet),
         Command::Sweep(args) => commands::sweep(&args),
+        Command::Optimize(args) => commands::optimize(&args),
         Command::Bench(args) => commands::bench(&args),
         Command::Table { action } => match action {
             TableAction::Show { scenario } => commands::table_show(scenario.as_deref()),
@@ -43,7 +44,10 @@ fn main() {
         // input, I/O, a missing GPU) is 2.
         let failed_gate = matches!(
             e.downcast_ref::<skysail::error::Error>(),
-            Some(skysail::error::Error::GatesFailed { .. })
+            Some(
+                skysail::error::Error::GatesFailed { .. }
+                    | skysail::error::Error::NoFeasibleDesign { .. }
+            )
         );
         std::process::exit(if failed_gate { 1 } else { 2 });
     }

@@ -85,15 +85,14 @@ fn sweep_one(
 /// Merges the shards of `case` into its folder when every shard is there
 /// and was flown from this case's settings; `Ok(false)` when there are none
 /// (or not all yet).
-fn merge_case_shards(
+pub(super) fn merge_case_shards(
     case: &crate::study::Case,
     run: &Run,
-    out: &Path,
+    shards: &Path,
     dir: &Path,
     how: &Execution,
 ) -> Result<bool> {
-    let shards = case_shards_dir(out, case);
-    let Ok(entries) = std::fs::read_dir(&shards) else {
+    let Ok(entries) = std::fs::read_dir(shards) else {
         return Ok(false);
     };
     let mut dirs: Vec<PathBuf> = entries
@@ -233,7 +232,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             gates: study.gates_of(case),
             ..case.run.clone()
         };
-        if merge_case_shards(case, &run, &out, &dir, &how)? {
+        if merge_case_shards(case, &run, &case_shards_dir(&out, case), &dir, &how)? {
             if !args.fly.quiet {
                 say!(
                     "[{}/{}] {}: merged from its shards",

@@ -198,6 +198,10 @@ fn leftovers(parent: &Path, name: &str) -> Vec<(bool, PathBuf)> {
     found.into_iter().map(|(o, p)| (o == 0, p)).collect()
 }
 
+/// The subfolders a study (`cases`) or an optimisation (`evaluations`,
+/// `optimum`) carries over into its new folder.
+pub const KEPT: [&str; 3] = ["cases", "evaluations", "optimum"];
+
 impl Staged {
     /// Checks and locks `dest`, restores or clears what killed runs left
     /// beside it, and creates a fresh staging folder; fails before anything
@@ -263,15 +267,18 @@ impl Staged {
                 );
                 continue;
             }
-            // A study killed while committing left its finished cases in
-            // the staging folder: move them back first.
-            let (kept, home) = (left.join("cases"), dest.join("cases"));
-            if !is_old && kept.is_dir() && !home.exists() && dest.is_dir() {
-                std::fs::rename(&kept, &home).map_err(|err| Error::io(&kept, err))?;
-                eprintln!(
-                    "moved the finished cases in {shown_left} back into {}",
-                    shown.display()
-                );
+            // A study or optimisation killed while committing left its
+            // finished cases or evaluations in the staging folder: move
+            // them back first.
+            for sub in KEPT {
+                let (kept, home) = (left.join(sub), dest.join(sub));
+                if !is_old && kept.is_dir() && !home.exists() && dest.is_dir() {
+                    std::fs::rename(&kept, &home).map_err(|err| Error::io(&kept, err))?;
+                    eprintln!(
+                        "moved the finished {sub} in {shown_left} back into {}",
+                        shown.display()
+                    );
+                }
             }
             std::fs::remove_dir_all(&left).map_err(|err| Error::io(&left, err))?;
             eprintln!("removed {shown_left}, left by an interrupted run");
@@ -345,10 +352,17 @@ impl Staged {
     /// `begin` on this destination moves `keep` back out of the stale
     /// staging folder before clearing it, so nothing finished is lost.
     pub fn commit_keeping(self, keep: &str) -> Result<()> {
-        let from = self.dest.join(keep);
-        if from.is_dir() {
-            let to = self.staging.join(keep);
-            std::fs::rename(&from, &to).map_err(|e| Error::io(&from, e))?;
+        self.commit_keeping_all(&[keep])
+    }
+
+    /// `commit_keeping` for several subfolders.
+    pub fn commit_keeping_all(self, keep: &[&str]) -> Result<()> {
+        for k in keep {
+            let from = self.dest.join(k);
+            if from.is_dir() {
+                let to = self.staging.join(k);
+                std::fs::rename(&from, &to).map_err(|e| Error::io(&from, e))?;
+            }
         }
         self.commit()
     }

@@ -256,6 +256,9 @@ pub struct WindLimit {
     pub note: Option<String>,
 }
 
+/// The established speeds and the bounds of `WindLimit::drawn`.
+pub type Drawn = (Vec<(u8, f64, [f64; 2])>, Vec<(u8, Bound)>);
+
 /// One limit speed: the value and interval where established, else the
 /// status and bound.
 type Judged = (Option<f64>, Option<[f64; 2]>, Status, Option<Bound>);
@@ -409,7 +412,7 @@ impl WindLimit {
 
     /// The established speeds on the trend's side, for figures:
     /// (success level, value, interval) and the bounds as (level, bound).
-    pub fn drawn(&self) -> (Vec<(u8, f64, [f64; 2])>, Vec<(u8, Bound)>) {
+    pub fn drawn(&self) -> Drawn {
         let (mut values, mut bounds) = (Vec::new(), Vec::new());
         for level in [90, 50] {
             match self.at(level) {

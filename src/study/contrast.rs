@@ -266,6 +266,11 @@ fn name_of(dir: &Path) -> String {
 /// contrasts from its case folders, so the two agree); the bootstraps are
 /// seeded from A's seed.
 pub fn contrast_of(a: &Path, b: &Path) -> Result<Contrast> {
+    contrast_named(a, &name_of(a), b, &name_of(b))
+}
+
+/// `contrast_of`, the two runs called `name_a` and `name_b` in the verdict.
+pub fn contrast_named(a: &Path, name_a: &str, b: &Path, name_b: &str) -> Result<Contrast> {
     let (da, db) = (RunData::load(a)?, RunData::load(b)?);
     for d in [&da, &db] {
         if d.summary.replayed_ids.is_some() {
@@ -276,10 +281,10 @@ pub fn contrast_of(a: &Path, b: &Path) -> Result<Contrast> {
         }
     }
     Ok(contrast(
-        &name_of(a),
+        name_a,
         &da.summary,
         &da.results,
-        &name_of(b),
+        name_b,
         &db.summary,
         &db.results,
         da.summary.seed ^ 0xc0_ffee,

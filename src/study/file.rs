@@ -163,7 +163,7 @@ fn label(v: &toml::Value) -> String {
 }
 
 /// Sets `value` at dotted `path` in `root`, merging or replacing tables.
-fn apply(
+pub(crate) fn apply(
     root: &mut toml::Table,
     path: &str,
     value: &toml::Value,
@@ -211,7 +211,7 @@ fn merge(into: &mut toml::Table, from: &toml::Table) {
 /// resolving relative ones against `dir`, the folder of the file that
 /// wrote them: a case's scenario then reads the same files from wherever
 /// it is run, and a study's option names files relative to the study.
-fn resolve_files(root: &mut toml::Table, dir: &Path) {
+pub(crate) fn resolve_files(root: &mut toml::Table, dir: &Path) {
     for (table, key) in scenario::INPUT_FILES {
         let Some(toml::Value::String(v)) = root
             .get_mut(table)

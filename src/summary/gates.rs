@@ -299,6 +299,12 @@ fn check_threshold(key: &str, quantity: &Quantity, t: f64, written: &str) -> Res
     Ok(())
 }
 
+/// The canonical form of `key` (as a gate names it), or why it is not a
+/// key of a summary.
+pub fn resolve_key(key: &str) -> Result<String, String> {
+    resolve(key).map(|(k, _)| k)
+}
+
 /// Parses one gate.
 pub fn parse(text: &str) -> Result<Gate, String> {
     let mut rest = text.trim();
@@ -411,7 +417,7 @@ pub fn parse(text: &str) -> Result<Gate, String> {
 }
 
 /// The number at `key` in `summary` (a `summary.json` value), if any.
-fn lookup(summary: &Value, key: &str) -> Option<f64> {
+pub fn value_at(summary: &Value, key: &str) -> Option<f64> {
     let mut v = summary;
     for part in key.split('.') {
         v = match (part, v) {
@@ -433,7 +439,7 @@ pub fn evaluate<'a>(gates: impl IntoIterator<Item = &'a Gate>, summary: &Value) 
     gates
         .into_iter()
         .map(|g| {
-            let value = lookup(summary, &g.key);
+            let value = value_at(summary, &g.key);
             Verdict {
                 gate: g.text.clone(),
                 key: g.key.clone(),

@@ -11,6 +11,7 @@ mod fuzz;
 mod gates;
 mod gpu;
 mod lanes;
+mod optimize;
 mod outputs;
 mod physics;
 mod report;

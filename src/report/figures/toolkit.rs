@@ -148,6 +148,8 @@ pub enum Glyph {
     Bar(RGBColor),
     /// A filled area (a band or a bar) in its colour at the opacity given.
     Block(RGBColor, f64),
+    /// A cross: a point marked as having no value.
+    Cross(RGBColor),
 }
 
 /// Rows of `key` for `entries` laid out `columns` a row at `size`.
@@ -201,6 +203,7 @@ pub fn key(
                 vec![(x + 11, y - 6), (x + 11, y + 6)],
                 c.stroke_width(2),
             ))?,
+            Glyph::Cross(c) => area.draw(&Cross::new((x + 11, y), 5, c.stroke_width(2)))?,
             Glyph::Block(c, opacity) => area.draw(&Rectangle::new(
                 [(x, y - 5), (x + 22, y + 5)],
                 c.mix(opacity).filled(),
