@@ -98,6 +98,22 @@ fn parse_shard(text: &str) -> crate::error::Result<(u32, u32)> {
     Ok((i, n))
 }
 
+/// The line a job-array task prints: what it flew (a study case or an
+/// optimisation's evaluation, or one shard of it), its success and time.
+fn task_line(name: &str, summary: &Summary) -> String {
+    format!(
+        "{name}{}: success {:.1} % ({} of {}) in {:.1} s",
+        summary.shard.map_or(String::new(), |s| format!(
+            " shard {}/{}",
+            s.index, s.shards
+        )),
+        100.0 * summary.stats.success.p,
+        summary.stats.outcomes.completed,
+        summary.trajectories,
+        summary.wall_s
+    )
+}
+
 /// Appends the Markdown summary of the run in `dir` to `file` (created if
 /// missing), its links made relative to the working directory.
 fn append_summary(file: &Path, summary: &Summary, dir: &Path) -> Result<()> {

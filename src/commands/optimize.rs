@@ -632,18 +632,7 @@ fn plan(
         }
     };
     if !args.fly.quiet {
-        say!(
-            "{}{}: success {:.1} % ({} of {}) in {:.1} s",
-            q.folder,
-            summary.shard.map_or(String::new(), |s| format!(
-                " shard {}/{}",
-                s.index, s.shards
-            )),
-            100.0 * summary.stats.success.p,
-            summary.stats.outcomes.completed,
-            summary.trajectories,
-            summary.wall_s
-        );
+        say!("{}", task_line(&q.folder, &summary));
     }
     Ok(())
 }

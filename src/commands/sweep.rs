@@ -66,18 +66,7 @@ fn sweep_one(
         }
     };
     if !how.quiet {
-        say!(
-            "{}{}: success {:.1} % ({} of {}) in {:.1} s",
-            case.name,
-            summary.shard.map_or(String::new(), |s| format!(
-                " shard {}/{}",
-                s.index, s.shards
-            )),
-            100.0 * summary.stats.success.p,
-            summary.stats.outcomes.completed,
-            summary.trajectories,
-            summary.wall_s
-        );
+        say!("{}", task_line(&case.name, &summary));
     }
     Ok(())
 }

@@ -423,19 +423,7 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
             .map_err(|m| err(&file, &format!("set.\"{path}\""), value, &m))?;
     }
 
-    let name = f.name.clone().unwrap_or_else(|| {
-        path.file_stem()
-            .map(|x| crate::report::files::slug_of(&x.to_string_lossy()))
-            .unwrap_or_else(|| "optimize".into())
-    });
-    if !crate::report::files::is_slug(&name) {
-        return Err(err(
-            &file,
-            "name",
-            format!("\"{name}\""),
-            crate::report::files::SLUG,
-        ));
-    }
+    let name = crate::study::file::named(f.name.clone(), path, "optimize")?;
 
     let goal = Goal::parse(f.objective.goal.trim()).ok_or_else(|| {
         err(

@@ -239,6 +239,25 @@ fn resolve_level(path: &str, value: &toml::Value, dir: &Path) -> toml::Value {
         .unwrap_or_else(|| value.clone())
 }
 
+/// The `name` a study or optimisation file gives, else its file's stem
+/// made a slug, else `fallback`; refused unless it is a plain folder name.
+pub(crate) fn named(name: Option<String>, path: &Path, fallback: &str) -> Result<String> {
+    let name = name.unwrap_or_else(|| {
+        path.file_stem()
+            .map(|x| crate::report::files::slug_of(&x.to_string_lossy()))
+            .unwrap_or_else(|| fallback.into())
+    });
+    if !crate::report::files::is_slug(&name) {
+        return Err(err(
+            &path.display().to_string(),
+            "name",
+            format!("\"{name}\""),
+            crate::report::files::SLUG,
+        ));
+    }
+    Ok(name)
+}
+
 pub fn folder(s: &str) -> String {
     crate::report::files::safe_chars(s)
 }
@@ -517,19 +536,7 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
         .and_then(|v| v.as_str())
         .unwrap_or("case")
         .to_string();
-    let study_name = s.name.clone().unwrap_or_else(|| {
-        path.file_stem()
-            .map(|x| crate::report::files::slug_of(&x.to_string_lossy()))
-            .unwrap_or_else(|| "study".into())
-    });
-    if !crate::report::files::is_slug(&study_name) {
-        return Err(err(
-            &file,
-            "name",
-            format!("\"{study_name}\""),
-            crate::report::files::SLUG,
-        ));
-    }
+    let study_name = named(s.name.clone(), path, "study")?;
     let mut cases = Vec::with_capacity(combos.len());
     for (ci, combo) in combos.iter().enumerate() {
         let mut t = base.clone();
