@@ -89,7 +89,7 @@ struct Params {
     t_ceiling_lift: f32,
     v_ff_gain: f32,
     v_deadband: f32,
-    pad2: f32,
+    n_slots: u32,
     pad3: f32,
 }
 
@@ -243,6 +243,28 @@ struct Segment {
 // counts) then its elevation histogram (ELEVATION_BINS), invocation i at
 // i * HIST_WORDS.
 @group(0) @binding(8) var<storage, read_write> tension_hist: array<u32>;
+
+// The work queue of the flight kernel: the next trajectory of the chunk to
+// take, how many have finished, and how many invocations stopped before
+// the dispatch's last step (a driver's loop guard; the host's error); and
+// the trajectory each invocation flies.
+struct Queue {
+    next: atomic<u32>,
+    done: atomic<u32>,
+    cut: atomic<u32>,
+}
+@group(0) @binding(10) var<storage, read_write> queue: Queue;
+@group(0) @binding(11) var<storage, read_write> slot_traj: array<u32>;
+
+// The stages a flight pipeline keeps (Stages in src/engine/gpu/mod.rs): the
+// host sets each from the run, and the driver's compiler removes the code
+// of a stage set false, so a free flight runs no tether, vertical, measured
+// record or gust code at all.
+override TETHER: bool;
+override VERTICAL: bool;
+override BUOYANCY: bool;
+override RECORD: bool;
+override GUSTS: bool;
 
 const PI: f32 = 3.1415927;
 const TWO_PI: f32 = 6.2831855;

@@ -57,7 +57,7 @@ fn aero_force(b: TrajIn, air: Airflow, sail: f32) -> Aero {
 fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>, ts: TetherStep, tau: f32) -> Deriv {
     let air = airflow(s.heading, w - s.vel);
     let a = aero_force(b, air, c.sail);
-    let line = tether_force(ts, s, w, tau);
+    let line = line_load(ts, s, w, tau);
     let axis = from_angle(s.heading);
     let left = perp(axis);
     let ur = s.vel - w;
@@ -74,7 +74,7 @@ fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>, ts:
     let m_damp = b.yaw_damping * air.speed * r;
     var vz = 0.0;
     var acc_z = 0.0;
-    if (P.vertical_on != 0u) {
+    if (VERTICAL) {
         vz = s.vz;
         acc_z = vertical_acc(b, s, ts.lift, line.pull_down, ts.wz + ts.dwz * tau, ts.dwz);
     }

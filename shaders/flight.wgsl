@@ -1,7 +1,6 @@
-// The flight kernel: one invocation flies one trajectory through the steps
-// [step_begin, step_end) of this dispatch, keeping its state in traj_state
-// between dispatches. Twin of flight_init / flight_step in
-// src/model/flight.rs.
+// The flight kernel: each invocation flies trajectories from the chunk's
+// work queue, keeping their states in traj_state between dispatches. Twin
+// of flight_init / flight_step in src/model/flight.rs.
 
 const TRACE_WIDTH: u32 = 17u;
 const ELEVATION_BINS: u32 = 45u;
@@ -95,22 +94,24 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     let near = path_nearest(0u, 0.0, pos);
     let s0 = State(pos, heading, vec2<f32>(0.0, 0.0), 0.0, P.v_target, 0.0);
     var wz0 = 0.0;
-    if (P.vertical_on != 0u) {
+    if (VERTICAL) {
         wz0 = turb_w(p, ws);
     }
     // The winch starts with the length given, or the line just taut.
     var l0 = 0.0;
-    if (P.tether_on != 0u && P.t_l_start > 0.0) {
-        l0 = P.t_l_start;
-    } else if (P.tether_on != 0u) {
-        let at_rest = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), 1.0, 0.0, P.v_lift, 0.0, 0.0);
-        let line0 = tether_force(at_rest, s0, w0, 0.0);
-        l0 = min(max(starting_length(line0.length, line0.horizontal / line0.length), P.t_l_min), P.t_l_max);
+    if (TETHER) {
+        if (P.t_l_start > 0.0) {
+            l0 = P.t_l_start;
+        } else {
+            let at_rest = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), 1.0, 0.0, P.v_lift, 0.0, 0.0);
+            let line0 = tether_force(at_rest, s0, w0, 0.0);
+            l0 = min(max(starting_length(line0.length, line0.horizontal / line0.length), P.t_l_min), P.t_l_max);
+        }
     }
     var elevation = 0.0;
     var lift_ff = 0.0;
     var tension = 0.0;
-    if (P.tether_on != 0u) {
+    if (TETHER) {
         let at = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), l0, 0.0, P.v_lift, wz0, 0.0);
         let line = tether_force(at, s0, w0, 0.0);
         elevation = fast_atan2(line.height, line.horizontal);
@@ -181,17 +182,22 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
     var c = Controls(t.sail, t.f1, t.f2);
     let w0 = vec2<f32>(t.w0x, t.w0y);
     // The tether over this step: the anchor's chord and the winch's length.
-    let t_k = f32(k) * dt;
-    let a0 = anchor_at(t_k);
-    var ts = TetherStep(a0, (anchor_at(t_k + dt) - a0) * (1.0 / dt), t.l0, t.reel, t.lift, t.wz0, 0.0);
+    var ts = TetherStep(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), t.l0, t.reel, t.lift, t.wz0, 0.0);
+    if (TETHER) {
+        let t_k = f32(k) * dt;
+        ts.anchor = anchor_at(t_k);
+        ts.anchor_vel = (anchor_at(t_k + dt) - ts.anchor) * (1.0 / dt);
+    }
     if (k % P.control_every == 0u) {
         let track = path_track(t.seg, s.pos, norm2(w0));
         t.seg = track.seg;
-        let line = tether_force(ts, s, w0, 0.0);
+        let line = line_load(ts, s, w0, 0.0);
         let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
         let cmd = control_allocate(p, control_begin(p, s, w0, track, c, abandoned, line));
-        t.reel_cmd = winch_command(ts, s, track, line, abandoned);
-        if (P.v_control != 0u) {
+        if (TETHER) {
+            t.reel_cmd = winch_command(ts, s, track, line, abandoned);
+        }
+        if (BUOYANCY) {
             let b = buoyancy_command(s, line.pull_down, t.lift_ff);
             t.lift_cmd = b;
             t.lift_ff = b;
@@ -205,11 +211,11 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.f1 = c.f1;
         t.f2 = c.f2;
     }
-    if (P.tether_on != 0u) {
+    if (TETHER) {
         t.reel = winch_reel(t.reel, t.reel_cmd, t.l0, dt);
         ts.reel = t.reel;
     }
-    if (P.v_control != 0u) {
+    if (BUOYANCY) {
         ts.lift = buoyancy_lift(t.lift, t.lift_cmd);
     }
     let ws = wind_step(p, load_wind(t), id, k + 1u);
@@ -217,7 +223,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
     let w1 = wind_vector(p, ws, mean_wind(p, &record_j, k + 1u));
     t.record_j = record_j;
     var wz1 = 0.0;
-    if (P.vertical_on != 0u) {
+    if (VERTICAL) {
         wz1 = turb_w(p, ws);
         ts.dwz = (wz1 - t.wz0) / dt;
     }
@@ -237,7 +243,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         return;
     }
     let r1 = rates(next, c, w1);
-    if (P.tether_on != 0u) {
+    if (TETHER) {
         // The winch's energy joins the engines' (and its work the paper's
         // work term).
         let t0 = tether_force(ts, s, w0, 0.0).tension;
@@ -247,7 +253,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         // With the vertical balance on, the pull moves the aerostat instead
         // and the floor ends the flight.
         var free_lift = P.t_free_lift;
-        if (P.vertical_on != 0u) {
+        if (VERTICAL) {
             free_lift = ts.lift;
         } else if (end.pull_down > free_lift) {
             t.flags = t.flags | FLAG_PULLED_DOWN;
@@ -272,7 +278,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         } else {
             t.slack_steps = t.slack_steps + 1u;
         }
-        if (P.vertical_on != 0u) {
+        if (VERTICAL) {
             let elevation = fast_atan2(end.height, end.horizontal);
             t.elevation = elevation;
             t.min_elev = min(t.min_elev, elevation);
@@ -281,7 +287,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
             tension_hist[slot] = tension_hist[slot] + 1u;
         }
     }
-    if (P.vertical_on != 0u) {
+    if (VERTICAL) {
         if (next.z < P.v_floor) {
             t.flags = t.flags | FLAG_PULLED_DOWN;
         }
@@ -292,7 +298,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.alt_e2_c = ae.y;
         t.max_alt_e = max(t.max_alt_e, abs(e1));
         t.min_alt = min(t.min_alt, next.z);
-        if (P.v_control != 0u) {
+        if (BUOYANCY) {
             let e_b = P.v_cost * abs(ts.lift - t.lift);
             let be = kahan_add(t.buoyancy_energy, t.buoyancy_energy_c, e_b);
             t.buoyancy_energy = be.x;
@@ -365,31 +371,72 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
     *st = t;
 }
 
+// Whether a trajectory has ended: an outcome, or the mission's time.
+fn ended(t: TrajState) -> bool {
+    return (t.flags & FLAG_ENDED) != 0u || t.flown >= P.steps_total;
+}
+
+const NO_TRAJECTORY: u32 = 0xffffffffu;
+
+// Invocation s flies the chunk's trajectories one after another from the
+// work queue, over the dispatch's steps [step_begin, step_end) of the
+// queue's clock. A trajectory is taken only at a control instant of that
+// clock (step % control_every == 0), so every busy invocation's trajectory
+// is at a control instant on the same step (each trajectory's own step is
+// congruent to the clock's) and the controller never runs for some lanes
+// of a SIMD group and not others; an invocation whose trajectory has ended
+// waits under one control period for the next. A trajectory's state is
+// stored under its own index, so which invocation flies it, and when,
+// changes no result.
 @compute @workgroup_size(64)
 fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let i = gid.x + gid.y * groups.x * 64u;
-    if (i >= P.n_traj) {
+    let s = gid.x + gid.y * groups.x * 64u;
+    if (s >= P.n_slots) {
         return;
     }
-    let id = P.traj_offset + i;
-    let p = traj_in[i];
+    var i = slot_traj[s];
+    var p: TrajIn;
     var t: TrajState;
-    if (P.step_begin == 0u) {
-        t = flight_init(p, id);
-        write_trace(i, t);
-    } else {
+    if (i != NO_TRAJECTORY) {
+        p = traj_in[i];
         t = traj_state[i];
     }
-    for (var k = P.step_begin; k < P.step_end; k++) {
-        if ((t.flags & FLAG_ENDED) != 0u) {
-            break;
+    var g = P.step_begin;
+    var drained = false;
+    for (; g < P.step_end; g++) {
+        if (i == NO_TRAJECTORY || ended(t)) {
+            if (g % P.control_every != 0u) {
+                continue;
+            }
+            if (i != NO_TRAJECTORY) {
+                traj_state[i] = t;
+                atomicAdd(&queue.done, 1u);
+            }
+            i = atomicAdd(&queue.next, 1u);
+            if (i >= P.n_traj) {
+                i = NO_TRAJECTORY;
+                drained = true;
+                break;
+            }
+            p = traj_in[i];
+            t = flight_init(p, P.traj_offset + i);
+            write_trace(i, t);
         }
-        flight_step(p, id, i, &t, k);
+        flight_step(p, P.traj_offset + i, i, &t, t.flown);
         if ((t.flags & FLAG_STOPPED) == 0u) {
             write_trace(i, t);
         }
     }
-    traj_state[i] = t;
+    // llvmpipe ends every loop of an invocation once their iterations
+    // together reach 65,535 (an infinite-loop guard), silently; the host
+    // sizes dispatches below that, and this tells it if one was not.
+    if (!drained && g < P.step_end) {
+        atomicAdd(&queue.cut, 1u);
+    }
+    slot_traj[s] = i;
+    if (i != NO_TRAJECTORY) {
+        traj_state[i] = t;
+    }
 }
 
 // Philox check: invocation i writes the four outputs of counter

@@ -1,6 +1,6 @@
 // The aerodynamic table lookup, twin of src/model/aero/table.rs: the same
-// trilinear formula on integer texel loads of the rgba32float 3D texture
-// (x = hull angle, y = sail angle, z = speed; rgba = P1, P2, M_P, mask).
+// trilinear formula on the eight cells around the point, each read by
+// texel() (texel_texture.wgsl or texel_storage.wgsl, the read path).
 
 struct CellCoord {
     i: u32,
@@ -15,10 +15,6 @@ fn cell_coord(x: f32, x0: f32, inv_dx: f32, n: u32) -> CellCoord {
 
 fn lerp4(a: vec4<f32>, b: vec4<f32>, t: f32) -> vec4<f32> {
     return a + (b - a) * t;
-}
-
-fn texel(b: u32, g: u32, v: u32) -> vec4<f32> {
-    return textureLoad(table_tex, vec3<i32>(i32(b), i32(g), i32(v)), 0);
 }
 
 fn table_lookup(beta: f32, gamma: f32, speed: f32) -> vec4<f32> {

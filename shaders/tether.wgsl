@@ -123,10 +123,16 @@ fn no_load() -> TetherLoad {
     return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0);
 }
 
-fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad {
-    if (P.tether_on == 0u) {
-        return no_load();
+// The line's load, or none without a tether (a pipeline without one holds
+// no line code).
+fn line_load(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad {
+    if (TETHER) {
+        return tether_force(ts, s, w, tau);
     }
+    return no_load();
+}
+
+fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad {
     let axis = from_angle(s.heading);
     let attach = s.pos + axis * P.t_arm;
     let v_attach = s.vel + perp(axis) * (s.yaw_rate * P.t_arm);
@@ -209,7 +215,7 @@ fn tension_ceiling(height: f32, length: f32) -> f32 {
 }
 
 fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, abandoned: bool) -> f32 {
-    if (P.tether_on == 0u || abandoned) {
+    if (abandoned) {
         return 0.0;
     }
     let nearest = s.pos - perp(track.tangent) * track.cross_track;

@@ -20,7 +20,7 @@ fn wind_init(p: TrajIn, id: u32) -> WindState {
     let n4 = normal_pair(b.x, b.y).x;
     let unit = select(0.0, 1.0, p.turb_u_sigma > 0.0);
     var zw = vec2<f32>(0.0, 0.0);
-    if (P.vertical_on != 0u) {
+    if (VERTICAL) {
         let c = draw(id, STREAM_INIT, 2u);
         zw = unit * normal_pair(c.x, c.y);
     }
@@ -47,19 +47,21 @@ fn wind_step(p: TrajIn, s: WindState, id: u32, k: u32) -> WindState {
     let x2 = p.phi2 * s.x1 + p.phi3 * s.x2 + p.chol1 * n23.y + p.chol2 * n4;
     var gust_t = s.gust_t;
     var gust_amp = s.gust_amp;
-    if (gust_t >= 0.0) {
-        gust_t = gust_t + P.dt;
-        if (gust_t > p.gust_duration - 0.5 * P.dt) {
-            gust_t = -1.0;
+    if (GUSTS) {
+        if (gust_t >= 0.0) {
+            gust_t = gust_t + P.dt;
+            if (gust_t > p.gust_duration - 0.5 * P.dt) {
+                gust_t = -1.0;
+            }
         }
-    }
-    if (gust_t < 0.0 && uniform01(b.z) < p.gust_p) {
-        gust_t = 0.0;
-        gust_amp = p.gust_amplitude * (0.5 + uniform01(b.w));
+        if (gust_t < 0.0 && uniform01(b.z) < p.gust_p) {
+            gust_t = 0.0;
+            gust_amp = p.gust_amplitude * (0.5 + uniform01(b.w));
+        }
     }
     var z1 = s.z1;
     var z2 = s.z2;
-    if (P.vertical_on != 0u) {
+    if (VERTICAL) {
         let c = draw(id, STREAM_STEP_W, k);
         let m = normal_pair(c.x, c.y);
         z1 = p.phi_w0 * s.z1 + p.phi_w1 * s.z2 + p.chol_w0 * m.x;
@@ -103,9 +105,16 @@ fn record_since(i: u32, j: u32) -> f32 {
 // The mean wind (speed, from-direction) at step boundary k; *j is the record
 // point at or before the time, carried along the trajectory.
 fn mean_wind(p: TrajIn, j: ptr<function, u32>, k: u32) -> vec2<f32> {
-    if (p.record_start == NO_RECORD) {
-        return vec2<f32>(p.mean_speed, p.from_rad);
+    if (RECORD) {
+        if (p.record_start != NO_RECORD) {
+            return record_mean_wind(p, j, k);
+        }
     }
+    return vec2<f32>(p.mean_speed, p.from_rad);
+}
+
+// The mean wind of a trajectory in the measured record.
+fn record_mean_wind(p: TrajIn, j: ptr<function, u32>, k: u32) -> vec2<f32> {
     let i0 = p.record_start;
     let t = p.record_offset + f32(k) * P.dt;
     var i = max(*j, i0);
@@ -128,7 +137,12 @@ fn mean_wind(p: TrajIn, j: ptr<function, u32>, k: u32) -> vec2<f32> {
 }
 
 fn wind_vector(p: TrajIn, s: WindState, mean: vec2<f32>) -> vec2<f32> {
-    let along = max(mean.x + s.drift_speed, 0.0) + s.turb_u + gust(p, s);
+    // Without gusts the sum adds the 0 that gust() would return.
+    var g = 0.0;
+    if (GUSTS) {
+        g = gust(p, s);
+    }
+    let along = max(mean.x + s.drift_speed, 0.0) + s.turb_u + g;
     let lateral = turb_v(p, s);
     let f = mean.y + s.drift_dir;
     let sc = sin_cos_f32(f);

@@ -35,6 +35,57 @@ impl From<PrecisionFlag> for crate::engine::Precision {
     }
 }
 
+/// One engine of `bench --compare`: a backend and, for the GPU, its table
+/// path (`gpu:storage`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EngineChoice {
+    pub backend: Backend,
+    pub table: Option<GpuTable>,
+}
+
+impl std::str::FromStr for EngineChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (b, t) = match s.split_once(':') {
+            Some((b, t)) => (b, Some(t)),
+            None => (s, None),
+        };
+        let backend = Backend::from_str(b, false)?;
+        let table = t
+            .map(|t| GpuTable::from_str(t, false))
+            .transpose()
+            .map_err(|_| {
+                format!("'{s}': the table path after ':' is one of texels, storage, filtered")
+            })?;
+        if table.is_some() && backend != Backend::Gpu {
+            return Err(format!("'{s}': a table path is for the gpu backend only"));
+        }
+        Ok(Self { backend, table })
+    }
+}
+
+/// How the GPU kernel reads the table (`engine::gpu::TableRead`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GpuTable {
+    /// Eight exact texel loads from a texture (the default).
+    Texels,
+    /// The same eight cells from a storage buffer.
+    Storage,
+    /// One hardware-filtered sample (less accurate).
+    Filtered,
+}
+
+impl From<GpuTable> for crate::engine::gpu::TableRead {
+    fn from(t: GpuTable) -> Self {
+        match t {
+            GpuTable::Texels => Self::Texels,
+            GpuTable::Storage => Self::Storage,
+            GpuTable::Filtered => Self::Filtered,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Backend {
     /// A hardware GPU when there is one, else the CPU.
@@ -101,10 +152,12 @@ pub struct RunArgs {
     /// Working precision of the step loop.
     #[arg(long, value_enum, default_value_t = PrecisionFlag::F32)]
     pub precision: PrecisionFlag,
-    /// GPU only: read the table through a hardware-filtering sampler
-    /// (faster on some GPUs, less accurate; docs/performance.md).
-    #[arg(long)]
-    pub filtered_table: bool,
+    /// GPU only: how the kernel reads the aerodynamic table (texels:
+    /// exact loads from a texture, the default; storage: the same from a
+    /// storage buffer; filtered: one hardware-filtered sample, faster on
+    /// some GPUs, less accurate; docs/performance.md).
+    #[arg(long, value_enum, value_name = "PATH")]
+    pub gpu_table: Option<GpuTable>,
     /// Write the data files only, no figures or page.
     #[arg(long)]
     pub no_report: bool,
@@ -198,9 +251,10 @@ pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// GPU only: read the table through a hardware-filtering sampler.
-    #[arg(long)]
-    pub filtered_table: bool,
+    /// GPU only: how the kernel reads the table (texels, storage,
+    /// filtered; `skysail run --help`).
+    #[arg(long, value_enum, value_name = "PATH")]
+    pub gpu_table: Option<GpuTable>,
     /// Fly the mission once in calm air and print its electrical energy
     /// against the physical floor (drag along the legs, speed-ups of the
     /// turns).
@@ -211,11 +265,12 @@ pub struct BenchArgs {
     /// on one thread, and print both rates.
     #[arg(long)]
     pub kernel: bool,
-    /// Fly the scenario on each of these backends in turn, `rounds`
+    /// Fly the scenario on each of these engines in turn, `rounds`
     /// times (interleaved), and print each one's rate against the first
-    /// (e.g. `cpu-scalar,cpu,gpu`).
-    #[arg(long, value_enum, value_delimiter = ',')]
-    pub compare: Vec<Backend>,
+    /// (e.g. `cpu-scalar,cpu,gpu`; `gpu:storage` names the GPU's table
+    /// path, as --gpu-table does).
+    #[arg(long, value_delimiter = ',', value_name = "ENGINES")]
+    pub compare: Vec<EngineChoice>,
     /// Rounds of `--compare`.
     #[arg(long, default_value_t = 1)]
     pub rounds: u32,

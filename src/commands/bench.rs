@@ -3,6 +3,7 @@
 
 use super::*;
 pub use crate::cli::BenchArgs;
+use crate::cli::EngineChoice;
 
 /// `skysail bench --compare A,B,...`: the scenario flown on each backend in
 /// turn, `rounds` times, each backend's median rate against the first's.
@@ -23,14 +24,21 @@ fn bench_compare(
     path: &Path,
     trajectories: Option<u32>,
     threads: Option<usize>,
-    backends: &[Backend],
+    choices: &[EngineChoice],
+    gpu_table: Option<TableRead>,
     rounds: u32,
     json: bool,
 ) -> Result<()> {
     let run = untraced(path, trajectories)?;
-    let engines = backends
+    let engines = choices
         .iter()
-        .map(|&b| choose_engine(b, threads, Precision::F32, false, true))
+        .map(|c| {
+            let table = c.table.map(Into::into).or(match c.backend {
+                Backend::Gpu | Backend::Auto => gpu_table,
+                _ => None,
+            });
+            choose_engine(c.backend, threads, Precision::F32, table, true)
+        })
         .collect::<Result<Vec<_>>>()?;
     let rounds = rounds.max(1);
     let mut rates = vec![Vec::new(); engines.len()];
@@ -276,7 +284,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         trajectories,
         threads,
         json,
-        filtered_table,
+        gpu_table,
         calm,
         kernel,
         ref compare,
@@ -292,11 +300,20 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         return bench_kernel(path, json);
     }
     if !compare.is_empty() {
-        return bench_compare(path, trajectories, threads, compare, rounds, json);
+        return bench_compare(
+            path,
+            trajectories,
+            threads,
+            compare,
+            gpu_table.map(Into::into),
+            rounds,
+            json,
+        );
     }
     let run = untraced(path, trajectories)?;
     let table_build_s = t_build.elapsed().as_secs_f64();
-    let engine = choose_engine(backend, threads, Precision::F32, filtered_table, json)?;
+    let gpu_table = gpu_table.map(Into::into);
+    let engine = choose_engine(backend, threads, Precision::F32, gpu_table, json)?;
     let t0 = Instant::now();
     let out = engine.run(&run.plan, 0, &|_| {})?;
     let wall = t0.elapsed().as_secs_f64();
@@ -319,9 +336,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         "dispatch_s": t.dispatch_s,
         "readback_s": t.readback_s,
         "statistics_s": stats_s,
-        "filtered_table": filtered_table,
+        "gpu_table": gpu_table.map(|t: TableRead| t.name()),
         "dispatches": t.dispatches,
         "longest_dispatch_s": t.longest_dispatch_s,
+        "compile_s": t.compile_s,
+        "slots": t.slots,
+        "steps_per_dispatch_cap": t.steps_per_dispatch_cap,
         "outcomes": summary.stats.outcomes,
     });
     if json {
@@ -347,9 +367,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         );
         if t.dispatches > 0 {
             say!(
-                "  {} dispatches, longest {:.3} s",
+                "  pipeline compile {:.3} s, {} dispatches (at most {} steps each), longest {:.3} s, {} invocations",
+                t.compile_s,
                 t.dispatches,
-                t.longest_dispatch_s
+                t.steps_per_dispatch_cap,
+                t.longest_dispatch_s,
+                t.slots
             );
         }
     }

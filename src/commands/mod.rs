@@ -8,7 +8,7 @@
 
 use crate::cli::Backend;
 use crate::engine::cpu::CpuEngine;
-use crate::engine::gpu::{GpuEngine, Want};
+use crate::engine::gpu::{GpuEngine, TableRead, Want};
 use crate::engine::{Engine, Precision};
 use crate::error::Error;
 use crate::model::aero::{self, AeroTable};
@@ -178,21 +178,21 @@ pub fn choose_engine(
     backend: Backend,
     threads: Option<usize>,
     precision: Precision,
-    filtered_table: bool,
+    gpu_table: Option<TableRead>,
     quiet: bool,
 ) -> Result<Box<dyn Engine>> {
     check_threads(threads)?;
     let open = |want| -> crate::error::Result<GpuEngine> {
         GpuEngine::new(
             std::sync::Arc::new(crate::engine::gpu::Gpu::open(want)?),
-            filtered_table,
+            gpu_table.unwrap_or_default(),
         )
     };
-    if filtered_table && matches!(backend, Backend::Cpu | Backend::CpuScalar) {
+    if let (Some(t), Backend::Cpu | Backend::CpuScalar) = (gpu_table, backend) {
         return Err(Error::Flag {
-            flag: "--filtered-table".into(),
-            value: "with --backend cpu".into(),
-            valid: "the filtered table is a GPU sampler path; use --backend gpu or auto".into(),
+            flag: "--gpu-table".into(),
+            value: format!("{} with --backend cpu", t.name()),
+            valid: "the table path is the GPU kernel's; use --backend gpu or auto".into(),
         }
         .into());
     }

@@ -169,7 +169,7 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
         args.fly.backend,
         args.fly.threads,
         Precision::F32,
-        false,
+        None,
         args.fly.quiet || plan_only,
     )?;
     let how = Execution {
@@ -609,7 +609,7 @@ fn plan(
         args.fly.backend,
         args.fly.threads,
         Precision::F32,
-        false,
+        None,
         args.fly.quiet,
     )?;
     let summary = match args.shard.as_deref() {

@@ -53,7 +53,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         args.fly.backend,
         args.fly.threads,
         args.precision.into(),
-        args.filtered_table,
+        args.gpu_table.map(Into::into),
         args.fly.quiet,
     )?;
     let how = Execution {
@@ -150,7 +150,7 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
         }
         .into());
     }
-    if args.fly.backend == Backend::Gpu || args.filtered_table {
+    if args.fly.backend == Backend::Gpu || args.gpu_table.is_some() {
         return Err(Error::Flag {
             flag: "--only".into(),
             value: "with --backend gpu".into(),

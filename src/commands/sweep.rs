@@ -161,7 +161,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         args.fly.backend,
         args.fly.threads,
         Precision::F32,
-        false,
+        None,
         args.fly.quiet,
     )?;
     let how = Execution {

@@ -56,6 +56,12 @@ pub struct Timings {
     pub dispatches: u32,
     /// Longest single dispatch, s (GPU).
     pub longest_dispatch_s: f64,
+    /// Compiling the run's flight pipeline, s (GPU; 0 when compiled before).
+    pub compile_s: f64,
+    /// Invocations of the flight kernel, of the last chunk (GPU).
+    pub slots: u32,
+    /// Most steps a dispatch may integrate on this adapter and run (GPU).
+    pub steps_per_dispatch_cap: u32,
 }
 
 /// A backend that flies trajectories.

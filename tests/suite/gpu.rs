@@ -5,7 +5,7 @@
 //! installed), which makes a missing adapter a failure.
 
 use skysail::engine::cpu::CpuEngine;
-use skysail::engine::gpu::{GpuEngine, Want, SHADER};
+use skysail::engine::gpu::{shader, GpuEngine, Stages, TableRead, Want};
 use skysail::engine::{Engine, Precision, RunOutput};
 use skysail::model::flight::{FlightResult, Outcome};
 use skysail::model::wind::philox;
@@ -15,8 +15,9 @@ type MetricOf = fn(&FlightResult) -> f64;
 
 #[test]
 fn shader_validates() {
-    let module = naga::front::wgsl::parse_str(SHADER)
-        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(SHADER)));
+    let source = shader();
+    let module = naga::front::wgsl::parse_str(&source)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
@@ -28,6 +29,161 @@ fn shader_validates() {
             module.entry_points.iter().any(|e| e.name == entry),
             "entry point {entry} missing"
         );
+    }
+}
+
+/// The functions a pipeline of the kernel can call from `fly` once wgpu has
+/// put `stages`' override constants in (naga's own `process_overrides`,
+/// what wgpu runs before handing the module to the driver): a branch
+/// whose condition folds to a constant is followed on its live side only,
+/// as the driver's compiler removes the other.
+fn reachable_from_fly(stages: Stages) -> std::collections::BTreeSet<String> {
+    use naga::{Block, Expression, Handle, Literal, Module, Statement, UnaryOperator};
+    fn constant(m: &Module, f: &naga::Function, e: Handle<Expression>) -> Option<bool> {
+        match &f.expressions[e] {
+            Expression::Literal(Literal::Bool(b)) => Some(*b),
+            Expression::Constant(c) => match m.global_expressions[m.constants[*c].init] {
+                Expression::Literal(Literal::Bool(b)) => Some(b),
+                _ => None,
+            },
+            Expression::Unary {
+                op: UnaryOperator::LogicalNot,
+                expr,
+            } => constant(m, f, *expr).map(|b| !b),
+            _ => None,
+        }
+    }
+    fn walk(
+        m: &Module,
+        f: &naga::Function,
+        b: &Block,
+        out: &mut std::collections::BTreeSet<String>,
+    ) {
+        for st in b.iter() {
+            match st {
+                Statement::Block(inner) => walk(m, f, inner, out),
+                Statement::If {
+                    condition,
+                    accept,
+                    reject,
+                } => match constant(m, f, *condition) {
+                    Some(true) => walk(m, f, accept, out),
+                    Some(false) => walk(m, f, reject, out),
+                    None => {
+                        walk(m, f, accept, out);
+                        walk(m, f, reject, out);
+                    }
+                },
+                Statement::Switch { cases, .. } => {
+                    for c in cases {
+                        walk(m, f, &c.body, out);
+                    }
+                }
+                Statement::Loop {
+                    body, continuing, ..
+                } => {
+                    walk(m, f, body, out);
+                    walk(m, f, continuing, out);
+                }
+                Statement::Call { function, .. } => {
+                    let callee = &m.functions[*function];
+                    let name = callee.name.clone().unwrap_or_default();
+                    if out.insert(name) {
+                        walk(m, callee, &callee.body, out);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let module = naga::front::wgsl::parse_str(&shader()).unwrap();
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap();
+    let mut constants = naga::back::PipelineConstants::default();
+    for (name, value) in stages.constants() {
+        constants.insert(name.to_string(), value);
+    }
+    let (m, _) = naga::back::pipeline_constants::process_overrides(
+        &module,
+        &info,
+        Some((naga::ShaderStage::Compute, "fly")),
+        &constants,
+    )
+    .unwrap();
+    let fly = &m
+        .entry_points
+        .iter()
+        .find(|e| e.name == "fly")
+        .unwrap()
+        .function;
+    let mut out = std::collections::BTreeSet::new();
+    walk(&m, fly, &fly.body, &mut out);
+    out
+}
+
+/// A free flight's pipeline holds no tether, winch, vertical, buoyancy,
+/// measured-record or gust code: with every stage off none of their
+/// functions can be called from `fly`, with every stage on each can (so
+/// the inspection itself sees them), and each stage alone brings its own.
+#[test]
+fn a_free_flight_pipeline_holds_no_stage_code() {
+    let stage_functions: [(&str, &[&str]); 5] = [
+        (
+            "tether",
+            &[
+                "tether_force",
+                "catenary",
+                "winch_command",
+                "winch_reel",
+                "winch_power",
+                "anchor_at",
+                "tension_bin",
+                "starting_length",
+            ],
+        ),
+        ("vertical", &["vertical_acc", "turb_w"]),
+        ("buoyancy", &["buoyancy_command", "buoyancy_lift"]),
+        ("record", &["record_mean_wind", "record_since"]),
+        ("gusts", &["gust"]),
+    ];
+    let none = Stages {
+        tether: false,
+        vertical: false,
+        buoyancy: false,
+        record: false,
+        gusts: false,
+    };
+    let free = reachable_from_fly(none);
+    let all = reachable_from_fly(Stages::ALL);
+    for (stage, functions) in stage_functions {
+        let mut alone = none;
+        match stage {
+            "tether" => alone.tether = true,
+            "vertical" => alone.vertical = true,
+            "buoyancy" => alone.buoyancy = true,
+            "record" => alone.record = true,
+            _ => alone.gusts = true,
+        }
+        let with = reachable_from_fly(alone);
+        for f in functions {
+            assert!(!free.contains(*f), "free flight can call {f} ({stage})");
+            assert!(all.contains(*f), "every stage on, yet {f} is not called");
+            assert!(with.contains(*f), "{stage} alone, yet {f} is not called");
+        }
+    }
+    // What every flight needs stays.
+    for f in [
+        "rk4_step",
+        "control_allocate",
+        "path_nearest",
+        "table_lookup",
+        "wind_step",
+    ] {
+        assert!(free.contains(f), "free flight lost {f}");
     }
 }
 
@@ -266,14 +422,22 @@ fn every_backend_thread_count_and_chunking_agrees() {
         g.steps_per_dispatch = Some(500);
         let base = g.run(plan, run.traces, &|_| {}).unwrap();
         assert_agrees(name, &reference, &base);
-        // Chunk size and dispatch length change nothing on the device.
-        for (chunk, per) in [(Some(7), Some(1237)), (Some(n), Some(2048)), (None, None)] {
+        // Chunk size, dispatch length and how many invocations share the
+        // work queue (which invocation flies which trajectory, and when)
+        // change nothing on the device.
+        for (chunk, per, slots) in [
+            (Some(7), Some(1237), Some(3)),
+            (Some(n), Some(2048), Some(16)),
+            (Some(n), Some(333), Some(n)),
+            (None, None, None),
+        ] {
             g.chunk = chunk;
             g.steps_per_dispatch = per;
+            g.slots = slots;
             let other = g.run(plan, run.traces, &|_| {}).unwrap();
             assert_eq!(
                 other.results, base.results,
-                "{name}: chunk {chunk:?}, steps per dispatch {per:?}"
+                "{name}: chunk {chunk:?}, steps per dispatch {per:?}, slots {slots:?}"
             );
             assert_eq!(other.traces, base.traces);
         }
@@ -339,7 +503,7 @@ fn texture_lookup_matches_the_cpu_and_filtered_error_is_bounded() {
     }
     assert!(e.iter().all(|&x| x < 1e-5), "{e:?}");
 
-    let mut filtered = GpuEngine::new(exact.gpu.clone(), true).unwrap();
+    let mut filtered = GpuEngine::new(exact.gpu.clone(), TableRead::Filtered).unwrap();
     for half in [false, true] {
         filtered.half_table = half;
         let got = filtered.table_probe(&run.plan, &points).unwrap();
@@ -446,7 +610,7 @@ fn rust_layouts() -> Vec<(String, Fields)> {
 /// and scalar type starts, the fields covering the struct.
 #[test]
 fn rust_and_wgsl_structs_have_one_layout() {
-    let module = naga::front::wgsl::parse_str(SHADER).unwrap();
+    let module = naga::front::wgsl::parse_str(&shader()).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
     let sizes = [

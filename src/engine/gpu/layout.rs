@@ -108,7 +108,9 @@ pub struct Params {
     pub t_ceiling_lift: f32,
     pub v_ff_gain: f32,
     pub v_deadband: f32,
-    pub pad2: f32,
+    /// Invocations of the flight kernel (`fly`), each flying the chunk's
+    /// trajectories one after another from the work queue.
+    pub n_slots: u32,
     pub pad3: f32,
 }
 const _: () = assert!(std::mem::size_of::<Params>() == 352);

@@ -22,35 +22,154 @@ use std::sync::Arc;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
-macro_rules! kernel_source {
-    ($table:literal) => {
-        concat!(
-            include_str!("../../../shaders/common.wgsl"),
-            include_str!("../../../shaders/philox.wgsl"),
-            include_str!("../../../shaders/wind.wgsl"),
-            include_str!($table),
-            include_str!("../../../shaders/dynamics.wgsl"),
-            include_str!("../../../shaders/path.wgsl"),
-            include_str!("../../../shaders/tether.wgsl"),
-            include_str!("../../../shaders/control.wgsl"),
-            include_str!("../../../shaders/flight.wgsl"),
-        )
-    };
+/// The kernel's source files, in dependency order; `TABLE` stands for the
+/// table lookup's files of the chosen read path.
+const KERNEL_FILES: [(&str, &str); 9] = [
+    ("common.wgsl", include_str!("../../../shaders/common.wgsl")),
+    ("philox.wgsl", include_str!("../../../shaders/philox.wgsl")),
+    ("wind.wgsl", include_str!("../../../shaders/wind.wgsl")),
+    ("TABLE", ""),
+    (
+        "dynamics.wgsl",
+        include_str!("../../../shaders/dynamics.wgsl"),
+    ),
+    ("path.wgsl", include_str!("../../../shaders/path.wgsl")),
+    ("tether.wgsl", include_str!("../../../shaders/tether.wgsl")),
+    (
+        "control.wgsl",
+        include_str!("../../../shaders/control.wgsl"),
+    ),
+    ("flight.wgsl", include_str!("../../../shaders/flight.wgsl")),
+];
+
+/// How the kernel reads the aerodynamic table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum TableRead {
+    /// Eight exact `textureLoad`s of an rgba32float 3D texture.
+    #[default]
+    Texels,
+    /// The same eight cells read from a storage buffer.
+    Storage,
+    /// One `textureSampleLevel` through a linear sampler (faster on some
+    /// GPUs, less accurate; docs/performance.md).
+    Filtered,
 }
 
-/// The kernel source: the twins of the Rust model, in dependency order.
-pub const SHADER: &str = kernel_source!("../../../shaders/table.wgsl");
-/// The same kernel with the hardware-filtered table lookup.
-pub const SHADER_FILTERED: &str = kernel_source!("../../../shaders/table_filtered.wgsl");
+impl TableRead {
+    /// The files of the lookup: how a cell is read, then the formula.
+    fn files(self) -> &'static [(&'static str, &'static str)] {
+        const TABLE: (&str, &str) = ("table.wgsl", include_str!("../../../shaders/table.wgsl"));
+        match self {
+            Self::Texels => &[
+                (
+                    "texel_texture.wgsl",
+                    include_str!("../../../shaders/texel_texture.wgsl"),
+                ),
+                TABLE,
+            ],
+            Self::Storage => &[
+                (
+                    "texel_storage.wgsl",
+                    include_str!("../../../shaders/texel_storage.wgsl"),
+                ),
+                TABLE,
+            ],
+            Self::Filtered => &[(
+                "table_filtered.wgsl",
+                include_str!("../../../shaders/table_filtered.wgsl"),
+            )],
+        }
+    }
+
+    /// The name `--gpu-table` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Texels => "texels",
+            Self::Storage => "storage",
+            Self::Filtered => "filtered",
+        }
+    }
+}
+
+/// The kernel source with `table`'s lookup. With `SKYSAIL_SHADER_DIR` set
+/// the files are read from that folder instead of the built-in copies
+/// (kernel development without a rebuild).
+pub fn kernel_source(table: TableRead) -> Result<String> {
+    let dir = std::env::var_os("SKYSAIL_SHADER_DIR").map(std::path::PathBuf::from);
+    let mut out = String::new();
+    let files = KERNEL_FILES.iter().flat_map(|f| match f.0 {
+        "TABLE" => table.files(),
+        _ => std::slice::from_ref(f),
+    });
+    for &(name, text) in files {
+        match &dir {
+            Some(d) => {
+                let path = d.join(name);
+                out += &std::fs::read_to_string(&path).map_err(|e| Error::Gpu {
+                    message: format!("SKYSAIL_SHADER_DIR: cannot read {}: {e}", path.display()),
+                })?;
+            }
+            None => out += text,
+        }
+    }
+    Ok(out)
+}
+
+/// The kernel source with the exact texel lookup (what the tests parse).
+pub fn shader() -> String {
+    kernel_source(TableRead::Texels).expect("built-in kernel source")
+}
 
 const WORKGROUP: u32 = 64;
 
-/// Most steps one dispatch integrates. Mesa's llvmpipe stops a loop nest
-/// after 65535 iterations of all its loops together (an infinite-loop guard),
-/// and one step runs about six inner-loop iterations (sail candidates, path
-/// segments), so longer dispatches would silently truncate trajectories
-/// there. On a hardware GPU the cap costs one submit per 2048 steps.
+/// A flight invocation without a trajectory (`shaders/flight.wgsl`).
+const NO_TRAJECTORY: u32 = u32::MAX;
+
+/// Most steps one dispatch integrates. On a hardware GPU the cap costs one
+/// submit per 2048 steps; on llvmpipe `loop_cap` is lower.
 pub const MAX_STEPS_PER_DISPATCH: u32 = 2048;
+
+/// Mesa's llvmpipe ends every loop of an invocation once the iterations of
+/// all its loops nested in the outermost together reach this (an
+/// infinite-loop guard), silently.
+pub const LLVMPIPE_LOOP_LIMIT: u32 = 65_535;
+
+/// An upper bound on the loop iterations one step of the flight kernel can
+/// run, counted loop by loop from the kernel: the step loop itself; the
+/// allocation's sail candidates; Philox's ten rounds per draw (two per
+/// step, three with the vertical wind, three more when an invocation
+/// takes its next trajectory); guidance's corner search and the tracking
+/// error's three searches (each at most the path's segments, the
+/// off-corridor one from the window to the end); a refill's search from
+/// the start; the measured record's search (one point per step where the
+/// record's spacing is at least the step, more where closer); and the
+/// tether's catenary (eight Newton and four cube-root iterations per line
+/// evaluation, seven evaluations a step, two at a refill) and anchor
+/// search (two a step, each at most the anchor path's segments).
+pub fn loop_iterations_per_step(ctx: &Context<f32>) -> u32 {
+    let dt = ctx.plan.mission.step_s;
+    let segments = ctx.path.segments.len() as u32;
+    let draws = if ctx.vertical.on { 3 } else { 2 };
+    let mut n = 1 + 7 + 10 * (draws + 3) + segments + 3 * segments + 3 * segments;
+    if !ctx.record.is_empty() {
+        let spacing = ctx
+            .record
+            .windows(2)
+            .map(|w| ((w[1][0] - w[0][0]) + (w[1][1] - w[0][1])) as f64)
+            .fold(f64::INFINITY, f64::min);
+        let per_step = if spacing > 0.0 {
+            (dt / spacing).ceil()
+        } else {
+            1e6
+        };
+        n += 2 * (1 + per_step.min(1e6) as u32);
+    }
+    if ctx.tether.on {
+        let anchor = ctx.tether.anchor.len() as u32;
+        n += 9 * (8 + 4) + 3 * anchor;
+    }
+    n
+}
 
 /// Steps a dispatch should cover at least, when chunks are sized automatically.
 pub const MIN_STEPS_PER_DISPATCH: u32 = 16;
@@ -58,10 +177,81 @@ pub const MIN_STEPS_PER_DISPATCH: u32 = 16;
 /// Trajectories in the first chunk when chunks are sized automatically.
 pub const FIRST_CHUNK: u32 = 65_536;
 
+/// The stages a flight pipeline keeps. Each stage a run does not use is an
+/// override constant set false (`shaders/common.wgsl`), which the driver's
+/// compiler folds, so a free flight's pipeline holds no tether, measured
+/// record, gust or vertical code instead of branching around it each step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Stages {
+    pub tether: bool,
+    pub vertical: bool,
+    pub buoyancy: bool,
+    pub record: bool,
+    pub gusts: bool,
+}
+
+impl Stages {
+    /// Every stage (what a pipeline built without knowing the run keeps).
+    pub const ALL: Self = Self {
+        tether: true,
+        vertical: true,
+        buoyancy: true,
+        record: true,
+        gusts: true,
+    };
+
+    /// The stages `ctx`'s run uses, over the trajectories `tin`.
+    pub fn of(ctx: &Context<f32>, tin: &[TrajIn]) -> Self {
+        Self {
+            tether: ctx.tether.on,
+            vertical: ctx.vertical.on,
+            buoyancy: ctx.vertical.control,
+            record: !ctx.record.is_empty(),
+            gusts: tin.iter().any(|t| t.gust_p > 0.0),
+        }
+    }
+
+    /// The pipeline constants (`override` names of the kernel).
+    pub fn constants(self) -> [(&'static str, f64); 5] {
+        let b = |x: bool| if x { 1.0 } else { 0.0 };
+        [
+            ("TETHER", b(self.tether)),
+            ("VERTICAL", b(self.vertical)),
+            ("BUOYANCY", b(self.buoyancy)),
+            ("RECORD", b(self.record)),
+            ("GUSTS", b(self.gusts)),
+        ]
+    }
+}
+
+fn compute_pipeline(
+    gpu: &Gpu,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
+    gpu.device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(layout),
+            module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
+            cache: None,
+        })
+}
+
 /// Compiled pipelines on one device.
 struct Kernels {
     layout: wgpu::BindGroupLayout,
-    fly: wgpu::ComputePipeline,
+    pipeline_layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
+    /// The flight pipelines compiled so far, one per set of stages.
+    fly: std::sync::Mutex<std::collections::HashMap<Stages, wgpu::ComputePipeline>>,
     philox: wgpu::ComputePipeline,
     probe: wgpu::ComputePipeline,
     math: wgpu::ComputePipeline,
@@ -83,15 +273,16 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl Kernels {
-    fn new(gpu: &Gpu, filtered: bool) -> Result<Self> {
+    fn new(gpu: &Gpu, table: TableRead) -> Result<Self> {
         let device = &gpu.device;
+        let filtered = table == TableRead::Filtered;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let source = kernel_source(table)?;
+        let desc = wgpu::ShaderModuleDescriptor {
             label: Some("skysail flight kernel"),
-            source: wgpu::ShaderSource::Wgsl(
-                if filtered { SHADER_FILTERED } else { SHADER }.into(),
-            ),
-        });
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        };
+        let module = device.create_shader_module(desc);
         let mut entries = vec![
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
@@ -121,6 +312,9 @@ impl Kernels {
             storage(5, false),
             storage(7, true),
             storage(8, false),
+            storage(9, true),
+            storage(10, false),
+            storage(11, false),
         ];
         if filtered {
             entries.push(wgpu::BindGroupLayoutEntry {
@@ -150,17 +344,7 @@ impl Kernels {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let fly = pipeline("fly");
+        let pipeline = |entry: &str| compute_pipeline(gpu, &pipeline_layout, &module, entry, &[]);
         let philox = pipeline("philox_check");
         let probe = pipeline("table_probe");
         let math = pipeline("math_probe");
@@ -175,12 +359,41 @@ impl Kernels {
         gpu.check()?;
         Ok(Self {
             layout,
-            fly,
+            pipeline_layout,
+            module,
+            fly: Default::default(),
             philox,
             probe,
             math,
             sampler,
         })
+    }
+
+    /// The flight pipeline keeping `stages`, compiled on first use.
+    fn fly(&self, gpu: &Gpu, stages: Stages) -> Result<wgpu::ComputePipeline> {
+        let mut cache = self.fly.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = cache.get(&stages) {
+            return Ok(p.clone());
+        }
+        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pipeline = compute_pipeline(
+            gpu,
+            &self.pipeline_layout,
+            &self.module,
+            "fly",
+            &stages.constants(),
+        );
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu {
+                message: format!(
+                    "the flight kernel ({stages:?}) did not compile on {}: {e}",
+                    gpu.describe()
+                ),
+            });
+        }
+        gpu.check()?;
+        cache.insert(stages, pipeline.clone());
+        Ok(pipeline)
     }
 }
 
@@ -194,8 +407,11 @@ pub struct GpuEngine {
     pub steps_per_dispatch: Option<u32>,
     /// Wall time aimed at for one dispatch, s.
     pub target_dispatch_s: f64,
-    /// Whether the table is read through a hardware-filtering sampler.
-    pub filtered: bool,
+    /// How the kernel reads the table.
+    pub table: TableRead,
+    /// Invocations of the flight kernel per chunk (`None`: sized for the
+    /// adapter); each takes the chunk's trajectories one after another.
+    pub slots: Option<u32>,
     /// Filtered path only: store the table as rgba16float even where
     /// rgba32float could be filtered (what adapters without FLOAT32_FILTERABLE get).
     pub half_table: bool,
@@ -212,35 +428,58 @@ struct Buffers {
     record: wgpu::Buffer,
     /// The chunk's tension histograms (tethered flight), or one unused word.
     tension_hist: wgpu::Buffer,
+    /// The table's cells for the storage read path, or one unused cell.
+    table: wgpu::Buffer,
+    /// The work queue: the next trajectory to take, trajectories finished.
+    queue: wgpu::Buffer,
+    /// The trajectory each invocation flies (`NO_TRAJECTORY`: none yet).
+    slot_traj: wgpu::Buffer,
 }
 
 impl GpuEngine {
-    /// Compiles the kernels on `gpu`.
-    pub fn new(gpu: Arc<Gpu>, filtered: bool) -> Result<Self> {
-        let kernels = Kernels::new(&gpu, filtered)?;
+    /// Compiles the kernels on `gpu`, reading the table as `table` says.
+    pub fn new(gpu: Arc<Gpu>, table: TableRead) -> Result<Self> {
+        let kernels = Kernels::new(&gpu, table)?;
         Ok(Self {
             gpu,
             kernels,
             chunk: None,
             steps_per_dispatch: None,
             target_dispatch_s: 0.2,
-            filtered,
+            table,
+            slots: None,
             half_table: false,
         })
     }
 
     /// Opens a device (`want`) and compiles the kernels (exact texel loads).
     pub fn open(want: Want) -> Result<Self> {
-        Self::new(Arc::new(Gpu::open(want)?), false)
+        Self::new(Arc::new(Gpu::open(want)?), TableRead::Texels)
     }
 
     /// Texture format of the table: rgba32float, or rgba16float for the
     /// filtered path on adapters without FLOAT32_FILTERABLE.
     pub fn table_format(&self) -> wgpu::TextureFormat {
-        if self.filtered && (self.half_table || !self.gpu.float32_filterable) {
+        if self.table == TableRead::Filtered && (self.half_table || !self.gpu.float32_filterable) {
             wgpu::TextureFormat::Rgba16Float
         } else {
             wgpu::TextureFormat::Rgba32Float
+        }
+    }
+
+    /// Invocations per chunk when `slots` is not set: two workgroups per
+    /// core of a CPU adapter (lavapipe runs a workgroup on one thread,
+    /// eight invocations per SIMD group, one group after another; fewer
+    /// invocations leave a core idle, more keep finished lanes waiting for
+    /// their group), or about a data-centre GPU's resident threads
+    /// (docs/performance.md, "Work queue").
+    pub fn default_slots(&self) -> u32 {
+        match self.gpu.info.device_type {
+            wgpu::DeviceType::Cpu => {
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
+                cores * WORKGROUP * 2
+            }
+            _ => 1 << 18,
         }
     }
 
@@ -249,7 +488,8 @@ impl GpuEngine {
         let l = &self.gpu.limits;
         let per = std::mem::size_of::<TrajState>()
             .max(std::mem::size_of::<TrajIn>())
-            .max(4 * crate::model::tether::TENSION_BINS) as u64;
+            .max(4 * (crate::model::tether::TENSION_BINS + crate::model::vertical::ELEVATION_BINS))
+            as u64;
         let by_binding = l.max_storage_buffer_binding_size / per;
         let by_buffer = l.max_buffer_size / per;
         let by_groups = l.max_compute_workgroups_per_dimension as u64
@@ -333,6 +573,9 @@ impl GpuEngine {
             entry(5, &b.traces),
             entry(7, &b.record),
             entry(8, &b.tension_hist),
+            entry(9, &b.table),
+            entry(10, &b.queue),
+            entry(11, &b.slot_traj),
         ];
         if let Some(sampler) = &self.kernels.sampler {
             entries.push(wgpu::BindGroupEntry {
@@ -415,16 +658,35 @@ impl GpuEngine {
         })
     }
 
+    /// The table as the kernel's read path wants it: the texture (binding
+    /// 4) and the cells' storage buffer (binding 9), one of them a
+    /// placeholder; both placeholders without a table.
+    fn table_bindings(
+        &self,
+        table: Option<&crate::model::aero::Lookup<f32>>,
+    ) -> (wgpu::TextureView, wgpu::Buffer) {
+        let storage = wgpu::BufferUsages::STORAGE;
+        match table {
+            Some(t) if self.table == TableRead::Storage => (
+                self.unused_table(),
+                self.buffer_init("table", bytemuck::cast_slice(t.cells()), storage),
+            ),
+            Some(t) => (self.table_texture(t), self.empty("table", 16, storage)),
+            None => (self.unused_table(), self.empty("table", 16, storage)),
+        }
+    }
+
     /// Runs a utility kernel (`philox_check`, `table_probe`, `math_probe`) over `n`
     /// invocations with `io` as its read-write buffer; returns the buffer.
     fn utility(
         &self,
         pipeline: &wgpu::ComputePipeline,
         params: &Params,
-        texture: wgpu::TextureView,
+        table: Option<&crate::model::aero::Lookup<f32>>,
         io: &[f32],
         n: u32,
     ) -> Result<Vec<f32>> {
+        let (texture, cells) = self.table_bindings(table);
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
@@ -441,6 +703,9 @@ impl GpuEngine {
             traces: self.buffer_init("io", bytemuck::cast_slice(io), storage),
             record: self.empty("record", 16, storage),
             tension_hist: self.empty("tension_hist", 16, storage),
+            table: cells,
+            queue: self.empty("queue", 16, storage),
+            slot_traj: self.empty("slot_traj", 16, storage),
         };
         let bind = self.bind_group(&b);
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
@@ -490,7 +755,7 @@ impl GpuEngine {
         let halves = self.utility(
             &self.kernels.philox,
             &params,
-            self.unused_table(),
+            None,
             &vec![0.0; 8 * n as usize],
             n,
         )?;
@@ -512,12 +777,11 @@ impl GpuEngine {
             one: 1.0,
             ..Default::default()
         };
-        let texture = self.unused_table();
         let io: Vec<f32> = points
             .iter()
             .flat_map(|p| [p[0], p[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
             .collect();
-        let out = self.utility(&self.kernels.math, &params, texture, &io, n)?;
+        let out = self.utility(&self.kernels.math, &params, None, &io, n)?;
         Ok(out
             .chunks_exact(8)
             .map(|c| std::array::from_fn(|j| c[2 + j]))
@@ -537,13 +801,7 @@ impl GpuEngine {
             .iter()
             .flat_map(|p| [p[0], p[1], p[2], 0.0, 0.0, 0.0, 0.0, 0.0])
             .collect();
-        let out = self.utility(
-            &self.kernels.probe,
-            &params,
-            self.table_texture(&ctx.table),
-            &io,
-            n,
-        )?;
+        let out = self.utility(&self.kernels.probe, &params, Some(&ctx.table), &io, n)?;
         Ok((0..n as usize)
             .map(|i| {
                 [
@@ -568,7 +826,7 @@ impl GpuEngine {
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
-        let texture = self.table_texture(&ctx.table);
+        let (texture, table) = self.table_bindings(Some(&ctx.table));
         let segments = self.buffer_init(
             "segments",
             bytemuck::cast_slice::<Segment, u8>(&layout::segments(&ctx)),
@@ -615,10 +873,21 @@ impl GpuEngine {
         let max_chunk = self.max_chunk();
         let mut chunk = self.chunk.unwrap_or(FIRST_CHUNK).min(max_chunk).max(1);
         let steps = plan.steps();
+        let every = ctx.control_every.max(1);
+        let cap = match self.gpu.info.device_type {
+            wgpu::DeviceType::Cpu => (LLVMPIPE_LOOP_LIMIT / loop_iterations_per_step(&ctx))
+                .clamp(1, MAX_STEPS_PER_DISPATCH),
+            _ => MAX_STEPS_PER_DISPATCH,
+        };
+        timings.steps_per_dispatch_cap = cap;
         let mut results = Vec::with_capacity(plan.trajectories as usize);
         let mut start = 0u32;
         while start < plan.trajectories {
             let n = chunk.min(plan.trajectories - start);
+            let slots = self
+                .slots
+                .unwrap_or_else(|| self.default_slots())
+                .clamp(1, n);
             let t_up = Instant::now();
             // Global ids: a shard flies a block of the run's ids.
             let first = plan.first_id + start;
@@ -627,6 +896,10 @@ impl GpuEngine {
                 .map(|id| TrajectoryConsts::new(plan, id))
                 .collect();
             let tin: Vec<TrajIn> = consts.iter().map(TrajIn::new).collect();
+            let t_compile = Instant::now();
+            let fly = self.kernels.fly(&self.gpu, Stages::of(&ctx, &tin))?;
+            timings.compile_s += t_compile.elapsed().as_secs_f64();
+            timings.slots = slots;
             let b = Buffers {
                 params: params_buf.clone(),
                 traj_in: self.buffer_init("traj_in", bytemuck::cast_slice(&tin), storage),
@@ -644,27 +917,50 @@ impl GpuEngine {
                     hist_words as u64 * n as u64 * 4 + 16,
                     storage,
                 ),
+                table: table.clone(),
+                queue: self.empty("queue", 16, storage),
+                slot_traj: self.buffer_init(
+                    "slot_traj",
+                    bytemuck::cast_slice(&vec![NO_TRAJECTORY; slots as usize]),
+                    storage,
+                ),
             };
             let bind = self.bind_group(&b);
-            timings.upload_s += t_up.elapsed().as_secs_f64();
+            timings.upload_s += t_up.elapsed().as_secs_f64() - t_compile.elapsed().as_secs_f64();
 
             let t_run = Instant::now();
-            let (x, y) = self.dispatch_size(n.div_ceil(WORKGROUP));
-            let cap = MAX_STEPS_PER_DISPATCH;
-            // A first short dispatch measures the speed; later ones aim at the target time.
+            let (x, y) = self.dispatch_size(slots.div_ceil(WORKGROUP));
+            // A first short dispatch measures the speed; later ones aim at
+            // the target time, within the adapter's cap.
             let mut per = self
                 .steps_per_dispatch
-                .unwrap_or_else(|| (200_000 / n).clamp(1, 200))
-                .max(1);
-            let mut k = 0u32;
+                .unwrap_or_else(|| (200_000 / slots).clamp(1, 200))
+                .clamp(1, cap);
+            // Each invocation flies the queue's trajectories one after
+            // another, taking the next at a control instant of the
+            // dispatch's step count, so that every busy invocation is at a
+            // control instant on the same step. Its trajectories then end
+            // by the time the slowest of a slot's share could: a slot waits
+            // under one control period between two of them.
+            let bound = (n.div_ceil(slots) as u64 + 1) * (steps as u64 + every as u64);
+            let mut g = 0u32;
             let mut reported = 0u64;
-            while k < steps {
-                let k1 = (k + per).min(steps);
+            loop {
+                if g as u64 > bound {
+                    return Err(Error::Gpu {
+                        message: format!(
+                            "the flight kernel on {} left trajectories unfinished after {g} steps",
+                            self.gpu.describe()
+                        ),
+                    });
+                }
+                let g1 = g + per;
                 let params = Params {
                     n_traj: n,
                     traj_offset: first,
-                    step_begin: k,
-                    step_end: k1,
+                    step_begin: g,
+                    step_end: g1,
+                    n_slots: slots,
                     ..base
                 };
                 self.gpu
@@ -674,23 +970,37 @@ impl GpuEngine {
                 let mut enc = self.gpu.device.create_command_encoder(&Default::default());
                 {
                     let mut pass = enc.begin_compute_pass(&Default::default());
-                    pass.set_pipeline(&self.kernels.fly);
+                    pass.set_pipeline(&fly);
                     pass.set_bind_group(0, &bind, &[]);
                     pass.dispatch_workgroups(x, y, 1);
                 }
                 self.gpu.queue.submit([enc.finish()]);
-                self.wait()?;
+                let queue: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read_back(&b.queue, 12)?);
+                if queue[2] > 0 {
+                    return Err(Error::Gpu {
+                        message: format!(
+                            "{} stopped {} invocations of the flight kernel before the last of a \
+                             dispatch's {} steps (a driver's loop guard): results would be wrong",
+                            self.gpu.describe(),
+                            queue[2],
+                            g1 - g
+                        ),
+                    });
+                }
                 timings.dispatches += 1;
                 let took = t0.elapsed().as_secs_f64().max(1e-6);
                 timings.longest_dispatch_s = timings.longest_dispatch_s.max(took);
                 if self.steps_per_dispatch.is_none() {
                     let scale = (self.target_dispatch_s / took).clamp(0.25, 4.0);
-                    per = ((k1 - k) as f64 * scale).round().clamp(1.0, cap as f64) as u32;
+                    per = ((g1 - g) as f64 * scale).round().clamp(1.0, cap as f64) as u32;
                 }
-                let done = n as u64 * k1 as u64 / steps as u64;
-                progress(done - reported);
-                reported = done;
-                k = k1;
+                let done = queue[1] as u64;
+                progress(done.saturating_sub(reported));
+                reported = reported.max(done);
+                g = g1;
+                if done >= n as u64 {
+                    break;
+                }
             }
             timings.dispatch_s += t_run.elapsed().as_secs_f64();
 
@@ -783,7 +1093,10 @@ impl Engine for GpuEngine {
     }
 
     fn adapter(&self) -> String {
-        self.gpu.describe()
+        match self.table {
+            TableRead::Texels => self.gpu.describe(),
+            t => format!("{}, {} table", self.gpu.describe(), t.name()),
+        }
     }
 
     fn run(&self, plan: &Plan, traces: u32, progress: &(dyn Fn(u64) + Sync)) -> Result<RunOutput> {
