@@ -605,13 +605,6 @@ fn plan(
             },
         })?;
     let case = flyer.case(&q.values, q.trajectories)?;
-    let engine = choose_engine(
-        args.fly.backend,
-        args.fly.threads,
-        Precision::F32,
-        None,
-        args.fly.quiet,
-    )?;
     let summary = match args.shard.as_deref() {
         Some(text) => {
             let (i, n) = parse_shard(text)?;
@@ -620,7 +613,7 @@ fn plan(
                 .join("evaluations")
                 .join(format!("{}.shards", q.folder))
                 .join(format!("{i}-of-{n}"));
-            execute(engine.as_ref(), &run, &dir, &flyer.how, &|_, _| Ok(()))?
+            execute(engine, &run, &dir, &flyer.how, &|_, _| Ok(()))?
         }
         None => {
             let dir = out.join("evaluations").join(&q.folder);
@@ -628,7 +621,7 @@ fn plan(
                 let ran = format!("{} {}", s.backend, s.precision);
                 crate::study::Manifest::write(d, &crate::study::case_key(&case, &ran), &ran)
             };
-            execute(engine.as_ref(), &case.run, &dir, &flyer.how, &finish)?
+            execute(engine, &case.run, &dir, &flyer.how, &finish)?
         }
     };
     if !args.fly.quiet {

@@ -245,6 +245,17 @@ fn compute_pipeline(
         })
 }
 
+/// Whether what was created under `scope` compiled: the validation error
+/// naming `what` and the adapter, or the device's own error.
+fn compiled(gpu: &Gpu, scope: wgpu::ErrorScopeGuard, what: &str) -> Result<()> {
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(Error::Gpu {
+            message: format!("{what} did not compile on {}: {e}", gpu.describe()),
+        });
+    }
+    gpu.check()
+}
+
 /// Compiled pipelines on one device.
 struct Kernels {
     layout: wgpu::BindGroupLayout,
@@ -348,15 +359,7 @@ impl Kernels {
         let philox = pipeline("philox_check");
         let probe = pipeline("table_probe");
         let math = pipeline("math_probe");
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu {
-                message: format!(
-                    "the flight kernel did not compile on {}: {e}",
-                    gpu.describe()
-                ),
-            });
-        }
-        gpu.check()?;
+        compiled(gpu, scope, "the flight kernel")?;
         Ok(Self {
             layout,
             pipeline_layout,
@@ -383,15 +386,7 @@ impl Kernels {
             "fly",
             &stages.constants(),
         );
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu {
-                message: format!(
-                    "the flight kernel ({stages:?}) did not compile on {}: {e}",
-                    gpu.describe()
-                ),
-            });
-        }
-        gpu.check()?;
+        compiled(gpu, scope, &format!("the flight kernel ({stages:?})"))?;
         cache.insert(stages, pipeline.clone());
         Ok(pipeline)
     }
