@@ -893,7 +893,8 @@ impl GpuEngine {
             let tin: Vec<TrajIn> = consts.iter().map(TrajIn::new).collect();
             let t_compile = Instant::now();
             let fly = self.kernels.fly(&self.gpu, Stages::of(&ctx, &tin))?;
-            timings.compile_s += t_compile.elapsed().as_secs_f64();
+            let compile_s = t_compile.elapsed().as_secs_f64();
+            timings.compile_s += compile_s;
             timings.slots = slots;
             let b = Buffers {
                 params: params_buf.clone(),
@@ -921,7 +922,7 @@ impl GpuEngine {
                 ),
             };
             let bind = self.bind_group(&b);
-            timings.upload_s += t_up.elapsed().as_secs_f64() - t_compile.elapsed().as_secs_f64();
+            timings.upload_s += t_up.elapsed().as_secs_f64() - compile_s;
 
             let t_run = Instant::now();
             let (x, y) = self.dispatch_size(slots.div_ceil(WORKGROUP));
