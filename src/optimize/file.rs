@@ -400,16 +400,11 @@ fn table_at(t: &toml::Table, path: &str) -> bool {
 /// keys, before anything flies.
 pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
     let file = path.display().to_string();
-    let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
-    let f: OptimizeFile =
-        toml::from_str(&text).map_err(|e| crate::input::toml_error(&file, &text, &e))?;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let base_path = dir.join(&f.base);
-    let base_text = crate::input::read_text(&base_path, crate::input::MAX_SCENARIO_BYTES)?;
-    let mut base: toml::Table = toml::from_str(&base_text)
-        .map_err(|e| crate::input::toml_error(&base_path.display().to_string(), &base_text, &e))?;
-    let base_dir = base_path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    crate::study::file::resolve_files(&mut base, &base_dir);
+    let crate::study::file::WithBase {
+        file: f,
+        mut base,
+        base_dir,
+    } = crate::study::file::read_with_base(path, |f: &OptimizeFile| &f.base)?;
     for (path, value) in &f.set {
         if path.is_empty() || path.split('.').any(str::is_empty) {
             return Err(err(

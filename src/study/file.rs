@@ -262,18 +262,46 @@ pub fn folder(s: &str) -> String {
     crate::report::files::safe_chars(s)
 }
 
+/// A file that names a base scenario (a study, an optimisation), parsed,
+/// and that base's table with its input files resolved.
+pub(crate) struct WithBase<F> {
+    pub file: F,
+    pub base: toml::Table,
+    /// The base scenario's folder, which its relative paths start from.
+    pub base_dir: PathBuf,
+}
+
+/// Reads `path` as `F` and the base scenario it names (`base` gives the
+/// base's path as the file writes it, relative to the file).
+pub(crate) fn read_with_base<F: serde::de::DeserializeOwned>(
+    path: &Path,
+    base: impl Fn(&F) -> &str,
+) -> Result<WithBase<F>> {
+    let file = path.display().to_string();
+    let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
+    let f: F = toml::from_str(&text).map_err(|e| crate::input::toml_error(&file, &text, &e))?;
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base(&f));
+    let base_text = crate::input::read_text(&base_path, crate::input::MAX_SCENARIO_BYTES)?;
+    let mut table: toml::Table = toml::from_str(&base_text)
+        .map_err(|e| crate::input::toml_error(&base_path.display().to_string(), &base_text, &e))?;
+    let base_dir = base_path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    resolve_files(&mut table, &base_dir);
+    Ok(WithBase {
+        file: f,
+        base: table,
+        base_dir,
+    })
+}
+
 /// Reads, expands and validates a study.
 pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Result<Study> {
     let file = path.display().to_string();
-    let text = crate::input::read_text(path, crate::input::MAX_SCENARIO_BYTES)?;
-    let s: StudyFile =
-        toml::from_str(&text).map_err(|e| crate::input::toml_error(&file, &text, &e))?;
+    let WithBase {
+        file: s,
+        base,
+        base_dir,
+    } = read_with_base(path, |s: &StudyFile| &s.base)?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let base_path = dir.join(&s.base);
-    let base_text = crate::input::read_text(&base_path, crate::input::MAX_SCENARIO_BYTES)?;
-    let mut base: toml::Table = toml::from_str(&base_text)
-        .map_err(|e| crate::input::toml_error(&base_path.display().to_string(), &base_text, &e))?;
-    resolve_files(&mut base, base_path.parent().unwrap_or(Path::new(".")));
 
     let mut axes = Vec::new();
     for (i, a) in s.axis.iter().enumerate() {
@@ -596,12 +624,7 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
         let case_toml =
             toml::to_string(&t).map_err(|e| err(&file, "case", &name, &e.to_string()))?;
         let label = format!("{file} (case {name})");
-        let run = scenario::from_str(
-            &case_toml,
-            &label,
-            base_path.parent().unwrap_or(Path::new(".")),
-            &Overrides::default(),
-        )?;
+        let run = scenario::from_str(&case_toml, &label, &base_dir, &Overrides::default())?;
         cases.push(Case {
             name,
             labels,
