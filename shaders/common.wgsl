@@ -231,8 +231,13 @@ struct Segment {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
-@group(0) @binding(1) var<storage, read> traj_in: array<TrajIn>;
-@group(0) @binding(2) var<storage, read_write> traj_state: array<TrajState>;
+// The chunk's trajectories' constants and states in columns (structure of
+// arrays: word k of trajectory i at k * n_traj + i, so that neighbouring
+// invocations read neighbouring words), read and written through
+// load_traj_in, load_traj_state and store_traj_state, which the host
+// generates from the structs' fields (layout::column_accessors).
+@group(0) @binding(1) var<storage, read> traj_in: array<u32>;
+@group(0) @binding(2) var<storage, read_write> traj_state: array<u32>;
 @group(0) @binding(3) var<storage, read> segments: array<Segment>;
 @group(0) @binding(4) var table_tex: texture_3d<f32>;
 @group(0) @binding(5) var<storage, read_write> traces: array<f32>;
@@ -240,8 +245,8 @@ struct Segment {
 // (RecordPoint in src/model/wind/generator.rs).
 @group(0) @binding(7) var<storage, read> wind_record: array<vec4<f32>>;
 // Tethered flight: each trajectory's tension histogram (TENSION_BINS step
-// counts) then its elevation histogram (ELEVATION_BINS), invocation i at
-// i * HIST_WORDS.
+// counts) then its elevation histogram (ELEVATION_BINS), in columns as the
+// states are: bin b of trajectory i at b * n_traj + i.
 @group(0) @binding(8) var<storage, read_write> tension_hist: array<u32>;
 
 // The work queue of the flight kernel: the next trajectory of the chunk to
@@ -259,12 +264,15 @@ struct Queue {
 // The stages a flight pipeline keeps (Stages in src/engine/gpu/mod.rs): the
 // host sets each from the run, and the driver's compiler removes the code
 // of a stage set false, so a free flight runs no tether, vertical, measured
-// record or gust code at all.
+// record or gust code at all, and a run that keeps no traces writes none.
+// Each stands alone in its `if` (naga turns `STAGE && x` into a branch on
+// a variable, which the check of the specialised module cannot fold).
 override TETHER: bool;
 override VERTICAL: bool;
 override BUOYANCY: bool;
 override RECORD: bool;
 override GUSTS: bool;
+override TRACES: bool;
 
 const PI: f32 = 3.1415927;
 const TWO_PI: f32 = 6.2831855;

@@ -192,7 +192,9 @@ fn control_allocate(b: TrajIn, al: Allocation) -> Command {
         var f1 = 0.0;
         var f2 = 0.0;
         var limited = false;
-        let held = b.inertia * al.yaw_accel - a.moment - line.moment + al.m_damp;
+        // Kept: the driver regroups the candidate's moment with the line's,
+        // which the loop does not change, and the last bit moves.
+        let held = kept(b.inertia * al.yaw_accel - a.moment) - line.moment + al.m_damp;
         var m_req = held;
         if (al.vane) {
             let free = -b.inertia * P.k_d * al.yaw_rate;

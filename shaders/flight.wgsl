@@ -6,7 +6,6 @@ const TRACE_WIDTH: u32 = 17u;
 const ELEVATION_BINS: u32 = 45u;
 // 180 / pi / 2 degrees per bin.
 const ELEVATION_PER_RAD: f32 = 28.64789;
-const HIST_WORDS: u32 = 109u;
 
 fn load_state(t: TrajState) -> State {
     return State(vec2<f32>(t.px, t.py), t.heading, vec2<f32>(t.vx, t.vy), t.yaw_rate, t.z, t.vz);
@@ -174,43 +173,64 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     return t;
 }
 
-fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32) {
+// The tether over step k of the trajectory in t: the anchor's chord and
+// the winch's length (twin of flight::tether_step).
+fn tether_step(t: TrajState, k: u32) -> TetherStep {
     let dt = P.dt;
-    let half_dt = 0.5 * dt;
-    var t = *st;
-    var s = load_state(t);
-    var c = Controls(t.sail, t.f1, t.f2);
-    let w0 = vec2<f32>(t.w0x, t.w0y);
-    // The tether over this step: the anchor's chord and the winch's length.
     var ts = TetherStep(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), t.l0, t.reel, t.lift, t.wz0, 0.0);
     if (TETHER) {
         let t_k = f32(k) * dt;
         ts.anchor = anchor_at(t_k);
         ts.anchor_vel = (anchor_at(t_k + dt) - ts.anchor) * (1.0 / dt);
     }
-    if (k % P.control_every == 0u) {
-        let track = path_track(t.seg, s.pos, norm2(w0));
-        t.seg = track.seg;
-        let line = line_load(ts, s, w0, 0.0);
-        let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
-        let cmd = control_allocate(p, control_begin(p, s, w0, track, c, abandoned, line));
-        if (TETHER) {
-            t.reel_cmd = winch_command(ts, s, track, line, abandoned);
-        }
-        if (BUOYANCY) {
-            let b = buoyancy_command(s, line.pull_down, t.lift_ff);
-            t.lift_cmd = b;
-            t.lift_ff = b;
-        }
-        c = cmd.c;
-        t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);
-        let r0 = rates(s, c, w0);
-        t.p0 = r0.x;
-        t.wr0 = r0.y;
-        t.sail = c.sail;
-        t.f1 = c.f1;
-        t.f2 = c.f2;
+    return ts;
+}
+
+// The controller at a control instant, step k of the trajectory: guidance,
+// the allocation, the winch's and the buoyancy's commands, and the power
+// and work rates at the step's start under the new controls (twin of
+// step_begin's control instant: step_guide, control_allocate, step_steer).
+fn control_phase(p: TrajIn, st: ptr<function, TrajState>, k: u32) {
+    var t = *st;
+    let s = load_state(t);
+    var c = Controls(t.sail, t.f1, t.f2);
+    let w0 = vec2<f32>(t.w0x, t.w0y);
+    let ts = tether_step(t, k);
+    let track = path_track(t.seg, s.pos, norm2(w0));
+    t.seg = track.seg;
+    let line = line_load(ts, s, w0, 0.0);
+    let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
+    let cmd = control_allocate(p, control_begin(p, s, w0, track, c, abandoned, line));
+    if (TETHER) {
+        t.reel_cmd = winch_command(ts, s, track, line, abandoned);
     }
+    if (BUOYANCY) {
+        let b = buoyancy_command(s, line.pull_down, t.lift_ff);
+        t.lift_cmd = b;
+        t.lift_ff = b;
+    }
+    c = cmd.c;
+    t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);
+    let r0 = rates(s, c, w0);
+    t.p0 = r0.x;
+    t.wr0 = r0.y;
+    t.sail = c.sail;
+    t.f1 = c.f1;
+    t.f2 = c.f2;
+    *st = t;
+}
+
+// Step k of the trajectory under the controls in *st: the winch, the wind,
+// the RK4 step, outcomes and metrics (twin of the rest of flight_step:
+// step_wind, rk4_step, step_end).
+fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32) {
+    let dt = P.dt;
+    let half_dt = 0.5 * dt;
+    var t = *st;
+    var s = load_state(t);
+    var c = Controls(t.sail, t.f1, t.f2);
+    let w0 = vec2<f32>(t.w0x, t.w0y);
+    var ts = tether_step(t, k);
     if (TETHER) {
         t.reel = winch_reel(t.reel, t.reel_cmd, t.l0, dt);
         ts.reel = t.reel;
@@ -273,7 +293,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.tension = end.tension;
         t.min_margin = min(t.min_margin, free_lift - end.pull_down);
         if (end.tension > 0.0) {
-            let slot = i * HIST_WORDS + tension_bin(end.tension);
+            let slot = tension_bin(end.tension) * P.n_traj + i;
             tension_hist[slot] = tension_hist[slot] + 1u;
         } else {
             t.slack_steps = t.slack_steps + 1u;
@@ -283,7 +303,7 @@ fn flight_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
             t.elevation = elevation;
             t.min_elev = min(t.min_elev, elevation);
             t.max_elev = max(t.max_elev, elevation);
-            let slot = i * HIST_WORDS + TENSION_BINS + elevation_bin(elevation);
+            let slot = (TENSION_BINS + elevation_bin(elevation)) * P.n_traj + i;
             tension_hist[slot] = tension_hist[slot] + 1u;
         }
     }
@@ -380,14 +400,17 @@ const NO_TRAJECTORY: u32 = 0xffffffffu;
 
 // Invocation s flies the chunk's trajectories one after another from the
 // work queue, over the dispatch's steps [step_begin, step_end) of the
-// queue's clock. A trajectory is taken only at a control instant of that
-// clock (step % control_every == 0), so every busy invocation's trajectory
-// is at a control instant on the same step (each trajectory's own step is
-// congruent to the clock's) and the controller never runs for some lanes
-// of a SIMD group and not others; an invocation whose trajectory has ended
-// waits under one control period for the next. A trajectory's state is
-// stored under its own index, so which invocation flies it, and when,
-// changes no result.
+// queue's clock, one control period at a time: at a control instant of the
+// clock (step % control_every == 0) an invocation whose trajectory has
+// ended takes the next, then the controller runs, then the period's steps.
+// Every busy invocation's trajectory is at a control instant on the same
+// step (each trajectory's own step is congruent to the clock's), so the
+// controller and a refill run once a period for all invocations together
+// instead of sitting in the step under a condition (a CPU adapter such as
+// llvmpipe runs the body of every branch, masked, whatever the condition);
+// an invocation whose trajectory has ended waits under one control period
+// for the next. A trajectory's state is stored under its own index, so
+// which invocation flies it, and when, changes no result.
 @compute @workgroup_size(64)
 fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let s = gid.x + gid.y * groups.x * 64u;
@@ -398,33 +421,44 @@ fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) g
     var p: TrajIn;
     var t: TrajState;
     if (i != NO_TRAJECTORY) {
-        p = traj_in[i];
-        t = traj_state[i];
+        p = load_traj_in(i);
+        t = load_traj_state(i);
     }
     var g = P.step_begin;
     var drained = false;
-    for (; g < P.step_end; g++) {
-        if (i == NO_TRAJECTORY || ended(t)) {
-            if (g % P.control_every != 0u) {
-                continue;
+    while (g < P.step_end) {
+        // A dispatch may begin inside a period; it then finishes that one
+        // first.
+        if (g % P.control_every == 0u) {
+            if (i == NO_TRAJECTORY || ended(t)) {
+                if (i != NO_TRAJECTORY) {
+                    store_traj_state(i, t);
+                    atomicAdd(&queue.done, 1u);
+                }
+                i = atomicAdd(&queue.next, 1u);
+                if (i >= P.n_traj) {
+                    i = NO_TRAJECTORY;
+                    drained = true;
+                    break;
+                }
+                p = load_traj_in(i);
+                t = flight_init(p, P.traj_offset + i);
+                if (TRACES) {
+                    write_trace(i, t);
+                }
             }
-            if (i != NO_TRAJECTORY) {
-                traj_state[i] = t;
-                atomicAdd(&queue.done, 1u);
-            }
-            i = atomicAdd(&queue.next, 1u);
-            if (i >= P.n_traj) {
-                i = NO_TRAJECTORY;
-                drained = true;
-                break;
-            }
-            p = traj_in[i];
-            t = flight_init(p, P.traj_offset + i);
-            write_trace(i, t);
+            control_phase(p, &t, t.flown);
         }
-        flight_step(p, P.traj_offset + i, i, &t, t.flown);
-        if ((t.flags & FLAG_STOPPED) == 0u) {
-            write_trace(i, t);
+        let period_end = min(g - g % P.control_every + P.control_every, P.step_end);
+        for (; g < period_end; g++) {
+            if (i != NO_TRAJECTORY && !ended(t)) {
+                motion_step(p, P.traj_offset + i, i, &t, t.flown);
+                if (TRACES) {
+                    if ((t.flags & FLAG_STOPPED) == 0u) {
+                        write_trace(i, t);
+                    }
+                }
+            }
         }
     }
     // llvmpipe ends every loop of an invocation once their iterations
@@ -435,7 +469,7 @@ fn fly(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) g
     }
     slot_traj[s] = i;
     if (i != NO_TRAJECTORY) {
-        traj_state[i] = t;
+        store_traj_state(i, t);
     }
 }
 

@@ -149,7 +149,9 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         l_dot = l_dot + h * s.vz * inv_l;
     }
     let l0 = ts.l0 + ts.reel * tau;
-    let horizontal = sqrt(dot2(rel, rel));
+    // Kept: the catenary squares it, and the driver's sqrt(a) * sqrt(a) -> a
+    // parts from the CPU's bits.
+    let horizontal = kept(sqrt(dot2(rel, rel)));
     var pull: vec2<f32>;
     var tension = 0.0;
     var pull_v: f32;

@@ -126,12 +126,12 @@ fn reachable_from_fly(stages: Stages) -> std::collections::BTreeSet<String> {
 }
 
 /// A free flight's pipeline holds no tether, winch, vertical, buoyancy,
-/// measured-record or gust code: with every stage off none of their
+/// measured-record, gust or trace code: with every stage off none of their
 /// functions can be called from `fly`, with every stage on each can (so
 /// the inspection itself sees them), and each stage alone brings its own.
 #[test]
 fn a_free_flight_pipeline_holds_no_stage_code() {
-    let stage_functions: [(&str, &[&str]); 5] = [
+    let stage_functions: [(&str, &[&str]); 6] = [
         (
             "tether",
             &[
@@ -149,6 +149,7 @@ fn a_free_flight_pipeline_holds_no_stage_code() {
         ("buoyancy", &["buoyancy_command", "buoyancy_lift"]),
         ("record", &["record_mean_wind", "record_since"]),
         ("gusts", &["gust"]),
+        ("traces", &["write_trace"]),
     ];
     let none = Stages {
         tether: false,
@@ -156,6 +157,7 @@ fn a_free_flight_pipeline_holds_no_stage_code() {
         buoyancy: false,
         record: false,
         gusts: false,
+        traces: false,
     };
     let free = reachable_from_fly(none);
     let all = reachable_from_fly(Stages::ALL);
@@ -166,7 +168,8 @@ fn a_free_flight_pipeline_holds_no_stage_code() {
             "vertical" => alone.vertical = true,
             "buoyancy" => alone.buoyancy = true,
             "record" => alone.record = true,
-            _ => alone.gusts = true,
+            "gusts" => alone.gusts = true,
+            _ => alone.traces = true,
         }
         let with = reachable_from_fly(alone);
         for f in functions {

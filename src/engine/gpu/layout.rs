@@ -5,6 +5,7 @@
 //! the WGSL struct's through naga's layouter
 //! (`gpu::rust_and_wgsl_structs_have_one_layout`).
 
+use crate::error::{Error, Result};
 use crate::model::control::Mode;
 use crate::model::flight::{Accumulated, Context, Outcome, TrajectoryConsts};
 use bytemuck::{Pod, Zeroable};
@@ -534,4 +535,135 @@ pub fn segments(ctx: &Context<f32>) -> Vec<Segment> {
         ..Default::default()
     });
     path.chain(anchor).collect()
+}
+
+/// The per-trajectory buffers (`traj_in`, `traj_state`, the line's
+/// histograms) are kept in columns, structure of arrays: word `k` of
+/// trajectory `i` of a chunk of `n` at `k * n + i`, so that neighbouring
+/// invocations read and write neighbouring words. `rows` as columns.
+pub fn to_columns<T: Pod>(rows: &[T]) -> Vec<u32> {
+    let width = std::mem::size_of::<T>() / 4;
+    let n = rows.len();
+    let mut out = vec![0u32; width * n];
+    for (i, row) in rows.iter().enumerate() {
+        let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(row));
+        for (k, &w) in words.iter().enumerate() {
+            out[k * n + i] = w;
+        }
+    }
+    out
+}
+
+/// Row `i` of `n` rows of `width` words kept as columns (`to_columns`).
+pub fn column_row(words: &[u32], n: usize, width: usize, i: usize) -> Vec<u32> {
+    (0..width).map(|k| words[k * n + i]).collect()
+}
+
+/// The rows of `n` structs kept as columns (the inverse of `to_columns`).
+pub fn from_columns<T: Pod>(words: &[u32], n: usize) -> Vec<T> {
+    let width = std::mem::size_of::<T>() / 4;
+    (0..n)
+        .map(|i| bytemuck::cast_slice::<u32, T>(&column_row(words, n, width, i))[0])
+        .collect()
+}
+
+/// WGSL functions that read struct `name` of the kernel `source` from the
+/// columns of the `array<u32>` buffer `buffer` (`load_<buffer>(i)`) and,
+/// where `writable`, write it back (`store_<buffer>(i, v)`), one line per
+/// field in the struct's order (the order `to_columns` keeps), for a chunk
+/// of `P.n_traj` trajectories. The struct's fields must all be f32 or u32,
+/// as every struct shared with the kernel's host is.
+pub fn column_accessors(source: &str, name: &str, buffer: &str, writable: bool) -> Result<String> {
+    let bad = |what: String| Error::Gpu {
+        message: format!("kernel source: struct {name}: {what}"),
+    };
+    let open = format!("struct {name} {{");
+    let start = source.find(&open).ok_or_else(|| bad("not found".into()))? + open.len();
+    let body = &source[start..];
+    let body = &body[..body.find('}').ok_or_else(|| bad("not closed".into()))?];
+    let mut fields = Vec::new();
+    for line in body
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("//"))
+    {
+        let (field, ty) = line
+            .trim_end_matches(',')
+            .split_once(':')
+            .ok_or_else(|| bad(format!("cannot read the field `{line}`")))?;
+        let ty = ty.trim();
+        if ty != "f32" && ty != "u32" {
+            return Err(bad(format!(
+                "field {} is {ty}, not f32 or u32",
+                field.trim()
+            )));
+        }
+        fields.push((field.trim(), ty));
+    }
+    let mut out = format!(
+        "\n// {name} in the columns of {buffer} (generated from the struct's fields).\n\
+         fn load_{buffer}(i: u32) -> {name} {{\n    var v: {name};\n"
+    );
+    for (k, (field, ty)) in fields.iter().enumerate() {
+        let word = format!("{buffer}[{k}u * P.n_traj + i]");
+        out += &match *ty {
+            "f32" => format!("    v.{field} = bitcast<f32>({word});\n"),
+            _ => format!("    v.{field} = {word};\n"),
+        };
+    }
+    out += "    return v;\n}\n";
+    if writable {
+        out += &format!("\nfn store_{buffer}(i: u32, v: {name}) {{\n");
+        for (k, (field, ty)) in fields.iter().enumerate() {
+            let word = format!("{buffer}[{k}u * P.n_traj + i]");
+            out += &match *ty {
+                "f32" => format!("    {word} = bitcast<u32>(v.{field});\n"),
+                _ => format!("    {word} = v.{field};\n"),
+            };
+        }
+        out += "}\n";
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_hold_word_k_of_trajectory_i_at_k_n_plus_i_and_read_back() {
+        let rows: Vec<TrajState> = (0..5u32)
+            .map(|i| TrajState {
+                px: i as f32 + 0.5,
+                flown: 100 + i,
+                covered: -(i as f32),
+                ..Default::default()
+            })
+            .collect();
+        let words = to_columns(&rows);
+        let n = rows.len();
+        assert_eq!(words.len(), n * std::mem::size_of::<TrajState>() / 4);
+        for i in 0..n {
+            assert_eq!(words[i], (i as f32 + 0.5).to_bits());
+        }
+        let back: Vec<TrajState> = from_columns(&words, n);
+        for (a, b) in rows.iter().zip(&back) {
+            assert_eq!(bytemuck::bytes_of(a), bytemuck::bytes_of(b));
+        }
+    }
+
+    #[test]
+    fn column_accessors_cover_every_field_and_refuse_others() {
+        let src = "struct S {\n    a: f32,\n    // a note\n    b: u32,\n}\n";
+        let wgsl = column_accessors(src, "S", "buf", true).unwrap();
+        assert!(wgsl.contains("v.a = bitcast<f32>(buf[0u * P.n_traj + i]);"));
+        assert!(wgsl.contains("v.b = buf[1u * P.n_traj + i];"));
+        assert!(wgsl.contains("buf[0u * P.n_traj + i] = bitcast<u32>(v.a);"));
+        assert!(!column_accessors(src, "S", "buf", false)
+            .unwrap()
+            .contains("store_buf"));
+        let e = column_accessors("struct S {\n    a: vec2<f32>,\n}\n", "S", "buf", true);
+        assert!(e.unwrap_err().to_string().contains("field a is vec2<f32>"));
+        assert!(column_accessors(src, "T", "buf", true).is_err());
+    }
 }

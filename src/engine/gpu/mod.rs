@@ -112,6 +112,10 @@ pub fn kernel_source(table: TableRead) -> Result<String> {
             None => out += text,
         }
     }
+    let traj_in = layout::column_accessors(&out, "TrajIn", "traj_in", false)?;
+    let traj_state = layout::column_accessors(&out, "TrajState", "traj_state", true)?;
+    out += &traj_in;
+    out += &traj_state;
     Ok(out)
 }
 
@@ -135,8 +139,8 @@ pub const MAX_STEPS_PER_DISPATCH: u32 = 2048;
 pub const LLVMPIPE_LOOP_LIMIT: u32 = 65_535;
 
 /// An upper bound on the loop iterations one step of the flight kernel can
-/// run, counted loop by loop from the kernel: the step loop itself; the
-/// allocation's sail candidates; Philox's ten rounds per draw (two per
+/// run, counted loop by loop from the kernel: the step loop itself and the
+/// control-period loop around it; the allocation's sail candidates; Philox's ten rounds per draw (two per
 /// step, three with the vertical wind, three more when an invocation
 /// takes its next trajectory); guidance's corner search and the tracking
 /// error's three searches (each at most the path's segments, the
@@ -150,7 +154,7 @@ pub fn loop_iterations_per_step(ctx: &Context<f32>) -> u32 {
     let dt = ctx.plan.mission.step_s;
     let segments = ctx.path.segments.len() as u32;
     let draws = if ctx.vertical.on { 3 } else { 2 };
-    let mut n = 1 + 7 + 10 * (draws + 3) + segments + 3 * segments + 3 * segments;
+    let mut n = 2 + 7 + 10 * (draws + 3) + segments + 3 * segments + 3 * segments;
     if !ctx.record.is_empty() {
         let spacing = ctx
             .record
@@ -188,6 +192,8 @@ pub struct Stages {
     pub buoyancy: bool,
     pub record: bool,
     pub gusts: bool,
+    /// Trace rows: kept only where some trajectory of the chunk is traced.
+    pub traces: bool,
 }
 
 impl Stages {
@@ -198,21 +204,24 @@ impl Stages {
         buoyancy: true,
         record: true,
         gusts: true,
+        traces: true,
     };
 
-    /// The stages `ctx`'s run uses, over the trajectories `tin`.
-    pub fn of(ctx: &Context<f32>, tin: &[TrajIn]) -> Self {
+    /// The stages `ctx`'s run uses, over the trajectories `tin`, `traced`
+    /// whether any of them keeps a trace.
+    pub fn of(ctx: &Context<f32>, tin: &[TrajIn], traced: bool) -> Self {
         Self {
             tether: ctx.tether.on,
             vertical: ctx.vertical.on,
             buoyancy: ctx.vertical.control,
             record: !ctx.record.is_empty(),
             gusts: tin.iter().any(|t| t.gust_p > 0.0),
+            traces: traced,
         }
     }
 
     /// The pipeline constants (`override` names of the kernel).
-    pub fn constants(self) -> [(&'static str, f64); 5] {
+    pub fn constants(self) -> [(&'static str, f64); 6] {
         let b = |x: bool| if x { 1.0 } else { 0.0 };
         [
             ("TETHER", b(self.tether)),
@@ -220,6 +229,7 @@ impl Stages {
             ("BUOYANCY", b(self.buoyancy)),
             ("RECORD", b(self.record)),
             ("GUSTS", b(self.gusts)),
+            ("TRACES", b(self.traces)),
         ]
     }
 }
@@ -892,13 +902,19 @@ impl GpuEngine {
                 .collect();
             let tin: Vec<TrajIn> = consts.iter().map(TrajIn::new).collect();
             let t_compile = Instant::now();
-            let fly = self.kernels.fly(&self.gpu, Stages::of(&ctx, &tin))?;
+            let fly = self
+                .kernels
+                .fly(&self.gpu, Stages::of(&ctx, &tin, first < traces))?;
             let compile_s = t_compile.elapsed().as_secs_f64();
             timings.compile_s += compile_s;
             timings.slots = slots;
             let b = Buffers {
                 params: params_buf.clone(),
-                traj_in: self.buffer_init("traj_in", bytemuck::cast_slice(&tin), storage),
+                traj_in: self.buffer_init(
+                    "traj_in",
+                    bytemuck::cast_slice(&layout::to_columns(&tin)),
+                    storage,
+                ),
                 state: self.empty(
                     "state",
                     n as u64 * std::mem::size_of::<TrajState>() as u64,
@@ -1003,7 +1019,8 @@ impl GpuEngine {
             let t_read = Instant::now();
             let bytes =
                 self.read_back(&b.state, n as u64 * std::mem::size_of::<TrajState>() as u64)?;
-            let states: &[TrajState] = bytemuck::cast_slice(&bytes);
+            let states: Vec<TrajState> =
+                layout::from_columns(&bytemuck::pod_collect_to_vec(&bytes), n as usize);
             let hist: Vec<u32> = if hist_words > 0 {
                 bytemuck::pod_collect_to_vec(
                     &self.read_back(&b.tension_hist, hist_words as u64 * n as u64 * 4)?,
@@ -1013,8 +1030,9 @@ impl GpuEngine {
             };
             for (i, st) in states.iter().enumerate() {
                 let id = first + i as u32;
-                let h = (hist_words > 0).then(|| &hist[i * hist_words..(i + 1) * hist_words]);
-                let acc = st.accumulated(h, ctx.vertical.on);
+                let h =
+                    (hist_words > 0).then(|| layout::column_row(&hist, n as usize, hist_words, i));
+                let acc = st.accumulated(h.as_deref(), ctx.vertical.on);
                 results.push(summarize(plan, id, &consts[i].draws, &acc));
             }
             timings.readback_s += t_read.elapsed().as_secs_f64();
