@@ -568,6 +568,54 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
     );
 }
 
+/// Tethered and towed flight on the GPU against the CPU f32 path, as an
+/// ensemble: the kernel does not yet give the CPU's bits here (a few
+/// trajectories in a hundred part in the last bit within the first
+/// seconds, docs/performance.md), so no trajectory may change its outcome
+/// beyond 1 + 2 % of the run and the means of energy, cross-track error and
+/// peak line tension may move by under a quarter of their standard error.
+#[test]
+fn tethered_and_towed_ensembles_agree_with_the_cpu() {
+    let Some(engine) = gpu() else { return };
+    for name in ["tethered-sweep", "towed-survey"] {
+        let run = bundled(name, 64);
+        let cpu = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
+        let gpu = engine.run(&run.plan, 0, &|_| {}).unwrap();
+        let n = cpu.results.len();
+        let flips = cpu
+            .results
+            .iter()
+            .zip(&gpu.results)
+            .filter(|(a, b)| a.outcome != b.outcome)
+            .count();
+        assert!(
+            flips <= 1 + n / 50,
+            "{name}: {flips} of {n} trajectories change their outcome"
+        );
+        let metrics: [(&str, MetricOf); 3] = [
+            ("energy_j", |r| r.energy_j),
+            ("rms_cross_track_m", |r| r.rms_cross_track_m),
+            ("max_tension_n", |r| r.tether.unwrap().max_tension_n),
+        ];
+        for (metric, f) in metrics {
+            let a: Vec<f64> = cpu.results.iter().map(f).collect();
+            let b: Vec<f64> = gpu.results.iter().map(f).collect();
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            let m = mean(&a);
+            let sd = (a.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+            let shift = (mean(&b) - m) / (sd / (n as f64).sqrt());
+            eprintln!(
+                "{name} {metric}: GPU mean {:.4} against CPU {m:.4}, {shift:+.3} standard errors",
+                mean(&b)
+            );
+            assert!(
+                shift.abs() < 0.25,
+                "{name} {metric}: the GPU's mean is {shift:+.3} standard errors from the CPU's"
+            );
+        }
+    }
+}
+
 /// The structs shared with the kernel, read from `src/engine/gpu/layout.rs`
 /// as written: (name, fields as (name, element type, count, array)).
 type Fields = Vec<(String, String, u32, bool)>;
