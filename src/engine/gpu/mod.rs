@@ -140,9 +140,10 @@ pub const LLVMPIPE_LOOP_LIMIT: u32 = 65_535;
 
 /// An upper bound on the loop iterations one step of the flight kernel can
 /// run, counted loop by loop from the kernel: the step loop itself and the
-/// control-period loop around it; the allocation's sail candidates; Philox's ten rounds per draw (two per
-/// step, three with the vertical wind, three more when an invocation
-/// takes its next trajectory); guidance's corner search and the tracking
+/// control-period loop around it; the allocation's sail candidates;
+/// Philox's ten rounds per draw (two per step, three with the vertical
+/// wind, three more when an invocation takes its next trajectory);
+/// guidance's corner search and the tracking
 /// error's three searches (each at most the path's segments, the
 /// off-corridor one from the window to the end); a refill's search from
 /// the start; the measured record's search (one point per step where the
