@@ -10,6 +10,7 @@ use skysail::engine::{Engine, Precision, RunOutput};
 use skysail::model::flight::{FlightResult, Outcome};
 use skysail::model::wind::philox;
 use skysail::scenario::{self, Overrides, Run};
+use skysail::stats::sensitivity::mean_sd;
 
 type MetricOf = fn(&FlightResult) -> f64;
 
@@ -600,13 +601,11 @@ fn tethered_and_towed_ensembles_agree_with_the_cpu() {
         for (metric, f) in metrics {
             let a: Vec<f64> = cpu.results.iter().map(f).collect();
             let b: Vec<f64> = gpu.results.iter().map(f).collect();
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-            let m = mean(&a);
-            let sd = (a.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-            let shift = (mean(&b) - m) / (sd / (n as f64).sqrt());
+            let (m, sd) = mean_sd(&a);
+            let (m_gpu, _) = mean_sd(&b);
+            let shift = (m_gpu - m) / (sd / (n as f64).sqrt());
             eprintln!(
-                "{name} {metric}: GPU mean {:.4} against CPU {m:.4}, {shift:+.3} standard errors",
-                mean(&b)
+                "{name} {metric}: GPU mean {m_gpu:.4} against CPU {m:.4}, {shift:+.3} standard errors"
             );
             assert!(
                 shift.abs() < 0.25,

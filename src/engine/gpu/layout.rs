@@ -600,28 +600,25 @@ pub fn column_accessors(source: &str, name: &str, buffer: &str, writable: bool) 
         }
         fields.push((field.trim(), ty));
     }
-    let mut out = format!(
-        "\n// {name} in the columns of {buffer} (generated from the struct's fields).\n\
-         fn load_{buffer}(i: u32) -> {name} {{\n    var v: {name};\n"
-    );
+    let (mut loads, mut stores) = (String::new(), String::new());
     for (k, (field, ty)) in fields.iter().enumerate() {
         let word = format!("{buffer}[{k}u * P.n_traj + i]");
-        out += &match *ty {
-            "f32" => format!("    v.{field} = bitcast<f32>({word});\n"),
-            _ => format!("    v.{field} = {word};\n"),
+        let (read, written) = match *ty {
+            "f32" => (
+                format!("bitcast<f32>({word})"),
+                format!("bitcast<u32>(v.{field})"),
+            ),
+            _ => (word.clone(), format!("v.{field}")),
         };
+        loads += &format!("    v.{field} = {read};\n");
+        stores += &format!("    {word} = {written};\n");
     }
-    out += "    return v;\n}\n";
+    let mut out = format!(
+        "\n// {name} in the columns of {buffer} (generated from the struct's fields).\n\
+         fn load_{buffer}(i: u32) -> {name} {{\n    var v: {name};\n{loads}    return v;\n}}\n"
+    );
     if writable {
-        out += &format!("\nfn store_{buffer}(i: u32, v: {name}) {{\n");
-        for (k, (field, ty)) in fields.iter().enumerate() {
-            let word = format!("{buffer}[{k}u * P.n_traj + i]");
-            out += &match *ty {
-                "f32" => format!("    {word} = bitcast<u32>(v.{field});\n"),
-                _ => format!("    {word} = v.{field};\n"),
-            };
-        }
-        out += "}\n";
+        out += &format!("\nfn store_{buffer}(i: u32, v: {name}) {{\n{stores}}}\n");
     }
     Ok(out)
 }
