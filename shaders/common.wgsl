@@ -409,10 +409,12 @@ fn kept(x: f32) -> f32 {
     return x * P.one;
 }
 
-// Kahan-compensated add: returns (sum, compensation); `kept` stops the
-// optimiser from reducing (t - sum) - y to zero.
+// Kahan-compensated add: returns (sum, compensation). `kept` on the sum
+// stops the optimiser from reducing (t - sum) - y to zero; on y, from
+// reaching into the last add's compensation where one sum takes several
+// terms a step (the energy: the winch's, the buoyancy's and the engines').
 fn kahan_add(sum: f32, comp: f32, x: f32) -> vec2<f32> {
-    let y = x - comp;
+    let y = kept(x - comp);
     let t = kept(sum + y);
     return vec2<f32>(t, (t - sum) - y);
 }

@@ -78,7 +78,10 @@ fn derivative(b: TrajIn, s: State, c: Controls, w: vec2<f32>, dw: vec2<f32>, ts:
         vz = s.vz;
         acc_z = vertical_acc(b, s, ts.lift, line.pull_down, ts.wz + ts.dwz * tau, ts.dwz);
     }
-    return Deriv(s.vel, r, acc, (a.moment + m_thrust + line.moment - m_damp) / b.inertia, vz, acc_z, a.mask);
+    // Kept: the driver regroups the sum with the line's moment (the aero
+    // moment and the line's first), which changes the last bit.
+    let yaw_acc = (kept(a.moment + m_thrust) + line.moment - m_damp) / b.inertia;
+    return Deriv(s.vel, r, acc, yaw_acc, vz, acc_z, a.mask);
 }
 
 fn advance(s: State, d: Deriv, h: f32) -> State {

@@ -144,7 +144,9 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
     }
     let length = sqrt(dot2(rel, rel) + h * h);
     let inv_l = 1.0 / length;
-    var l_dot = dot2(rel, v_attach - ts.anchor_vel) * inv_l;
+    // Kept: with the vertical rate's term below, the driver's
+    // a * c + b * c -> (a + b) * c parts from the CPU's bits.
+    var l_dot = kept(dot2(rel, v_attach - ts.anchor_vel) * inv_l);
     if (P.t_vertical != 0u) {
         l_dot = l_dot + h * s.vz * inv_l;
     }

@@ -569,10 +569,10 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
     );
 }
 
-/// Tethered and towed flight on the GPU against the CPU f32 path, as an
-/// ensemble: the kernel does not yet give the CPU's bits here (a few
-/// trajectories in a hundred part in the last bit within the first
-/// seconds, docs/performance.md), so no trajectory may change its outcome
+/// Tethered and towed flight on the GPU against the CPU f32 path: on
+/// lavapipe, which rounds as the CPU, every trajectory's result is the
+/// CPU's to the bit (the line, the winch and the vertical balance included);
+/// on other adapters, as an ensemble, no trajectory may change its outcome
 /// beyond 1 + 2 % of the run and the means of energy, cross-track error and
 /// peak line tension may move by under a quarter of their standard error.
 #[test]
@@ -583,6 +583,19 @@ fn tethered_and_towed_ensembles_agree_with_the_cpu() {
         let cpu = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
         let gpu = engine.run(&run.plan, 0, &|_| {}).unwrap();
         let n = cpu.results.len();
+        if rounds_as_the_cpu(&engine) {
+            let apart: Vec<u32> = cpu
+                .results
+                .iter()
+                .zip(&gpu.results)
+                .filter(|(a, b)| a != b)
+                .map(|(a, _)| a.id)
+                .collect();
+            assert!(
+                apart.is_empty(),
+                "{name}: trajectories {apart:?} of {n} differ from the CPU's"
+            );
+        }
         let flips = cpu
             .results
             .iter()
