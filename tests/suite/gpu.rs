@@ -593,7 +593,9 @@ fn tethered_and_towed_ensembles_agree_with_the_cpu() {
                 .collect();
             assert!(
                 apart.is_empty(),
-                "{name}: trajectories {apart:?} of {n} differ from the CPU's"
+                "{name}: {} of {n} trajectories differ from the CPU's (the first: {:?})",
+                apart.len(),
+                &apart[..apart.len().min(8)]
             );
         }
         let flips = cpu
