@@ -640,8 +640,8 @@ mod tests {
         let words = to_columns(&rows);
         let n = rows.len();
         assert_eq!(words.len(), n * std::mem::size_of::<TrajState>() / 4);
-        for i in 0..n {
-            assert_eq!(words[i], (i as f32 + 0.5).to_bits());
+        for (i, w) in words[..n].iter().enumerate() {
+            assert_eq!(*w, (i as f32 + 0.5).to_bits());
         }
         let back: Vec<TrajState> = from_columns(&words, n);
         for (a, b) in rows.iter().zip(&back) {
