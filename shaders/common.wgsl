@@ -93,7 +93,7 @@ struct Params {
     pad3: f32,
 }
 
-// Per-trajectory constants (TrajectoryConsts in src/model/flight.rs).
+// Per-trajectory constants (TrajectoryConsts in src/model/flight/mod.rs).
 struct TrajIn {
     mean_speed: f32,
     from_rad: f32,
@@ -141,7 +141,7 @@ struct TrajIn {
     pad0: f32,
 }
 
-// The evolving state of one trajectory (Flight in src/model/flight.rs).
+// The evolving state of one trajectory (Flight in src/model/flight/mod.rs).
 struct TrajState {
     px: f32,
     py: f32,

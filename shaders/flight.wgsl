@@ -1,6 +1,7 @@
 // The flight kernel: each invocation flies trajectories from the chunk's
 // work queue, keeping their states in traj_state between dispatches. Twin
-// of flight_init / flight_step in src/model/flight.rs.
+// of flight_init / flight_step in src/model/flight/ (mod.rs, and end.rs
+// for the step's end).
 
 const TRACE_WIDTH: u32 = 17u;
 const ELEVATION_BINS: u32 = 45u;

@@ -8,15 +8,10 @@
 //! trajectory; branches become [`L::select`] on a mask [`M`] with both sides
 //! computed. The element loops are plain fixed-size array code, which the
 //! compiler turns into vector instructions for the target it compiles for.
-//! Each function here is the twin of the scalar function of the same name
-//! (`dynamics.rs`: `src/model/dynamics.rs`, the line's load of
-//! `src/model/tether.rs` and the table lookup of `src/model/aero/table.rs`;
-//! `control.rs`: the controller and the engines' power; `path.rs`:
-//! guidance and the tracking error; `tether.rs`: the winch; `wind.rs`: the
-//! per-step wind generator; `flight.rs`: the step loop of
-//! `src/model/flight.rs`). The kernels are tested against the scalar
-//! functions bit for bit, and the whole lane engine against the scalar one
-//! (`tests/suite/lanes.rs`).
+//! The model's stages are written once, generic over `num::Num`
+//! (docs/architecture.md), so the lane engine runs the scalar engine's
+//! bodies at this type; the whole lane engine is tested against the scalar
+//! one bit for bit (`tests/suite/lanes.rs`).
 
 use crate::model::num::{Lanes, Mask, Num};
 use crate::model::real::Real;
