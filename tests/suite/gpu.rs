@@ -526,8 +526,9 @@ fn texture_lookup_matches_the_cpu_and_filtered_error_is_bounded() {
 /// 1e-3 apart (relative). The kernel's twins do the CPU's operations in
 /// the CPU's order, the model's own sine, cosine, logarithm and atan2 on
 /// both sides, and `kept` where the driver's algebra would change a value
-/// (docs/performance.md): on lavapipe none part (every column of all 256
-/// identical); at most 3 there (1 %) and 25 (10 %) on other adapters.
+/// (docs/performance.md): on lavapipe, which rounds as the CPU, every
+/// result of all 256 is the CPU's to the bit; on other adapters at most 25
+/// (10 %) part.
 #[test]
 fn per_trajectory_agreement_of_gpu_and_cpu() {
     let Some(engine) = gpu() else { return };
@@ -562,10 +563,17 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
     eprintln!(
         "GPU vs CPU f32: {apart} of 256 trajectories more than 1e-3 apart in some metric, {identical} identical"
     );
-    let bound = if rounds_as_the_cpu(&engine) { 3 } else { 25 };
+    if rounds_as_the_cpu(&engine) {
+        assert_eq!(
+            identical,
+            256,
+            "{} of 256 trajectories differ from the CPU's",
+            256 - identical
+        );
+    }
     assert!(
-        apart <= bound,
-        "{apart} of 256 trajectories apart (at most {bound})"
+        apart <= 25,
+        "{apart} of 256 trajectories apart (at most 25)"
     );
 }
 
