@@ -261,7 +261,7 @@ struct Queue {
 @group(0) @binding(10) var<storage, read_write> queue: Queue;
 @group(0) @binding(11) var<storage, read_write> slot_traj: array<u32>;
 
-// The stages a flight pipeline keeps (Stages in src/engine/gpu/mod.rs): the
+// The stages a flight pipeline keeps (Stages in src/engine/gpu/kernels.rs): the
 // host sets each from the run, and the driver's compiler removes the code
 // of a stage set false, so a free flight runs no tether, vertical, measured
 // record or gust code at all, and a run that keeps no traces writes none.

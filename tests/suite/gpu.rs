@@ -520,6 +520,17 @@ fn texture_lookup_matches_the_cpu_and_filtered_error_is_bounded() {
     }
 }
 
+/// The ids of the trajectories whose results differ in any bit between two
+/// runs of the same plan.
+fn differing(a: &RunOutput, b: &RunOutput) -> Vec<u32> {
+    a.results
+        .iter()
+        .zip(&b.results)
+        .filter(|(x, y)| x != y)
+        .map(|(x, _)| x.id)
+        .collect()
+}
+
 /// The share of trajectories on which the GPU and the CPU f32 engine part
 /// ways: of 256 of the default survey, those with another outcome or with
 /// energy, RMS cross-track, time in the corridor or progress more than
@@ -554,12 +565,7 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
                 })
         })
         .count();
-    let identical = cpu
-        .results
-        .iter()
-        .zip(&gpu.results)
-        .filter(|(a, b)| a == b)
-        .count();
+    let identical = 256 - differing(&cpu, &gpu).len();
     eprintln!(
         "GPU vs CPU f32: {apart} of 256 trajectories more than 1e-3 apart in some metric, {identical} identical"
     );
@@ -592,13 +598,7 @@ fn tethered_and_towed_ensembles_agree_with_the_cpu() {
         let gpu = engine.run(&run.plan, 0, &|_| {}).unwrap();
         let n = cpu.results.len();
         if rounds_as_the_cpu(&engine) {
-            let apart: Vec<u32> = cpu
-                .results
-                .iter()
-                .zip(&gpu.results)
-                .filter(|(a, b)| a != b)
-                .map(|(a, _)| a.id)
-                .collect();
+            let apart = differing(&cpu, &gpu);
             assert!(
                 apart.is_empty(),
                 "{name}: {} of {n} trajectories differ from the CPU's (the first: {:?})",

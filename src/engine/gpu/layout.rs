@@ -540,31 +540,31 @@ pub fn segments(ctx: &Context<f32>) -> Vec<Segment> {
 /// The per-trajectory buffers (`traj_in`, `traj_state`, the line's
 /// histograms) are kept in columns, structure of arrays: word `k` of
 /// trajectory `i` of a chunk of `n` at `k * n + i`, so that neighbouring
-/// invocations read and write neighbouring words. `rows` as columns.
-pub fn to_columns<T: Pod>(rows: &[T]) -> Vec<u32> {
-    let width = std::mem::size_of::<T>() / 4;
-    let n = rows.len();
-    let mut out = vec![0u32; width * n];
-    for (i, row) in rows.iter().enumerate() {
-        let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(row));
-        for (k, &w) in words.iter().enumerate() {
-            out[k * n + i] = w;
+/// invocations read and write neighbouring words. `words`, `rows` rows of
+/// `cols` words each, transposed: the columns of rows, or the rows of
+/// columns.
+pub fn transpose(words: &[u32], rows: usize, cols: usize) -> Vec<u32> {
+    let mut out = vec![0u32; rows * cols];
+    for (i, row) in words.chunks_exact(cols).enumerate() {
+        for (k, &w) in row.iter().enumerate() {
+            out[k * rows + i] = w;
         }
     }
     out
 }
 
-/// Row `i` of `n` rows of `width` words kept as columns (`to_columns`).
-pub fn column_row(words: &[u32], n: usize, width: usize, i: usize) -> Vec<u32> {
-    (0..width).map(|k| words[k * n + i]).collect()
+/// `rows` as columns.
+pub fn to_columns<T: Pod>(rows: &[T]) -> Vec<u32> {
+    transpose(
+        bytemuck::cast_slice(rows),
+        rows.len(),
+        std::mem::size_of::<T>() / 4,
+    )
 }
 
 /// The rows of `n` structs kept as columns (the inverse of `to_columns`).
 pub fn from_columns<T: Pod>(words: &[u32], n: usize) -> Vec<T> {
-    let width = std::mem::size_of::<T>() / 4;
-    (0..n)
-        .map(|i| bytemuck::cast_slice::<u32, T>(&column_row(words, n, width, i))[0])
-        .collect()
+    bytemuck::pod_collect_to_vec(&transpose(words, std::mem::size_of::<T>() / 4, n))
 }
 
 /// WGSL functions that read struct `name` of the kernel `source` from the

@@ -664,18 +664,19 @@ impl GpuEngine {
                 self.read_back(&b.state, n as u64 * std::mem::size_of::<TrajState>() as u64)?;
             let states: Vec<TrajState> =
                 layout::from_columns(&bytemuck::pod_collect_to_vec(&bytes), n as usize);
+            // The histograms in columns, as rows: trajectory i's at i * hist_words.
             let hist: Vec<u32> = if hist_words > 0 {
-                bytemuck::pod_collect_to_vec(
+                let columns: Vec<u32> = bytemuck::pod_collect_to_vec(
                     &self.read_back(&b.tension_hist, hist_words as u64 * n as u64 * 4)?,
-                )
+                );
+                layout::transpose(&columns, hist_words, n as usize)
             } else {
                 Vec::new()
             };
             for (i, st) in states.iter().enumerate() {
                 let id = first + i as u32;
-                let h =
-                    (hist_words > 0).then(|| layout::column_row(&hist, n as usize, hist_words, i));
-                let acc = st.accumulated(h.as_deref(), ctx.vertical.on);
+                let h = (hist_words > 0).then(|| &hist[i * hist_words..(i + 1) * hist_words]);
+                let acc = st.accumulated(h, ctx.vertical.on);
                 results.push(summarize(plan, id, &consts[i].draws, &acc));
             }
             timings.readback_s += t_read.elapsed().as_secs_f64();
