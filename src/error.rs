@@ -95,3 +95,11 @@ impl Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Writes `line` to stderr. A stderr that cannot be written (a pipe whose
+/// reader has gone, `2>&1 | head -1`) is no error: the exit status says
+/// what happened.
+pub fn note(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}

@@ -39,7 +39,7 @@ fn main() {
         },
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        skysail::error::note(&format!("error: {e:#}"));
         // A run that flew but failed a gate is 1; everything else (bad
         // input, I/O, a missing GPU) is 2.
         let failed_gate = matches!(

@@ -11,6 +11,13 @@ pub fn compare(a: &Path, b: &Path, out: Option<&Path>, quiet: bool) -> Result<()
             .join("compare")
             .join(format!("{}-vs-{}", c.a, c.b))
     });
+    refuse_input_as_output(
+        &dir,
+        &[a.to_path_buf(), b.to_path_buf()],
+        "--out",
+        "compared run",
+        "write the comparison into a folder that is neither run and holds neither",
+    )?;
     let staged = report::Staged::begin(&dir)?;
     let json = serde_json::to_string_pretty(&c).context("writing compare.json")?;
     report::write_atomic(&staged.dir().join("compare.json"), json.as_bytes())?;

@@ -136,6 +136,7 @@ pub(super) fn check_memory(
     traces: u32,
     limit_gib: Option<f64>,
     threads: usize,
+    count_flag: &str,
 ) -> crate::error::Result<()> {
     if let Some(l) = limit_gib {
         if !(l.is_finite() && l > 0.0) {
@@ -152,17 +153,112 @@ pub(super) fn check_memory(
     let need = memory_estimate(plan, traces);
     if need > limit.bytes {
         return Err(Error::Flag {
-            flag: "--trajectories (or monte_carlo.trajectories)".into(),
+            flag: count_flag.into(),
             value: plan.trajectories.to_string(),
             valid: format!(
-                "the run would need about {:.2} GiB ({} trajectories at {:.2} kB each, traces and table), \
+                "the run would need about {:.2} GiB ({} at {:.2} kB each, traces and table), \
                  more than the {:.2} GiB allowed by {}; fly fewer trajectories{}",
                 need / GIB,
-                plan.trajectories,
+                crate::input::trajectories(u64::from(plan.trajectories)),
                 (need - trace_bytes(traces, plan)) / plan.trajectories.max(1) as f64 / 1e3,
                 limit.bytes / GIB,
                 limit.what,
                 limit.remedy
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Refuses, before flying, `need` bytes (what `what` needs, `field` sets)
+/// when they exceed what a run may use (`memory_limit`).
+pub(super) fn check_memory_bytes(
+    need: f64,
+    what: &str,
+    field: &str,
+    value: u64,
+    limit_gib: Option<f64>,
+    threads: usize,
+) -> crate::error::Result<()> {
+    let Some(limit) = memory_limit(limit_gib, threads) else {
+        return Ok(());
+    };
+    if need > limit.bytes {
+        return Err(Error::Flag {
+            flag: field.into(),
+            value: value.to_string(),
+            valid: format!(
+                "{what} would need about {:.2} GiB, more than the {:.2} GiB allowed by {}; give a smaller value{}",
+                need / GIB,
+                limit.bytes / GIB,
+                limit.what,
+                limit.remedy
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Bytes free for an unprivileged writer on the file system that holds
+/// `dir` (or its nearest existing ancestor); `None` where unknown.
+fn free_bytes(dir: &Path) -> Option<f64> {
+    let mut at = std::path::absolute(dir).ok()?;
+    while !at.exists() {
+        at = at.parent()?.to_path_buf();
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = std::ffi::CString::new(at.as_os_str().as_bytes()).ok()?;
+        let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+        // SAFETY: `c` is a NUL-terminated path and `st` a buffer of the
+        // type statvfs fills.
+        if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+            return None;
+        }
+        Some(st.f_bavail as f64 * st.f_frsize as f64)
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
+}
+
+/// Bytes the folder of a run of `plan` with `traces` full traces takes on
+/// disk, at most in practice: the trace files and `trajectories.csv`.
+pub fn disk_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
+    let rows = traces.min(plan.trajectories) as f64 * (plan.steps() as f64 + 1.0);
+    rows * crate::report::csv::TRACE_ROW_CSV_BYTES + plan.trajectories as f64 * 400.0
+}
+
+/// Refuses, before flying, a run whose folder would not fit on the file
+/// system that is to hold `dir` (only a run that writes more than 1 GiB
+/// is checked; the rest is left to the write itself).
+pub(super) fn check_disk(
+    dir: &Path,
+    plan: &crate::model::Plan,
+    traces: u32,
+    flag: &str,
+) -> crate::error::Result<()> {
+    let need = disk_estimate(plan, traces);
+    if need < GIB {
+        return Ok(());
+    }
+    let Some(free) = free_bytes(dir) else {
+        return Ok(());
+    };
+    // The staging folder and the previous run stand side by side.
+    if need > free {
+        return Err(Error::Flag {
+            flag: flag.into(),
+            value: traces.to_string(),
+            valid: format!(
+                "the run would write about {:.2} GiB ({} full traces of {} steps and trajectories.csv) where the file system of {} has {:.2} GiB free; trace fewer trajectories (--trace 0 keeps none), or write elsewhere",
+                need / GIB,
+                traces.min(plan.trajectories),
+                plan.steps(),
+                dir.display(),
+                free / GIB
             ),
         });
     }
@@ -185,8 +281,9 @@ pub(super) fn check_trace_memory(
             flag: flag.into(),
             value: count.to_string(),
             valid: format!(
-                "full traces of {count} trajectories of {} steps need {:.1} GiB, more than the {} GiB \
+                "full traces of {} of {} steps need {:.1} GiB, more than the {} GiB \
                  allowed; trace fewer trajectories (--trace 0 keeps none) or a longer step_s",
+                crate::input::trajectories(u64::from(count)),
                 plan.steps(),
                 bytes / GIB,
                 MAX_TRACE_BYTES / GIB

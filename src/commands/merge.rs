@@ -25,6 +25,7 @@ pub fn join_shards(
             )
         };
         // Every file as the shard wrote it, before anything of it is read.
+        report::files::verify_for_reading(dir)?;
         let manifest = match crate::study::verified(
             dir,
             &["summary.json", "trajectories.csv", "scenario.toml"],
@@ -201,26 +202,13 @@ pub fn merge(
 ) -> Result<()> {
     // The output may be none of the inputs, nor hold one: replacing it
     // would remove a shard.
-    let target = report::files::resolved(out)?;
-    for d in dirs {
-        let input = report::files::resolved(d)?;
-        if input.starts_with(&target) {
-            return Err(Error::Flag {
-                flag: "OUT (the merged run's folder, the first argument)".into(),
-                value: out.display().to_string(),
-                valid: format!(
-                    "is {} the shard {}; merge into a folder that is no shard and holds none",
-                    if input == target {
-                        "the same folder as"
-                    } else {
-                        "a folder holding"
-                    },
-                    d.display()
-                ),
-            }
-            .into());
-        }
-    }
+    refuse_input_as_output(
+        out,
+        dirs,
+        "OUT (the merged run's folder, the first argument)",
+        "shard",
+        "merge into a folder that is no shard and holds none",
+    )?;
     let (run, output, wall, n) = join_shards(dirs, require)?;
     let how = Execution {
         backend: Backend::Cpu,

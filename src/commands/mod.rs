@@ -37,6 +37,11 @@ macro_rules! say {
     ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*)))? };
 }
 
+/// A line on stderr; a closed stderr is not an error (`crate::error::note`).
+macro_rules! note {
+    ($($arg:tt)*) => { crate::error::note(&format!($($arg)*)) };
+}
+
 mod bench;
 mod compare;
 mod devices;
@@ -121,6 +126,96 @@ fn append_summary(file: &Path, summary: &Summary, dir: &Path) -> Result<()> {
     append_text(file, &report::markdown::summary_md(summary, &prefix))
 }
 
+/// Checks, before anything flies, that `--summary-to FILE` can be appended
+/// to: an existing regular file opened for appending (nothing written), or
+/// a missing one in an existing folder where a file can be created (a
+/// temporary file made and removed there).
+fn check_summary_to(file: Option<&Path>) -> Result<()> {
+    let Some(file) = file else {
+        return Ok(());
+    };
+    let bad = |why: String| Error::Flag {
+        flag: "--summary-to".into(),
+        value: file.display().to_string(),
+        valid: why,
+    };
+    match std::fs::metadata(file) {
+        Ok(m) if !m.is_file() => {
+            return Err(bad("is not a regular file; name a Markdown file to append to".into()).into())
+        }
+        Ok(_) => {
+            std::fs::OpenOptions::new()
+                .append(true)
+                .open(file)
+                .map_err(|e| bad(format!("cannot be appended to ({e})")))?;
+        }
+        Err(_) => {
+            let dir = file
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            if !dir.is_dir() {
+                return Err(bad(format!(
+                    "its folder {} does not exist; create it first, or name a file in an existing folder",
+                    dir.display()
+                ))
+                .into());
+            }
+            tempfile::tempfile_in(dir)
+                .map_err(|e| bad(format!("cannot be created in {} ({e})", dir.display())))?;
+        }
+    }
+    Ok(())
+}
+
+/// Refuses `out` when it is one of `inputs` or holds one (replacing it
+/// would remove what the command reads), naming `flag`, the input (a
+/// `kind`) and what to do (`remedy`).
+fn refuse_input_as_output(
+    out: &Path,
+    inputs: &[PathBuf],
+    flag: &str,
+    kind: &str,
+    remedy: &str,
+) -> Result<()> {
+    let target = report::files::resolved(out)?;
+    for d in inputs {
+        let input = report::files::resolved(d)?;
+        if input.starts_with(&target) {
+            return Err(Error::Flag {
+                flag: flag.into(),
+                value: out.display().to_string(),
+                valid: format!(
+                    "is {} the {kind} {}; {remedy}",
+                    if input == target {
+                        "the same folder as"
+                    } else {
+                        "a folder holding"
+                    },
+                    d.display()
+                ),
+            }
+            .into());
+        }
+    }
+    Ok(())
+}
+
+/// The exit of a command that judged its gates (`verdict`) and appended
+/// its summary (`written`): a failed gate stays the answer (exit 1) with a
+/// summary that could not be written said beside it; otherwise the
+/// summary's error.
+fn verdict_and_summary(verdict: Result<()>, written: Option<Result<()>>) -> Result<()> {
+    match (verdict, written) {
+        (Err(v), Some(Err(w))) => {
+            note!("error: {w:#}");
+            Err(v)
+        }
+        (Ok(()), Some(Err(w))) => Err(w),
+        (v, _) => v,
+    }
+}
+
 /// Appends `text` and a blank line to `file` (created if missing).
 fn append_text(file: &Path, text: &str) -> Result<()> {
     use std::io::Write;
@@ -143,7 +238,7 @@ fn judge<'a>(
     let (mut failed, mut total) = (0, 0);
     for (label, v) in verdicts {
         let sep = if label.is_empty() { "" } else { ": " };
-        eprintln!("{label}{sep}{}", crate::summary::gates::describe(v));
+        note!("{label}{sep}{}", crate::summary::gates::describe(v));
         total += 1;
         failed += usize::from(!v.pass);
     }
@@ -229,7 +324,7 @@ pub fn choose_engine(
         },
     };
     if !quiet {
-        eprintln!("backend: {} ({})", engine.backend(), engine.adapter());
+        note!("backend: {} ({})", engine.backend(), engine.adapter());
     }
     Ok(engine)
 }

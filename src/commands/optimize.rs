@@ -80,8 +80,19 @@ impl<'a> Flyer<'a> {
             .map_err(|e| Missing::Failed(e.into()))?;
         let dir = self.dir.join(&folder);
         let key = crate::study::case_key(&case, &self.engine_key);
-        // Finished earlier (verified), or merged now from its shards.
-        let there = crate::study::finished(&dir, &key).is_ok()
+        // Finished earlier (verified), or merged now from its shards. An
+        // evaluation whose files changed is named, then flown (or listed)
+        // again.
+        let finished = crate::study::finished(&dir, &key);
+        if let Err(why) = &finished {
+            if dir.join("manifest.json").exists() {
+                note!(
+                    "evaluation {folder}: {why}; {}",
+                    if self.fly { "flying it again" } else { "listed as pending again" }
+                );
+            }
+        }
+        let there = finished.is_ok()
             || super::sweep::merge_case_shards(
                 &case,
                 &case.run,
@@ -164,6 +175,18 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("reports").join("optimize").join(&p.name));
+    if let (Some(text), None) = (&args.shard, &args.evaluation) {
+        return Err(Error::Flag {
+            flag: "--shard".into(),
+            value: text.clone(),
+            valid: "shards one evaluation: give --evaluation FOLDER with it (not --pending)".into(),
+        }
+        .into());
+    }
+    if let Some(text) = &args.shard {
+        parse_shard(text)?;
+    }
+    check_summary_to(args.fly.summary_to.as_deref())?;
     let plan_only = args.pending || args.evaluation.is_some();
     let engine = choose_engine(
         args.fly.backend,
@@ -180,7 +203,6 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
         no_report: true,
         max_memory_gib: args.fly.max_memory_gib,
     };
-    report::files::claim(&out)?;
     let engine_key = format!("{} {}", engine.backend(), Precision::F32.name());
     let flyer = Flyer {
         p: &p,
@@ -192,6 +214,9 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
         log: Mutex::default(),
         pending: Mutex::default(),
     };
+    check_search_memory(&p, &flyer, args.fly.max_memory_gib, args.fly.threads)?;
+    // Everything is checked: the folder is claimed now.
+    report::files::claim(&out)?;
     if plan_only {
         return plan(&p, &flyer, engine.as_ref(), args, &out);
     }
@@ -306,20 +331,21 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
         say!("{}", summary.headline);
         say!("wrote {}", out.join("index.html").display());
     }
-    if let Some(file) = &args.fly.summary_to {
+    let written = args.fly.summary_to.as_ref().map(|file| {
         let prefix = format!("{}/", out.display());
-        append_text(file, &page::markdown(&p, &summary, &prefix))?;
-    }
-    let Some(opt) = &result_optimum(&summary) else {
-        return Err(Error::NoFeasibleDesign {
+        append_text(file, &page::markdown(&p, &summary, &prefix))
+    });
+    let verdict = match &result_optimum(&summary) {
+        None => Err(Error::NoFeasibleDesign {
             file: p.file.display().to_string(),
         }
-        .into());
+        .into()),
+        Some(opt) => judge(
+            opt.iter().map(|v| ("optimum", v)),
+            &out.display().to_string(),
+        ),
     };
-    judge(
-        opt.iter().map(|v| ("optimum", v)),
-        &out.display().to_string(),
-    )
+    verdict_and_summary(verdict, written)
 }
 
 fn result_optimum(s: &page::Summary) -> Option<Vec<gates::Verdict>> {
@@ -333,6 +359,54 @@ fn missing(m: Missing) -> anyhow::Error {
         Missing::Failed(e) => e,
         Missing::Pending => anyhow::anyhow!("an evaluation is not flown yet"),
     }
+}
+
+/// Memory one design holds while it flies beyond what its trajectories
+/// need (its summary, statistics, figures' data and folder), bytes: about
+/// 2.7 MB measured, with room.
+const DESIGN_OVERHEAD_BYTES: f64 = 4e6;
+
+/// Designs of a generation flown at once on the CPU: one a thread, so that
+/// a generation's memory and rayon's nesting stay bounded whatever the
+/// population.
+fn designs_at_once(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(rayon::current_num_threads).max(1)
+}
+
+/// Refuses, before anything flies, a search whose confirmation runs or
+/// whose generations would need more memory than a run may use.
+fn check_search_memory(
+    p: &Problem,
+    flyer: &Flyer,
+    limit_gib: Option<f64>,
+    threads: Option<usize>,
+) -> Result<()> {
+    let n = threads.unwrap_or_else(rayon::current_num_threads);
+    let start = p.start();
+    let confirm = flyer.case(&start, p.budget.confirm_trajectories)?;
+    let file = p.file.display();
+    check_memory(
+        &confirm.run.plan,
+        0,
+        limit_gib,
+        n,
+        &format!("budget.confirm_trajectories (in {file})"),
+    )?;
+    let screen = flyer.case(&start, p.budget.screen_trajectories)?;
+    let at_once = designs_at_once(threads).min(p.budget.population as usize);
+    let need = at_once as f64 * (memory_estimate(&screen.run.plan, 0) + DESIGN_OVERHEAD_BYTES);
+    check_memory_bytes(
+        need,
+        &format!(
+            "a generation, {at_once} designs of {} trajectories at once,",
+            p.budget.screen_trajectories
+        ),
+        &format!("budget.screen_trajectories (in {file})"),
+        u64::from(p.budget.screen_trajectories),
+        limit_gib,
+        n,
+    )?;
+    Ok(())
 }
 
 /// What the search left.
@@ -470,7 +544,10 @@ fn search_all(
             )
         };
         let flown: Vec<std::result::Result<Evaluation, Missing>> = match &cpu {
-            Some(cpu) => distinct.par_iter().map(|d| fly(d, cpu)).collect(),
+            Some(cpu) => distinct
+                .chunks(designs_at_once(flyer.how.threads))
+                .flat_map(|chunk| chunk.par_iter().map(|d| fly(d, cpu)).collect::<Vec<_>>())
+                .collect(),
             None => distinct.iter().map(|d| fly(d, engine)).collect(),
         };
         let mut fresh = Vec::with_capacity(flown.len());
@@ -578,7 +655,7 @@ fn plan(
             say!("{}", q.folder);
         }
         if done && !args.fly.quiet {
-            eprintln!(
+            note!(
                 "every evaluation of the search is flown; `skysail optimize {}` finishes it",
                 p.file.display()
             );

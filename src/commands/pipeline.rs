@@ -31,7 +31,9 @@ pub fn execute(
         run.traces,
         how.max_memory_gib,
         how.threads.unwrap_or_else(rayon::current_num_threads),
+        "--trajectories (or monte_carlo.trajectories)",
     )?;
+    check_disk(dir, &run.plan, run.traces, "--trace (or output.traces)")?;
     let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(run.plan.trajectories as u64, how.quiet);
     let t0 = Instant::now();
@@ -112,7 +114,9 @@ pub fn execute_until(
         run.traces,
         how.max_memory_gib,
         how.threads.unwrap_or_else(rayon::current_num_threads),
+        "--max-trajectories (or a study's max_trajectories)",
     )?;
+    check_disk(dir, &most.plan, run.traces, "--trace (or output.traces)")?;
     let staged = report::Staged::begin(dir)?;
     let pb = progress_bar(step as u64, how.quiet);
     let t0 = Instant::now();
@@ -298,7 +302,7 @@ pub(super) fn fly(
 ) -> Result<crate::engine::RunOutput> {
     match engine.run(&run.plan, traces, &|n| pb.inc(n)) {
         Err(e @ (Error::Gpu { .. } | Error::GpuLost { .. })) if backend == Backend::Auto => {
-            eprintln!("warning: {e}; finishing the run on the CPU");
+            note!("warning: {e}; finishing the run on the CPU");
             pb.reset();
             let cpu = CpuEngine {
                 threads,
@@ -313,9 +317,9 @@ pub(super) fn fly(
 
 pub(super) fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
     say!(
-        "{}: {} trajectories on {} ({}, {}) in {:.2} s, {:.3e} trajectory-steps/s",
+        "{}: {} on {} ({}, {}) in {:.2} s, {:.3e} trajectory-steps/s",
         s.scenario,
-        s.trajectories,
+        crate::input::trajectories(u64::from(s.trajectories)),
         s.backend,
         s.adapter,
         s.precision,

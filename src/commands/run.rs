@@ -34,6 +34,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         return replay(args, &run, ids);
     }
     let rule = stop_rule(args, &run)?;
+    check_summary_to(args.fly.summary_to.as_deref())?;
     if let Some(text) = &args.shard {
         let (i, n) = parse_shard(text)?;
         run = run.sharded(i, n)?;
@@ -72,15 +73,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
         print_summary(&summary, &dir)?;
     }
     if let Some(u) = summary.until.as_ref().filter(|u| !u.met) {
-        eprintln!("warning: {}", u.sentence());
+        note!("warning: {}", u.sentence());
     }
-    if let Some(file) = &args.fly.summary_to {
-        append_summary(file, &summary, &dir)?;
-    }
-    judge(
+    let written = args
+        .fly
+        .summary_to
+        .as_ref()
+        .map(|file| append_summary(file, &summary, &dir));
+    let verdict = judge(
         summary.gates.iter().map(|v| ("", v)),
         &dir.display().to_string(),
-    )
+    );
+    verdict_and_summary(verdict, written)
 }
 
 /// The precision stopping rule of `--until`, checked before anything flies.
@@ -163,9 +167,10 @@ fn replay(args: &RunArgs, run: &Run, ids: &[u32]) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("reports").join(format!("{}-replay", run.name)));
     if !args.fly.quiet {
-        eprintln!(
-            "replaying {} of {n} trajectories on the CPU engine",
-            ids.len()
+        note!(
+            "replaying {} of {} on the CPU engine",
+            ids.len(),
+            crate::input::trajectories(u64::from(n))
         );
     }
     check_trace_memory(ids.len() as u32, &run.plan, "--only")?;
@@ -219,7 +224,10 @@ fn print_replay(
     results: &[crate::model::flight::FlightResult],
     dir: &Path,
 ) -> Result<()> {
-    say!("{name}: replayed {} trajectories", results.len());
+    say!(
+        "{name}: replayed {}",
+        crate::input::trajectories(results.len() as u64)
+    );
     for r in results {
         let mut row = format!(
             "  trajectory {}: {}, energy {:.1} kJ, RMS cross-track {:.2} m (max {:.2} m), \

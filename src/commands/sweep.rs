@@ -20,27 +20,7 @@ fn sweep_one(
     which: &str,
     shard: Option<&str>,
 ) -> Result<()> {
-    let index = which
-        .parse::<usize>()
-        .ok()
-        .filter(|i| *i < study.cases.len());
-    let case = index
-        .map(|i| &study.cases[i])
-        .or_else(|| study.cases.iter().find(|c| c.name == which))
-        .ok_or_else(|| Error::Flag {
-            flag: "--case".into(),
-            value: which.to_string(),
-            valid: format!(
-                "a case name or an index 0 to {}; the cases: {}",
-                study.cases.len() - 1,
-                study
-                    .cases
-                    .iter()
-                    .map(|c| c.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        })?;
+    let case = case_named(study, which)?;
     let run = Run {
         gates: study.gates_of(case),
         ..case.run.clone()
@@ -71,6 +51,33 @@ fn sweep_one(
     Ok(())
 }
 
+/// The case `which` names (a name or an index), or the error listing the
+/// cases.
+fn case_named<'a>(study: &'a crate::study::Study, which: &str) -> Result<&'a crate::study::Case> {
+    let index = which
+        .parse::<usize>()
+        .ok()
+        .filter(|i| *i < study.cases.len());
+    let case = index
+        .map(|i| &study.cases[i])
+        .or_else(|| study.cases.iter().find(|c| c.name == which))
+        .ok_or_else(|| Error::Flag {
+            flag: "--case".into(),
+            value: crate::input::shown(which),
+            valid: format!(
+                "a case name or an index 0 to {}; the cases: {}",
+                study.cases.len() - 1,
+                study
+                    .cases
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?;
+    Ok(case)
+}
+
 /// Merges the shards of `case` into its folder when every shard is there
 /// and was flown from this case's settings; `Ok(false)` when there are none
 /// (or not all yet).
@@ -84,19 +91,57 @@ pub(super) fn merge_case_shards(
     let Ok(entries) = std::fs::read_dir(shards) else {
         return Ok(false);
     };
-    let mut dirs: Vec<PathBuf> = entries
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.join("summary.json").exists())
-        .collect();
-    dirs.sort();
-    if dirs.is_empty() {
-        return Ok(false);
+    // The shard folders by split (`I-of-N`): one complete split is merged
+    // whatever else lies beside it; several incomplete ones are named.
+    let mut splits: std::collections::BTreeMap<u32, Vec<(u32, PathBuf)>> = Default::default();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some((i, n)) = name.split_once("-of-") else {
+            continue;
+        };
+        let (Ok(i), Ok(n)) = (i.parse::<u32>(), n.parse::<u32>()) else {
+            continue;
+        };
+        if i < n && e.path().join("summary.json").exists() {
+            splits.entry(n).or_default().push((i, e.path()));
+        }
     }
+    let complete = splits.iter().find(|(n, found)| {
+        (0..**n).all(|i| found.iter().any(|f| f.0 == i))
+    });
+    let Some((n, found)) = complete else {
+        if splits.len() > 1 {
+            note!(
+                "{}: shards of {} splits ({}), none complete; fly every shard of one split, and remove the others",
+                shards.display(),
+                splits.len(),
+                splits
+                    .iter()
+                    .map(|(n, f)| format!("{} of /{n}", f.len()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        return Ok(false);
+    };
+    if splits.len() > 1 {
+        note!(
+            "{}: merging the {n} shards of /{n}; the shards of other splits beside them are not used",
+            shards.display()
+        );
+    }
+    let mut dirs: Vec<PathBuf> = found.iter().map(|f| f.1.clone()).collect();
+    dirs.sort();
     let (joined, output, wall, _) = match join_shards(&dirs, &[]) {
         Ok(j) => j,
-        // Incomplete or mixed: the case is flown whole instead.
-        Err(_) => return Ok(false),
+        // An edited or foreign shard: said, and the case flown whole.
+        Err(e) => {
+            note!(
+                "{}: the shards of /{n} cannot be merged ({e:#}); they are not used, and it is flown whole (or listed as pending) instead",
+                shards.display()
+            );
+            return Ok(false);
+        }
     };
     let want = scenario::effective_toml(
         &run.toml,
@@ -144,7 +189,7 @@ fn fly_case(
         None => execute(engine, run, dir, how, &finish)?,
     };
     if let Some(u) = summary.until.as_ref().filter(|u| !u.met) {
-        eprintln!("warning: {}: {}", case.name, u.sentence());
+        note!("warning: {}: {}", case.name, u.sentence());
     }
     Ok(summary)
 }
@@ -172,6 +217,21 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         no_report: false,
         max_memory_gib: args.fly.max_memory_gib,
     };
+    // Everything the flags name is checked before the folder is touched.
+    if let Some(which) = &args.case {
+        case_named(&study, which)?;
+        if let Some(text) = &args.shard {
+            parse_shard(text)?;
+        }
+    } else if let Some(text) = &args.shard {
+        return Err(Error::Flag {
+            flag: "--shard".into(),
+            value: text.clone(),
+            valid: "shards one case: give --case NAME with it".into(),
+        }
+        .into());
+    }
+    check_summary_to(args.fly.summary_to.as_deref())?;
     // The study's folder stays in place while its cases are flown into
     // it: it must be skysail's (or new, or empty) before any case is.
     report::files::claim(&out)?;
@@ -237,16 +297,23 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         reused.push(false);
         if !args.fly.quiet {
             let m = &summary.stats.metrics;
+            let completed = if summary.stats.outcomes.completed == 0 {
+                "no completed mission".to_string()
+            } else {
+                format!(
+                    "completed missions: energy median {:.1} kJ, RMS cross-track median {:.2} m",
+                    m.get("energy_j").p50 / 1e3,
+                    m.get("rms_cross_track_m").p50
+                )
+            };
             say!(
-                "[{}/{}] {}: success {:.1} % ({} of {}), completed missions: energy median {:.1} kJ, RMS cross-track median {:.2} m ({:.1} s)",
+                "[{}/{}] {}: success {:.1} % ({} of {}), {completed} ({:.1} s)",
                 i + 1,
                 study.cases.len(),
                 case.name,
                 100.0 * summary.stats.success.p,
                 summary.stats.outcomes.completed,
                 summary.trajectories,
-                m.get("energy_j").p50 / 1e3,
-                m.get("rms_cross_track_m").p50,
                 summary.wall_s
             );
         }
@@ -258,15 +325,16 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     if !args.fly.quiet {
         say!("wrote {}", out.join("index.html").display());
     }
-    if let Some(file) = &args.fly.summary_to {
+    let written = args.fly.summary_to.as_ref().map(|file| {
         let prefix = format!("{}/", out.display());
-        append_text(file, &crate::study::markdown::study_md(&compared, &prefix))?;
-    }
-    judge(
+        append_text(file, &crate::study::markdown::study_md(&compared, &prefix))
+    });
+    let verdict = judge(
         compared
             .cases
             .iter()
             .flat_map(|c| c.gates.iter().map(|v| (c.name.as_str(), v))),
         &out.display().to_string(),
-    )
+    );
+    verdict_and_summary(verdict, written)
 }

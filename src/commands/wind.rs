@@ -43,7 +43,7 @@ pub fn wind(
     let rows = trajectories as f64 * (plan.steps() / stride + 1) as f64;
     let estimate = rows * WIND_ROW_BYTES;
     if estimate > GIB {
-        eprintln!(
+        note!(
             "writing about {:.1} GiB to {} ({rows:.3e} rows); --stride or fewer --trajectories make it smaller",
             estimate / GIB,
             out.display()
@@ -196,17 +196,17 @@ pub fn wind_fit(a: &crate::cli::FitArgs) -> Result<()> {
             .map_err(|m| Error::record(a.file.display().to_string(), m))?;
     let block = fit.toml(&a.under);
     if a.json {
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&fit).expect("fit serialises")
         );
     } else {
-        println!("{}\n{block}", fit.text());
+        say!("{}\n{block}", fit.text());
     }
     if let Some(out) = &a.out {
         report::files::check_owned_file(out, crate::model::wind::fit::SIGNATURE.as_bytes())?;
         report::write_atomic(out, block.as_bytes())?;
-        eprintln!("wrote {}", out.display());
+        note!("wrote {}", out.display());
     }
     Ok(())
 }

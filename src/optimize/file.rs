@@ -398,6 +398,17 @@ fn table_at(t: &toml::Table, path: &str) -> bool {
 /// scenarios (so that a bound outside a field's valid range is refused
 /// here, naming the field), the objective and the constraints checked as
 /// keys, before anything flies.
+/// Most candidates a generation screens (`budget.population`).
+pub const MAX_POPULATION: u32 = 200;
+/// Most designs a search screens (`budget.evaluations`).
+pub const MAX_EVALUATIONS: u32 = 100_000;
+/// Most points of one slice through the optimum (`budget.slice_points`).
+pub const MAX_SLICE_POINTS: u32 = 25;
+/// Intervals each variable's range is checked at, bounds included.
+const INTERIOR_CHECKS: usize = 16;
+/// Longest variable name: it becomes part of a file name (`slice-NAME.svg`).
+pub const MAX_VARIABLE_NAME: usize = 64;
+
 pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
     let file = path.display().to_string();
     let crate::study::file::WithBase {
@@ -414,7 +425,8 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
                 "keys must be dotted scenario paths such as \"wind.speed.mean_mps\"",
             ));
         }
-        crate::study::file::apply(&mut base, path, value, false)
+        crate::study::file::refuse_tool_field(path)
+            .and_then(|()| crate::study::file::apply(&mut base, path, value, false))
             .map_err(|m| err(&file, &format!("set.\"{path}\""), value, &m))?;
     }
 
@@ -489,11 +501,23 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
             Ok(())
         }
     };
-    positive(
-        "screen_trajectories",
-        b.screen_trajectories,
-        "must be at least 1 trajectory",
-    )?;
+    let most = crate::scenario::build::MAX_TRAJECTORIES;
+    if b.screen_trajectories == 0 || b.screen_trajectories > most {
+        return Err(err(
+            &file,
+            "budget.screen_trajectories",
+            b.screen_trajectories,
+            &format!("must be 1 to {most} trajectories"),
+        ));
+    }
+    if b.confirm_trajectories > most {
+        return Err(err(
+            &file,
+            "budget.confirm_trajectories",
+            b.confirm_trajectories,
+            &format!("must be at most {most} trajectories (and at least screen_trajectories)"),
+        ));
+    }
     if b.confirm_trajectories < b.screen_trajectories {
         return Err(err(
             &file,
@@ -516,12 +540,20 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
     let n = f.variable.len();
     let default_population = 4 + (3.0 * (n as f64).ln()).floor() as u32;
     let population = b.population.unwrap_or(default_population);
-    if population < 2 {
+    if !(2..=MAX_POPULATION).contains(&population) {
         return Err(err(
             &file,
             "budget.population",
             population,
-            "must be at least 2 candidates a generation",
+            &format!("must be 2 to {MAX_POPULATION} candidates a generation (default 4 + 3 ln n for n variables: {default_population})"),
+        ));
+    }
+    if b.evaluations > MAX_EVALUATIONS {
+        return Err(err(
+            &file,
+            "budget.evaluations",
+            b.evaluations,
+            &format!("must be at most {MAX_EVALUATIONS} designs (and at least one generation and the base design)"),
         ));
     }
     if b.evaluations < population + 1 {
@@ -541,13 +573,30 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
         confirm_per_generation,
         "must be at least 1",
     )?;
+    if confirm_per_generation > population {
+        return Err(err(
+            &file,
+            "budget.confirm_per_generation",
+            confirm_per_generation,
+            &format!("must be 1 to the population ({population})"),
+        ));
+    }
+    let slice_points = b.slice_points.unwrap_or(5);
+    if slice_points == 1 || slice_points > MAX_SLICE_POINTS {
+        return Err(err(
+            &file,
+            "budget.slice_points",
+            slice_points,
+            &format!("must be 0 (no slices) or 2 to {MAX_SLICE_POINTS} points a slice"),
+        ));
+    }
     let budget = Budget {
         evaluations: b.evaluations,
         screen_trajectories: b.screen_trajectories,
         confirm_trajectories: b.confirm_trajectories,
         confirm_per_generation,
         population,
-        slice_points: b.slice_points.unwrap_or(5),
+        slice_points,
     };
 
     let mut variables: Vec<Variable> = Vec::with_capacity(n);
@@ -563,6 +612,9 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
                 "must be a dotted scenario path such as \"aerostat.sails.span_m\" (its last part may index an array: \"tether.anchor_m[0]\")",
             ));
         }
+        crate::study::file::refuse_tool_field(&v.path).map_err(|why| {
+            err(&file, &format!("{field}.path"), format!("\"{}\"", v.path), &why)
+        })?;
         if variables.iter().any(|w| w.path == v.path) {
             return Err(err(
                 &file,
@@ -582,12 +634,12 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
         }
         let domain = match (v.min, v.max, &v.values) {
             (Some(lo), Some(hi), None) => {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite()) {
                     return Err(err(
                         &file,
                         &format!("{field}.min"),
-                        format!("{lo} (max {hi})"),
-                        "bounds must be finite with min < max",
+                        format!("{} (max {})", crate::input::number(lo), crate::input::number(hi)),
+                        "bounds must be finite with min < max, and max - min finite",
                     ));
                 }
                 if v.integer {
@@ -595,7 +647,7 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
                         return Err(err(
                             &file,
                             &format!("{field}.min"),
-                            format!("{lo} (max {hi})"),
+                            format!("{} (max {})", crate::input::number(lo), crate::input::number(hi)),
                             "an integer variable's bounds must be whole numbers",
                         ));
                     }
@@ -650,6 +702,14 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
         });
     }
     for (i, v) in variables.iter().enumerate() {
+        if v.name.is_empty() || v.name.chars().count() > MAX_VARIABLE_NAME || v.name.chars().any(char::is_control) {
+            return Err(err(
+                &file,
+                &format!("variable[{i}].name"),
+                format!("\"{}\"", v.name),
+                &format!("must be 1 to {MAX_VARIABLE_NAME} characters without control characters (it names the slice's figure)"),
+            ));
+        }
         if variables[..i].iter().any(|w| w.name == v.name) {
             return Err(err(
                 &file,
@@ -683,12 +743,37 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
         seed: f.seed.unwrap_or(1),
         gates,
     };
-    // Every bound of every variable, the others at the base design's
-    // values, is a valid scenario: a bound a field cannot take is refused
-    // now, with the field's own message.
+    // The slices fly each variable's points and the optimum's value, within
+    // the budget of designs.
+    let sp = problem.budget.slice_points;
+    let slices: usize = if sp == 0 {
+        0
+    } else {
+        problem
+            .variables
+            .iter()
+            .map(|v| v.spread(sp as usize).len() + 1)
+            .sum()
+    };
+    if slices > problem.budget.evaluations as usize {
+        return Err(err(
+            &file,
+            "budget.slice_points",
+            sp,
+            &format!(
+                "the slices would fly up to {slices} designs (each variable's points and the optimum's value), more than the budget's {} evaluations; give fewer points, or 0 for none",
+                problem.budget.evaluations
+            ),
+        ));
+    }
+    // Every bound of every variable and points between them, the others at
+    // the base design's values, give valid scenarios: a value a field
+    // cannot take (or one that breaks a rule between fields, such as a
+    // control period that must be a whole number of steps) is refused now,
+    // with the field's own message, not after designs have flown.
     let start = problem.start();
     for (i, v) in problem.variables.iter().enumerate() {
-        for u in [0.0, 1.0] {
+        for u in (0..=INTERIOR_CHECKS).map(|k| k as f64 / INTERIOR_CHECKS as f64) {
             let mut values = start.clone();
             values[i] = v.value(u);
             problem
@@ -698,7 +783,9 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
                         &file,
                         &format!("variable[{i}]"),
                         format!("{} = {}", v.path, values[i]),
-                        &format!("a bound must give a valid scenario: {e}"),
+                        &format!(
+                            "every value from min to max must give a valid scenario (a field tied to another one, such as mission.step_s to mission.control_period_s, can be varied only through `values` that keep the rule): {e}"
+                        ),
                     )
                 })?;
         }

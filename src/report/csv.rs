@@ -100,33 +100,42 @@ pub fn trajectories(results: &[FlightResult]) -> String {
     out
 }
 
-pub fn trace(rows: &[TraceRow]) -> String {
-    let mut out = String::with_capacity(120 * (rows.len() + 1));
-    out.push_str(&TRACE_COLUMNS.join(","));
-    out.push('\n');
+/// Writes `traces/trace-<id>.csv` of `rows` into `w`, a row at a time, so
+/// that a long trace never stands in memory twice (rows and text).
+pub fn write_trace(w: &mut dyn std::io::Write, rows: &[TraceRow]) -> std::io::Result<()> {
+    writeln!(w, "{}", TRACE_COLUMNS.join(","))?;
     for r in rows {
-        line(
-            &mut out,
-            &[
-                format!("{:.3}", r.t_s),
-                num(r.x_m),
-                num(r.y_m),
-                num(r.heading_deg),
-                num(r.vx_mps),
-                num(r.vy_mps),
-                num(r.wind_x_mps),
-                num(r.wind_y_mps),
-                num(r.sail_deg),
-                num(r.f1_n),
-                num(r.f2_n),
-                num(r.cross_track_m),
-                num(r.tension_n.unwrap_or(f64::NAN)),
-                num(r.line_length_m.unwrap_or(f64::NAN)),
-                num(r.altitude_m.unwrap_or(f64::NAN)),
-                num(r.elevation_deg.unwrap_or(f64::NAN)),
-                num(r.free_lift_n.unwrap_or(f64::NAN)),
-            ],
-        );
+        write!(w, "{:.3}", r.t_s)?;
+        for x in [
+            r.x_m,
+            r.y_m,
+            r.heading_deg,
+            r.vx_mps,
+            r.vy_mps,
+            r.wind_x_mps,
+            r.wind_y_mps,
+            r.sail_deg,
+            r.f1_n,
+            r.f2_n,
+            r.cross_track_m,
+            r.tension_n.unwrap_or(f64::NAN),
+            r.line_length_m.unwrap_or(f64::NAN),
+            r.altitude_m.unwrap_or(f64::NAN),
+            r.elevation_deg.unwrap_or(f64::NAN),
+            r.free_lift_n.unwrap_or(f64::NAN),
+        ] {
+            if x.is_finite() {
+                write!(w, ",{x}")?;
+            } else {
+                w.write_all(b",")?;
+            }
+        }
+        w.write_all(b"\n")?;
     }
-    out
+    Ok(())
 }
+
+/// Bytes a trace row takes in `traces/trace-<id>.csv` at most in practice:
+/// the time and 16 numbers of up to 22 characters each (the shortest form
+/// that reads back as the same f64), with their commas and the newline.
+pub const TRACE_ROW_CSV_BYTES: f64 = 10.0 + 16.0 * 23.0 + 1.0;

@@ -112,6 +112,34 @@ impl Cell {
 /// Reads `trajectories.csv`.
 pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
     let rows = table_csv(path, &TRAJECTORY_COLUMNS, &["outcome", "start_time"])?;
+    // Each trajectory once: a repeated id would count one flight twice and
+    // pair it twice.
+    let mut first_row: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    for (i, v) in rows.iter().enumerate() {
+        let x = v[0].x();
+        if !(x.is_finite() && x.fract() == 0.0 && (0.0..=u32::MAX as f64).contains(&x)) {
+            return Err(malformed(
+                path,
+                format!(
+                    "row {}: id = {} is not a trajectory id (a whole number 0 to {})",
+                    i + 1,
+                    crate::input::number(x),
+                    u32::MAX
+                ),
+            ));
+        }
+        if let Some(j) = first_row.insert(x as u32, i) {
+            return Err(malformed(
+                path,
+                format!(
+                    "row {}: trajectory id {} appears again (first in row {}); a run's trajectories.csv holds each trajectory once",
+                    i + 1,
+                    x as u32,
+                    j + 1
+                ),
+            ));
+        }
+    }
     rows.into_iter()
         .enumerate()
         .map(|(i, v)| {

@@ -50,10 +50,9 @@ pub fn write_run(
     scenario_toml: &str,
 ) -> Result<()> {
     for (id, rows) in traces {
-        write_atomic(
-            &dir.join("traces").join(format!("trace-{id}.csv")),
-            csv::trace(rows).as_bytes(),
-        )?;
+        files::write_atomic_with(&dir.join("traces").join(format!("trace-{id}.csv")), |w| {
+            csv::write_trace(w, rows)
+        })?;
     }
     let mut text = String::from("id,outcome,x_m,y_m\n");
     for (id, rows) in tracks {

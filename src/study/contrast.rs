@@ -271,6 +271,9 @@ pub fn contrast_of(a: &Path, b: &Path) -> Result<Contrast> {
 
 /// `contrast_of`, the two runs called `name_a` and `name_b` in the verdict.
 pub fn contrast_named(a: &Path, name_a: &str, b: &Path, name_b: &str) -> Result<Contrast> {
+    // Every file as skysail wrote it, before anything of it is read.
+    crate::report::files::verify_for_reading(a)?;
+    crate::report::files::verify_for_reading(b)?;
     let (da, db) = (RunData::load(a)?, RunData::load(b)?);
     for d in [&da, &db] {
         if d.summary.replayed_ids.is_some() {

@@ -26,8 +26,7 @@ pub struct StudyFile {
     pub axis: Vec<AxisFile>,
     /// Explicit cases instead of the product: each maps an axis name to one
     /// of its values (or option names).
-    #[serde(default)]
-    pub cases: Vec<toml::Table>,
+    pub cases: Option<Vec<toml::Table>>,
     /// The baseline case, as axis name -> value; default the first case.
     pub baseline: Option<toml::Table>,
     /// Success probability a case needs to enter the energy / tracking
@@ -160,6 +159,35 @@ fn label(v: &toml::Value) -> String {
         toml::Value::String(s) => s.clone(),
         other => other.to_string(),
     }
+}
+
+/// Scenario fields a study or an optimisation sets itself in every case,
+/// with what to give instead: an axis, a variable or a `[set]` on one of
+/// them would be overwritten in silence.
+const SET_BY_THE_TOOL: [(&str, &str); 4] = [
+    ("name", "each case is named after the file and its settings"),
+    ("description", "each case's description says its settings"),
+    (
+        "monte_carlo.trajectories",
+        "give the count as the file's `trajectories` (a study; --trajectories) or its budget's trajectory counts (an optimisation)",
+    ),
+    (
+        "monte_carlo.seed",
+        "give the file's `seed`: every case flies the same seeds, so that they pair",
+    ),
+];
+
+/// `Err` with what to do when `path` is (or holds) a field the study or
+/// optimisation sets itself.
+pub(crate) fn refuse_tool_field(path: &str) -> std::result::Result<(), String> {
+    for (field, instead) in SET_BY_THE_TOOL {
+        if path == field || field.starts_with(&format!("{path}.")) {
+            return Err(format!(
+                "sets `{field}`, which the tool sets itself in every case; {instead}"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Sets `value` at dotted `path` in `root`, merging or replacing tables.
@@ -314,6 +342,8 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
                 "must be a dotted scenario path such as \"control.q\"",
             ));
         }
+        refuse_tool_field(&a.path)
+            .map_err(|why| err(&file, &format!("{field}.path"), format!("\"{}\"", a.path), &why))?;
         let levels: Vec<(String, toml::Value)> = match (&a.values, &a.options) {
             (Some(v), None) => v
                 .iter()
@@ -397,7 +427,32 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
             })
             .collect()
     };
-    let combos: Vec<Vec<usize>> = if s.cases.is_empty() {
+    let combos: Vec<Vec<usize>> = if let Some(listed) = &s.cases {
+        if listed.is_empty() {
+            return Err(err(
+                &file,
+                "cases",
+                "[]",
+                "lists no case; list at least one, or leave `cases` out to fly every combination of the axes",
+            ));
+        }
+        let combos = listed
+            .iter()
+            .enumerate()
+            .map(|(i, c)| level_of(c, &format!("cases[{i}]")))
+            .collect::<Result<Vec<_>>>()?;
+        for (i, c) in combos.iter().enumerate() {
+            if let Some(j) = combos[..i].iter().position(|d| d == c) {
+                return Err(err(
+                    &file,
+                    &format!("cases[{i}]"),
+                    "a combination",
+                    &format!("repeats cases[{j}]; list each case once"),
+                ));
+            }
+        }
+        combos
+    } else {
         let mut all = vec![vec![]];
         for a in &axes {
             all = all
@@ -408,12 +463,6 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
                 .collect();
         }
         all
-    } else {
-        s.cases
-            .iter()
-            .enumerate()
-            .map(|(i, c)| level_of(c, &format!("cases[{i}]")))
-            .collect::<Result<_>>()?
     };
     let baseline = match &s.baseline {
         None => 0,
@@ -500,6 +549,16 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
                     .collect::<Vec<_>>()
                     .join(", ")
             };
+            if contrasts.iter().any(|p: &ContrastPair| p.a == i && p.b == j) {
+                return Err(err(
+                    &file,
+                    &what,
+                    "a and b",
+                    &format!(
+                        "contrasts case {i} with case {j}, as an earlier [[contrast]] already does; give each contrast once"
+                    ),
+                ));
+            }
             let named: Vec<&str> = la.iter().map(|&(ax, _)| axes[ax].name.as_str()).collect();
             let rest: Vec<String> = (0..axes.len())
                 .filter(|ax| !la.iter().any(|x| x.0 == *ax))

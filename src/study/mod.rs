@@ -67,13 +67,15 @@ pub struct Manifest {
     pub files: std::collections::BTreeMap<String, (u64, String)>,
 }
 
+/// The files below `dir`, but the folder's marker (`report::MARKER`, which
+/// its commit rewrites with the folder's own manifest).
 fn files_below(dir: &Path, rel: &Path, out: &mut Vec<std::path::PathBuf>) -> Result<()> {
     for e in std::fs::read_dir(dir.join(rel)).map_err(|e| Error::io(dir, e))? {
         let e = e.map_err(|err| Error::io(dir, err))?;
         let r = rel.join(e.file_name());
         if e.path().is_dir() {
             files_below(dir, &r, out)?;
-        } else {
+        } else if r.as_os_str() != report::MARKER {
             out.push(r);
         }
     }
@@ -87,11 +89,9 @@ impl Manifest {
         files_below(dir, Path::new(""), &mut paths)?;
         let mut files = std::collections::BTreeMap::new();
         for rel in paths {
-            let bytes = std::fs::read(dir.join(&rel)).map_err(|e| Error::io(dir.join(&rel), e))?;
-            files.insert(
-                rel.to_string_lossy().replace('\\', "/"),
-                (bytes.len() as u64, crate::input::sha256_hex(&bytes)),
-            );
+            let path = dir.join(&rel);
+            let sum = report::files::sha256_file(&path).map_err(|e| Error::io(&path, e))?;
+            files.insert(rel.to_string_lossy().replace('\\', "/"), sum);
         }
         Ok(Self {
             key: key.to_string(),
@@ -126,8 +126,9 @@ pub fn verified(dir: &Path, required: &[&str]) -> std::result::Result<Manifest, 
         }
     }
     for (rel, (size, hash)) in &m.files {
-        let bytes = std::fs::read(dir.join(rel)).map_err(|_| format!("{rel} is missing"))?;
-        if bytes.len() as u64 != *size || crate::input::sha256_hex(&bytes) != *hash {
+        let (n, h) =
+            report::files::sha256_file(&dir.join(rel)).map_err(|_| format!("{rel} is missing"))?;
+        if n != *size || h != *hash {
             return Err(format!("{rel} changed since it was written"));
         }
     }

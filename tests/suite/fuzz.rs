@@ -8,6 +8,16 @@ use crate::{root, skysail, snapshot};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
+/// `n` cases, times `SKYSAIL_FUZZ_SCALE` (default 1): scripts/reliability.sh
+/// runs the same property tests with more cases than the suite.
+fn scaled(n: u32) -> u32 {
+    n * std::env::var("SKYSAIL_FUZZ_SCALE")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .filter(|k| *k >= 1)
+        .unwrap_or(1)
+}
+
 /// Replacement values: boundaries, absurd magnitudes, wrong types.
 const VALUES: &[&str] = &[
     "0",
@@ -113,7 +123,7 @@ fn mutated_inputs_exit_cleanly_and_never_corrupt_outputs() {
     let before = std::cell::RefCell::new(snapshot(&dir.join("out")));
 
     let config = Config {
-        cases: 120,
+        cases: scaled(120),
         failure_persistence: None,
         ..Config::default()
     };
@@ -323,7 +333,7 @@ fn mutated_records_campaigns_tethers_gates_and_shards_exit_cleanly() {
     let runner = || {
         TestRunner::new_with_rng(
             Config {
-                cases: 40,
+                cases: scaled(40),
                 failure_persistence: None,
                 ..Config::default()
             },
@@ -656,4 +666,348 @@ fn snapshot_or_empty(dir: &std::path::Path) -> std::collections::BTreeMap<String
     } else {
         Default::default()
     }
+}
+
+/// Optimisation files and their job-array steps, `compare` inputs (edited,
+/// duplicated, foreign folders), studies' `[[contrast]]` and `until`
+/// fields, and run folders with files added: over 2,000 generated cases,
+/// every command exits 0, 1 or 2 without a panic, accepts nothing outside
+/// the documented ranges, and never changes a folder it refused or read.
+#[test]
+fn mutated_searches_comparisons_and_folders_exit_cleanly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let runner = |cases: u32| {
+        TestRunner::new_with_rng(
+            Config {
+                cases: scaled(cases),
+                failure_persistence: None,
+                ..Config::default()
+            },
+            TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+        )
+    };
+    let run = |args: &[&str]| skysail().current_dir(dir).args(args).output().unwrap();
+    let clean = |out: &std::process::Output, what: &str| {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            matches!(out.status.code(), Some(0..=2)) && !err.contains("panicked"),
+            "{what}: exit {:?}: {err}",
+            out.status.code()
+        );
+    };
+    std::fs::write(
+        dir.join("s.toml"),
+        crate::SMALL
+            .replace("trajectories = 64", "trajectories = 4")
+            .replace("duration_s = 120.0", "duration_s = 30.0"),
+    )
+    .unwrap();
+    let total = std::cell::Cell::new(0u32);
+
+    // 1. Optimisation files, planned with --pending (validation and the
+    //    first step): accepted files keep every budget field in range.
+    let problem = "base = \"s.toml\"\nseed = 3\nconstraints = [\"success.p >= 0\"]\n[objective]\nkey = \"energy_j.p50\"\ngoal = \"minimize\"\n[budget]\nevaluations = 8\nscreen_trajectories = 2\nconfirm_trajectories = 4\npopulation = 3\nslice_points = 2\nconfirm_per_generation = 1\n[[variable]]\nname = \"speed\"\npath = \"control.speed_mps\"\nmin = 1.0\nmax = 3.0\n[[variable]]\npath = \"control.q\"\nvalues = [0.0, 0.1]\n";
+    let pdoc: toml::Table = toml::from_str(problem).unwrap();
+    let mut ppaths = Vec::new();
+    paths(&pdoc, "", &mut ppaths);
+    let budget_values: &[&str] = &[
+        "0", "1", "2", "25", "26", "200", "201", "4294967295", "100000", "100001", "-1", "1e6",
+        "\"x\"",
+    ];
+    runner(800)
+        .run(
+            &(
+                prop::collection::vec(
+                    (any::<prop::sample::Index>(), 0u8..3, 0..VALUES.len()),
+                    1..3,
+                ),
+                any::<prop::sample::Index>(),
+                0..budget_values.len(),
+            ),
+            |(mutations, field, value)| {
+                let mut d = pdoc.clone();
+                for (at, kind, v) in &mutations {
+                    let path: &String = at.get(&ppaths[..]);
+                    mutate(&mut d, path, *kind, VALUES[*v]);
+                }
+                // And one budget field at a boundary.
+                let keys = [
+                    "evaluations",
+                    "screen_trajectories",
+                    "confirm_trajectories",
+                    "population",
+                    "slice_points",
+                    "confirm_per_generation",
+                ];
+                let key: &&str = field.get(&keys[..]);
+                mutate(&mut d, &format!("budget.{key}"), 0, budget_values[value]);
+                let text = toml::to_string(&d).unwrap();
+                std::fs::write(dir.join("opt.toml"), &text).unwrap();
+                let out = run(&[
+                    "optimize", "opt.toml", "--backend", "cpu", "--quiet", "--pending", "--out",
+                    "opt",
+                ]);
+                clean(&out, &text);
+                if out.status.success() {
+                    let b = &d["budget"];
+                    let int = |k: &str| b.get(k).and_then(|v| v.as_integer());
+                    let pop = int("population").unwrap_or(4);
+                    assert!((2..=200).contains(&pop), "accepted population {pop}:\n{text}");
+                    let sp = int("slice_points").unwrap_or(5);
+                    assert!(sp == 0 || (2..=25).contains(&sp), "accepted slices {sp}:\n{text}");
+                    let ev = int("evaluations").unwrap_or(0);
+                    assert!(ev > pop && ev <= 100_000, "accepted evaluations {ev}:\n{text}");
+                    let st = int("screen_trajectories").unwrap_or(0);
+                    let ct = int("confirm_trajectories").unwrap_or(0);
+                    assert!(st >= 1 && ct >= st && ct <= 100_000_000, "{text}");
+                }
+                total.set(total.get() + 1);
+                Ok(())
+            },
+        )
+        .unwrap();
+
+    // 2. Job-array steps: the optimisation's and the study's flags in any
+    //    combination, refused or run, never a panic.
+    std::fs::write(dir.join("opt.toml"), problem).unwrap();
+    std::fs::write(
+        dir.join("study.toml"),
+        "base = \"s.toml\"\ntrajectories = 2\n[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.1]\n",
+    )
+    .unwrap();
+    let flags: &[&[&str]] = &[
+        &["--pending"],
+        &["--evaluation", "nope"],
+        &["--evaluation", "../x"],
+        &["--shard", "0/2"],
+        &["--shard", "2/2"],
+        &["--shard", "1/0"],
+        &["--shard", "x"],
+        &["--case", "0"],
+        &["--case", "99"],
+        &["--case", "c01-q=0.1"],
+        &["--trajectories", "0"],
+        &["--trajectories", "3"],
+        &["--summary-to", "/nonexistent/s.md"],
+        &["--summary-to", "sum.md"],
+        &["--require", "success.p >= 2"],
+        &["--max-memory-gib", "0"],
+        &["--max-memory-gib", "nan"],
+        &["--threads", "0"],
+    ];
+    runner(400)
+        .run(
+            &(
+                0u8..2,
+                prop::collection::vec(any::<prop::sample::Index>(), 0..4),
+            ),
+            |(command, picks)| {
+                let mut args: Vec<&str> = if command == 0 {
+                    vec!["optimize", "opt.toml", "--backend", "cpu", "--quiet", "--out", "o"]
+                } else {
+                    vec!["sweep", "study.toml", "--backend", "cpu", "--quiet", "--out", "st"]
+                };
+                for p in &picks {
+                    let pick: &&[&str] = p.get(flags);
+                    args.extend_from_slice(pick);
+                }
+                // Whole searches and sweeps are flown elsewhere: here only
+                // a step (a case, an evaluation, a listing) or a refusal.
+                let step = args
+                    .iter()
+                    .any(|a| ["--pending", "--evaluation", "--case"].contains(a));
+                let refused_early = args
+                    .iter()
+                    .any(|a| ["0", "x", "nan", "/nonexistent/s.md", "2/2", "1/0"].contains(a));
+                if !step && !refused_early {
+                    return Ok(());
+                }
+                let out = run(&args);
+                clean(&out, &args.join(" "));
+                total.set(total.get() + 1);
+                Ok(())
+            },
+        )
+        .unwrap();
+
+    // 3. compare over edited, duplicated and foreign folders: exit 0 only
+    //    when every file each manifest lists is as written; neither input
+    //    ever changes.
+    for (name, seed) in [("a", "1"), ("b", "2")] {
+        crate::assert_success(&run(&[
+            "run", "s.toml", "--backend", "cpu", "--quiet", "--seed", seed, "--out", name,
+        ]));
+    }
+    let pristine = [snapshot(&dir.join("a")), snapshot(&dir.join("b"))];
+    runner(400)
+        .run(
+            &(0usize..2, any::<prop::sample::Index>(), any::<usize>(), 0u8..6),
+            |(side, file, at, how)| {
+                let target = dir.join(["a", "b"][side]);
+                let names: Vec<&String> = pristine[side].keys().collect();
+                let name = file.get(&names[..]).to_string();
+                let mut bytes = pristine[side][&name].clone();
+                let listed = name != ".skysail";
+                let changed = match how {
+                    0 if !bytes.is_empty() => {
+                        let k = at % bytes.len();
+                        bytes[k] = bytes[k].wrapping_add(1);
+                        true
+                    }
+                    1 => {
+                        bytes.truncate(at % (bytes.len() + 1));
+                        bytes != pristine[side][&name]
+                    }
+                    2 if name == "trajectories.csv" => {
+                        let text = String::from_utf8_lossy(&bytes).into_owned();
+                        let mut l: Vec<&str> = text.lines().collect();
+                        if l.len() > 2 {
+                            l.insert(2, l[1]);
+                        }
+                        bytes = (l.join("\n") + "\n").into_bytes();
+                        true
+                    }
+                    3 => {
+                        std::fs::write(target.join(format!("extra-{at}.txt")), "mine").unwrap();
+                        false
+                    }
+                    4 => {
+                        std::fs::remove_file(target.join(&name)).unwrap();
+                        bytes.clear();
+                        true
+                    }
+                    _ => false,
+                };
+                if how != 4 && how != 3 {
+                    std::fs::write(target.join(&name), &bytes).unwrap();
+                }
+                let before = (snapshot(&dir.join("a")), snapshot(&dir.join("b")));
+                let out = run(&["compare", "a", "b", "--quiet", "--out", "cmp"]);
+                let what = format!("{name} of {side} edited ({how} at {at})");
+                clean(&out, &what);
+                if (changed && listed) || how == 4 {
+                    assert_eq!(out.status.code(), Some(2), "{what} was read");
+                }
+                if !changed {
+                    assert_eq!(out.status.code(), Some(0), "{what}: {}", String::from_utf8_lossy(&out.stderr));
+                }
+                assert_eq!((snapshot(&dir.join("a")), snapshot(&dir.join("b"))), before, "{what}");
+                // Put the folder back as it was written.
+                if target.exists() {
+                    std::fs::remove_dir_all(&target).unwrap();
+                }
+                for (rel, b) in &pristine[side] {
+                    let p = target.join(rel);
+                    std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+                    std::fs::write(p, b).unwrap();
+                }
+                total.set(total.get() + 1);
+                Ok(())
+            },
+        )
+        .unwrap();
+
+    // 4. Studies' [[contrast]] and until fields: validated (a case that
+    //    does not exist is asked for, so nothing flies), never a panic.
+    let contrast_values: &[&str] = &[
+        "{ q = 0.0 }",
+        "{ q = 0.1 }",
+        "{ q = 0.5 }",
+        "{ x = 0.0 }",
+        "{}",
+        "[]",
+        "\"q\"",
+        "0",
+    ];
+    let until_values: &[&str] = &[
+        "[\"success.ci95.half <= 0.1\"]",
+        "[\"energy_j.p50.half <= 1 kJ\"]",
+        "[\"case:c00:success.p >= 0.5\"]",
+        "[\"x <=\"]",
+        "[]",
+        "\"success.p\"",
+        "0",
+    ];
+    runner(300)
+        .run(
+            &(
+                prop::collection::vec((0..contrast_values.len(), 0..contrast_values.len()), 0..3),
+                0..until_values.len() + 1,
+                prop::sample::select(vec!["", "max_trajectories = 1", "max_trajectories = 100", "max_trajectories = -1"]),
+            ),
+            |(contrasts, until, cap)| {
+                let mut text = String::from("base = \"s.toml\"\ntrajectories = 2\n");
+                if until < until_values.len() {
+                    text += &format!("until = {}\n", until_values[until]);
+                }
+                text += cap;
+                text += "\n[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.1]\n";
+                for (a, b) in &contrasts {
+                    text += &format!(
+                        "[[contrast]]\na = {}\nb = {}\n",
+                        contrast_values[*a], contrast_values[*b]
+                    );
+                }
+                std::fs::write(dir.join("c.toml"), &text).unwrap();
+                let out = run(&["sweep", "c.toml", "--backend", "cpu", "--case", "none", "--out", "cst"]);
+                clean(&out, &text);
+                assert_eq!(out.status.code(), Some(2), "{text}");
+                assert!(!dir.join("cst").exists(), "a refused case left a folder:\n{text}");
+                total.set(total.get() + 1);
+                Ok(())
+            },
+        )
+        .unwrap();
+
+    // 5. Run folders with something added anywhere: refused, listed, kept.
+    crate::assert_success(&run(&["run", "s.toml", "--backend", "cpu", "--quiet", "--out", "r"]));
+    let folders: Vec<String> = {
+        let mut f = vec![String::new()];
+        for e in std::fs::read_dir(dir.join("r")).unwrap().flatten() {
+            if e.path().is_dir() {
+                f.push(e.file_name().to_string_lossy().into_owned());
+            }
+        }
+        f
+    };
+    runner(300)
+        .run(
+            &(any::<prop::sample::Index>(), 0u8..4, any::<u16>()),
+            |(at, kind, n)| {
+                let sub: &String = at.get(&folders[..]);
+                let base = dir.join("r").join(sub);
+                let entry = base.join(format!("added-{n}"));
+                match kind {
+                    0 => std::fs::write(&entry, format!("note {n}")).unwrap(),
+                    1 => std::fs::create_dir_all(&entry).unwrap(),
+                    2 => {
+                        std::fs::create_dir_all(&entry).unwrap();
+                        std::fs::write(entry.join("inner.txt"), "x").unwrap();
+                    }
+                    _ => std::os::unix::fs::symlink("/etc/hostname", &entry).unwrap(),
+                }
+                let before = snapshot(&dir.join("r"));
+                let out = run(&["run", "s.toml", "--backend", "cpu", "--quiet", "--out", "r"]);
+                let what = format!("{} added", entry.display());
+                clean(&out, &what);
+                assert_eq!(out.status.code(), Some(2), "{what}: replaced");
+                assert!(
+                    String::from_utf8_lossy(&out.stderr).contains(&format!("added-{n}")),
+                    "{what}: not listed"
+                );
+                assert_eq!(snapshot(&dir.join("r")), before, "{what}");
+                if std::fs::symlink_metadata(&entry).is_ok_and(|m| m.is_dir()) {
+                    std::fs::remove_dir_all(&entry).unwrap();
+                } else {
+                    std::fs::remove_file(&entry).unwrap();
+                }
+                total.set(total.get() + 1);
+                Ok(())
+            },
+        )
+        .unwrap();
+    let total = total.get();
+    eprintln!("{total} generated cases");
+    assert!(total >= scaled(2000), "{total} generated cases");
 }

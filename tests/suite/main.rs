@@ -13,6 +13,7 @@ mod gpu;
 mod lanes;
 mod optimize;
 mod outputs;
+mod ownership;
 mod physics;
 mod report;
 mod safety;

@@ -177,12 +177,23 @@ fn thread_counts_are_bounded_for_every_command() {
 #[test]
 fn inputs_that_would_exhaust_memory_are_refused_before_allocating() {
     let tmp = tempfile::tempdir().unwrap();
-    // A device that never ends.
+    // A device that never ends: refused before it is opened.
     let zero = skysail()
         .args(["run", "/dev/zero", "--backend", "cpu", "--quiet"])
         .output()
         .unwrap();
-    assert_refused(&zero, "larger than 16 MiB");
+    assert_refused(&zero, "is not a regular file");
+    // A regular file too large for a scenario.
+    let large = tmp.path().join("large.toml");
+    std::fs::File::create(&large)
+        .unwrap()
+        .set_len(17 << 20)
+        .unwrap();
+    let out = skysail()
+        .args(["run", large.to_str().unwrap(), "--backend", "cpu", "--quiet"])
+        .output()
+        .unwrap();
+    assert_refused(&out, "larger than 16 MiB");
     // Table steps that would ask for gigabytes (or overflow an index).
     for step in ["1e-30", "0.0001"] {
         scenario(tmp.path(), &format!("[aero]\nspeed_step_mps = {step}\n"));
@@ -388,7 +399,11 @@ fn a_study_is_locked_and_its_comparison_replaced_whole() {
     let staging = tmp.path().join(".st.staging-999999");
     std::fs::create_dir_all(&staging).unwrap();
     // A staging folder holds skysail's marker from its start.
-    std::fs::write(staging.join(".skysail"), "").unwrap();
+    std::fs::write(
+        staging.join(".skysail"),
+        r#"{"written_by": "skysail", "about": "", "state": "staging", "files": {}}"#,
+    )
+    .unwrap();
     std::fs::rename(tmp.path().join("st/cases"), staging.join("cases")).unwrap();
     let again = skysail()
         .current_dir(tmp.path())

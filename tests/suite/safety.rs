@@ -111,11 +111,13 @@ fn empty_and_own_folders_are_replaced() {
     std::fs::create_dir_all(d.join("empty")).unwrap();
     assert_success(&fly(d, "empty", &[]));
     assert!(d.join("empty/.skysail").is_file() && d.join("empty/summary.json").is_file());
-    // A run into its own earlier folder replaces it, files a person added
-    // to it included (the folder is skysail's).
+    // A run into its own earlier folder replaces it; a file a person added
+    // to it is in the way (tests/suite/ownership.rs), and once moved out the
+    // folder is replaced.
     std::fs::write(d.join("empty/notes.txt"), "x").unwrap();
+    refused(&fly(d, "empty", &["--seed", "5"]), "notes.txt (not written by skysail)");
+    std::fs::remove_file(d.join("empty/notes.txt")).unwrap();
     assert_success(&fly(d, "empty", &["--seed", "5"]));
-    assert!(!d.join("empty/notes.txt").exists());
     // merge and report write the marker too; a study's folder and cases too.
     assert_success(&run_in(d, &["report", "empty"]));
     assert!(d.join("empty/.skysail").is_file());
@@ -470,18 +472,27 @@ fn merge_verifies_what_it_merges() {
         serde_json::to_string(&m).unwrap(),
     )
     .unwrap();
+    // The folder's own manifest (its marker) rewritten to match too.
+    let marker_path = d.join("sh1/.skysail");
+    let mut marker: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&marker_path).unwrap()).unwrap();
+    for f in ["trajectories.csv", "manifest.json"] {
+        let b = std::fs::read(d.join("sh1").join(f)).unwrap();
+        marker["files"][f] = serde_json::json!([b.len(), skysail::input::sha256_hex(&b)]);
+    }
+    std::fs::write(&marker_path, marker.to_string()).unwrap();
     refused(
         &merge("whole", &["sh0", "sh1", "sh2"]),
         "not a finite number",
     );
     // Nothing refused touched the merged run.
     assert_eq!(snapshot(&d.join("whole")), whole);
-    // A shard without a manifest (as written before manifests) is refused.
+    // A shard without its manifest.json is refused.
     std::fs::write(&csv, &text).unwrap();
     std::fs::remove_file(d.join("sh1/manifest.json")).unwrap();
     refused(
         &merge("whole", &["sh0", "sh1", "sh2"]),
-        "has no manifest.json",
+        "manifest.json is missing",
     );
 }
 

@@ -260,7 +260,7 @@ fn an_empty_replacing_option_removes_the_table() {
 }
 
 #[test]
-fn resume_recomputes_a_case_whose_files_changed() {
+fn resume_refuses_a_changed_case_and_recomputes_it_once_moved_out() {
     let tmp = tempfile::tempdir().unwrap();
     let study = write_study(
         tmp.path(),
@@ -317,11 +317,25 @@ fn resume_recomputes_a_case_whose_files_changed() {
     ];
     for (file, tamper) in tampered {
         tamper();
+        // A changed file is in the way: named, and the study left as it is
+        // (docs/safety.md) ...
+        let before = crate::snapshot(&tmp.path().join("out"));
+        let refused = sweep(tmp.path(), &study, "out");
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("cases/c01-q=0.3/{file} (changed since skysail wrote it)")),
+            "{err}"
+        );
+        assert_eq!(crate::snapshot(&tmp.path().join("out")), before);
+        // ... until it is moved out: then the case is verified, found
+        // incomplete and flown again.
+        std::fs::remove_file(case.join(file)).unwrap();
         let again = sweep(tmp.path(), &study, "out");
         crate::assert_success(&again);
         let text = String::from_utf8_lossy(&again.stdout);
         assert!(
-            text.contains(&format!("{file} changed since it was written; recomputing")),
+            text.contains(&format!("{file} is missing; recomputing")),
             "{text}"
         );
         assert_eq!(text.matches("reused").count(), 1, "{text}");

@@ -576,7 +576,12 @@ fn nearest_given(grid: &[Option<([f64; 3], u64)>], at: &[usize; 3], n: [usize; 3
 
 pub fn fmt(x: f64) -> String {
     let r = (x * 1e6).round() / 1e6;
-    format!("{r}")
+    // f64's Display writes every digit of a large number (1e300 as 301).
+    if r.abs() >= 1e12 {
+        crate::input::number(r)
+    } else {
+        format!("{r}")
+    }
 }
 
 /// Checks a table declared mirror-symmetric: P1(-beta, -gamma) =

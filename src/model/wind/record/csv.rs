@@ -70,6 +70,17 @@ pub fn parse(text: &str, file: &str, record_start: Option<&str>) -> Result<(Vec<
         .headers()
         .map_err(|e| err(format!("cannot read the header: {e}")))?
         .clone();
+    // A column named twice would be read from one of them in silence.
+    for (i, h) in header.iter().enumerate() {
+        if let Some(j) = header.iter().take(i).position(|g| !h.is_empty() && g == h) {
+            return Err(err(format!(
+                "line 1, column {}: the header names `{}` again (first in column {}); give each column once",
+                i + 1,
+                crate::input::shown(h),
+                j + 1
+            )));
+        }
+    }
     let col = |name: &str| header.iter().position(|h| h == name);
     let (time_col, iso) = match (col("time_s"), col("time")) {
         (Some(c), None) => (c, false),
@@ -118,6 +129,13 @@ pub fn parse(text: &str, file: &str, record_start: Option<&str>) -> Result<(Vec<
     for rec in reader.records() {
         let rec = rec.map_err(|e| err(format!("{e}")))?;
         let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() > header.len() {
+            return Err(err(format!(
+                "line {line}: has {} fields where the header names {} columns (a decimal comma, or a comma inside a value, splits a field in two); give one field per column",
+                rec.len(),
+                header.len()
+            )));
+        }
         let field = |c: usize| -> Result<&str> {
             rec.get(c).ok_or_else(|| {
                 err(format!(
