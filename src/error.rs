@@ -54,8 +54,8 @@ pub enum Error {
     Output { path: PathBuf, message: String },
     /// An optimisation in which no design met its constraints on their
     /// intervals: a verdict, like a failed gate (exit status 1).
-    #[error("{file}: no design met every constraint on its 95 % interval; see evaluations.csv")]
-    NoFeasibleDesign { file: String },
+    #[error("{file}: {why}; see evaluations.csv")]
+    NoFeasibleDesign { file: String, why: String },
     /// A command-line value that is out of range.
     #[error("option `{flag}` = {value} is invalid: {valid}")]
     Flag {

@@ -202,6 +202,13 @@ pub(super) fn check_memory_bytes(
 /// Bytes free for an unprivileged writer on the file system that holds
 /// `dir` (or its nearest existing ancestor); `None` where unknown.
 fn free_bytes(dir: &Path) -> Option<f64> {
+    // For tests: a file system of the given free space.
+    if let Some(b) = std::env::var("SKYSAIL_TEST_FREE_BYTES")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        return Some(b);
+    }
     let mut at = std::path::absolute(dir).ok()?;
     while !at.exists() {
         at = at.parent()?.to_path_buf();
@@ -225,15 +232,15 @@ fn free_bytes(dir: &Path) -> Option<f64> {
 }
 
 /// Bytes the folder of a run of `plan` with `traces` full traces takes on
-/// disk, at most in practice: the trace files and `trajectories.csv`.
+/// disk, at most in practice: the trace files, `trajectories.csv` (400 B a
+/// trajectory) and the report (4 MB).
 pub fn disk_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
     let rows = traces.min(plan.trajectories) as f64 * (plan.steps() as f64 + 1.0);
-    rows * crate::report::csv::TRACE_ROW_CSV_BYTES + plan.trajectories as f64 * 400.0
+    rows * crate::report::csv::TRACE_ROW_CSV_BYTES + plan.trajectories as f64 * 400.0 + 4e6
 }
 
 /// Refuses, before flying, a run whose folder would not fit on the file
-/// system that is to hold `dir` (only a run that writes more than 1 GiB
-/// is checked; the rest is left to the write itself).
+/// system that is to hold `dir`.
 pub(super) fn check_disk(
     dir: &Path,
     plan: &crate::model::Plan,
@@ -241,9 +248,6 @@ pub(super) fn check_disk(
     flag: &str,
 ) -> crate::error::Result<()> {
     let need = disk_estimate(plan, traces);
-    if need < GIB {
-        return Ok(());
-    }
     let Some(free) = free_bytes(dir) else {
         return Ok(());
     };
@@ -253,7 +257,7 @@ pub(super) fn check_disk(
             flag: flag.into(),
             value: traces.to_string(),
             valid: format!(
-                "the run would write about {:.2} GiB ({} full traces of {} steps and trajectories.csv) where the file system of {} has {:.2} GiB free; trace fewer trajectories (--trace 0 keeps none), or write elsewhere",
+                "the run would write about {:.3} GiB ({} full traces of {} steps, trajectories.csv and the report) where the file system of {} has {:.3} GiB free; trace fewer trajectories (--trace 0 keeps none), or write elsewhere",
                 need / GIB,
                 traces.min(plan.trajectories),
                 plan.steps(),

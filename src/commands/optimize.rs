@@ -335,9 +335,20 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
         let prefix = format!("{}/", out.display());
         append_text(file, &page::markdown(&p, &summary, &prefix))
     });
+    let valued = result.evaluations.iter().any(|e| e.objective.is_some());
     let verdict = match &result_optimum(&summary) {
         None => Err(Error::NoFeasibleDesign {
             file: p.file.display().to_string(),
+            why: if !valued {
+                format!(
+                    "no design gave the objective `{}` a value: it is undefined for every design flown (a tether quantity of a free flight, or a statistic of completed missions where none completed)",
+                    p.objective.key
+                )
+            } else if p.constraints.is_empty() {
+                "no design was judged on a defined objective".to_string()
+            } else {
+                "no design met every constraint on its 95 % interval".to_string()
+            },
         }
         .into()),
         Some(opt) => judge(

@@ -9,6 +9,11 @@ use crate::model::flight::{FlightResult, Outcome, TraceRow};
 use crate::summary::Summary;
 use std::path::{Path, PathBuf};
 
+/// Most rows of a trace that a figure reads back (every k-th and the
+/// last): a trace flown at every step of a long mission is drawn from a
+/// sample, never read into memory whole beside the run's own traces.
+pub const FIGURE_TRACE_ROWS: usize = 100_000;
+
 /// A flown track, decimated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
@@ -227,11 +232,68 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
 
 /// Reads a trace file.
 pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
-    let rows = table_csv(path, &super::csv::TRACE_COLUMNS, &[])?;
-    Ok(rows
-        .into_iter()
-        .map(|v| v.iter().map(Cell::x).collect::<Vec<f64>>())
-        .map(|v| TraceRow {
+    read_trace_sampled(path, usize::MAX)
+}
+
+/// Reads a trace file keeping at most `most` rows (every k-th and the
+/// last), a row at a time: a figure of a trace traced at every step of a
+/// day needs no more rows than a figure shows, nor the file in memory.
+pub fn read_trace_sampled(path: &Path, most: usize) -> Result<Vec<TraceRow>> {
+    use std::io::BufRead;
+    let open = || {
+        crate::input::open_regular(path).map(|f| std::io::BufReader::with_capacity(1 << 16, f))
+    };
+    let stride = if most == usize::MAX {
+        1
+    } else {
+        let mut rows = 0usize;
+        for line in open()?.split(b'\n') {
+            line.map_err(|e| Error::io(path, e))?;
+            rows += 1;
+        }
+        rows.saturating_sub(1).div_ceil(most.max(1)).max(1)
+    };
+    let mut reader = ::csv::ReaderBuilder::new().from_reader(open()?);
+    let headers = reader
+        .headers()
+        .map_err(|e| malformed(path, format!("cannot read the header: {e}")))?
+        .clone();
+    let columns = &super::csv::TRACE_COLUMNS;
+    let mut index = Vec::with_capacity(columns.len());
+    for name in columns {
+        index.push(
+            headers
+                .iter()
+                .position(|h| h == *name)
+                .ok_or_else(|| malformed(path, format!("missing column `{name}`")))?,
+        );
+    }
+    let mut out = Vec::new();
+    let mut last: Option<TraceRow> = None;
+    let mut rec = ::csv::StringRecord::new();
+    let mut i = 0usize;
+    while reader
+        .read_record(&mut rec)
+        .map_err(|e| malformed(path, format!("malformed CSV: {e}")))?
+    {
+        let line = rec.position().map_or(0, |p| p.line());
+        let mut v = [f64::NAN; 17];
+        for (k, &c) in index.iter().enumerate() {
+            let cell = rec.get(c).unwrap_or("");
+            if !cell.is_empty() {
+                v[k] = cell.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
+                    malformed(
+                        path,
+                        format!(
+                            "line {line}: {} = `{}` is not a finite number (skysail writes an undefined value as an empty cell)",
+                            columns[k],
+                            crate::input::shown(cell)
+                        ),
+                    )
+                })?;
+            }
+        }
+        let row = TraceRow {
             t_s: v[0],
             x_m: v[1],
             y_m: v[2],
@@ -249,8 +311,18 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
             altitude_m: v[14].is_finite().then_some(v[14]),
             elevation_deg: v[15].is_finite().then_some(v[15]),
             free_lift_n: v[16].is_finite().then_some(v[16]),
-        })
-        .collect())
+        };
+        if i % stride == 0 {
+            out.push(row);
+            last = None;
+        } else {
+            last = Some(row);
+        }
+        i += 1;
+    }
+    // The last row too, where the mission ended.
+    out.extend(last);
+    Ok(out)
 }
 
 /// Reads `tracks.csv` (id, outcome, x_m, y_m).
@@ -308,7 +380,7 @@ impl RunData {
         for id in r.median_energy.iter().chain(r.worst_failure.iter()) {
             let path = dir.join("traces").join(format!("trace-{id}.csv"));
             if path.exists() {
-                traces.push((*id, read_trace(&path)?));
+                traces.push((*id, read_trace_sampled(&path, FIGURE_TRACE_ROWS)?));
             }
         }
         Ok(Self {

@@ -590,9 +590,83 @@ fn r17_r18_messages_inputs_and_paths() {
     // `y/../c2` with `y` missing is `c2`, and shares c2's lock.
     assert_success(&fly(d, "y/../c2", &[]));
     assert!(d.join("c2/summary.json").exists() && !d.join("y").exists());
+    // Bounds of +-1e308: refused for their span, no NaN said.
+    problem(
+        d,
+        BUDGET,
+        "[[variable]]\nname = \"speed\"\npath = \"control.speed_mps\"\nmin = -1e308\nmax = 1e308\n",
+    );
+    let err = refused(&optimize(d, &[]), &["variable[0].min", "max - min finite"]);
+    assert!(!err.contains("NaN") && err.contains("-1e308"), "{err}");
+    // An objective no free flight has: said as what it is, not as
+    // constraints nobody gave.
+    std::fs::write(
+        d.join("opt.toml"),
+        format!(
+            "base = \"s.toml\"\nseed = 3\n[objective]\nkey = \"max_tension_n.max\"\ngoal = \"minimize\"\n[budget]\n{BUDGET}\nslice_points = 0\n{SPEED}"
+        ),
+    )
+    .unwrap();
+    let out = optimize(d, &[]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no design gave the objective `metrics_tether.max_tension_n.max` a value"),
+        "{}",
+        stderr(&out)
+    );
     // One trajectory is one trajectory.
     let one = run_in(d, &["run", "s.toml", "--backend", "cpu", "--trajectories", "1", "--out", "one"]);
     assert_success(&one);
     let all = format!("{}{}", String::from_utf8_lossy(&one.stdout), stderr(&one));
     assert!(!all.contains("1 trajectories"), "{all}");
+}
+
+#[test]
+fn r11_long_traces_are_counted_on_disk_and_read_back_as_a_sample() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    // A mission that lasts (a path far longer than it can fly), traced in full.
+    std::fs::write(
+        d.join("long.toml"),
+        SMALL
+            .replace("trajectories = 64", "trajectories = 2")
+            .replace("duration_s = 120.0", "duration_s = 3600.0")
+            .replace(
+                "points_m = [[0.0, 0.0], [150.0, 0.0], [150.0, 60.0]]",
+                "points_m = [[0.0, 0.0], [100000.0, 0.0]]",
+            ),
+    )
+    .unwrap();
+    let args = ["run", "long.toml", "--backend", "cpu", "--quiet", "--trace", "2", "--out", "long"];
+    // On a file system with too little space: refused before flying.
+    let out = skysail()
+        .current_dir(d)
+        .env("SKYSAIL_TEST_FREE_BYTES", "1000000")
+        .args(args)
+        .output()
+        .unwrap();
+    refused(&out, &["--trace", "would write about", "GiB free"]);
+    assert!(!d.join("long").exists());
+    // With room: flown, each trace every step; the page's trace figures
+    // drawn from a sample of at most 100,000 rows (plus the last).
+    let out = skysail().current_dir(d).args(args).output().unwrap();
+    assert_success(&out);
+    let rows = std::fs::read_to_string(d.join("long/traces/trace-0.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 72_002, "a header and 72,001 rows");
+    let sampled = skysail::report::data::read_trace_sampled(
+        &d.join("long/traces/trace-0.csv"),
+        skysail::report::data::FIGURE_TRACE_ROWS,
+    )
+    .unwrap();
+    let full = skysail::report::data::read_trace(&d.join("long/traces/trace-0.csv")).unwrap();
+    assert_eq!(full.len(), 72_001);
+    assert_eq!(sampled.len(), 72_001, "under the figure's budget: every row");
+    let few = skysail::report::data::read_trace_sampled(&d.join("long/traces/trace-0.csv"), 1000)
+        .unwrap();
+    assert!(few.len() <= 1001 && few.len() >= 900, "{}", few.len());
+    assert_eq!(few.last().unwrap().t_s, full.last().unwrap().t_s);
+    assert_eq!(few[1].t_s, full[73].t_s);
 }
