@@ -191,6 +191,16 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// `n` with the noun in its number: `1 trajectory`, `2 trajectories`.
+pub fn count(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// `count` for trajectories.
+pub fn trajectories(n: u64) -> String {
+    count(n, "trajectory", "trajectories")
+}
+
 #[cfg(test)]
 mod number_tests {
     use super::number;
@@ -208,7 +218,7 @@ mod number_tests {
         assert_eq!(number(f64::NAN), "NaN");
         assert_eq!(number(f64::NEG_INFINITY), "-inf");
         assert_eq!(number(0.0), "0");
-        for x in [1e300, 123456789.123456789, 1.0 / 3.0, -7.5e-300, 9.99999999999999e11] {
+        for x in [1e300, 123456789.12345679, 1.0 / 3.0, -7.5e-300, 9.99999999999999e11] {
             let shown: String = number(x)
                 .split('e')
                 .next()
@@ -220,14 +230,4 @@ mod number_tests {
             assert!(digits <= 12, "{x}: {}", number(x));
         }
     }
-}
-
-/// `n` with the noun in its number: `1 trajectory`, `2 trajectories`.
-pub fn count(n: u64, one: &str, many: &str) -> String {
-    format!("{n} {}", if n == 1 { one } else { many })
-}
-
-/// `count` for trajectories.
-pub fn trajectories(n: u64) -> String {
-    count(n, "trajectory", "trajectories")
 }

@@ -236,7 +236,8 @@ fn free_bytes(dir: &Path) -> Option<f64> {
 /// trajectory) and the report (4 MB).
 pub fn disk_estimate(plan: &crate::model::Plan, traces: u32) -> f64 {
     let rows = traces.min(plan.trajectories) as f64 * (plan.steps() as f64 + 1.0);
-    rows * crate::report::csv::TRACE_ROW_CSV_BYTES + plan.trajectories as f64 * 400.0 + 4e6
+    let line = plan.tether.is_some() || plan.vertical.is_some();
+    rows * crate::report::csv::trace_row_csv_bytes(line) + plan.trajectories as f64 * 400.0 + 4e6
 }
 
 /// Refuses, before flying, a run whose folder would not fit on the file

@@ -136,6 +136,12 @@ pub fn write_trace(w: &mut dyn std::io::Write, rows: &[TraceRow]) -> std::io::Re
 }
 
 /// Bytes a trace row takes in `traces/trace-<id>.csv` at most in practice:
-/// the time and 16 numbers of up to 22 characters each (the shortest form
-/// that reads back as the same f64), with their commas and the newline.
-pub const TRACE_ROW_CSV_BYTES: f64 = 10.0 + 16.0 * 23.0 + 1.0;
+/// the time, 11 numbers of up to 20 characters each (the shortest form
+/// that reads back as the same f64, for values of the size a trace holds),
+/// and 5 more where the flight has a tether or a vertical balance (empty
+/// cells otherwise), with their commas and the newline. A free flight's
+/// rows measured 216 B on average (a day at every step, 14 traces).
+pub fn trace_row_csv_bytes(line_columns: bool) -> f64 {
+    let numbers = if line_columns { 16.0 } else { 11.0 };
+    10.0 + numbers * 21.0 + 6.0
+}

@@ -312,7 +312,7 @@ pub fn read_trace_sampled(path: &Path, most: usize) -> Result<Vec<TraceRow>> {
             elevation_deg: v[15].is_finite().then_some(v[15]),
             free_lift_n: v[16].is_finite().then_some(v[16]),
         };
-        if i % stride == 0 {
+        if i.is_multiple_of(stride) {
             out.push(row);
             last = None;
         } else {
