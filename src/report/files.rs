@@ -89,6 +89,10 @@ pub struct Marker {
     /// known as its own.
     #[serde(default)]
     pub folders: Vec<String>,
+    /// SHA-256 (hex) of the marker as written with this field empty: a
+    /// marker whose bytes changed in any way reads as none.
+    #[serde(default)]
+    pub seal: String,
 }
 
 const STAGING: &str = "staging";
@@ -114,12 +118,30 @@ impl Marker {
         }
         let text = std::fs::read_to_string(&path).ok()?;
         let m: Self = serde_json::from_str(&text).ok()?;
-        (m.written_by.starts_with("skysail") && [STAGING, COMPLETE].contains(&m.state.as_str()))
-            .then_some(m)
+        let whole = serde_json::to_string_pretty(&m).ok()? == text && m.seal == m.sealed().seal;
+        (whole
+            && m.written_by.starts_with("skysail")
+            && [STAGING, COMPLETE].contains(&m.state.as_str()))
+        .then_some(m)
     }
 
-    fn write(&self, dir: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self).expect("a marker serialises");
+    /// The marker with its seal: the SHA-256 of its text with the seal
+    /// empty.
+    fn sealed(&self) -> Self {
+        use sha2::Digest;
+        let mut m = self.clone();
+        m.seal.clear();
+        let text = serde_json::to_string_pretty(&m).expect("a marker serialises");
+        m.seal = sha2::Sha256::digest(text.as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        m
+    }
+
+    /// Writes the marker, sealed, into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(&self.sealed()).expect("a marker serialises");
         write_atomic(&dir.join(MARKER), text.as_bytes())
     }
 }
@@ -288,7 +310,7 @@ fn check_unit(dir: &Path, name: &str, out: &mut InTheWay) -> Result<()> {
         ),
         None => out.add(
             MARKER,
-            "not a manifest skysail wrote: an older skysail's marker, or another file of that name",
+            "not a manifest skysail wrote: changed since it was written, an older skysail's marker, or another file of that name",
         ),
     }
     Ok(())

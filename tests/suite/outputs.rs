@@ -399,11 +399,11 @@ fn a_study_is_locked_and_its_comparison_replaced_whole() {
     let staging = tmp.path().join(".st.staging-999999");
     std::fs::create_dir_all(&staging).unwrap();
     // A staging folder holds skysail's marker from its start.
-    std::fs::write(
-        staging.join(".skysail"),
+    let m: skysail::report::files::Marker = serde_json::from_str(
         r#"{"written_by": "skysail", "about": "", "state": "staging", "files": {}}"#,
     )
     .unwrap();
+    m.write(&staging).unwrap();
     std::fs::rename(tmp.path().join("st/cases"), staging.join("cases")).unwrap();
     let again = skysail()
         .current_dir(tmp.path())

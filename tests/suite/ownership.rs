@@ -94,6 +94,27 @@ fn the_manifest_lists_every_file_and_refuses_any_change() {
     refused(&fly(d, "out", &[]), &["extra.txt (not written by skysail)"]);
     std::fs::remove_file(out.join("extra.txt")).unwrap();
     assert_success(&fly(d, "out", &[]));
+    // The manifest is sealed: a byte of its own changed (here in its
+    // note to a reader, which no check reads) and it proves nothing, so
+    // the folder is not skysail's to replace or to read.
+    assert_success(&fly(d, "b", &[]));
+    let path = out.join(".skysail");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let pristine = snapshot(&out);
+    std::fs::write(&path, text.replacen("This folder", "this folder", 1)).unwrap();
+    let before = snapshot(&out);
+    refused(
+        &fly(d, "out", &[]),
+        &[".skysail (not a manifest skysail wrote: changed since it was written"],
+    );
+    assert_eq!(snapshot(&out), before);
+    refused(
+        &run_in(d, &["compare", "out", "b", "--out", "cmp"]),
+        &["has no .skysail manifest"],
+    );
+    std::fs::write(&path, &text).unwrap();
+    assert_eq!(snapshot(&out), pristine);
+    assert_success(&fly(d, "out", &[]));
 }
 
 #[test]
@@ -220,10 +241,13 @@ fn r3_r7_compare_reads_verified_runs_and_never_writes_over_one() {
         &["trajectories.csv changed since skysail wrote it"],
     );
     // ... and with its manifest made to match, the repeated id itself.
-    let mut m = marker(&d.join("c"));
-    m["files"]["trajectories.csv"] =
-        serde_json::json!([edited.len(), sha256(edited.as_bytes())]);
-    std::fs::write(d.join("c/.skysail"), m.to_string()).unwrap();
+    let mut m: skysail::report::files::Marker =
+        serde_json::from_value(marker(&d.join("c"))).unwrap();
+    m.files.insert(
+        "trajectories.csv".into(),
+        (edited.len() as u64, sha256(edited.as_bytes())),
+    );
+    m.write(&d.join("c")).unwrap();
     refused(
         &run_in(d, &["compare", "a", "c", "--out", "ac"]),
         &["trajectories.csv", "appears again (first in row 1)"],

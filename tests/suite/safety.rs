@@ -474,13 +474,15 @@ fn merge_verifies_what_it_merges() {
     .unwrap();
     // The folder's own manifest (its marker) rewritten to match too.
     let marker_path = d.join("sh1/.skysail");
-    let mut marker: serde_json::Value =
+    let mut marker: skysail::report::files::Marker =
         serde_json::from_str(&std::fs::read_to_string(&marker_path).unwrap()).unwrap();
     for f in ["trajectories.csv", "manifest.json"] {
         let b = std::fs::read(d.join("sh1").join(f)).unwrap();
-        marker["files"][f] = serde_json::json!([b.len(), skysail::input::sha256_hex(&b)]);
+        marker
+            .files
+            .insert(f.into(), (b.len() as u64, skysail::input::sha256_hex(&b)));
     }
-    std::fs::write(&marker_path, marker.to_string()).unwrap();
+    marker.write(&d.join("sh1")).unwrap();
     refused(
         &merge("whole", &["sh0", "sh1", "sh2"]),
         "not a finite number",
