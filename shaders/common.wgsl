@@ -83,14 +83,18 @@ struct Params {
     v_lift_min: f32,
     v_lift_max: f32,
     v_lift_step: f32,
-    v_cost: f32,
+    v_cost_raise: f32,
     v_k_p: f32,
     v_k_d: f32,
     t_ceiling_lift: f32,
     v_ff_gain: f32,
     v_deadband: f32,
+    v_cost_lower: f32,
+    v_band: f32,
+    v_lead: f32,
     n_slots: u32,
     pad3: f32,
+    pad4: f32,
 }
 
 // Per-trajectory constants (TrajectoryConsts in src/model/flight/mod.rs).
@@ -289,6 +293,8 @@ const FLAG_ABANDONED: u32 = 16u;
 // The tether's pull exceeded the free lift (an ending after the step that
 // did it, which is flown and traced).
 const FLAG_PULLED_DOWN: u32 = 32u;
+// Not an ending: the buoyancy control's hold is awake (Flight::hold_awake).
+const FLAG_HOLD_AWAKE: u32 = 64u;
 // Any ending.
 const FLAG_ENDED: u32 = 39u;
 const ABANDON_GAIN_M: f32 = 10.0;

@@ -95,16 +95,26 @@ fn vertical_acc(b: TrajIn, s: State, lift: f32, pull_down: f32, wz: f32, dwz: f3
     return (lift - pull_down + drag + b.wind_lateral * dwz) / b.mass_lateral;
 }
 
-fn buoyancy_command(s: State, pull_down: f32, lift_ff: f32) -> f32 {
-    let raw = pull_down + P.v_k_p * (P.v_target - s.z) - P.v_k_d * s.vz;
+// The free-lift command and whether the hold is awake (x, and y > 0).
+fn buoyancy_command(s: State, pull_down: f32, lift_ff: f32, awake: bool) -> vec2<f32> {
+    let e = s.z - P.v_target;
+    let off = max(abs(e), abs(e + P.v_lead * s.vz));
+    let on = (awake && off >= 0.5 * P.v_band) || off > P.v_band;
+    let hold = pull_down - P.v_k_p * e - P.v_k_d * s.vz;
+    let raw = select(pull_down, hold, on);
     let cmd = lift_ff + P.v_ff_gain * (raw - lift_ff);
-    return min(max(cmd, P.v_lift_min), P.v_lift_max);
+    return vec2<f32>(min(max(cmd, P.v_lift_min), P.v_lift_max), select(0.0, 1.0, on));
 }
 
 fn buoyancy_lift(lift: f32, cmd: f32) -> f32 {
     let off = cmd - lift;
     let moved = lift + min(max(off, -P.v_lift_step), P.v_lift_step);
     return select(lift, moved, abs(off) > P.v_deadband);
+}
+
+fn buoyancy_energy(before: f32, after: f32) -> f32 {
+    let d = after - before;
+    return select(-P.v_cost_lower * d, P.v_cost_raise * d, d > 0.0);
 }
 
 fn comb(a: f32, b: f32, c: f32, d: f32, sixth: f32) -> f32 {

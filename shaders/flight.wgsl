@@ -143,7 +143,7 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.covered = 0.0;
     t.fallback = 0u;
     t.flown = 0u;
-    t.flags = 0u;
+    t.flags = FLAG_HOLD_AWAKE;
     t.stall_mark = near.arc;
     t.stall_steps = 0u;
     t.record_j = record_j;
@@ -206,9 +206,10 @@ fn control_phase(p: TrajIn, st: ptr<function, TrajState>, k: u32) {
         t.reel_cmd = winch_command(ts, s, track, line, abandoned);
     }
     if (BUOYANCY) {
-        let b = buoyancy_command(s, line.pull_down, t.lift_ff);
-        t.lift_cmd = b;
-        t.lift_ff = b;
+        let b = buoyancy_command(s, line.pull_down, t.lift_ff, (t.flags & FLAG_HOLD_AWAKE) != 0u);
+        t.lift_cmd = b.x;
+        t.lift_ff = b.x;
+        t.flags = select(t.flags & ~FLAG_HOLD_AWAKE, t.flags | FLAG_HOLD_AWAKE, b.y > 0.0);
     }
     c = cmd.c;
     t.flags = select(t.flags & ~FLAG_SATURATED, t.flags | FLAG_SATURATED, cmd.limited);
@@ -320,7 +321,7 @@ fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.max_alt_e = max(t.max_alt_e, abs(e1));
         t.min_alt = min(t.min_alt, next.z);
         if (BUOYANCY) {
-            let e_b = P.v_cost * abs(ts.lift - t.lift);
+            let e_b = buoyancy_energy(t.lift, ts.lift);
             let be = kahan_add(t.buoyancy_energy, t.buoyancy_energy_c, e_b);
             t.buoyancy_energy = be.x;
             t.buoyancy_energy_c = be.y;

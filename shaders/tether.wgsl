@@ -11,6 +11,7 @@ const WINCH_TENSION_GAIN_PER_S: f32 = 2.0;
 const WINCH_PRETENSION_N: f32 = 5.0;
 const WINCH_CEILING_LIFT_FRAC: f32 = 0.5;
 const CONTROL_FLOOR_FACTOR: f32 = 1.0;
+const LINE_GIVE_M: f32 = 1.0;
 
 const CATENARY_ITERATIONS: u32 = 8u;
 
@@ -42,6 +43,7 @@ struct Catenary {
     h: f32,
     v: f32,
     stretch_share: f32,
+    radial_stiffness: f32,
 }
 
 fn asinh_over(y: f32) -> f32 {
@@ -75,6 +77,7 @@ fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32) -> Catenary {
     var v = t0 * sin + 0.5 * total;
     let inv_ea = 1.0 / ea;
     var share = 1.0;
+    var stiffness = 0.0;
     for (var i = 0u; i < CATENARY_ITERATIONS; i++) {
         let a = v / h;
         let b = (v - total) / h;
@@ -98,8 +101,9 @@ fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32) -> Catenary {
         v = v - dv;
         let along = j11 * cos * cos + 2.0 * j12 * cos * sin + j22 * sin * sin;
         share = min(l0 * inv_ea / along, 1.0);
+        stiffness = j22 / det;
     }
-    return Catenary(h, v, share);
+    return Catenary(h, v, share, stiffness);
 }
 
 fn tension_bin(t: f32) -> u32 {
@@ -157,6 +161,7 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
     var pull: vec2<f32>;
     var tension = 0.0;
     var pull_v: f32;
+    var held = 0.0;
     if (P.t_weight > 0.0) {
         let cat = catenary(horizontal, h, l0, P.t_weight, P.t_ea);
         let top = sqrt(cat.h * cat.h + cat.v * cat.v);
@@ -166,6 +171,7 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         pull = radial * (cat.h * k);
         tension = top * k;
         pull_v = cat.v * k;
+        held = cat.h * k - cat.radial_stiffness * LINE_GIVE_M;
     } else {
         if (length > l0) {
             tension = max(P.t_ea * (length - l0) / l0 + P.t_damping * (l_dot - ts.reel), 0.0);
@@ -200,7 +206,7 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         length,
         l_dot,
         rel * (1.0 / (horizontal + 1e-9)),
-        CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N * horizontal * inv_l * taut,
+        max(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N * horizontal * inv_l, held) * taut,
         tension_ceiling(h, length) * horizontal * inv_l * taut,
         h,
         horizontal,

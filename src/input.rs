@@ -218,7 +218,13 @@ mod number_tests {
         assert_eq!(number(f64::NAN), "NaN");
         assert_eq!(number(f64::NEG_INFINITY), "-inf");
         assert_eq!(number(0.0), "0");
-        for x in [1e300, 123456789.12345679, 1.0 / 3.0, -7.5e-300, 9.99999999999999e11] {
+        for x in [
+            1e300,
+            123456789.12345679,
+            1.0 / 3.0,
+            -7.5e-300,
+            9.99999999999999e11,
+        ] {
             let shown: String = number(x)
                 .split('e')
                 .next()

@@ -141,7 +141,9 @@ fn check_summary_to(file: Option<&Path>) -> Result<()> {
     };
     match std::fs::metadata(file) {
         Ok(m) if !m.is_file() => {
-            return Err(bad("is not a regular file; name a Markdown file to append to".into()).into())
+            return Err(
+                bad("is not a regular file; name a Markdown file to append to".into()).into(),
+            )
         }
         Ok(_) => {
             std::fs::OpenOptions::new()

@@ -88,7 +88,11 @@ impl<'a> Flyer<'a> {
             if dir.join("manifest.json").exists() {
                 note!(
                     "evaluation {folder}: {why}; {}",
-                    if self.fly { "flying it again" } else { "listed as pending again" }
+                    if self.fly {
+                        "flying it again"
+                    } else {
+                        "listed as pending again"
+                    }
                 );
             }
         }

@@ -106,9 +106,9 @@ pub(super) fn merge_case_shards(
             splits.entry(n).or_default().push((i, e.path()));
         }
     }
-    let complete = splits.iter().find(|(n, found)| {
-        (0..**n).all(|i| found.iter().any(|f| f.0 == i))
-    });
+    let complete = splits
+        .iter()
+        .find(|(n, found)| (0..**n).all(|i| found.iter().any(|f| f.0 == i)));
     let Some((n, found)) = complete else {
         if splits.len() > 1 {
             note!(

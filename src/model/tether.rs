@@ -308,6 +308,10 @@ pub struct Catenary<T: Num> {
     /// The line's stretch compliance L0 / EA over the chord's compliance
     /// along itself (1 for a straight line, towards 0 as it sags).
     pub stretch_share: T,
+    /// How fast the horizontal tension grows as the upper end moves away
+    /// horizontally at the same height, dH / dspan, N/m (EA / L0 for a
+    /// taut line, a few newtons per metre for one that sags).
+    pub radial_stiffness: T,
 }
 
 /// The cube root of `x` >= 0 to about 1e-4: x^(1/4) and four of
@@ -370,6 +374,7 @@ pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T) -> Catenary<T> {
     let mut v = t0 * sin + T::c(0.5) * total;
     let inv_ea = one / ea;
     let mut share = one;
+    let mut stiffness = zero;
     for _ in 0..CATENARY_ITERATIONS {
         let a = v / h;
         let b = (v - total) / h;
@@ -399,11 +404,13 @@ pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T) -> Catenary<T> {
         // Along the chord (cos, sin): u^T J u.
         let along = j11 * cos * cos + T::c(2.0) * j12 * cos * sin + j22 * sin * sin;
         share = (l0 * inv_ea / along).min(one);
+        stiffness = j22 / det;
     }
     Catenary {
         h,
         v,
         stretch_share: share,
+        radial_stiffness: stiffness,
     }
 }
 
@@ -467,21 +474,30 @@ pub fn tether_force<T: Num>(
     }
     let l0 = ts.l0 + ts.reel * tau;
     let horizontal = rel.dot(rel).sqrt();
-    let (pull, tension, pull_v) = if tp.weight > <T::R as num_traits::Zero>::zero() {
+    let (pull, tension, pull_v, held) = if tp.weight > <T::R as num_traits::Zero>::zero() {
         // The catenary's (H, V) at P, the strain rate's damping along its
-        // tangent there, the whole never compressive.
+        // tangent there, the whole never compressive. The horizontal pull
+        // falls by only its radial stiffness per metre the aerostat gives
+        // towards the anchor: what it keeps over `LINE_GIVE_M` is held
+        // whatever the winch's band allows.
         let cat = catenary(horizontal, h, l0, T::splat(tp.weight), T::splat(tp.ea));
         let top = (cat.h * cat.h + cat.v * cat.v).sqrt();
         let damped = top + T::splat(tp.damping) * (l_dot - ts.reel) * cat.stretch_share;
         let k = damped.max(zero) / top;
         let radial = rel.scale(T::one() / (horizontal + T::c(1e-9)));
-        (radial.scale(cat.h * k), top * k, cat.v * k)
+        let held = cat.h * k - cat.radial_stiffness * T::c(LINE_GIVE_M);
+        (radial.scale(cat.h * k), top * k, cat.v * k, held)
     } else {
         let stretched = (T::splat(tp.ea) * (length - l0) / l0
             + T::splat(tp.damping) * (l_dot - ts.reel))
             .max(zero);
         let tension = T::select(length.gt(l0), stretched, zero);
-        (rel.scale(tension * inv_l), tension, tension * h * inv_l)
+        (
+            rel.scale(tension * inv_l),
+            tension,
+            tension * h * inv_l,
+            zero,
+        )
     };
     // Normal relative wind of the line (unit vector e = (rel, h) / L),
     // drag over its length, half of it here.
@@ -508,7 +524,8 @@ pub fn tether_force<T: Num>(
         length,
         length_rate: l_dot,
         radial: rel.scale(T::one() / (horizontal + T::c(1e-9))),
-        hold_min: T::c(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N) * horizontal * inv_l * taut,
+        hold_min: (T::c(CONTROL_FLOOR_FACTOR * WINCH_PRETENSION_N) * horizontal * inv_l).max(held)
+            * taut,
         hold_max: tension_ceiling(tp, h, length) * horizontal * inv_l * taut,
         height: h,
         horizontal,
@@ -541,6 +558,12 @@ pub const WINCH_PRETENSION_N: f64 = 5.0;
 /// The controller plans on the line holding at least this multiple of the
 /// winch's floor: below it the sail and engines supply the outward pull.
 pub const CONTROL_FLOOR_FACTOR: f64 = 1.0;
+/// How far towards the anchor the controller lets a heavy line draw the
+/// aerostat before it counts on the line's pull falling, m: the tracking
+/// error a unit of the allocation's residual stands for (`force_ref`).
+/// A taut line sheds its pull within millimetres; a sagging one keeps
+/// nearly all of it over this metre, and the engines must push against it.
+pub const LINE_GIVE_M: f64 = 1.0;
 /// Ceiling of the tension band, as the fraction of the free lift the line's
 /// downward pull may take.
 pub const WINCH_CEILING_LIFT_FRAC: f64 = 0.5;

@@ -613,7 +613,12 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
             ));
         }
         crate::study::file::refuse_tool_field(&v.path).map_err(|why| {
-            err(&file, &format!("{field}.path"), format!("\"{}\"", v.path), &why)
+            err(
+                &file,
+                &format!("{field}.path"),
+                format!("\"{}\"", v.path),
+                &why,
+            )
         })?;
         if variables.iter().any(|w| w.path == v.path) {
             return Err(err(
@@ -702,7 +707,10 @@ pub fn load(path: &Path, require: &[String]) -> Result<Problem> {
         });
     }
     for (i, v) in variables.iter().enumerate() {
-        if v.name.is_empty() || v.name.chars().count() > MAX_VARIABLE_NAME || v.name.chars().any(char::is_control) {
+        if v.name.is_empty()
+            || v.name.chars().count() > MAX_VARIABLE_NAME
+            || v.name.chars().any(char::is_control)
+        {
             return Err(err(
                 &file,
                 &format!("variable[{i}].name"),

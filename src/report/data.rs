@@ -240,9 +240,8 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
 /// day needs no more rows than a figure shows, nor the file in memory.
 pub fn read_trace_sampled(path: &Path, most: usize) -> Result<Vec<TraceRow>> {
     use std::io::BufRead;
-    let open = || {
-        crate::input::open_regular(path).map(|f| std::io::BufReader::with_capacity(1 << 16, f))
-    };
+    let open =
+        || crate::input::open_regular(path).map(|f| std::io::BufReader::with_capacity(1 << 16, f));
     let stride = if most == usize::MAX {
         1
     } else {

@@ -239,7 +239,10 @@ fn walk_unit(root: &Path, rel: &str, marker: &Marker, out: &mut InTheWay) -> Res
     let any = !names.is_empty();
     for os in names {
         let Some(name) = os.to_str() else {
-            out.add(&rel_join(rel, &os.to_string_lossy()), "not written by skysail");
+            out.add(
+                &rel_join(rel, &os.to_string_lossy()),
+                "not written by skysail",
+            );
             continue;
         };
         let r = rel_join(rel, name);
@@ -352,11 +355,13 @@ pub fn verify_for_reading(dir: &Path) -> Result<()> {
     if !dir.is_dir() {
         return Err(fail("is not a folder; name a run's folder".into()));
     }
-    let m = Marker::of(dir).filter(|m| m.state == COMPLETE).ok_or_else(|| {
-        fail(format!(
-            "is not a folder skysail finished: it has no {MARKER} manifest (fly it again)"
-        ))
-    })?;
+    let m = Marker::of(dir)
+        .filter(|m| m.state == COMPLETE)
+        .ok_or_else(|| {
+            fail(format!(
+                "is not a folder skysail finished: it has no {MARKER} manifest (fly it again)"
+            ))
+        })?;
     for (rel, (size, hash)) in &m.files {
         let path = dir.join(rel);
         match sha256_file(&path) {
@@ -502,7 +507,9 @@ fn is_mount_point(dest: &Path) -> bool {
         let mut out = Vec::with_capacity(b.len());
         let mut i = 0;
         while i < b.len() {
-            let octal = b.get(i + 1..i + 4).filter(|d| d.iter().all(|c| (b'0'..=b'7').contains(c)));
+            let octal = b
+                .get(i + 1..i + 4)
+                .filter(|d| d.iter().all(|c| (b'0'..=b'7').contains(c)));
             match (b[i], octal) {
                 (b'\\', Some(d)) => {
                     out.push((d[0] - b'0') * 64 + (d[1] - b'0') * 8 + (d[2] - b'0'));
@@ -556,7 +563,9 @@ fn check_renamable(shown: &Path, dest: &Path, aside: &Path) -> Result<()> {
         )
     };
     if is_mount_point(dest) {
-        return Err(inside("is a mount point (a file system or a folder is mounted there)"));
+        return Err(inside(
+            "is a mount point (a file system or a folder is mounted there)",
+        ));
     }
     // Elsewhere the folder is moved aside and back, under the lock.
     let probe = if test_hook::rename_fails() {
@@ -617,7 +626,10 @@ fn leftovers(parent: &Path, name: &str) -> Vec<(bool, u32, PathBuf)> {
         })
         .collect();
     found.sort();
-    found.into_iter().map(|(o, pid, p)| (o == 0, pid, p)).collect()
+    found
+        .into_iter()
+        .map(|(o, pid, p)| (o == 0, pid, p))
+        .collect()
 }
 
 impl Staged {

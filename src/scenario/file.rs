@@ -203,9 +203,16 @@ pub struct BuoyancyFile {
     /// Default: the design's free lift.
     pub max_free_lift_n: Option<f64>,
     pub rate_n_per_s: f64,
-    pub cost_j_per_n: f64,
+    /// Energy per newton of free lift gained and lost, J/N (defaults
+    /// `vertical::RAISE_J_PER_N`, `vertical::LOWER_J_PER_N`).
+    pub raise_j_per_n: Option<f64>,
+    pub lower_j_per_n: Option<f64>,
+    /// Both directions' energy at once, J/N (not with the two above).
+    pub cost_j_per_n: Option<f64>,
     pub hold_frequency_rad_s: f64,
     pub deadband_n: f64,
+    /// Default `vertical::HOLD_BAND_M`.
+    pub band_m: f64,
 }
 
 impl Default for BuoyancyFile {
@@ -214,11 +221,12 @@ impl Default for BuoyancyFile {
             min_free_lift_n: 0.0,
             max_free_lift_n: None,
             rate_n_per_s: 5.0,
-            // A blower filling a ballonet against 300 Pa of superpressure
-            // at 50 % efficiency: 300 Pa / (rho g) / 0.5 at 1.2 kg/m^3.
-            cost_j_per_n: 50.0,
+            raise_j_per_n: None,
+            lower_j_per_n: None,
+            cost_j_per_n: None,
             hold_frequency_rad_s: 0.2,
             deadband_n: 0.5,
+            band_m: crate::model::vertical::HOLD_BAND_M,
         }
     }
 }

@@ -342,8 +342,14 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
                 "must be a dotted scenario path such as \"control.q\"",
             ));
         }
-        refuse_tool_field(&a.path)
-            .map_err(|why| err(&file, &format!("{field}.path"), format!("\"{}\"", a.path), &why))?;
+        refuse_tool_field(&a.path).map_err(|why| {
+            err(
+                &file,
+                &format!("{field}.path"),
+                format!("\"{}\"", a.path),
+                &why,
+            )
+        })?;
         let levels: Vec<(String, toml::Value)> = match (&a.values, &a.options) {
             (Some(v), None) => v
                 .iter()
@@ -549,7 +555,10 @@ pub fn load(path: &Path, trajectories: Option<u32>, require: &[String]) -> Resul
                     .collect::<Vec<_>>()
                     .join(", ")
             };
-            if contrasts.iter().any(|p: &ContrastPair| p.a == i && p.b == j) {
+            if contrasts
+                .iter()
+                .any(|p: &ContrastPair| p.a == i && p.b == j)
+            {
                 return Err(err(
                     &file,
                     &what,

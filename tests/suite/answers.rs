@@ -417,13 +417,14 @@ fn a_wind_limit_is_stated_only_where_the_run_establishes_it() {
         console.contains(&format!("from more than {bound:.2} m/s")),
         "{console}"
     );
-    // The bundled tethered sweep strands in light wind: its lowest wind for
-    // 90 % success is established, and a gate reads it.
-    let sweep = crate::root().join("scenarios/tethered-sweep.toml");
+    // The bundled towed survey loses missions as the wind grows (off its
+    // lines in fresh wind): its highest wind for 90 % success is
+    // established, and a gate reads it.
+    let towed = crate::root().join("scenarios/towed-survey.toml");
     let ok = skysail()
         .current_dir(tmp.path())
         .arg("run")
-        .arg(&sweep)
+        .arg(&towed)
         .args([
             "--backend",
             "cpu",
@@ -434,26 +435,26 @@ fn a_wind_limit_is_stated_only_where_the_run_establishes_it() {
         ])
         .args([
             "--out",
-            "sweep",
+            "towed",
             "--require",
-            "wind_limit_mps.min_p90_ci95.hi <= 11 m/s",
+            "wind_limit_mps.p90_ci95.lo >= 2 m/s",
         ])
         .output()
         .unwrap();
     crate::assert_success(&ok);
-    let s = json(&tmp.path().join("sweep/summary.json"));
+    let s = json(&tmp.path().join("towed/summary.json"));
     let w = &s["wind_limit_mps"];
     assert_eq!(
         (&w["trend"], &w["p90_status"]),
-        (&"rises".into(), &"established".into()),
+        (&"falls".into(), &"established".into()),
         "{w}"
     );
-    let (v, ci) = (w["min_p90"].as_f64().unwrap(), &w["min_p90_ci95"]);
+    let (v, ci) = (w["p90"].as_f64().unwrap(), &w["p90_ci95"]);
     assert!(
         ci[0].as_f64().unwrap() < v && v < ci[1].as_f64().unwrap(),
         "{w}"
     );
-    assert!(w["p90"].is_null());
+    assert!(w["min_p90"].is_null());
     assert_eq!(s["gates"][0]["pass"], true, "{}", s["gates"]);
 }
 

@@ -712,7 +712,18 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
     let mut ppaths = Vec::new();
     paths(&pdoc, "", &mut ppaths);
     let budget_values: &[&str] = &[
-        "0", "1", "2", "25", "26", "200", "201", "4294967295", "100000", "100001", "-1", "1e6",
+        "0",
+        "1",
+        "2",
+        "25",
+        "26",
+        "200",
+        "201",
+        "4294967295",
+        "100000",
+        "100001",
+        "-1",
+        "1e6",
         "\"x\"",
     ];
     runner(800)
@@ -745,7 +756,13 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
                 let text = toml::to_string(&d).unwrap();
                 std::fs::write(dir.join("opt.toml"), &text).unwrap();
                 let out = run(&[
-                    "optimize", "opt.toml", "--backend", "cpu", "--quiet", "--pending", "--out",
+                    "optimize",
+                    "opt.toml",
+                    "--backend",
+                    "cpu",
+                    "--quiet",
+                    "--pending",
+                    "--out",
                     "opt",
                 ]);
                 clean(&out, &text);
@@ -753,11 +770,20 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
                     let b = &d["budget"];
                     let int = |k: &str| b.get(k).and_then(|v| v.as_integer());
                     let pop = int("population").unwrap_or(4);
-                    assert!((2..=200).contains(&pop), "accepted population {pop}:\n{text}");
+                    assert!(
+                        (2..=200).contains(&pop),
+                        "accepted population {pop}:\n{text}"
+                    );
                     let sp = int("slice_points").unwrap_or(5);
-                    assert!(sp == 0 || (2..=25).contains(&sp), "accepted slices {sp}:\n{text}");
+                    assert!(
+                        sp == 0 || (2..=25).contains(&sp),
+                        "accepted slices {sp}:\n{text}"
+                    );
                     let ev = int("evaluations").unwrap_or(0);
-                    assert!(ev > pop && ev <= 100_000, "accepted evaluations {ev}:\n{text}");
+                    assert!(
+                        ev > pop && ev <= 100_000,
+                        "accepted evaluations {ev}:\n{text}"
+                    );
                     let st = int("screen_trajectories").unwrap_or(0);
                     let ct = int("confirm_trajectories").unwrap_or(0);
                     assert!(st >= 1 && ct >= st && ct <= 100_000_000, "{text}");
@@ -804,9 +830,25 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
             ),
             |(command, picks)| {
                 let mut args: Vec<&str> = if command == 0 {
-                    vec!["optimize", "opt.toml", "--backend", "cpu", "--quiet", "--out", "o"]
+                    vec![
+                        "optimize",
+                        "opt.toml",
+                        "--backend",
+                        "cpu",
+                        "--quiet",
+                        "--out",
+                        "o",
+                    ]
                 } else {
-                    vec!["sweep", "study.toml", "--backend", "cpu", "--quiet", "--out", "st"]
+                    vec![
+                        "sweep",
+                        "study.toml",
+                        "--backend",
+                        "cpu",
+                        "--quiet",
+                        "--out",
+                        "st",
+                    ]
                 };
                 for p in &picks {
                     let pick: &&[&str] = p.get(flags);
@@ -836,13 +878,26 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
     //    ever changes.
     for (name, seed) in [("a", "1"), ("b", "2")] {
         crate::assert_success(&run(&[
-            "run", "s.toml", "--backend", "cpu", "--quiet", "--seed", seed, "--out", name,
+            "run",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--seed",
+            seed,
+            "--out",
+            name,
         ]));
     }
     let pristine = [snapshot(&dir.join("a")), snapshot(&dir.join("b"))];
     runner(400)
         .run(
-            &(0usize..2, any::<prop::sample::Index>(), any::<usize>(), 0u8..6),
+            &(
+                0usize..2,
+                any::<prop::sample::Index>(),
+                any::<usize>(),
+                0u8..6,
+            ),
             |(side, file, at, how)| {
                 let target = dir.join(["a", "b"][side]);
                 let names: Vec<&String> = pristine[side].keys().collect();
@@ -890,9 +945,18 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
                     assert_eq!(out.status.code(), Some(2), "{what} was read");
                 }
                 if !changed {
-                    assert_eq!(out.status.code(), Some(0), "{what}: {}", String::from_utf8_lossy(&out.stderr));
+                    assert_eq!(
+                        out.status.code(),
+                        Some(0),
+                        "{what}: {}",
+                        String::from_utf8_lossy(&out.stderr)
+                    );
                 }
-                assert_eq!((snapshot(&dir.join("a")), snapshot(&dir.join("b"))), before, "{what}");
+                assert_eq!(
+                    (snapshot(&dir.join("a")), snapshot(&dir.join("b"))),
+                    before,
+                    "{what}"
+                );
                 // Put the folder back as it was written.
                 if target.exists() {
                     std::fs::remove_dir_all(&target).unwrap();
@@ -934,7 +998,12 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
             &(
                 prop::collection::vec((0..contrast_values.len(), 0..contrast_values.len()), 0..3),
                 0..until_values.len() + 1,
-                prop::sample::select(vec!["", "max_trajectories = 1", "max_trajectories = 100", "max_trajectories = -1"]),
+                prop::sample::select(vec![
+                    "",
+                    "max_trajectories = 1",
+                    "max_trajectories = 100",
+                    "max_trajectories = -1",
+                ]),
             ),
             |(contrasts, until, cap)| {
                 let mut text = String::from("base = \"s.toml\"\ntrajectories = 2\n");
@@ -950,10 +1019,22 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
                     );
                 }
                 std::fs::write(dir.join("c.toml"), &text).unwrap();
-                let out = run(&["sweep", "c.toml", "--backend", "cpu", "--case", "none", "--out", "cst"]);
+                let out = run(&[
+                    "sweep",
+                    "c.toml",
+                    "--backend",
+                    "cpu",
+                    "--case",
+                    "none",
+                    "--out",
+                    "cst",
+                ]);
                 clean(&out, &text);
                 assert_eq!(out.status.code(), Some(2), "{text}");
-                assert!(!dir.join("cst").exists(), "a refused case left a folder:\n{text}");
+                assert!(
+                    !dir.join("cst").exists(),
+                    "a refused case left a folder:\n{text}"
+                );
                 total.set(total.get() + 1);
                 Ok(())
             },
@@ -961,7 +1042,15 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
         .unwrap();
 
     // 5. Run folders with something added anywhere: refused, listed, kept.
-    crate::assert_success(&run(&["run", "s.toml", "--backend", "cpu", "--quiet", "--out", "r"]));
+    crate::assert_success(&run(&[
+        "run",
+        "s.toml",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        "r",
+    ]));
     let folders: Vec<String> = {
         let mut f = vec![String::new()];
         for e in std::fs::read_dir(dir.join("r")).unwrap().flatten() {

@@ -179,6 +179,14 @@ fn a_free_flight_pipeline_holds_no_stage_code() {
             assert!(with.contains(*f), "{stage} alone, yet {f} is not called");
         }
     }
+    // The buoyancy's energy is counted where the altitude is a state and
+    // buoyancy control moves it: both stages on.
+    let mut both = none;
+    both.vertical = true;
+    both.buoyancy = true;
+    assert!(
+        !free.contains("buoyancy_energy") && reachable_from_fly(both).contains("buoyancy_energy")
+    );
     // What every flight needs stays.
     for f in [
         "rk4_step",

@@ -190,7 +190,13 @@ fn inputs_that_would_exhaust_memory_are_refused_before_allocating() {
         .set_len(17 << 20)
         .unwrap();
     let out = skysail()
-        .args(["run", large.to_str().unwrap(), "--backend", "cpu", "--quiet"])
+        .args([
+            "run",
+            large.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+        ])
         .output()
         .unwrap();
     assert_refused(&out, "larger than 16 MiB");

@@ -85,7 +85,10 @@ fn the_manifest_lists_every_file_and_refuses_any_change() {
     let before = snapshot(&out);
     refused(
         &fly(d, "out", &[]),
-        &["summary.md (changed since skysail wrote it)", "move these out"],
+        &[
+            "summary.md (changed since skysail wrote it)",
+            "move these out",
+        ],
     );
     assert_eq!(snapshot(&out), before);
     text[0] ^= 0x20;
@@ -153,7 +156,20 @@ fn r1_notes_and_figures_added_to_finished_folders_are_kept() {
         "base = \"s.toml\"\ntrajectories = 2\n[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.1]\n",
     )
     .unwrap();
-    let sweep = |d: &Path| run_in(d, &["sweep", "study.toml", "--backend", "cpu", "--quiet", "--out", "st"]);
+    let sweep = |d: &Path| {
+        run_in(
+            d,
+            &[
+                "sweep",
+                "study.toml",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--out",
+                "st",
+            ],
+        )
+    };
     assert_success(&sweep(d));
     let st = d.join("st");
     std::fs::write(st.join("notes.md"), "study notes").unwrap();
@@ -207,8 +223,15 @@ fn r2_a_copied_marker_proves_nothing_about_other_files() {
     refused(&fly(d, &abs, &[]), &[".bashrc", "Documents/cv.txt"]);
     assert_eq!(snapshot(&home), before);
     // The marker of an older skysail (a line of text) proves nothing either.
-    std::fs::write(home.join(".skysail"), "This folder was written by skysail.\n").unwrap();
-    refused(&fly(d, &abs, &[]), &[".skysail (not a manifest skysail wrote"]);
+    std::fs::write(
+        home.join(".skysail"),
+        "This folder was written by skysail.\n",
+    )
+    .unwrap();
+    refused(
+        &fly(d, &abs, &[]),
+        &[".skysail (not a manifest skysail wrote"],
+    );
     assert!(home.join(".bashrc").exists());
 }
 
@@ -254,7 +277,11 @@ fn r3_r7_compare_reads_verified_runs_and_never_writes_over_one() {
     );
     // A folder skysail did not write is not read at all.
     std::fs::create_dir_all(d.join("mine")).unwrap();
-    std::fs::copy(d.join("a/trajectories.csv"), d.join("mine/trajectories.csv")).unwrap();
+    std::fs::copy(
+        d.join("a/trajectories.csv"),
+        d.join("mine/trajectories.csv"),
+    )
+    .unwrap();
     std::fs::copy(d.join("a/summary.json"), d.join("mine/summary.json")).unwrap();
     refused(
         &run_in(d, &["compare", "a", "mine", "--out", "am"]),
@@ -281,7 +308,15 @@ const SPEED: &str =
     "[[variable]]\nname = \"speed\"\npath = \"control.speed_mps\"\nmin = 1.0\nmax = 3.0\n";
 
 fn optimize(dir: &Path, extra: &[&str]) -> Output {
-    let mut args = vec!["optimize", "opt.toml", "--backend", "cpu", "--quiet", "--out", "opt"];
+    let mut args = vec![
+        "optimize",
+        "opt.toml",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        "opt",
+    ];
     args.extend_from_slice(extra);
     run_in(dir, &args)
 }
@@ -292,19 +327,61 @@ fn r4_r9_r10_search_budgets_and_variables_are_bounded_before_flying() {
     let d = tmp.path();
     small(d);
     let cases: [(&str, &str, &[&str]); 9] = [
-        ("slice_points = 4294967295", SPEED, &["budget.slice_points", "0 (no slices) or 2 to 25"]),
-        ("slice_points = 20", SPEED, &["budget.slice_points", "more than the budget's 8 evaluations"]),
-        ("population = 1000", SPEED, &["budget.population", "2 to 200"]),
-        ("confirm_trajectories = 200000000", SPEED, &["budget.confirm_trajectories", "at most 100000000"]),
-        ("", "[[variable]]\npath = \"monte_carlo.trajectories\"\nmin = 1\nmax = 9\ninteger = true\n", &["variable[0].path", "sets itself"]),
-        ("", "[[variable]]\npath = \"name\"\nvalues = [1.0, 2.0]\n", &["variable[0].path", "sets itself"]),
+        (
+            "slice_points = 4294967295",
+            SPEED,
+            &["budget.slice_points", "0 (no slices) or 2 to 25"],
+        ),
+        (
+            "slice_points = 20",
+            SPEED,
+            &[
+                "budget.slice_points",
+                "more than the budget's 8 evaluations",
+            ],
+        ),
+        (
+            "population = 1000",
+            SPEED,
+            &["budget.population", "2 to 200"],
+        ),
+        (
+            "confirm_trajectories = 200000000",
+            SPEED,
+            &["budget.confirm_trajectories", "at most 100000000"],
+        ),
+        (
+            "",
+            "[[variable]]\npath = \"monte_carlo.trajectories\"\nmin = 1\nmax = 9\ninteger = true\n",
+            &["variable[0].path", "sets itself"],
+        ),
+        (
+            "",
+            "[[variable]]\npath = \"name\"\nvalues = [1.0, 2.0]\n",
+            &["variable[0].path", "sets itself"],
+        ),
         (
             "",
             "[[variable]]\npath = \"mission.step_s\"\nmin = 0.00001\nmax = 0.05\n",
-            &["variable[0]", "every value from min to max must give a valid scenario", "whole multiple"],
+            &[
+                "variable[0]",
+                "every value from min to max must give a valid scenario",
+                "whole multiple",
+            ],
         ),
-        ("", &format!("[[variable]]\nname = \"{}\"\npath = \"control.speed_mps\"\nmin = 1.0\nmax = 3.0\n", "n".repeat(300)), &["variable[0].name", "1 to 64 characters"]),
-        ("", &format!("{SPEED}[set]\n\"monte_carlo.seed\" = 7\n"), &["set.\"monte_carlo.seed\"", "sets itself"]),
+        (
+            "",
+            &format!(
+                "[[variable]]\nname = \"{}\"\npath = \"control.speed_mps\"\nmin = 1.0\nmax = 3.0\n",
+                "n".repeat(300)
+            ),
+            &["variable[0].name", "1 to 64 characters"],
+        ),
+        (
+            "",
+            &format!("{SPEED}[set]\n\"monte_carlo.seed\" = 7\n"),
+            &["set.\"monte_carlo.seed\"", "sets itself"],
+        ),
     ];
     for (extra, vars, needles) in cases {
         let budget = if extra.starts_with("confirm") {
@@ -321,7 +398,11 @@ fn r4_r9_r10_search_budgets_and_variables_are_bounded_before_flying() {
         assert!(!d.join("opt").exists(), "{extra} {vars}: a folder was made");
     }
     // A confirmation count above the memory allowed, refused before the base flies.
-    problem(d, "evaluations = 8\nscreen_trajectories = 2\nconfirm_trajectories = 30000000", SPEED);
+    problem(
+        d,
+        "evaluations = 8\nscreen_trajectories = 2\nconfirm_trajectories = 30000000",
+        SPEED,
+    );
     refused(
         &optimize(d, &["--max-memory-gib", "1"]),
         &["budget.confirm_trajectories", "GiB"],
@@ -334,7 +415,10 @@ fn r4_r9_r10_search_budgets_and_variables_are_bounded_before_flying() {
     )
     .unwrap();
     refused(
-        &run_in(d, &["sweep", "study.toml", "--backend", "cpu", "--out", "st"]),
+        &run_in(
+            d,
+            &["sweep", "study.toml", "--backend", "cpu", "--out", "st"],
+        ),
         &["axis[0].path", "monte_carlo.seed", "sets itself"],
     );
     assert!(!d.join("st").exists());
@@ -364,8 +448,16 @@ fn r5_r16_job_array_steps_merge_one_complete_split_and_refuse_contradictions() {
     let again = optimize(d, &["--pending"]);
     assert_success(&again);
     let listed = String::from_utf8_lossy(&again.stdout).into_owned();
-    assert!(!listed.lines().any(|l| l == first), "{listed}\n{}", stderr(&again));
-    assert!(stderr(&again).contains("other splits"), "{}", stderr(&again));
+    assert!(
+        !listed.lines().any(|l| l == first),
+        "{listed}\n{}",
+        stderr(&again)
+    );
+    assert!(
+        stderr(&again).contains("other splits"),
+        "{}",
+        stderr(&again)
+    );
     // An evaluation edited after it was flown is named, not re-listed in silence.
     let eval = d.join("opt/evaluations").join(&first);
     let summary = eval.join("summary.md");
@@ -391,7 +483,19 @@ fn r5_r16_job_array_steps_merge_one_complete_split_and_refuse_contradictions() {
     )
     .unwrap();
     refused(
-        &run_in(d, &["sweep", "study.toml", "--backend", "cpu", "--case", "99", "--out", "st"]),
+        &run_in(
+            d,
+            &[
+                "sweep",
+                "study.toml",
+                "--backend",
+                "cpu",
+                "--case",
+                "99",
+                "--out",
+                "st",
+            ],
+        ),
         &["--case", "99"],
     );
     assert!(!d.join("st").exists());
@@ -402,7 +506,10 @@ fn r5_r16_job_array_steps_merge_one_complete_split_and_refuse_contradictions() {
             format!("base = \"s.toml\"\ntrajectories = 2\n{extra}\n[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.1]\n"),
         )
         .unwrap();
-        run_in(d, &["sweep", "study2.toml", "--backend", "cpu", "--out", "st2"])
+        run_in(
+            d,
+            &["sweep", "study2.toml", "--backend", "cpu", "--out", "st2"],
+        )
     };
     refused(&study("cases = []"), &["cases", "lists no case"]);
     let contrast = "[[contrast]]\na = { q = 0.0 }\nb = { q = 0.1 }\n";
@@ -412,7 +519,10 @@ fn r5_r16_job_array_steps_merge_one_complete_split_and_refuse_contradictions() {
     )
     .unwrap();
     refused(
-        &run_in(d, &["sweep", "study2.toml", "--backend", "cpu", "--out", "st2"]),
+        &run_in(
+            d,
+            &["sweep", "study2.toml", "--backend", "cpu", "--out", "st2"],
+        ),
         &["contrast[1]", "give each contrast once"],
     );
     assert!(!d.join("st2").exists());
@@ -440,13 +550,25 @@ fn r6_a_folder_that_cannot_be_renamed_is_found_before_flying() {
         skysail()
             .current_dir(d)
             .env("SKYSAIL_TEST_RENAME_FAILS", "1")
-            .args(["run", "s.toml", "--backend", "cpu", "--quiet", "--out", "mnt"])
+            .args([
+                "run",
+                "s.toml",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--out",
+                "mnt",
+            ])
             .output()
             .unwrap()
     };
     let err = refused(&out, &["name a folder inside it", "mnt/run"]);
     assert!(
-        err.contains(if mounted { "is a mount point" } else { "cannot be renamed" }),
+        err.contains(if mounted {
+            "is a mount point"
+        } else {
+            "cannot be renamed"
+        }),
         "{err}"
     );
     if mounted {
@@ -471,21 +593,36 @@ fn r8_a_summary_file_that_cannot_be_written_is_found_before_flying() {
     let out = fly(
         d,
         "out",
-        &["--require", "outcomes.completed >= 100", "--summary-to", "/nonexistent/s.md"],
+        &[
+            "--require",
+            "outcomes.completed >= 100",
+            "--summary-to",
+            "/nonexistent/s.md",
+        ],
     );
     refused(&out, &["--summary-to", "/nonexistent", "does not exist"]);
     assert!(!d.join("out").exists());
     std::fs::create_dir(d.join("adir")).unwrap();
-    refused(&fly(d, "out", &["--summary-to", "adir"]), &["not a regular file"]);
+    refused(
+        &fly(d, "out", &["--summary-to", "adir"]),
+        &["not a regular file"],
+    );
     // A writable one: the failing gate is the answer (exit 1), the summary written.
     let out = fly(
         d,
         "out",
-        &["--require", "outcomes.completed >= 100", "--summary-to", "s.md"],
+        &[
+            "--require",
+            "outcomes.completed >= 100",
+            "--summary-to",
+            "s.md",
+        ],
     );
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("FAIL"), "{}", stderr(&out));
-    assert!(std::fs::read_to_string(d.join("s.md")).unwrap().contains("success"));
+    assert!(std::fs::read_to_string(d.join("s.md"))
+        .unwrap()
+        .contains("success"));
 }
 
 #[test]
@@ -498,7 +635,16 @@ fn r12_r13_a_closed_stderr_and_the_umask_are_respected() {
     for (gate, code) in [("success.p >= 0", 0), ("outcomes.completed >= 100", 1)] {
         let mut child = skysail()
             .current_dir(d)
-            .args(["run", "s.toml", "--backend", "cpu", "--out", "out", "--require", gate])
+            .args([
+                "run",
+                "s.toml",
+                "--backend",
+                "cpu",
+                "--out",
+                "out",
+                "--require",
+                gate,
+            ])
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
             .spawn()
@@ -522,7 +668,11 @@ fn r12_r13_a_closed_stderr_and_the_umask_are_respected() {
         assert_success(&out);
         for f in ["summary.json", "trajectories.csv", ".skysail", "index.html"] {
             let m = std::fs::metadata(d.join(format!("u{umask}/{f}"))).unwrap();
-            assert_eq!(m.permissions().mode() & 0o777, mode, "{f} under umask {umask}");
+            assert_eq!(
+                m.permissions().mode() & 0o777,
+                mode,
+                "{f} under umask {umask}"
+            );
         }
     }
 }
@@ -535,7 +685,10 @@ fn r14_record_rows_and_headers_are_read_as_written() {
     let e = parse(&format!("{head}0,3,5,\n600,3,5,55,\n"), "r.csv", None)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("line 3: has 5 fields where the header names 4 columns"), "{e}");
+    assert!(
+        e.contains("line 3: has 5 fields where the header names 4 columns"),
+        "{e}"
+    );
     let e = parse(
         "time_s,speed_mps,from_deg,speed_mps\n0,3,5,4\n",
         "r.csv",
@@ -608,9 +761,19 @@ fn r17_r18_messages_inputs_and_paths() {
     };
     assert_eq!(status.code(), Some(2));
     // Numbers in messages: at most 12 significant digits.
-    std::fs::write(d.join("big.toml"), SMALL.replace("duration_s = 120.0", "duration_s = 1e300")).unwrap();
-    let err = refused(&run_in(d, &["run", "big.toml", "--backend", "cpu"]), &["mission.duration_s"]);
-    assert!(err.contains("1e300") && !err.contains("000000000000000"), "{err}");
+    std::fs::write(
+        d.join("big.toml"),
+        SMALL.replace("duration_s = 120.0", "duration_s = 1e300"),
+    )
+    .unwrap();
+    let err = refused(
+        &run_in(d, &["run", "big.toml", "--backend", "cpu"]),
+        &["mission.duration_s"],
+    );
+    assert!(
+        err.contains("1e300") && !err.contains("000000000000000"),
+        "{err}"
+    );
     // `y/../c2` with `y` missing is `c2`, and shares c2's lock.
     assert_success(&fly(d, "y/../c2", &[]));
     assert!(d.join("c2/summary.json").exists() && !d.join("y").exists());
@@ -634,12 +797,25 @@ fn r17_r18_messages_inputs_and_paths() {
     let out = optimize(d, &[]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(
-        stderr(&out).contains("no design gave the objective `metrics_tether.max_tension_n.max` a value"),
+        stderr(&out)
+            .contains("no design gave the objective `metrics_tether.max_tension_n.max` a value"),
         "{}",
         stderr(&out)
     );
     // One trajectory is one trajectory.
-    let one = run_in(d, &["run", "s.toml", "--backend", "cpu", "--trajectories", "1", "--out", "one"]);
+    let one = run_in(
+        d,
+        &[
+            "run",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "--trajectories",
+            "1",
+            "--out",
+            "one",
+        ],
+    );
     assert_success(&one);
     let all = format!("{}{}", String::from_utf8_lossy(&one.stdout), stderr(&one));
     assert!(!all.contains("1 trajectories"), "{all}");
@@ -661,7 +837,17 @@ fn r11_long_traces_are_counted_on_disk_and_read_back_as_a_sample() {
             ),
     )
     .unwrap();
-    let args = ["run", "long.toml", "--backend", "cpu", "--quiet", "--trace", "2", "--out", "long"];
+    let args = [
+        "run",
+        "long.toml",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--trace",
+        "2",
+        "--out",
+        "long",
+    ];
     // On a file system with too little space: refused before flying.
     let out = skysail()
         .current_dir(d)
@@ -687,7 +873,11 @@ fn r11_long_traces_are_counted_on_disk_and_read_back_as_a_sample() {
     .unwrap();
     let full = skysail::report::data::read_trace(&d.join("long/traces/trace-0.csv")).unwrap();
     assert_eq!(full.len(), 72_001);
-    assert_eq!(sampled.len(), 72_001, "under the figure's budget: every row");
+    assert_eq!(
+        sampled.len(),
+        72_001,
+        "under the figure's budget: every row"
+    );
     let few = skysail::report::data::read_trace_sampled(&d.join("long/traces/trace-0.csv"), 1000)
         .unwrap();
     assert!(few.len() <= 1001 && few.len() >= 900, "{}", few.len());

@@ -115,7 +115,10 @@ fn empty_and_own_folders_are_replaced() {
     // to it is in the way (tests/suite/ownership.rs), and once moved out the
     // folder is replaced.
     std::fs::write(d.join("empty/notes.txt"), "x").unwrap();
-    refused(&fly(d, "empty", &["--seed", "5"]), "notes.txt (not written by skysail)");
+    refused(
+        &fly(d, "empty", &["--seed", "5"]),
+        "notes.txt (not written by skysail)",
+    );
     std::fs::remove_file(d.join("empty/notes.txt")).unwrap();
     assert_success(&fly(d, "empty", &["--seed", "5"]));
     // merge and report write the marker too; a study's folder and cases too.

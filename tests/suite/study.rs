@@ -324,7 +324,9 @@ fn resume_refuses_a_changed_case_and_recomputes_it_once_moved_out() {
         let err = String::from_utf8_lossy(&refused.stderr);
         assert_eq!(refused.status.code(), Some(2), "{err}");
         assert!(
-            err.contains(&format!("cases/c01-q=0.3/{file} (changed since skysail wrote it)")),
+            err.contains(&format!(
+                "cases/c01-q=0.3/{file} (changed since skysail wrote it)"
+            )),
             "{err}"
         );
         assert_eq!(crate::snapshot(&tmp.path().join("out")), before);

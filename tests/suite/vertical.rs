@@ -3,7 +3,8 @@
 //! massless line (tan e = FL / D) and on a heavy one (Irvine's elastic
 //! catenary: radius, height and both end tensions), the vertical
 //! oscillation on a taut line, buoyancy control within and beyond its
-//! authority with its energy, and free flight untouched by it.
+//! authority with its energy by direction, the hold's band in steady wind,
+//! and free flight untouched by it.
 
 use crate::SMALL;
 use skysail::model::aero::{self, GridSpec};
@@ -281,7 +282,8 @@ fn buoyancy_control_holds_the_altitude_within_its_authority_and_counts_its_energ
     use skysail::engine::{cpu::CpuEngine, Engine};
     let run = tethered(
         "free_lift_n = 20.0\n",
-        "min_free_lift_n = -50.0\nmax_free_lift_n = 150.0\nrate_n_per_s = 10.0\ncost_j_per_n = 50.0\n",
+        "min_free_lift_n = -50.0\nmax_free_lift_n = 150.0\nrate_n_per_s = 10.0\n\
+         raise_j_per_n = 20.0\nlower_j_per_n = 50.0\n",
     );
     let out = CpuEngine::default().run(&run.plan, 2, &|_| {}).unwrap();
     // The same aerostat without the control rides where its balance puts it.
@@ -330,21 +332,147 @@ fn buoyancy_control_holds_the_altitude_within_its_authority_and_counts_its_energ
         assert!(v.min_free_lift_n >= -50.0 && v.max_free_lift_n <= 150.0);
         assert!(v.buoyancy_energy_j > 0.0 && r.energy_j > v.buoyancy_energy_j);
     }
-    // The energy is the documented cost times the free lift changed.
+    // The energy is each direction's law times the free lift moved that
+    // way: 20 J per newton gained, 50 per newton lost.
     for (id, trace) in &out.traces {
-        let changed: f64 = trace
-            .windows(2)
-            .map(|w| (w[1].free_lift_n.unwrap() - w[0].free_lift_n.unwrap()).abs())
-            .sum();
+        let (mut up, mut down) = (0.0, 0.0);
+        for w in trace.windows(2) {
+            let d = w[1].free_lift_n.unwrap() - w[0].free_lift_n.unwrap();
+            if d > 0.0 {
+                up += d;
+            } else {
+                down -= d;
+            }
+        }
         let e = out.results[*id as usize]
             .vertical
             .unwrap()
             .buoyancy_energy_j;
         assert!(
-            (e - 50.0 * changed).abs() < 1e-4 * e,
-            "trajectory {id}: {e} J against 50 J/N x {changed} N"
+            up > 1.0 && down > 1.0,
+            "trajectory {id}: {up} N up, {down} N down"
+        );
+        assert!(
+            (e - (20.0 * up + 50.0 * down)).abs() < 1e-4 * e,
+            "trajectory {id}: {e} J against 20 J/N x {up} N + 50 J/N x {down} N"
         );
     }
+}
+
+/// The hold of `band` m flown for 1200 s on a heavy line in a steady
+/// 5 m/s westerly, the aerostat settled over a fixed point (its heading
+/// held), from a free lift `trim` N away from the line's pull: the
+/// buoyancy energy at 50 J per newton either way, J, the free lift the line
+/// needs, N, and the largest altitude error, m.
+fn steady_hold(band: f64, trim: f64) -> (f64, f64, f64) {
+    use skysail::model::vertical::{buoyancy_command, buoyancy_energy, buoyancy_lift};
+    let (w, l0, ea) = (0.066, 160.0, 5e4);
+    // Settled first with the free lift fixed at 20 N: its altitude and the
+    // line's pull down there.
+    let (d, b) = body(20.0);
+    let table = aero::builtin_table(&d, 1.225, &GridSpec::default()).lookup_at_density(RHO);
+    let arm = 3.75;
+    let tp = line(arm, w, ea, 300.0);
+    let wind = V2::new(5.0, 0.0);
+    let start = State {
+        pos: V2::new(100.0, 0.0),
+        heading: std::f64::consts::PI,
+        z: 100.0,
+        ..Default::default()
+    };
+    let mut s = fly(
+        &tp,
+        &balance(20.0),
+        &b,
+        l0,
+        start,
+        wind,
+        60_000,
+        0.02,
+        |_, _| {},
+    );
+    let target = s.z;
+    let ts0 = TetherStep {
+        l0,
+        lift: 20.0,
+        ..TetherStep::default()
+    };
+    let need = tether_force(&tp, &ts0, &s, wind, 0.0).pull_down;
+    let m = MassProps::new(&d, RHO, 20.0);
+    let (m_z, omega, dt, period) = (m.mass_kg + m.added_lateral_kg, 0.1, 0.05, 0.1);
+    let vp = VerticalParams {
+        control: true,
+        lift_min: 0.0,
+        lift_max: 80.0,
+        lift_step: 5.0 * dt,
+        cost_raise: 50.0,
+        cost_lower: 50.0,
+        k_p: m_z * omega * omega,
+        k_d: 2.0 * m_z * omega,
+        ff_gain: 1.0 - (-omega * period).exp(),
+        deadband: 0.5,
+        band,
+        lead: 1.0 / omega,
+        target,
+        ..balance(need + trim)
+    };
+    let (mut lift, mut ff, mut cmd, mut awake) = (need + trim, need, need + trim, true);
+    let (mut energy, mut worst) = (0.0, 0.0f64);
+    let heading = s.heading;
+    for k in 0..24_000 {
+        let ts = TetherStep {
+            l0,
+            lift,
+            ..TetherStep::default()
+        };
+        if k % 2 == 0 {
+            let pull = tether_force(&tp, &ts, &s, wind, 0.0).pull_down;
+            (cmd, awake) = buoyancy_command(&vp, &s, pull, ff, awake);
+            ff = cmd;
+        }
+        let next = buoyancy_lift(&vp, lift, cmd);
+        let ts = TetherStep { lift: next, ..ts };
+        s = rk4_step(
+            &table,
+            &b,
+            &s,
+            &Controls::default(),
+            wind,
+            wind,
+            dt,
+            &tp,
+            &vp,
+            &ts,
+        )
+        .0;
+        s.heading = heading;
+        s.yaw_rate = 0.0;
+        energy += buoyancy_energy(&vp, lift, next);
+        lift = next;
+        worst = worst.max((s.z - target).abs());
+    }
+    (energy, need, worst)
+}
+
+#[test]
+fn in_steady_wind_the_hold_keeps_its_band_without_hunting() {
+    // Started 10 N above the line's pull: the trim costs 10 N x 50 J/N,
+    // and with the band nothing more (within the deadband's last step):
+    // 550 J, less than 1 % of the tethered sweep's median mission
+    // (67.5 kJ, docs/tethered.md).
+    let (held, need, worst) = steady_hold(2.0, 10.0);
+    assert!(
+        held <= 50.0 * (10.0 + 1.0),
+        "{held} J to hold {need} N of pull"
+    );
+    assert!(worst <= 2.5, "altitude {worst} m off");
+    // Awake throughout (no band), the loop answers its own deadband's
+    // steps for the whole 1200 s.
+    let (hunting, _, _) = steady_hold(0.0, 10.0);
+    assert!(
+        hunting > 2.0 * held,
+        "{hunting} J hunting, {held} J with the band"
+    );
 }
 
 #[test]

@@ -103,18 +103,22 @@ pub struct Params {
     pub v_lift_min: f32,
     pub v_lift_max: f32,
     pub v_lift_step: f32,
-    pub v_cost: f32,
+    pub v_cost_raise: f32,
     pub v_k_p: f32,
     pub v_k_d: f32,
     pub t_ceiling_lift: f32,
     pub v_ff_gain: f32,
     pub v_deadband: f32,
+    pub v_cost_lower: f32,
+    pub v_band: f32,
+    pub v_lead: f32,
     /// Invocations of the flight kernel (`fly`), each flying the chunk's
     /// trajectories one after another from the work queue.
     pub n_slots: u32,
     pub pad3: f32,
+    pub pad4: f32,
 }
-const _: () = assert!(std::mem::size_of::<Params>() == 352);
+const _: () = assert!(std::mem::size_of::<Params>() == 368);
 
 /// Per-trajectory constants: the wind's (`WindParams`), the body's
 /// (`Body`) and the controller's that vary by trajectory.
@@ -265,6 +269,8 @@ pub const FLAG_SATURATED: u32 = 8;
 pub const FLAG_ABANDONED: u32 = 16;
 /// The tether's pull exceeded the free lift.
 pub const FLAG_PULLED_DOWN: u32 = 32;
+/// Not an ending: the buoyancy control's hold is awake (`Flight::hold_awake`).
+pub const FLAG_HOLD_AWAKE: u32 = 64;
 
 /// One path segment.
 #[repr(C)]
@@ -356,12 +362,15 @@ impl Params {
             v_lift_min: ctx.vertical.lift_min,
             v_lift_max: ctx.vertical.lift_max,
             v_lift_step: ctx.vertical.lift_step,
-            v_cost: ctx.vertical.cost,
+            v_cost_raise: ctx.vertical.cost_raise,
             v_k_p: ctx.vertical.k_p,
             v_k_d: ctx.vertical.k_d,
             t_ceiling_lift: ctx.tether.ceiling_lift,
             v_ff_gain: ctx.vertical.ff_gain,
             v_deadband: ctx.vertical.deadband,
+            v_cost_lower: ctx.vertical.cost_lower,
+            v_band: ctx.vertical.band,
+            v_lead: ctx.vertical.lead,
             window: ctx.path.window,
             total_length: ctx.path.total_length,
             bound_x0: ctx.bounds[0],

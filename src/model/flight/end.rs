@@ -14,7 +14,7 @@ use crate::model::result::{
     summarize, Accumulated, FlightResult, Outcome, TetherAccumulated, TraceRow, VerticalAccumulated,
 };
 use crate::model::tether::{tension_bin, tension_quantile, tether_force, winch_power};
-use crate::model::vertical::{elevation_bin, elevation_quantile};
+use crate::model::vertical::{buoyancy_energy, elevation_bin, elevation_quantile};
 
 /// Adds 1 to the counters of the trajectories where `m` holds.
 #[inline(always)]
@@ -130,7 +130,7 @@ pub fn step_end<T: Num>(
         f.max_alt_e = T::select(go, f.max_alt_e.max(e1.abs()), f.max_alt_e);
         f.min_alt = T::select(go, f.min_alt.min(next.z), f.min_alt);
         if vp.control {
-            let e_b = T::splat(vp.cost) * (ts.lift - f.lift).abs();
+            let e_b = buoyancy_energy(vp, f.lift, ts.lift);
             f.buoyancy_energy.add_where(e_b, go);
             f.energy.add_where(e_b, go);
             f.work.add_where(e_b, go);

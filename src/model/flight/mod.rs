@@ -210,8 +210,10 @@ pub struct Flight<T: Num> {
     /// lift's extremes, N, and the buoyancy control's energy, J.
     pub lift: T,
     pub lift_cmd: T,
-    /// The buoyancy control's filtered command before its range, N.
+    /// The buoyancy control's filtered command before its range, N, and
+    /// whether its hold is awake (`vertical::buoyancy_command`).
     pub lift_ff: T,
+    pub hold_awake: T::Mask,
     pub wz0: T,
     pub elevation: T,
     pub alt_e2: Kahan<T>,
@@ -399,6 +401,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         lift: vp.lift,
         lift_cmd: vp.lift,
         lift_ff,
+        hold_awake: true,
         wz0,
         elevation,
         alt_e2: Kahan::default(),
@@ -530,9 +533,10 @@ pub fn step_guide<T: Num>(
     }
     let vp = &ctx.vertical;
     if vp.control {
-        let cmd = buoyancy_command(vp, &f.s, line.pull_down, f.lift_ff);
+        let (cmd, awake) = buoyancy_command(vp, &f.s, line.pull_down, f.lift_ff, f.hold_awake);
         f.lift_cmd = T::select(m, cmd, f.lift_cmd);
         f.lift_ff = T::select(m, cmd, f.lift_ff);
+        f.hold_awake = Mask::select(m, awake, f.hold_awake);
     }
     a
 }

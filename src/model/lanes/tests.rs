@@ -298,6 +298,7 @@ fn flight_of(x: &[u32], lane: usize) -> Flight<f32> {
         lift: r(),
         lift_cmd: r(),
         lift_ff: r(),
+        hold_awake: n() % 2 == 1,
         wz0: r(),
         elevation: r(),
         alt_e2: kahan(),

@@ -211,6 +211,45 @@ pub fn vertical(
                     format!("must hold the design's free lift {free_lift_n} N"),
                 ));
             }
+            let (raise, lower) = match (b.cost_j_per_n, b.raise_j_per_n, b.lower_j_per_n) {
+                (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                    return Err(c.fail(
+                        "aerostat.vertical.buoyancy.cost_j_per_n",
+                        "given with raise_j_per_n or lower_j_per_n",
+                        "sets both directions at once: give it alone, or the two directions",
+                    ))
+                }
+                (Some(both), None, None) => (both, both),
+                (None, r, l) => (
+                    r.unwrap_or(crate::model::vertical::RAISE_J_PER_N),
+                    l.unwrap_or(crate::model::vertical::LOWER_J_PER_N),
+                ),
+            };
+            let field = |name: &str| format!("aerostat.vertical.buoyancy.{name}");
+            let raise_name = if b.cost_j_per_n.is_some() {
+                "cost_j_per_n"
+            } else {
+                "raise_j_per_n"
+            };
+            let raise = c.range(&field(raise_name), raise, -1e6, 1e6, false, "J/N")?;
+            let lower_name = if b.cost_j_per_n.is_some() {
+                "cost_j_per_n"
+            } else {
+                "lower_j_per_n"
+            };
+            let lower = c.range(&field(lower_name), lower, -1e6, 1e6, false, "J/N")?;
+            if raise + lower < 0.0 {
+                return Err(c.fail(
+                    "aerostat.vertical.buoyancy",
+                    format!(
+                        "raise_j_per_n = {} and lower_j_per_n = {}",
+                        crate::input::number(raise),
+                        crate::input::number(lower)
+                    ),
+                    "their sum must not be negative: raising and lowering a newton again \
+                     would give energy for nothing",
+                ));
+            }
             Some(Buoyancy {
                 min_free_lift_n: min,
                 max_free_lift_n: max,
@@ -221,14 +260,8 @@ pub fn vertical(
                     1e5,
                     "N/s",
                 )?,
-                cost_j_per_n: c.range(
-                    "aerostat.vertical.buoyancy.cost_j_per_n",
-                    b.cost_j_per_n,
-                    0.0,
-                    1e6,
-                    false,
-                    "J/N",
-                )?,
+                raise_j_per_n: raise,
+                lower_j_per_n: lower,
                 hold_frequency_rad_s: c.positive(
                     "aerostat.vertical.buoyancy.hold_frequency_rad_s",
                     b.hold_frequency_rad_s,
@@ -243,6 +276,17 @@ pub fn vertical(
                     1e4,
                     false,
                     "N",
+                )?,
+                band_m: c.range(
+                    "aerostat.vertical.buoyancy.band_m",
+                    b.band_m,
+                    0.0,
+                    0.5 * (h - floor_m),
+                    false,
+                    &format!(
+                        "m (at most half the {} m between the floor and the flight altitude)",
+                        crate::input::number(h - floor_m)
+                    ),
                 )?,
             })
         }
