@@ -78,6 +78,7 @@ result compare-sail-size compare.json compare \
     "$work/sail-size/cases/c06-sail_scale=1.5-climate=moderate"
 result q-tradeoff study.json sweep scenarios/studies/q-tradeoff.toml --backend cpu
 result free-vs-tethered study.json sweep scenarios/studies/free-vs-tethered.toml --backend cpu
+result buoyancy-law study.json sweep scenarios/studies/buoyancy-law.toml --backend cpu
 for study in tethered-modes towed-modes; do
     flown $study sweep scenarios/studies/$study.toml --backend cpu
     for mode in combined sail engines; do
