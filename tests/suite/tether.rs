@@ -840,3 +840,71 @@ fn a_pulled_down_trajectory_ends_on_the_step_that_pulls_it_down() {
         }
     }
 }
+
+/// The tethered sweep in a steady light westerly (2 m/s, no turbulence,
+/// gusts or drift), `n` trajectories, each engine good for `thrust` N.
+fn light_sweep(thrust: f64, n: u32) -> skysail::scenario::Run {
+    let text =
+        std::fs::read_to_string(crate::root().join("scenarios/tethered-sweep.toml")).unwrap();
+    let mut doc: toml_edit::DocumentMut = text.parse().unwrap();
+    let wind = doc["wind"].as_table_mut().unwrap();
+    wind.remove("drift");
+    wind.remove("gusts");
+    wind["speed"] = toml_edit::table();
+    wind["speed"]["distribution"] = toml_edit::value("fixed");
+    wind["speed"]["speed_mps"] = toml_edit::value(2.0);
+    wind["direction"] = toml_edit::table();
+    wind["direction"]["distribution"] = toml_edit::value("fixed");
+    wind["direction"]["from_deg"] = toml_edit::value(270.0);
+    wind["turbulence"] = toml_edit::table();
+    wind["turbulence"]["model"] = toml_edit::value("none");
+    doc["aerostat"]["engines"]["max_thrust_n"] = toml_edit::value(thrust);
+    scenario::from_str(
+        &doc.to_string(),
+        "tethered-sweep.toml",
+        Path::new("."),
+        &Overrides {
+            trajectories: Some(n),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn in_light_wind_the_engines_push_the_aerostat_out_against_a_heavy_line() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    use skysail::model::flight::Outcome;
+    // In 2 m/s the 6.8 g/m line pulls the aerostat in with more than the
+    // hull's drag pushes it out (MODEL.md section 17: about 17 N at 220 m
+    // against 2 N): the engines must push, and with 80 N each they can.
+    // Planned on the winch's 5 N floor instead of the pull the sagging line
+    // keeps, the controller stalled here until the mission was abandoned.
+    let able = CpuEngine::default()
+        .run(&light_sweep(80.0, 4).plan, 0, &|_| {})
+        .unwrap();
+    for r in &able.results {
+        assert_eq!(r.outcome, Outcome::Completed, "trajectory {}: {r:?}", r.id);
+        assert!(
+            r.saturated_frac < 0.05,
+            "trajectory {}: {}",
+            r.id,
+            r.saturated_frac
+        );
+    }
+    // With 5 N each the push the line needs is beyond the engines: no
+    // mission completes, and each failure flies most of its steps at the
+    // engines' limit.
+    let weak = CpuEngine::default()
+        .run(&light_sweep(5.0, 4).plan, 0, &|_| {})
+        .unwrap();
+    for r in &weak.results {
+        assert_ne!(r.outcome, Outcome::Completed, "trajectory {}", r.id);
+        assert!(
+            r.saturated_frac > 0.5,
+            "trajectory {}: {}",
+            r.id,
+            r.saturated_frac
+        );
+    }
+}
