@@ -2,7 +2,8 @@
 //! catenary solve against Irvine's equations, the static elevation on a
 //! massless line (tan e = FL / D) and on a heavy one (Irvine's elastic
 //! catenary: radius, height and both end tensions), the vertical
-//! oscillation on a taut line, buoyancy control within and beyond its
+//! oscillation on a taut line, the lumped line drag against the line
+//! solved along its own shape, buoyancy control within and beyond its
 //! authority with its energy by direction, the hold's band in steady wind,
 //! and free flight untouched by it.
 
@@ -556,4 +557,127 @@ fn free_flight_is_untouched_by_the_vertical_balance_code() {
     .unwrap();
     let c = CpuEngine::default().run(&on.plan, 0, &|_| {}).unwrap();
     assert!(c.results.iter().all(|r| r.vertical.is_some()));
+}
+
+/// The line's equilibrium under its weight and its drag along its own
+/// shape, solved here by shooting: a line of unstretched length `l0` (m),
+/// weight `w` (N/m), stiffness `ea` (N) and drag `k` (0.5 rho C_d d, kg/m^2)
+/// in a uniform horizontal wind `u` (m/s), from an anchor at the origin to
+/// an upper end held at (`span`, `rise`). Returns the force the line puts on
+/// the upper end (horizontal, vertical), N.
+fn line_along_its_shape(
+    span: f64,
+    rise: f64,
+    l0: f64,
+    w: f64,
+    ea: f64,
+    k: f64,
+    u: f64,
+) -> (f64, f64) {
+    const STEPS: usize = 4000;
+    // d(x, z, Tx, Tz)/ds along the unstretched length from the anchor; T
+    // the tension the part above exerts, along the tangent.
+    let rate = |y: [f64; 4]| {
+        let t = y[2].hypot(y[3]);
+        let (tx, tz) = (y[2] / t, y[3] / t);
+        let stretch = 1.0 + t / ea;
+        // The wind's part normal to the tangent, and its drag per length.
+        let (vx, vz) = (u - u * tx * tx, -u * tx * tz);
+        let vn = vx.hypot(vz);
+        [
+            tx * stretch,
+            tz * stretch,
+            -k * vn * vx * stretch,
+            -k * vn * vz * stretch + w,
+        ]
+    };
+    let end = |t0: [f64; 2]| {
+        let mut y = [0.0, 0.0, t0[0], t0[1]];
+        let ds = l0 / STEPS as f64;
+        for _ in 0..STEPS {
+            let add = |a: [f64; 4], b: [f64; 4], f: f64| {
+                std::array::from_fn::<f64, 4, _>(|i| a[i] + f * b[i])
+            };
+            let k1 = rate(y);
+            let k2 = rate(add(y, k1, 0.5 * ds));
+            let k3 = rate(add(y, k2, 0.5 * ds));
+            let k4 = rate(add(y, k3, ds));
+            y = std::array::from_fn(|i| {
+                y[i] + ds / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+        }
+        y
+    };
+    // Newton's method on the anchor's tension, from the weight-only
+    // catenary's.
+    let c = catenary::<f64>(span, rise, l0, w, ea);
+    let mut t0 = [c.h, c.v - w * l0];
+    for _ in 0..30 {
+        let y = end(t0);
+        let (fx, fz) = (y[0] - span, y[1] - rise);
+        if fx.abs().max(fz.abs()) < 1e-9 * l0 {
+            break;
+        }
+        let d = 1e-6 * (t0[0].abs() + t0[1].abs());
+        let yh = end([t0[0] + d, t0[1]]);
+        let yv = end([t0[0], t0[1] + d]);
+        let (a, b) = ((yh[0] - y[0]) / d, (yv[0] - y[0]) / d);
+        let (cc, dd) = ((yh[1] - y[1]) / d, (yv[1] - y[1]) / d);
+        let det = a * dd - b * cc;
+        t0[0] -= (dd * fx - b * fz) / det;
+        t0[1] -= (a * fz - cc * fx) / det;
+    }
+    let y = end(t0);
+    assert!(
+        (y[0] - span).abs() < 1e-6 && (y[1] - rise).abs() < 1e-6,
+        "shooting did not close: {y:?}"
+    );
+    (-y[2], -y[3])
+}
+
+#[test]
+fn the_lumped_line_drag_is_within_its_stated_error_of_the_drag_along_the_line() {
+    // The bundled 2.5 mm polyester line (6.8 g/m, EA 5e4 N, C_d 1.1), its
+    // upper end 100 m up and 150 or 250 m out, nearly taut (0.3 and 0.6 m
+    // of slack against the chord), in 4, 6 and 8 m/s: the lumped form (the
+    // catenary of the weight alone, half the drag along the chord at the
+    // aerostat) against the line solved along its own shape at the same
+    // ends and length. The drag bows a nearly taut line, which then pulls
+    // harder: docs/model.md, "Tether", states these errors.
+    let (w, ea, k) = (0.0068 * 9.80665, 5e4, 0.5 * RHO * 1.1 * 0.0025);
+    let mut tp = line(0.0, w, ea, 0.0);
+    tp.drag_k = k;
+    // Without wind the shooting gives Irvine's catenary.
+    let c = catenary::<f64>(150.0, 100.0, 180.0, w, ea);
+    let (fx, fz) = line_along_its_shape(150.0, 100.0, 180.0, w, ea, k, 0.0);
+    assert!((fx + c.h).abs() < 1e-6 * c.h && (fz + c.v).abs() < 1e-6 * c.h);
+    // The largest relative error of the pull on the aerostat at 4, 6, 8 m/s.
+    let bound = [0.045, 0.09, 0.15];
+    for (span, extra) in [(150.0, 0.3), (250.0, 0.6)] {
+        let l0 = f64::hypot(span, 100.0) - extra;
+        let mut last = 0.0;
+        for (u, most) in [4.0, 6.0, 8.0].into_iter().zip(bound) {
+            let s = State {
+                pos: V2::new(span, 0.0),
+                heading: std::f64::consts::PI,
+                z: 100.0,
+                ..Default::default()
+            };
+            let ts = TetherStep {
+                l0,
+                ..TetherStep::default()
+            };
+            let load = tether_force(&tp, &ts, &s, V2::new(u, 0.0), 0.0);
+            let (fx, fz) = line_along_its_shape(span, 100.0, l0, w, ea, k, u);
+            let error = (load.force.x - fx).hypot(-load.pull_down - fz) / fx.hypot(fz);
+            assert!(
+                error <= most && error > last,
+                "{span} m out, {u} m/s: {:.1} % (at most {:.1} %, above {:.1} % at the lighter wind)",
+                100.0 * error,
+                100.0 * most,
+                100.0 * last
+            );
+            last = error;
+        }
+    }
 }
