@@ -225,19 +225,24 @@ pub fn vertical(
                     l.unwrap_or(crate::model::vertical::LOWER_J_PER_N),
                 ),
             };
-            let field = |name: &str| format!("aerostat.vertical.buoyancy.{name}");
-            let raise_name = if b.cost_j_per_n.is_some() {
-                "cost_j_per_n"
-            } else {
-                "raise_j_per_n"
+            // Each direction's energy, named as the file gave it.
+            let law = |direction: &str, v: f64| {
+                let name = if b.cost_j_per_n.is_some() {
+                    "cost_j_per_n"
+                } else {
+                    direction
+                };
+                c.range(
+                    &format!("aerostat.vertical.buoyancy.{name}"),
+                    v,
+                    -1e6,
+                    1e6,
+                    false,
+                    "J/N",
+                )
             };
-            let raise = c.range(&field(raise_name), raise, -1e6, 1e6, false, "J/N")?;
-            let lower_name = if b.cost_j_per_n.is_some() {
-                "cost_j_per_n"
-            } else {
-                "lower_j_per_n"
-            };
-            let lower = c.range(&field(lower_name), lower, -1e6, 1e6, false, "J/N")?;
+            let raise = law("raise_j_per_n", raise)?;
+            let lower = law("lower_j_per_n", lower)?;
             if raise + lower < 0.0 {
                 return Err(c.fail(
                     "aerostat.vertical.buoyancy",
