@@ -662,8 +662,14 @@ fn bundled(name: &str, mode: &str, duration: f64, n: u32) -> skysail::scenario::
         .unwrap()
         .replace("duration_s = 1200.0", &format!("duration_s = {duration}"))
         .replace("mode = \"combined\"", &format!("mode = \"{mode}\""));
+    with_trajectories(&text, name, n)
+}
+
+/// The scenario `text` (a bundled file `name`, edited) with `n`
+/// trajectories.
+fn with_trajectories(text: &str, name: &str, n: u32) -> skysail::scenario::Run {
     scenario::from_str(
-        &text,
+        text,
         &format!("{name}.toml"),
         Path::new("."),
         &Overrides {
@@ -859,16 +865,7 @@ fn light_sweep(thrust: f64, n: u32) -> skysail::scenario::Run {
     wind["turbulence"] = toml_edit::table();
     wind["turbulence"]["model"] = toml_edit::value("none");
     doc["aerostat"]["engines"]["max_thrust_n"] = toml_edit::value(thrust);
-    scenario::from_str(
-        &doc.to_string(),
-        "tethered-sweep.toml",
-        Path::new("."),
-        &Overrides {
-            trajectories: Some(n),
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    with_trajectories(&doc.to_string(), "tethered-sweep", n)
 }
 
 #[test]
