@@ -1,12 +1,8 @@
 //! Bad input: exit status 2, one clear message, no panic, nothing clobbered.
 
-use crate::{root, skysail, SMALL};
+use crate::{root, run_in, skysail, SMALL};
 use std::path::Path;
 use std::process::Output;
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    skysail().current_dir(dir).args(args).output().unwrap()
-}
 
 fn assert_fails(out: &Output, needles: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);

@@ -4,7 +4,7 @@
 //! panics or aborts, never writes NaN or inf, and a failed run leaves the
 //! previous output folder byte for byte as it was.
 
-use crate::{root, skysail, snapshot};
+use crate::{quiet_cpu, root, skysail, snapshot};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
@@ -108,15 +108,7 @@ fn mutated_inputs_exit_cleanly_and_never_corrupt_outputs() {
     std::fs::write(dir.join("good.toml"), toml::to_string(&bases[0]).unwrap()).unwrap();
     let good = skysail()
         .current_dir(dir)
-        .args([
-            "run",
-            "good.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "out",
-        ])
+        .args(quiet_cpu("run", "good.toml", "out"))
         .output()
         .unwrap();
     crate::assert_success(&good);
@@ -213,15 +205,7 @@ fn mutated_inputs_exit_cleanly_and_never_corrupt_outputs() {
             std::fs::write(dir.join("study.toml"), toml::to_string(&d).unwrap()).unwrap();
             let out = skysail()
                 .current_dir(dir)
-                .args([
-                    "sweep",
-                    "study.toml",
-                    "--backend",
-                    "cpu",
-                    "--quiet",
-                    "--out",
-                    "study",
-                ])
+                .args(quiet_cpu("sweep", "study.toml", "study"))
                 .output()
                 .unwrap();
             assert_clean_exit(&out, &format!("study with {p} mutated ({k})"));
@@ -387,15 +371,7 @@ fn mutated_records_campaigns_tethers_gates_and_shards_exit_cleanly() {
                 }
                 std::fs::write(dir.join(name), l.join("\n") + "\n").unwrap();
                 let what = format!("{name} edited by {e:?}");
-                let out = run_quiet(&[
-                    "run",
-                    "m.toml",
-                    "--backend",
-                    "cpu",
-                    "--quiet",
-                    "--out",
-                    "rec",
-                ]);
+                let out = run_quiet(&quiet_cpu("run", "m.toml", "rec"));
                 assert_clean_and_quiet(&out, &what);
                 count(name, out.status.success());
                 if out.status.success() {
@@ -830,25 +806,9 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
             ),
             |(command, picks)| {
                 let mut args: Vec<&str> = if command == 0 {
-                    vec![
-                        "optimize",
-                        "opt.toml",
-                        "--backend",
-                        "cpu",
-                        "--quiet",
-                        "--out",
-                        "o",
-                    ]
+                    quiet_cpu("optimize", "opt.toml", "o")
                 } else {
-                    vec![
-                        "sweep",
-                        "study.toml",
-                        "--backend",
-                        "cpu",
-                        "--quiet",
-                        "--out",
-                        "st",
-                    ]
+                    quiet_cpu("sweep", "study.toml", "st")
                 };
                 for p in &picks {
                     let pick: &&[&str] = p.get(flags);
@@ -1042,15 +1002,7 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
         .unwrap();
 
     // 5. Run folders with something added anywhere: refused, listed, kept.
-    crate::assert_success(&run(&[
-        "run",
-        "s.toml",
-        "--backend",
-        "cpu",
-        "--quiet",
-        "--out",
-        "r",
-    ]));
+    crate::assert_success(&run(&quiet_cpu("run", "s.toml", "r")));
     let folders: Vec<String> = {
         let mut f = vec![String::new()];
         for e in std::fs::read_dir(dir.join("r")).unwrap().flatten() {
@@ -1077,7 +1029,7 @@ fn mutated_searches_comparisons_and_folders_exit_cleanly() {
                     _ => std::os::unix::fs::symlink("/etc/hostname", &entry).unwrap(),
                 }
                 let before = snapshot(&dir.join("r"));
-                let out = run(&["run", "s.toml", "--backend", "cpu", "--quiet", "--out", "r"]);
+                let out = run(&quiet_cpu("run", "s.toml", "r"));
                 let what = format!("{} added", entry.display());
                 clean(&out, &what);
                 assert_eq!(out.status.code(), Some(2), "{what}: replaced");

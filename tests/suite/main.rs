@@ -50,6 +50,29 @@ pub fn root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `skysail ARGS` run in `dir`.
+pub fn run_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    skysail().current_dir(dir).args(args).output().unwrap()
+}
+
+/// The arguments of `skysail COMMAND FILE` on the CPU, quietly, into `out`.
+pub fn quiet_cpu<'a>(command: &'a str, file: &'a str, out: &'a str) -> Vec<&'a str> {
+    vec![command, file, "--backend", "cpu", "--quiet", "--out", out]
+}
+
+/// Writes `SMALL` with 8 trajectories, and `extra` after it, to `dir/s.toml`.
+pub fn small(dir: &std::path::Path, extra: &str) {
+    let text = SMALL.replace("trajectories = 64", "trajectories = 8");
+    std::fs::write(dir.join("s.toml"), format!("{text}\n{extra}")).unwrap();
+}
+
+/// Flies `s.toml` of `dir` on the CPU, quietly, into `out`, with `extra` flags.
+pub fn fly(dir: &std::path::Path, out: &str, extra: &[&str]) -> std::process::Output {
+    let mut args = quiet_cpu("run", "s.toml", out);
+    args.extend_from_slice(extra);
+    run_in(dir, &args)
+}
+
 /// Fails with the command's stderr unless it exited successfully.
 pub fn assert_success(out: &std::process::Output) {
     assert!(

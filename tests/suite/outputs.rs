@@ -1,7 +1,7 @@
 //! Output folders: one transaction per run, a lock against a second run,
 //! no stale files, and names that stay inside the folder the user named.
 
-use crate::{skysail, snapshot, SMALL};
+use crate::{quiet_cpu, skysail, snapshot, SMALL};
 use std::path::Path;
 
 fn scenario(dir: &Path, extra: &str) -> std::path::PathBuf {
@@ -379,15 +379,7 @@ fn a_study_is_locked_and_its_comparison_replaced_whole() {
     let sweep = || {
         skysail()
             .current_dir(tmp.path())
-            .args([
-                "sweep",
-                "study.toml",
-                "--backend",
-                "cpu",
-                "--quiet",
-                "--out",
-                "st",
-            ])
+            .args(quiet_cpu("sweep", "study.toml", "st"))
             .output()
             .unwrap()
     };

@@ -4,24 +4,9 @@
 //! optimisation budgets, job-array steps, records, flags) is checked
 //! before anything flies. One test per case of docs/safety.md's table.
 
-use crate::{assert_success, root, skysail, snapshot, SMALL};
+use crate::{assert_success, fly, quiet_cpu, root, run_in, skysail, small, snapshot, SMALL};
 use std::path::Path;
 use std::process::Output;
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    skysail().current_dir(dir).args(args).output().unwrap()
-}
-
-fn small(dir: &Path) {
-    let text = SMALL.replace("trajectories = 64", "trajectories = 8");
-    std::fs::write(dir.join("s.toml"), text).unwrap();
-}
-
-fn fly(dir: &Path, out: &str, extra: &[&str]) -> Output {
-    let mut args = vec!["run", "s.toml", "--backend", "cpu", "--quiet", "--out", out];
-    args.extend_from_slice(extra);
-    run_in(dir, &args)
-}
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
@@ -54,7 +39,7 @@ fn sha256(bytes: &[u8]) -> String {
 fn the_manifest_lists_every_file_and_refuses_any_change() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     assert_success(&fly(d, "out", &[]));
     let out = d.join("out");
     // Every file written, with its size and SHA-256; nothing else.
@@ -124,7 +109,7 @@ fn the_manifest_lists_every_file_and_refuses_any_change() {
 fn r1_notes_and_figures_added_to_finished_folders_are_kept() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     assert_success(&fly(d, "run", &[]));
     let run = d.join("run");
     std::fs::write(run.join("notes.md"), "# what I saw\n").unwrap();
@@ -156,20 +141,7 @@ fn r1_notes_and_figures_added_to_finished_folders_are_kept() {
         "base = \"s.toml\"\ntrajectories = 2\n[[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.1]\n",
     )
     .unwrap();
-    let sweep = |d: &Path| {
-        run_in(
-            d,
-            &[
-                "sweep",
-                "study.toml",
-                "--backend",
-                "cpu",
-                "--quiet",
-                "--out",
-                "st",
-            ],
-        )
-    };
+    let sweep = |d: &Path| run_in(d, &quiet_cpu("sweep", "study.toml", "st"));
     assert_success(&sweep(d));
     let st = d.join("st");
     std::fs::write(st.join("notes.md"), "study notes").unwrap();
@@ -194,7 +166,7 @@ fn r1_notes_and_figures_added_to_finished_folders_are_kept() {
 fn r2_a_copied_marker_proves_nothing_about_other_files() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     assert_success(&fly(d, "run", &[]));
     // `cp -a run/. paper/` into a thesis folder.
     let paper = d.join("paper");
@@ -239,7 +211,7 @@ fn r2_a_copied_marker_proves_nothing_about_other_files() {
 fn r3_r7_compare_reads_verified_runs_and_never_writes_over_one() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     assert_success(&fly(d, "a", &[]));
     assert_success(&fly(d, "b", &["--seed", "4"]));
     for out in ["a", "b", "."] {
@@ -308,15 +280,7 @@ const SPEED: &str =
     "[[variable]]\nname = \"speed\"\npath = \"control.speed_mps\"\nmin = 1.0\nmax = 3.0\n";
 
 fn optimize(dir: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "optimize",
-        "opt.toml",
-        "--backend",
-        "cpu",
-        "--quiet",
-        "--out",
-        "opt",
-    ];
+    let mut args = quiet_cpu("optimize", "opt.toml", "opt");
     args.extend_from_slice(extra);
     run_in(dir, &args)
 }
@@ -325,7 +289,7 @@ fn optimize(dir: &Path, extra: &[&str]) -> Output {
 fn r4_r9_r10_search_budgets_and_variables_are_bounded_before_flying() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     let cases: [(&str, &str, &[&str]); 9] = [
         (
             "slice_points = 4294967295",
@@ -428,7 +392,7 @@ fn r4_r9_r10_search_budgets_and_variables_are_bounded_before_flying() {
 fn r5_r16_job_array_steps_merge_one_complete_split_and_refuse_contradictions() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     problem(
         d,
         "evaluations = 8\nscreen_trajectories = 6\nconfirm_trajectories = 6",
@@ -532,7 +496,7 @@ fn r5_r16_job_array_steps_merge_one_complete_split_and_refuse_contradictions() {
 fn r6_a_folder_that_cannot_be_renamed_is_found_before_flying() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     let mnt = d.join("mnt");
     std::fs::create_dir_all(&mnt).unwrap();
     let src = d.join("volume");
@@ -550,15 +514,7 @@ fn r6_a_folder_that_cannot_be_renamed_is_found_before_flying() {
         skysail()
             .current_dir(d)
             .env("SKYSAIL_TEST_RENAME_FAILS", "1")
-            .args([
-                "run",
-                "s.toml",
-                "--backend",
-                "cpu",
-                "--quiet",
-                "--out",
-                "mnt",
-            ])
+            .args(quiet_cpu("run", "s.toml", "mnt"))
             .output()
             .unwrap()
     };
@@ -589,7 +545,7 @@ fn r6_a_folder_that_cannot_be_renamed_is_found_before_flying() {
 fn r8_a_summary_file_that_cannot_be_written_is_found_before_flying() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     let out = fly(
         d,
         "out",
@@ -630,7 +586,7 @@ fn r12_r13_a_closed_stderr_and_the_umask_are_respected() {
     use std::os::unix::fs::PermissionsExt;
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     // stderr into a pipe whose reader has gone: the run's own exit status.
     for (gate, code) in [("success.p >= 0", 0), ("outcomes.completed >= 100", 1)] {
         let mut child = skysail()
@@ -710,7 +666,7 @@ fn r14_record_rows_and_headers_are_read_as_written() {
 fn r15_only_skysails_own_set_aside_folders_are_restored() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     assert_success(&fly(d, "r15", &[]));
     // A user's backup, named like a leftover but not skysail's.
     std::fs::rename(d.join("r15"), d.join(".r15.old-backup")).unwrap();
@@ -734,7 +690,7 @@ fn r15_only_skysails_own_set_aside_folders_are_restored() {
 fn r17_r18_messages_inputs_and_paths() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    small(d);
+    small(d, "");
     // A FIFO given as a scenario is refused at once, not read forever.
     let fifo = d.join("fifo.toml");
     assert!(std::process::Command::new("mkfifo")

@@ -4,25 +4,9 @@
 //! merge shards whose files changed. And what it must say instead: a clean
 //! exit-2 error naming the field, value and valid range.
 
-use crate::{assert_success, root, skysail, snapshot, SMALL};
+use crate::{assert_success, fly, quiet_cpu, root, run_in, skysail, small, snapshot, SMALL};
 use std::path::Path;
 use std::process::Output;
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    skysail().current_dir(dir).args(args).output().unwrap()
-}
-
-fn small(dir: &Path, extra: &str) {
-    let text = SMALL.replace("trajectories = 64", "trajectories = 8");
-    std::fs::write(dir.join("s.toml"), format!("{text}\n{extra}")).unwrap();
-}
-
-/// Flies `s.toml` of `dir` on the CPU, quietly, into `out`, with `extra` flags.
-fn fly(dir: &Path, out: &str, extra: &[&str]) -> Output {
-    let mut args = vec!["run", "s.toml", "--backend", "cpu", "--quiet", "--out", out];
-    args.extend_from_slice(extra);
-    run_in(dir, &args)
-}
 
 fn refused(out: &Output, needle: &str) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -143,18 +127,7 @@ fn empty_and_own_folders_are_replaced() {
             "st",
         ],
     ));
-    assert_success(&run_in(
-        d,
-        &[
-            "sweep",
-            "study.toml",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            "st",
-        ],
-    ));
+    assert_success(&run_in(d, &quiet_cpu("sweep", "study.toml", "st")));
     assert!(d.join("st/.skysail").is_file() && d.join("st/cases/c00-q=0.0/.skysail").is_file());
 }
 
