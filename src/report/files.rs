@@ -118,7 +118,8 @@ impl Marker {
         }
         let text = std::fs::read_to_string(&path).ok()?;
         let m: Self = serde_json::from_str(&text).ok()?;
-        let whole = serde_json::to_string_pretty(&m).ok()? == text && m.seal == m.sealed().seal;
+        // Whole: the text is this marker's, sealed, to the byte.
+        let whole = serde_json::to_string_pretty(&m.sealed()).ok()? == text;
         (whole
             && m.written_by.starts_with("skysail")
             && [STAGING, COMPLETE].contains(&m.state.as_str()))
