@@ -114,7 +114,7 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     if (TETHER) {
         let at = TetherStep(anchor_at(0.0), vec2<f32>(0.0, 0.0), l0, 0.0, P.v_lift, wz0, 0.0);
         let line = tether_force(at, s0, w0, 0.0);
-        elevation = fast_atan2(line.height, line.horizontal);
+        elevation = fast_atan2(line.anchor_up, line.anchor_along);
         lift_ff = line.pull_down;
         tension = line.tension;
     }
@@ -146,12 +146,18 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.flags = FLAG_HOLD_AWAKE;
     t.stall_mark = near.arc;
     t.stall_steps = 0u;
+    t.window_steps = 0u;
+    t.window_saturated = 0u;
+    t.window_drum_end = 0u;
+    t.window_lift_bound = 0u;
     t.record_j = record_j;
     t.l0 = l0;
     t.reel = 0.0;
     t.reel_cmd = 0.0;
     t.tension = tension;
     t.max_tension = 0.0;
+    t.max_anchor = 0.0;
+    t.max_grounded = 0.0;
     t.min_margin = P.t_free_lift;
     t.slack_steps = 0u;
     t.winch_energy = 0.0;
@@ -292,6 +298,8 @@ fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.work_c = wk_w.y;
         t.l0 = t.l0 + ts.reel * dt;
         t.max_tension = max(t.max_tension, end.tension);
+        t.max_anchor = max(t.max_anchor, end.anchor_tension);
+        t.max_grounded = max(t.max_grounded, end.grounded);
         t.tension = end.tension;
         t.min_margin = min(t.min_margin, free_lift - end.pull_down);
         if (end.tension > 0.0) {
@@ -301,7 +309,7 @@ fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
             t.slack_steps = t.slack_steps + 1u;
         }
         if (VERTICAL) {
-            let elevation = fast_atan2(end.height, end.horizontal);
+            let elevation = fast_atan2(end.anchor_up, end.anchor_along);
             t.elevation = elevation;
             t.min_elev = min(t.min_elev, elevation);
             t.max_elev = max(t.max_elev, elevation);
@@ -362,7 +370,28 @@ fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
         t.covered = t.covered + (progress - t.progress);
     }
     t.progress = progress;
-    if (t.progress >= t.stall_mark + ABANDON_GAIN_M) {
+    let gained = t.progress >= t.stall_mark + ABANDON_GAIN_M;
+    // What the stall runs into, counted until the mission is abandoned.
+    if ((t.flags & FLAG_ABANDONED) == 0u) {
+        if (gained) {
+            t.window_steps = 0u;
+            t.window_saturated = 0u;
+            t.window_drum_end = 0u;
+            t.window_lift_bound = 0u;
+        } else {
+            t.window_steps = t.window_steps + 1u;
+            if ((t.flags & FLAG_SATURATED) != 0u) {
+                t.window_saturated = t.window_saturated + 1u;
+            }
+            if (TETHER && t.l0 >= P.t_l_max - DRUM_END_M) {
+                t.window_drum_end = t.window_drum_end + 1u;
+            }
+            if (BUOYANCY && (ts.lift >= P.v_lift_max || ts.lift <= P.v_lift_min)) {
+                t.window_lift_bound = t.window_lift_bound + 1u;
+            }
+        }
+    }
+    if (gained) {
         t.stall_mark = t.progress;
         t.stall_steps = 0u;
     } else {

@@ -12,6 +12,7 @@ const WINCH_PRETENSION_N: f32 = 5.0;
 const WINCH_CEILING_LIFT_FRAC: f32 = 0.5;
 const CONTROL_FLOOR_FACTOR: f32 = 1.0;
 const LINE_GIVE_M: f32 = 1.0;
+const DRUM_END_M: f32 = 0.5;
 
 const CATENARY_ITERATIONS: u32 = 8u;
 
@@ -29,6 +30,10 @@ struct TetherLoad {
     force: vec2<f32>,
     moment: f32,
     tension: f32,
+    anchor_tension: f32,
+    anchor_up: f32,
+    anchor_along: f32,
+    grounded: f32,
     pull_down: f32,
     length: f32,
     length_rate: f32,
@@ -44,6 +49,9 @@ struct Catenary {
     v: f32,
     stretch_share: f32,
     radial_stiffness: f32,
+    anchor_tension: f32,
+    anchor_v: f32,
+    grounded: f32,
 }
 
 fn asinh_over(y: f32) -> f32 {
@@ -62,7 +70,42 @@ fn cbrt(x: f32) -> f32 {
     return y;
 }
 
-fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32) -> Catenary {
+struct Lying {
+    x: f32,
+    z: f32,
+    j11: f32,
+    j12: f32,
+    j21: f32,
+    j22: f32,
+    anchor: f32,
+    grounded: f32,
+}
+
+fn lying(l0: f32, w: f32, mu_w: f32, h: f32, v_top: f32, inv_ea: f32) -> Lying {
+    let v = max(v_top, 1e-6 * w * l0);
+    let a = v / h;
+    let sa = sqrt(1.0 + a * a);
+    let s = v / w;
+    let lg = max(l0 - s, 0.0);
+    let loaded = min(lg, h / max(mu_w, 1e-30));
+    let anchor = h - mu_w * loaded;
+    let stretch = (h - 0.5 * mu_w * loaded) * loaded * inv_ea;
+    let s_a = asinh_over(a);
+    let over = s / h;
+    let j12 = -over * a / (sa * (sa + 1.0));
+    return Lying(
+        lg + stretch + s * (h * inv_ea + s_a),
+        s * (0.5 * v * inv_ea + a / (sa + 1.0)),
+        (loaded + s) * inv_ea + over * (s_a - 1.0 / sa),
+        j12 + (h - anchor) * inv_ea / w,
+        j12,
+        s * inv_ea + over / sa,
+        anchor,
+        lg + stretch,
+    );
+}
+
+fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32, mu_w: f32) -> Catenary {
     let total = w * l0;
     let chord = sqrt(span * span + rise * rise);
     let cos = span / chord;
@@ -79,6 +122,10 @@ fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32) -> Catenary {
     var share = 1.0;
     var stiffness = 0.0;
     for (var i = 0u; i < CATENARY_ITERATIONS; i++) {
+        let c = h / w;
+        let s_last = v / w;
+        let r = max(rise - 0.5 * w * s_last * s_last * inv_ea, 0.0);
+        v = select(v, w * sqrt(r * (r + 2.0 * c)), v < total);
         let a = v / h;
         let b = (v - total) / h;
         let sa = sqrt(1.0 + a * a);
@@ -86,24 +133,39 @@ fn catenary(span: f32, rise: f32, l0: f32, w: f32, ea: f32) -> Catenary {
         let g = select((a * sb - b * sa) / total, (a + b) / (h * (a * sb + b * sa)), a * b > 0.0);
         let y = g * total;
         let s_y = asinh_over(y);
-        let x = h * l0 * (inv_ea + g * s_y);
-        let z = l0 * ((v - 0.5 * total) * inv_ea + (a + b) / (sa + sb));
         let prod = sa * sb;
-        let j11 = l0 * (inv_ea + g * (s_y - 1.0 / prod));
-        let j12 = -l0 * (a + b) / (h * (sa + sb) * prod);
-        let j22 = l0 * (inv_ea + g / prod);
+        let ground = v < total;
+        let lie = lying(l0, w, mu_w, h, v, inv_ea);
+        let x = select(h * l0 * (inv_ea + g * s_y), lie.x, ground);
+        let z = select(l0 * ((v - 0.5 * total) * inv_ea + (a + b) / (sa + sb)), lie.z, ground);
+        let j11 = select(l0 * (inv_ea + g * (s_y - 1.0 / prod)), lie.j11, ground);
+        let j12f = -l0 * (a + b) / (h * (sa + sb) * prod);
+        let j12 = select(j12f, lie.j12, ground);
+        let j21 = select(j12f, lie.j21, ground);
+        let j22 = select(l0 * (inv_ea + g / prod), lie.j22, ground);
         let fx = x - span;
         let fz = z - rise;
-        let det = j11 * j22 - j12 * j12;
+        let det = j11 * j22 - j12 * j21;
         let dh = (j22 * fx - j12 * fz) / det;
-        let dv = (j11 * fz - j12 * fx) / det;
+        let dv = (j11 * fz - j21 * fx) / det;
         h = min(max(h - dh, 0.25 * h), 4.0 * h);
         v = v - dv;
-        let along = j11 * cos * cos + 2.0 * j12 * cos * sin + j22 * sin * sin;
+        let along = j11 * cos * cos + (j12 + j21) * cos * sin + j22 * sin * sin;
         share = min(l0 * inv_ea / along, 1.0);
         stiffness = j22 / det;
     }
-    return Catenary(h, v, share, stiffness);
+    let ground = v < total;
+    let lie = lying(l0, w, mu_w, h, v, inv_ea);
+    let v_a = v - total;
+    return Catenary(
+        h,
+        v,
+        share,
+        stiffness,
+        select(sqrt(h * h + v_a * v_a), lie.anchor, ground),
+        select(v_a, 0.0, ground),
+        select(0.0, lie.grounded, ground),
+    );
 }
 
 fn tension_bin(t: f32) -> u32 {
@@ -124,7 +186,7 @@ fn anchor_at(t: f32) -> vec2<f32> {
 }
 
 fn no_load() -> TetherLoad {
-    return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0);
+    return TetherLoad(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, vec2<f32>(0.0, 0.0), 0.0, 0.0, 0.0, 0.0);
 }
 
 // The line's load, or none without a tether (a pipeline without one holds
@@ -162,8 +224,12 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
     var tension = 0.0;
     var pull_v: f32;
     var held = 0.0;
+    var anchor_tension: f32;
+    var anchor_up = h;
+    var anchor_along = horizontal;
+    var grounded = 0.0;
     if (P.t_weight > 0.0) {
-        let cat = catenary(horizontal, h, l0, P.t_weight, P.t_ea);
+        let cat = catenary(horizontal, h, l0, P.t_weight, P.t_ea, P.t_friction_w);
         let top = sqrt(cat.h * cat.h + cat.v * cat.v);
         let damped = top + P.t_damping * (l_dot - ts.reel) * cat.stretch_share;
         let k = max(damped, 0.0) / top;
@@ -172,12 +238,17 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         tension = top * k;
         pull_v = cat.v * k;
         held = cat.h * k - cat.radial_stiffness * LINE_GIVE_M;
+        anchor_tension = cat.anchor_tension * k;
+        anchor_up = cat.anchor_v;
+        anchor_along = cat.h;
+        grounded = cat.grounded;
     } else {
         if (length > l0) {
             tension = max(P.t_ea * (length - l0) / l0 + P.t_damping * (l_dot - ts.reel), 0.0);
         }
         pull = rel * (tension * inv_l);
         pull_v = tension * h * inv_l;
+        anchor_tension = tension;
     }
     let v_rel = w - (v_attach + ts.anchor_vel) * 0.5;
     var along: f32;
@@ -202,6 +273,10 @@ fn tether_force(ts: TetherStep, s: State, w: vec2<f32>, tau: f32) -> TetherLoad 
         force,
         P.t_arm * (axis.x * force.y - axis.y * force.x),
         tension,
+        anchor_tension,
+        anchor_up,
+        anchor_along,
+        grounded,
         pull_v - drag * vn_z,
         length,
         l_dot,
@@ -245,16 +320,26 @@ fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, ab
     return min(max(max(min(radius, fastest_out), fastest_in), -P.t_reel_max), P.t_reel_max);
 }
 
-fn unstretched_for(chord: f32, cos: f32, t: f32) -> f32 {
-    let stretch = 1.0 + t / P.t_ea;
+fn unstretched_for(chord: f32, cos: f32, t_top: f32) -> f32 {
+    let stretch = 1.0 + t_top / P.t_ea;
     if (P.t_weight > 0.0) {
-        let q = P.t_weight * cos;
-        let tt = max(t, WINCH_PRETENSION_N);
-        return (chord + q * q * chord * chord * chord / (24.0 * tt * tt)) / stretch;
+        let w = P.t_weight;
+        let q = w * cos;
+        let span = chord * cos;
+        let h = sqrt(max(chord * chord - span * span, 0.0));
+        let t = max(t_top, w * h + WINCH_PRETENSION_N);
+        // Kept: the driver regroups these products (with chord * chord
+        // above), and h * h into the root's argument.
+        let q3 = kept(q * q) * kept(chord * chord * chord);
+        let sag = (chord + q3 / (24.0 * kept(t * t))) / stretch;
+        let a = (t - w * h) / w;
+        let hanging = sqrt(kept(h) * h + 2.0 * h * a);
+        let reach = hanging * asinh_over(hanging / a);
+        let lying = (span - reach + hanging) / stretch;
+        return select(sag, min(sag, lying), reach < span);
     }
     return chord / stretch;
 }
-
 fn starting_length(chord: f32, cos: f32) -> f32 {
     if (P.t_weight > 0.0) {
         return unstretched_for(chord, cos, P.t_weight * chord);

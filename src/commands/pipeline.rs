@@ -350,6 +350,17 @@ pub(super) fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
         100.0 * st.success.ci95[1],
         o.listing()
     );
+    let l = &st.limits;
+    if l.total() > 0 {
+        say!(
+            "  held back ({} not at the end): engines at their limit {}, line too short {}, lift at its limit {}, no limit reached {}",
+            l.total(),
+            l.engines,
+            l.line,
+            l.lift,
+            l.none
+        );
+    }
     say!("  {}", st.wind_limit_mps.headline());
     let m = &st.metrics;
     let (e, x, c) = (

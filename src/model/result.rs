@@ -68,6 +68,67 @@ impl Outcome {
     }
 }
 
+/// What held a failed mission back: the limit its last stall ran into
+/// (`limit_of`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Limit {
+    /// The engines at their thrust or slew limit over most of the stall:
+    /// the push the mission needs is beyond them.
+    Engines,
+    /// The winch at the drum's end: the line too short for the path.
+    Line,
+    /// The buoyancy control at the end of its range, or the line's pull
+    /// beyond the free lift (`pulled_down`).
+    Lift,
+    /// None of these: stalled with thrust, line and lift to spare, the
+    /// controller's own failure.
+    None,
+}
+
+impl Limit {
+    pub const ALL: [Limit; 4] = [Self::Engines, Self::Line, Self::Lift, Self::None];
+    /// The name written to `trajectories.csv` and `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Engines => "engines",
+            Self::Line => "line",
+            Self::Lift => "lift",
+            Self::None => "none",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.name() == s)
+    }
+}
+
+/// A stall's window: steps flown since the mission last gained ground
+/// (frozen once it is abandoned), and of those the steps under saturated
+/// controls, with the winch at the drum's end, and with the buoyancy
+/// control at the end of its range.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StallWindow {
+    pub steps: u32,
+    pub saturated: u32,
+    pub drum_end: u32,
+    pub lift_bound: u32,
+}
+
+/// The limit of a trajectory that did not reach its path's end: `lift` for
+/// one pulled down, else the first of the line, the lift and the engines
+/// held over more than half of its last stall, else `none`. Completed and
+/// off-track missions reached the end: none is named.
+pub fn limit_of(outcome: Outcome, w: &StallWindow) -> Option<Limit> {
+    let most = |n: u32| 2 * n as u64 > w.steps.max(1) as u64;
+    match outcome {
+        Outcome::Completed | Outcome::OffTrack => None,
+        Outcome::PulledDown => Some(Limit::Lift),
+        _ if most(w.drum_end) => Some(Limit::Line),
+        _ if most(w.lift_bound) => Some(Limit::Lift),
+        _ if most(w.saturated) => Some(Limit::Engines),
+        _ => Some(Limit::None),
+    }
+}
+
 /// Per-trajectory outcome (the row of `trajectories.csv`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FlightResult {
@@ -89,6 +150,9 @@ pub struct FlightResult {
     /// Furthest arc length reached along the path over its length.
     pub progress_frac: f64,
     pub outcome: Outcome,
+    /// What held a mission that did not reach its end back (`limit_of`);
+    /// `None` for completed and off-track missions.
+    pub limit: Option<Limit>,
     /// Distance flown over the ground, m.
     pub distance_flown_m: f64,
     /// Electrical energy per kilometre flown over the ground, J/km.
@@ -138,6 +202,13 @@ pub struct TetherResult {
     /// flight time (from a histogram of 20 % wide bins), N.
     pub max_tension_n: f64,
     pub p99_tension_n: f64,
+    /// Largest tension at the anchor, N (the line's pull on the anchor:
+    /// less than at the aerostat by the line's weight, or by the ground's
+    /// friction where it lies on the ground).
+    pub max_anchor_tension_n: f64,
+    /// Longest length of line lying on the ground, m (0: it always hung
+    /// free).
+    pub max_grounded_m: f64,
     /// Fraction of the flight time the line was slack.
     pub slack_frac: f64,
     /// The winch's electrical energy (included in `energy_j`), J.
@@ -191,6 +262,8 @@ pub struct VerticalAccumulated {
 pub struct TetherAccumulated {
     pub winch_energy_j: f64,
     pub max_tension_n: f64,
+    pub max_anchor_tension_n: f64,
+    pub max_grounded_m: f64,
     /// From the tension histogram (`tether::tension_quantile`).
     pub p99_tension_n: f64,
     pub slack_steps: u32,
@@ -216,6 +289,7 @@ pub struct Accumulated {
     pub saturated_steps: u32,
     pub flown: u32,
     pub outcome: Outcome,
+    pub stall: StallWindow,
     pub tether: Option<TetherAccumulated>,
     pub vertical: Option<VerticalAccumulated>,
 }
@@ -240,6 +314,7 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         corridor_coverage_frac: coverage,
         progress_frac: (a.progress_m / plan.path.length_m()).min(1.0),
         outcome,
+        limit: limit_of(outcome, &a.stall),
         distance_flown_m: a.distance_m,
         energy_per_km_j: if a.distance_m > 0.0 {
             a.energy_j / (a.distance_m * 1e-3)
@@ -257,6 +332,8 @@ pub fn summarize(plan: &Plan, id: u32, draws: &TrajectoryWind, a: &Accumulated) 
         tether: a.tether.map(|t| TetherResult {
             max_tension_n: t.max_tension_n,
             p99_tension_n: t.p99_tension_n,
+            max_anchor_tension_n: t.max_anchor_tension_n,
+            max_grounded_m: t.max_grounded_m,
             slack_frac: t.slack_steps as f64 / a.flown.max(1) as f64,
             winch_energy_j: t.winch_energy_j,
             min_lift_margin_n: t.min_margin_n,
@@ -306,9 +383,10 @@ pub struct RecordStartInfo {
 }
 
 /// Columns of `trajectories.csv` (`docs/outputs.md` defines each).
-pub const TRAJECTORY_COLUMNS: [&str; 37] = [
+pub const TRAJECTORY_COLUMNS: [&str; 40] = [
     "id",
     "outcome",
+    "limit",
     "energy_j",
     "work_j",
     "cost",
@@ -332,6 +410,8 @@ pub const TRAJECTORY_COLUMNS: [&str; 37] = [
     "start_from_deg",
     "max_tension_n",
     "p99_tension_n",
+    "max_anchor_tension_n",
+    "max_grounded_m",
     "slack_frac",
     "winch_energy_j",
     "min_lift_margin_n",

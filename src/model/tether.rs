@@ -67,6 +67,9 @@ pub struct Tether {
     pub drag_coefficient: f64,
     /// Mass per unit length, kg/m (0: a massless, straight line).
     pub mass_per_length_kg_m: f64,
+    /// Coulomb friction coefficient of the line lying on the ground (0:
+    /// frictionless, the anchor then carries the whole horizontal tension).
+    pub ground_friction: f64,
     /// Free lift of the aerostat (buoyancy minus weight), N.
     pub free_lift_n: f64,
     /// Winch reel speed and acceleration limits, m/s and m/s^2.
@@ -143,6 +146,9 @@ pub struct TetherParams<R> {
     pub vertical: bool,
     /// The line's weight per unit length, N/m (0: massless).
     pub weight: R,
+    /// The ground friction's fall of tension along a grounded line, N/m:
+    /// the friction coefficient times `weight`.
+    pub friction_w: R,
     /// Attachment point ahead of G along the hull axis, m.
     pub arm: R,
     /// Altitude of the attachment point above the anchor, m.
@@ -208,6 +214,9 @@ impl<R: Real> TetherParams<R> {
             on: true,
             vertical: plan.vertical.is_some(),
             weight: R::c(t.mass_per_length_kg_m * crate::model::vertical::G_MPS2),
+            friction_w: R::c(
+                t.ground_friction * t.mass_per_length_kg_m * crate::model::vertical::G_MPS2,
+            ),
             arm: R::c(plan.design.hull.cg_from_nose_m - t.attach_from_nose_m),
             height: R::c(plan.design.altitude_m),
             ea: R::c(t.ea_n),
@@ -241,6 +250,7 @@ impl<R: Real> TetherParams<R> {
             on: false,
             vertical: false,
             weight: R::zero(),
+            friction_w: R::zero(),
             arm: R::zero(),
             height: R::zero(),
             ea: R::zero(),
@@ -312,6 +322,13 @@ pub struct Catenary<T: Num> {
     /// horizontally at the same height, dH / dspan, N/m (EA / L0 for a
     /// taut line, a few newtons per metre for one that sags).
     pub radial_stiffness: T,
+    /// The tension at the lower end, N, and its vertical part, N (0 where
+    /// the line lies on the ground there).
+    pub anchor_tension: T,
+    pub anchor_v: T,
+    /// How far the line lies on the ground from its lower end to the
+    /// touchdown point, m (0 when it hangs free).
+    pub grounded: T,
 }
 
 /// The cube root of `x` >= 0 to about 1e-4: x^(1/4) and four of
@@ -341,17 +358,34 @@ fn asinh_over<T: Num>(y: T) -> T {
 
 /// The tension (H, V) at the upper end of a line of unstretched length
 /// `l0` (m), weight `w` (N/m) and stiffness `ea` (N) whose upper end is
-/// `span` (m) along and `rise` (m) above its lower end. Irvine's equations
+/// `span` (m) along and `rise` (m) above its lower end on flat ground.
+/// Hanging free (V >= W, W = w L0), Irvine's equations
 ///     span = H L0 / EA + (H L0 / W) [asinh a - asinh b],
 ///     rise = (V - W / 2) L0 / EA + (H L0 / W) [sqrt(1 + a^2) - sqrt(1 + b^2)],
-/// a = V / H, b = (V - W) / H, W = w L0, are written without the
-/// differences of nearly equal terms that a taut line gives them (the
-/// difference of the asinh is asinh of a sqrt(1 + b^2) - b sqrt(1 + a^2),
-/// of the roots (a + b)(a - b) / (sum of the roots)), and solved by
-/// Newton's method from the straight line's tension, the horizontal
-/// tension kept within a factor 4 of its last value per step.
+/// a = V / H, b = (V - W) / H, are written without the differences of
+/// nearly equal terms that a taut line gives them (the difference of the
+/// asinh is asinh of a sqrt(1 + b^2) - b sqrt(1 + a^2), of the roots
+/// (a + b)(a - b) / (sum of the roots)). Where the free line would leave
+/// its lower end downwards (V < W) it lies on the ground instead (the
+/// mooring line's catenary with bottom contact, Faltinsen 1990, ch. 8):
+/// the suspended length is L_s = V / w, touching down horizontally, and the
+/// rest L_g = L0 - L_s lies straight along the ground, its tension falling
+/// from H at the touchdown point by `mu_w` (the ground friction
+/// coefficient times w, N/m) per metre towards the lower end, never below
+/// zero; then
+///     span = L_g + S_g + H L_s / EA + (H / w) asinh a,
+///     rise = w L_s^2 / (2 EA) + (H / w) (sqrt(1 + a^2) - 1),
+/// with S_g the grounded part's stretch, the integral of its tension over
+/// EA. The two meet with their Jacobians at V = W, so one Newton iteration
+/// serves both, from the straight line's tension, the horizontal tension
+/// kept within a factor 4 of its last value per step and V, on the ground,
+/// first put on the rise's curve (a step of Newton's method on the span
+/// alone, which the two-dimensional step does not survive where most of
+/// the line lies on the ground). A line longer than the span and the rise
+/// together would heap on the ground: H falls towards zero and V towards
+/// the weight of the line hanging straight down, w times the rise.
 #[inline(always)]
-pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T) -> Catenary<T> {
+pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T, mu_w: T) -> Catenary<T> {
     let one = T::one();
     let zero = T::zero();
     let total = w * l0;
@@ -376,6 +410,14 @@ pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T) -> Catenary<T> {
     let mut share = one;
     let mut stiffness = zero;
     for _ in 0..CATENARY_ITERATIONS {
+        // On the ground, V first set to what lifts the suspended part to
+        // the rise at this H (L_s = sqrt(r^2 + 2 r H / w), r the rise less
+        // the part's stretch at the last L_s): the step then moves H
+        // along the rise's own curve, where the span is monotone in it.
+        let c = h / w;
+        let s_last = v / w;
+        let r = (rise - T::c(0.5) * w * s_last * s_last * inv_ea).max(zero);
+        v = T::select(v.lt(total), w * (r * (r + T::c(2.0) * c)).sqrt(), v);
         let a = v / h;
         let b = (v - total) / h;
         let sa = (one + a * a).sqrt();
@@ -389,28 +431,89 @@ pub fn catenary<T: Num>(span: T, rise: T, l0: T, w: T, ea: T) -> Catenary<T> {
         );
         let y = g * total;
         let s_y = asinh_over(y);
-        let x = h * l0 * (inv_ea + g * s_y);
-        let z = l0 * ((v - T::c(0.5) * total) * inv_ea + (a + b) / (sa + sb));
         let prod = sa * sb;
-        let j11 = l0 * (inv_ea + g * (s_y - one / prod));
-        let j12 = -l0 * (a + b) / (h * (sa + sb) * prod);
-        let j22 = l0 * (inv_ea + g / prod);
+        let ground = v.lt(total);
+        let lie = lying(l0, w, mu_w, h, v, inv_ea);
+        let x = T::select(ground, lie.x, h * l0 * (inv_ea + g * s_y));
+        let z = T::select(
+            ground,
+            lie.z,
+            l0 * ((v - T::c(0.5) * total) * inv_ea + (a + b) / (sa + sb)),
+        );
+        // d span / dH, d span / dV, d rise / dH, d rise / dV.
+        let j11 = T::select(ground, lie.j11, l0 * (inv_ea + g * (s_y - one / prod)));
+        let j12f = -l0 * (a + b) / (h * (sa + sb) * prod);
+        let j12 = T::select(ground, lie.j12, j12f);
+        let j21 = T::select(ground, lie.j21, j12f);
+        let j22 = T::select(ground, lie.j22, l0 * (inv_ea + g / prod));
         let (fx, fz) = (x - span, z - rise);
-        let det = j11 * j22 - j12 * j12;
+        let det = j11 * j22 - j12 * j21;
         let dh = (j22 * fx - j12 * fz) / det;
-        let dv = (j11 * fz - j12 * fx) / det;
+        let dv = (j11 * fz - j21 * fx) / det;
         h = (h - dh).max(T::c(0.25) * h).min(T::c(4.0) * h);
         v = v - dv;
         // Along the chord (cos, sin): u^T J u.
-        let along = j11 * cos * cos + T::c(2.0) * j12 * cos * sin + j22 * sin * sin;
+        let along = j11 * cos * cos + (j12 + j21) * cos * sin + j22 * sin * sin;
         share = (l0 * inv_ea / along).min(one);
         stiffness = j22 / det;
     }
+    let ground = v.lt(total);
+    let lie = lying(l0, w, mu_w, h, v, inv_ea);
+    let v_a = v - total;
     Catenary {
         h,
         v,
         stretch_share: share,
         radial_stiffness: stiffness,
+        anchor_tension: T::select(ground, lie.anchor, (h * h + v_a * v_a).sqrt()),
+        anchor_v: T::select(ground, zero, v_a),
+        grounded: T::select(ground, lie.grounded, zero),
+    }
+}
+
+/// A line partly on the ground (`catenary`): its upper end's offsets and
+/// their Jacobian in (H, V), the tension at its lower end and how far it
+/// lies on the ground, m.
+#[derive(Clone, Copy, Debug, Default)]
+struct Lying<T: Num> {
+    x: T,
+    z: T,
+    j11: T,
+    j12: T,
+    j21: T,
+    j22: T,
+    anchor: T,
+    grounded: T,
+}
+
+/// The line of `catenary` lying on the ground from its lower end at
+/// horizontal tension `h` and vertical tension `v` at the top: the
+/// suspended length L_s = V / w (V kept above a millionth of the line's
+/// weight), the grounded L_g = L0 - L_s, the length over which the grounded
+/// part carries tension min(L_g, H / mu_w) (all of it without friction).
+#[inline(always)]
+fn lying<T: Num>(l0: T, w: T, mu_w: T, h: T, v: T, inv_ea: T) -> Lying<T> {
+    let one = T::one();
+    let v = v.max(T::c(1e-6) * w * l0);
+    let a = v / h;
+    let sa = (one + a * a).sqrt();
+    let s = v / w;
+    let lg = (l0 - s).max(T::zero());
+    let loaded = lg.min(h / mu_w.max(T::c(1e-30)));
+    let anchor = h - mu_w * loaded;
+    let stretch = (h - T::c(0.5) * mu_w * loaded) * loaded * inv_ea;
+    let s_a = asinh_over(a);
+    let over = s / h;
+    let j12 = -over * a / (sa * (sa + one));
+    Lying {
+        x: lg + stretch + s * (h * inv_ea + s_a),
+        z: s * (T::c(0.5) * v * inv_ea + a / (sa + one)),
+        j11: (loaded + s) * inv_ea + over * (s_a - one / sa),
+        j12: j12 + (h - anchor) * inv_ea / w,
+        j21: j12,
+        j22: s * inv_ea + over / sa,
+        anchor,
+        grounded: lg + stretch,
     }
 }
 
@@ -421,8 +524,16 @@ pub struct TetherLoad<T: Num> {
     /// line drag), N, and its moment about G, N m.
     pub force: V2<T>,
     pub moment: T,
-    /// Line tension, N (0 when slack).
+    /// Line tension at the aerostat, N (0 when slack).
     pub tension: T,
+    /// The line's tension at the anchor, N, its direction there as its
+    /// vertical and horizontal parts (any positive multiple; the chord for
+    /// a massless line, (0, 1) where it lies on the ground), and how far it
+    /// lies on the ground from the anchor, m.
+    pub anchor_tension: T,
+    pub anchor_up: T,
+    pub anchor_along: T,
+    pub grounded: T,
     /// Downward pull on the aerostat, N: T h / L less the lumped drag's
     /// upward part.
     pub pull_down: T,
@@ -474,19 +585,32 @@ pub fn tether_force<T: Num>(
     }
     let l0 = ts.l0 + ts.reel * tau;
     let horizontal = rel.dot(rel).sqrt();
-    let (pull, tension, pull_v, held) = if tp.weight > <T::R as num_traits::Zero>::zero() {
+    let (pull, tension, pull_v, held, anchor) = if tp.weight > <T::R as num_traits::Zero>::zero() {
         // The catenary's (H, V) at P, the strain rate's damping along its
         // tangent there, the whole never compressive. The horizontal pull
         // falls by only its radial stiffness per metre the aerostat gives
         // towards the anchor: what it keeps over `LINE_GIVE_M` is held
         // whatever the winch's band allows.
-        let cat = catenary(horizontal, h, l0, T::splat(tp.weight), T::splat(tp.ea));
+        let cat = catenary(
+            horizontal,
+            h,
+            l0,
+            T::splat(tp.weight),
+            T::splat(tp.ea),
+            T::splat(tp.friction_w),
+        );
         let top = (cat.h * cat.h + cat.v * cat.v).sqrt();
         let damped = top + T::splat(tp.damping) * (l_dot - ts.reel) * cat.stretch_share;
         let k = damped.max(zero) / top;
         let radial = rel.scale(T::one() / (horizontal + T::c(1e-9)));
         let held = cat.h * k - cat.radial_stiffness * T::c(LINE_GIVE_M);
-        (radial.scale(cat.h * k), top * k, cat.v * k, held)
+        (
+            radial.scale(cat.h * k),
+            top * k,
+            cat.v * k,
+            held,
+            [cat.anchor_tension * k, cat.anchor_v, cat.h, cat.grounded],
+        )
     } else {
         let stretched = (T::splat(tp.ea) * (length - l0) / l0
             + T::splat(tp.damping) * (l_dot - ts.reel))
@@ -497,6 +621,7 @@ pub fn tether_force<T: Num>(
             tension,
             tension * h * inv_l,
             zero,
+            [tension, h, horizontal, zero],
         )
     };
     // Normal relative wind of the line (unit vector e = (rel, h) / L),
@@ -520,6 +645,10 @@ pub fn tether_force<T: Num>(
         force,
         moment: arm * (axis.x * force.y - axis.y * force.x),
         tension,
+        anchor_tension: anchor[0],
+        anchor_up: anchor[1],
+        anchor_along: anchor[2],
+        grounded: anchor[3],
         pull_down: pull_v - drag * vn_z,
         length,
         length_rate: l_dot,
@@ -543,6 +672,10 @@ pub fn winch_power<T: Num>(tp: &TetherParams<T::R>, t: T, reel: T) -> T {
         -t * reel * eff * T::splat(tp.regen),
     )
 }
+
+/// The line counts as at the drum's end within this of its longest
+/// unstretched length, m (`result::limit_of`: the line too short).
+pub const DRUM_END_M: f64 = 0.5;
 
 /// Fastest the winch reels in beyond the path's own rate to pull the
 /// aerostat towards the path, m/s.
@@ -638,18 +771,34 @@ pub fn winch_command<T: Num>(
     T::select(abandoned, zero, cmd)
 }
 
-/// The unstretched length that gives tension `t` (N) with the chord
-/// `chord` (m) at `cos` from the horizontal, m: chord / (1 + T / EA) for a
-/// massless line; for a heavy one the shallow-sag cable equation, chord =
-/// L0 (1 + T / EA) - q^2 chord^3 / (24 T^2), q = w cos (the winch's
-/// planning, not the catenary's solve), with T at least the pretension.
+/// The unstretched length that gives tension `t` (N) at the aerostat with
+/// the chord `chord` (m) at `cos` from the horizontal, m: chord / (1 + T /
+/// EA) for a massless line. A heavy one is planned on at least
+/// `WINCH_PRETENSION_N` of horizontal pull (a top tension of that and the
+/// weight of the line's height, w h, what a line lying on the ground with
+/// that pull has), with the shorter of the shallow-sag cable equation,
+/// chord = L0 (1 + T / EA) - q^2 chord^3 / (24 T^2), q = w cos, and, where
+/// a line of that pull touches down short of the anchor, the line on the
+/// ground (MODEL.md section 17): H = T - w h, a = H / w, L_s = sqrt(h^2 + 2
+/// h a) hanging over x_s = a asinh(L_s / a), L0 = span - x_s + L_s (the
+/// winch's planning, not the catenary's solve: the shallow-sag form alone
+/// asks for ever more line as the pull falls, and a line lying on the
+/// ground only lies longer).
 #[inline(always)]
 pub fn unstretched_for<T: Num>(tp: &TetherParams<T::R>, chord: T, cos: T, t: T) -> T {
     let stretch = T::one() + t / T::splat(tp.ea);
     if tp.weight > <T::R as num_traits::Zero>::zero() {
-        let q = T::splat(tp.weight) * cos;
-        let t = t.max(T::c(WINCH_PRETENSION_N));
-        (chord + q * q * chord * chord * chord / (T::c(24.0) * t * t)) / stretch
+        let w = T::splat(tp.weight);
+        let q = w * cos;
+        let span = chord * cos;
+        let h = (chord * chord - span * span).max(T::zero()).sqrt();
+        let t = t.max(w * h + T::c(WINCH_PRETENSION_N));
+        let sag = (chord + (q * q) * (chord * chord * chord) / (T::c(24.0) * (t * t))) / stretch;
+        let a = (t - w * h) / w;
+        let hanging = (h * h + T::c(2.0) * h * a).sqrt();
+        let reach = hanging * asinh_over(hanging / a);
+        let lying = (span - reach + hanging) / stretch;
+        T::select(reach.lt(span), sag.min(lying), sag)
     } else {
         chord / stretch
     }

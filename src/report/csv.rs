@@ -59,6 +59,7 @@ pub fn trajectories(results: &[FlightResult]) -> String {
             &[
                 r.id.to_string(),
                 r.outcome.name().to_string(),
+                r.limit.map_or("", |l| l.name()).to_string(),
                 num(r.energy_j),
                 num(r.work_j),
                 num(r.cost),
@@ -82,6 +83,8 @@ pub fn trajectories(results: &[FlightResult]) -> String {
                 num(r.start.map_or(f64::NAN, |s| s.from_deg)),
                 num(r.tether.map_or(f64::NAN, |t| t.max_tension_n)),
                 num(r.tether.map_or(f64::NAN, |t| t.p99_tension_n)),
+                num(r.tether.map_or(f64::NAN, |t| t.max_anchor_tension_n)),
+                num(r.tether.map_or(f64::NAN, |t| t.max_grounded_m)),
                 num(r.tether.map_or(f64::NAN, |t| t.slack_frac)),
                 num(r.tether.map_or(f64::NAN, |t| t.winch_energy_j)),
                 num(r.tether.map_or(f64::NAN, |t| t.min_lift_margin_n)),

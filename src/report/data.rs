@@ -6,6 +6,7 @@
 use super::csv::TRAJECTORY_COLUMNS;
 use crate::error::{Error, Result};
 use crate::model::flight::{FlightResult, Outcome, TraceRow};
+use crate::model::result::Limit;
 use crate::summary::Summary;
 use std::path::{Path, PathBuf};
 
@@ -116,7 +117,11 @@ impl Cell {
 
 /// Reads `trajectories.csv`.
 pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
-    let rows = table_csv(path, &TRAJECTORY_COLUMNS, &["outcome", "start_time"])?;
+    let rows = table_csv(
+        path,
+        &TRAJECTORY_COLUMNS,
+        &["outcome", "limit", "start_time"],
+    )?;
     // Each trajectory once: a repeated id would count one flight twice and
     // pair it twice.
     let mut first_row: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
@@ -162,30 +167,45 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
                     ),
                 )
             })?;
+            let limit = match &v[2] {
+                Cell::Text(s) if s.is_empty() => None,
+                Cell::Text(s) => Some(Limit::parse(s).ok_or_else(|| {
+                    malformed(
+                        path,
+                        format!(
+                            "row {}: limit must be empty or one of {}",
+                            i + 1,
+                            Limit::ALL.map(Limit::name).join(", ")
+                        ),
+                    )
+                })?),
+                Cell::Number(_) => None,
+            };
             Ok(FlightResult {
                 id: v[0].x() as u32,
                 outcome,
-                energy_j: v[2].x(),
-                work_j: v[3].x(),
-                cost: v[4].x(),
-                energy_per_km_j: v[5].x(),
-                rms_cross_track_m: v[6].x(),
-                max_cross_track_m: v[7].x(),
-                time_in_corridor_frac: v[8].x(),
-                corridor_coverage_frac: v[9].x(),
-                progress_frac: v[10].x(),
-                distance_flown_m: v[11].x(),
-                flight_time_s: v[12].x(),
-                mean_wind_speed_mps: v[13].x(),
-                mean_wind_from_deg: v[14].x(),
-                table_fallback_frac: v[15].x(),
-                saturated_frac: v[16].x(),
-                mass_scale: v[17].x(),
-                drag_scale: v[18].x(),
-                start: if v[20].x().is_finite() {
+                limit,
+                energy_j: v[3].x(),
+                work_j: v[4].x(),
+                cost: v[5].x(),
+                energy_per_km_j: v[6].x(),
+                rms_cross_track_m: v[7].x(),
+                max_cross_track_m: v[8].x(),
+                time_in_corridor_frac: v[9].x(),
+                corridor_coverage_frac: v[10].x(),
+                progress_frac: v[11].x(),
+                distance_flown_m: v[12].x(),
+                flight_time_s: v[13].x(),
+                mean_wind_speed_mps: v[14].x(),
+                mean_wind_from_deg: v[15].x(),
+                table_fallback_frac: v[16].x(),
+                saturated_frac: v[17].x(),
+                mass_scale: v[18].x(),
+                drag_scale: v[19].x(),
+                start: if v[21].x().is_finite() {
                     Some(crate::model::flight::RecordStartInfo {
-                        start_s: v[20].x(),
-                        local_s: match &v[19] {
+                        start_s: v[21].x(),
+                        local_s: match &v[20] {
                             Cell::Text(t) if !t.is_empty() => Some(
                                 crate::model::wind::record::csv::parse_iso(t)
                                     .map(|p| p.local_s)
@@ -201,29 +221,31 @@ pub fn read_results(path: &Path) -> Result<Vec<FlightResult>> {
                             ),
                             _ => None,
                         },
-                        speed_mps: v[21].x(),
-                        from_deg: v[22].x(),
+                        speed_mps: v[22].x(),
+                        from_deg: v[23].x(),
                     })
                 } else {
                     None
                 },
-                tether: v[23].x().is_finite().then(|| crate::model::flight::TetherResult {
-                    max_tension_n: v[23].x(),
-                    p99_tension_n: v[24].x(),
-                    slack_frac: v[25].x(),
-                    winch_energy_j: v[26].x(),
-                    min_lift_margin_n: v[27].x(),
+                tether: v[24].x().is_finite().then(|| crate::model::flight::TetherResult {
+                    max_tension_n: v[24].x(),
+                    p99_tension_n: v[25].x(),
+                    max_anchor_tension_n: v[26].x(),
+                    max_grounded_m: v[27].x(),
+                    slack_frac: v[28].x(),
+                    winch_energy_j: v[29].x(),
+                    min_lift_margin_n: v[30].x(),
                 }),
-                vertical: v[28].x().is_finite().then(|| crate::model::result::VerticalResult {
-                    rms_altitude_error_m: v[28].x(),
-                    max_altitude_error_m: v[29].x(),
-                    min_altitude_m: v[30].x(),
-                    min_elevation_deg: v[31].x(),
-                    median_elevation_deg: v[32].x(),
-                    max_elevation_deg: v[33].x(),
-                    min_free_lift_n: v[34].x(),
-                    max_free_lift_n: v[35].x(),
-                    buoyancy_energy_j: v[36].x(),
+                vertical: v[31].x().is_finite().then(|| crate::model::result::VerticalResult {
+                    rms_altitude_error_m: v[31].x(),
+                    max_altitude_error_m: v[32].x(),
+                    min_altitude_m: v[33].x(),
+                    min_elevation_deg: v[34].x(),
+                    median_elevation_deg: v[35].x(),
+                    max_elevation_deg: v[36].x(),
+                    min_free_lift_n: v[37].x(),
+                    max_free_lift_n: v[38].x(),
+                    buoyancy_energy_j: v[39].x(),
                 }),
             })
         })

@@ -7,6 +7,7 @@
 
 use super::data::RunData;
 use super::figures::{shown_in, Section};
+use crate::model::result::Limit;
 use crate::summary::sensitivity::{signed, Part, Sensitivity};
 use crate::summary::{MetricSet, Summary};
 
@@ -56,6 +57,8 @@ pub fn metric_label(key: &str) -> &'static str {
         "saturated_frac" => "thrust or slew saturated (% of time)",
         "max_tension_n" => "largest tether tension (N)",
         "p99_tension_n" => "tether tension exceeded 1 % of the time (N)",
+        "max_anchor_tension_n" => "largest tension at the anchor (N)",
+        "max_grounded_m" => "longest line on the ground (m)",
         "slack_frac" => "tether slack (% of time)",
         "winch_energy_j" => "winch energy (kJ)",
         "min_lift_margin_n" => "smallest free-lift margin (N)",
@@ -318,6 +321,26 @@ pub fn page(d: &RunData) -> String {
         h += &format!("<tr><th scope=\"row\">{label}</th><td id=\"{id}\">{count}</td></tr>\n");
     }
     h += "</table>\n";
+    let l = &st.limits;
+    if l.total() > 0 {
+        h += &format!(
+            "<h3>What held back the {} missions that did not reach their end</h3>\n<p>Read from each one's last stall, the steps since it last gained ground until it was abandoned (docs/outputs.md, <code>limit</code>): a limit is named when it held over more than half of them.</p>\n<table class=\"counts\">\n",
+            l.total()
+        );
+        for (limit, label) in [
+            (Limit::Engines, "the engines at their thrust or slew limit: the push needed is beyond them"),
+            (Limit::Line, "the winch at the drum's end: the line too short"),
+            (Limit::Lift, "the buoyancy control at the end of its range, or pulled down"),
+            (Limit::None, "none of these: stalled with thrust, line and lift to spare (the controller's own failure)"),
+        ] {
+            h += &format!(
+                "<tr><th scope=\"row\">{label}</th><td id=\"limit-{}\">{}</td></tr>\n",
+                limit.name(),
+                l.get(limit)
+            );
+        }
+        h += "</table>\n";
+    }
     h += &format!(
         "<h2>Metrics over completed missions (n = {})</h2>\n<p>The headline: every tracking and energy figure of the {} trajectories that completed the path. Intervals are 95 % percentile-bootstrap intervals (2,000 resamples, seeded from the run).</p>\n",
         st.metrics.n, st.metrics.n

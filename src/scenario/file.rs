@@ -114,6 +114,8 @@ pub struct TetherFile {
     /// Mass per unit length, kg/m (default: a solid polyester line of the
     /// diameter, 1380 kg/m^3; 0 for a massless one).
     pub mass_per_length_kg_m: Option<f64>,
+    /// Friction coefficient of the line lying on the ground (0: frictionless).
+    pub ground_friction: f64,
     pub free_lift_n: f64,
     pub reel_speed_mps: f64,
     pub reel_accel_mps2: f64,
@@ -135,6 +137,7 @@ impl Default for TetherFile {
             diameter_m: 0.002,
             drag_coefficient: 1.1,
             mass_per_length_kg_m: None,
+            ground_friction: 0.0,
             free_lift_n: 150.0,
             reel_speed_mps: 1.0,
             reel_accel_mps2: 0.5,

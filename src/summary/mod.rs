@@ -10,6 +10,7 @@ pub mod sensitivity;
 
 use crate::engine::RunOutput;
 use crate::model::flight::{FlightResult, Outcome};
+use crate::model::result::Limit;
 use crate::model::Plan;
 use crate::stats::binomial::Proportion;
 use crate::stats::logistic::{self, WindLimit};
@@ -51,12 +52,18 @@ pub const FLOWN_METRICS: [Column; 7] = [
 
 /// Tethered flight: the line's metrics, summarised over every trajectory
 /// (a failure's loads are what a design must be told about).
-pub const TETHER_METRICS: [Column; 5] = [
+pub const TETHER_METRICS: [Column; 7] = [
     ("max_tension_n", |r| {
         r.tether.map_or(f64::NAN, |t| t.max_tension_n)
     }),
     ("p99_tension_n", |r| {
         r.tether.map_or(f64::NAN, |t| t.p99_tension_n)
+    }),
+    ("max_anchor_tension_n", |r| {
+        r.tether.map_or(f64::NAN, |t| t.max_anchor_tension_n)
+    }),
+    ("max_grounded_m", |r| {
+        r.tether.map_or(f64::NAN, |t| t.max_grounded_m)
     }),
     ("slack_frac", |r| {
         r.tether.map_or(f64::NAN, |t| t.slack_frac)
@@ -287,10 +294,51 @@ impl Representatives {
     }
 }
 
+/// What held back the trajectories that did not reach their path's end
+/// (`result::limit_of`), counted by name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Limits {
+    /// The engines at their limit over most of the last stall.
+    pub engines: usize,
+    /// The winch at the drum's end: the line too short.
+    pub line: usize,
+    /// The buoyancy control at the end of its range, or pulled down.
+    pub lift: usize,
+    /// None of these: the controller's own failure.
+    pub none: usize,
+}
+
+impl Limits {
+    pub fn of(results: &[FlightResult]) -> Self {
+        let count = |l: Limit| results.iter().filter(|r| r.limit == Some(l)).count();
+        Self {
+            engines: count(Limit::Engines),
+            line: count(Limit::Line),
+            lift: count(Limit::Lift),
+            none: count(Limit::None),
+        }
+    }
+    pub fn get(&self, l: Limit) -> usize {
+        match l {
+            Limit::Engines => self.engines,
+            Limit::Line => self.line,
+            Limit::Lift => self.lift,
+            Limit::None => self.none,
+        }
+    }
+    /// The trajectories that did not reach their end.
+    pub fn total(&self) -> usize {
+        self.engines + self.line + self.lift + self.none
+    }
+}
+
 /// Everything `summary.json` says about the outcomes and metrics of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Statistics {
     pub outcomes: Outcomes,
+    /// What held back the missions that did not reach their end.
+    #[serde(default)]
+    pub limits: Limits,
     /// Fraction of trajectories that completed the mission, Wilson interval.
     pub success: Proportion,
     /// The headline: every metric over completed missions.
@@ -333,6 +381,7 @@ impl Statistics {
         let seed = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15);
         Self {
             outcomes,
+            limits: Limits::of(results),
             success: Proportion::new(outcomes.completed, results.len()),
             metrics: MetricSet::of("completed", &completed, &COMPLETED_METRICS, seed ^ 1),
             metrics_flown: MetricSet::of("flown_to_end", &flown, &FLOWN_METRICS, seed ^ 2),

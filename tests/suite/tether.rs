@@ -9,8 +9,10 @@ use crate::SMALL;
 use skysail::model::aero::{self, GridSpec};
 use skysail::model::design::Design;
 use skysail::model::dynamics::{rk4_step, Body, Controls, State};
+use skysail::model::flight::Outcome;
 use skysail::model::mass::MassProps;
 use skysail::model::real::V2;
+use skysail::model::result::Limit;
 use skysail::model::tether::{anchor_at, tether_force, AnchorSegment, TetherParams, TetherStep};
 use skysail::model::vertical::VerticalParams;
 use skysail::scenario::{self, Overrides};
@@ -33,6 +35,7 @@ fn line(arm: f64, h: f64, ea: f64, c: f64, drag_k: f64) -> TetherParams<f64> {
         on: true,
         vertical: false,
         weight: 0.0,
+        friction_w: 0.0,
         arm,
         height: h,
         ea,
@@ -292,6 +295,7 @@ fn slack_tether() -> skysail::model::tether::Tether {
         diameter_m: 0.0,
         drag_coefficient: 1.1,
         mass_per_length_kg_m: 0.0,
+        ground_friction: 0.0,
         free_lift_n: 150.0,
         reel_speed_mps: 0.0,
         reel_accel_mps2: 0.0,
@@ -683,7 +687,6 @@ fn with_trajectories(text: &str, name: &str, n: u32) -> skysail::scenario::Run {
 #[test]
 fn the_bundled_tethered_missions_fly_in_every_mode() {
     use skysail::engine::{cpu::CpuEngine, Engine};
-    use skysail::model::flight::Outcome;
     // The fixed-anchor sweep: the sails and engines together reach its
     // end on the line, most of them inside the corridor; the sail alone,
     // engines off, flies lines inside the wind window on the line's
@@ -779,7 +782,6 @@ fn agree(name: &str, cpu: &skysail::engine::RunOutput, gpu: &skysail::engine::Ru
 #[test]
 fn a_pulled_down_trajectory_ends_on_the_step_that_pulls_it_down() {
     use skysail::engine::{cpu::CpuEngine, Engine};
-    use skysail::model::flight::Outcome;
     let run = scenario::from_str(
         // The altitude pinned, the line massless: the pull-down is the
         // line's pull exceeding the free lift.
@@ -871,7 +873,6 @@ fn light_sweep(thrust: f64, n: u32) -> skysail::scenario::Run {
 #[test]
 fn in_light_wind_the_engines_push_the_aerostat_out_against_a_heavy_line() {
     use skysail::engine::{cpu::CpuEngine, Engine};
-    use skysail::model::flight::Outcome;
     // In 2 m/s the 6.8 g/m line pulls the aerostat in with more than the
     // hull's drag pushes it out (MODEL.md section 17: about 17 N at 220 m
     // against 2 N): the engines must push, and with 80 N each they can.
@@ -890,18 +891,49 @@ fn in_light_wind_the_engines_push_the_aerostat_out_against_a_heavy_line() {
         );
     }
     // With 5 N each the push the line needs is beyond the engines: no
-    // mission completes, and each failure flies most of its steps at the
-    // engines' limit.
+    // mission completes, and each failure is named for the engines' limit
+    // (over most of its last stall the controls were at it).
     let weak = CpuEngine::default()
         .run(&light_sweep(5.0, 4).plan, 0, &|_| {})
         .unwrap();
     for r in &weak.results {
         assert_ne!(r.outcome, Outcome::Completed, "trajectory {}", r.id);
-        assert!(
-            r.saturated_frac > 0.5,
-            "trajectory {}: {}",
-            r.id,
-            r.saturated_frac
-        );
+        assert_eq!(r.limit, Some(Limit::Engines), "trajectory {}: {r:?}", r.id);
     }
+    // Those that reach the end name no limit.
+    assert!(able.results.iter().all(|r| r.limit.is_none()));
+}
+
+#[test]
+fn a_failure_is_named_for_the_limit_its_last_stall_held() {
+    use skysail::model::result::{limit_of, StallWindow};
+    let window = |saturated, drum_end, lift_bound| StallWindow {
+        steps: 100,
+        saturated,
+        drum_end,
+        lift_bound,
+    };
+    let stalled = Outcome::TimedOut;
+    assert_eq!(limit_of(stalled, &window(51, 0, 0)), Some(Limit::Engines));
+    assert_eq!(limit_of(stalled, &window(50, 0, 0)), Some(Limit::None));
+    // The line and the lift come before the engines: at the drum's end the
+    // engines saturate pulling against a line that cannot pay out.
+    assert_eq!(limit_of(stalled, &window(90, 60, 0)), Some(Limit::Line));
+    assert_eq!(limit_of(stalled, &window(90, 0, 60)), Some(Limit::Lift));
+    assert_eq!(
+        limit_of(Outcome::PulledDown, &window(0, 0, 0)),
+        Some(Limit::Lift)
+    );
+    assert_eq!(
+        limit_of(Outcome::BlownOff, &window(80, 0, 0)),
+        Some(Limit::Engines)
+    );
+    for reached in [Outcome::Completed, Outcome::OffTrack] {
+        assert_eq!(limit_of(reached, &window(100, 100, 100)), None);
+    }
+    // An empty window (abandoned for lack of time just after a gain).
+    assert_eq!(
+        limit_of(stalled, &StallWindow::default()),
+        Some(Limit::None)
+    );
 }

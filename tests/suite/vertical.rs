@@ -35,20 +35,21 @@ fn irvine(h: f64, v: f64, l0: f64, w: f64, ea: f64) -> (f64, f64) {
 
 #[test]
 fn catenary_solves_irvines_equations() {
-    // Taut and sagging lines, light and heavy, with the anchor end pulled
-    // up (V > W) and down (V < W, the last case).
+    // Taut and sagging lines, light and heavy, the anchor's end pulled up
+    // (V > W) or nearly horizontal there (the last case); below, a
+    // line that would leave the anchor downwards lies on the ground.
     let cases = [
         (7.0, 10.0, 150.0, 0.066, 5e4),
         (20.0, 30.0, 150.0, 0.066, 5e4),
-        (5.0, 12.0, 300.0, 0.066, 5e4),
+        (5.0, 21.0, 300.0, 0.066, 5e4),
         (100.0, 150.0, 400.0, 0.17, 3e5),
         (2.0, 11.0, 150.0, 0.066, 5e4),
         (50.0, 5.0, 100.0, 0.02, 3e5),
-        (3.0, 4.0, 150.0, 0.066, 5e4),
+        (3.0, 10.0, 150.0, 0.066, 5e4),
     ];
     for (h, v, l0, w, ea) in cases {
         let (span, rise) = irvine(h, v, l0, w, ea);
-        let c = catenary::<f64>(span, rise, l0, w, ea);
+        let c = catenary::<f64>(span, rise, l0, w, ea, 0.0);
         assert!(
             (c.h - h).abs() < 1e-8 * h && (c.v - v).abs() < 1e-8 * v.abs().max(h),
             "f64 {h} {v} {l0} {w}: got ({}, {})",
@@ -57,7 +58,14 @@ fn catenary_solves_irvines_equations() {
         );
         // f32 resolves the ends to about 1e-7 of the span: EA times that
         // in tension.
-        let c = catenary::<f32>(span as f32, rise as f32, l0 as f32, w as f32, ea as f32);
+        let c = catenary::<f32>(
+            span as f32,
+            rise as f32,
+            l0 as f32,
+            w as f32,
+            ea as f32,
+            0.0,
+        );
         let tol = 2e-7 * ea * (span.max(rise) / l0) + 1e-4 * h;
         assert!(
             (c.h as f64 - h).abs() < tol && (c.v as f64 - v).abs() < tol,
@@ -67,10 +75,117 @@ fn catenary_solves_irvines_equations() {
         );
     }
     // Without weight, the straight line: T = EA (L - L0) / L0 along it.
-    let c = catenary::<f64>(80.0, 60.0, 99.0, 1e-9, 5e4);
+    let c = catenary::<f64>(80.0, 60.0, 99.0, 1e-9, 5e4, 0.0);
     let t = 5e4 * (100.0 - 99.0) / 99.0;
     assert!((c.h - 0.8 * t).abs() < 1e-3 && (c.v - 0.6 * t).abs() < 1e-3);
     assert!((c.stretch_share - 1.0).abs() < 1e-6);
+}
+
+/// The mooring line's catenary with bottom contact (Faltinsen 1990, ch. 8,
+/// with Irvine's elastic terms; MODEL.md section 17), from the horizontal
+/// tension `h` (N) and the inextensible height `height` (m) of the
+/// suspended part: a = H / w, L_s = sqrt(h^2 + 2 h a), x_s = a asinh(L_s /
+/// a); the grounded part L_g = L0 - L_s carries H at the touchdown point
+/// falling by mu w per metre towards the anchor. Returns where the top lies
+/// (span, rise), its vertical tension w L_s, the touchdown point's distance
+/// from the anchor and the anchor's tension.
+fn lying_line(h: f64, height: f64, l0: f64, w: f64, ea: f64, mu: f64) -> [f64; 5] {
+    let a = h / w;
+    let ls = (height * height + 2.0 * height * a).sqrt();
+    let xs = a * (ls / a).asinh();
+    let lg = l0 - ls;
+    // The length of the grounded part under tension, and its stretch.
+    let loaded = if mu > 0.0 { lg.min(h / (mu * w)) } else { lg };
+    let stretch = (h * loaded - 0.5 * mu * w * loaded * loaded) / ea;
+    [
+        lg + stretch + xs + h * ls / ea,
+        height + w * ls * ls / (2.0 * ea),
+        w * ls,
+        lg + stretch,
+        (h - mu * w * lg).max(0.0),
+    ]
+}
+
+#[test]
+fn a_line_on_the_ground_lies_as_the_mooring_lines_catenary_with_bottom_contact() {
+    // The bundled 2.5 mm polyester line (6.8 g/m, EA 5e4 N) and a heavier,
+    // stiffer one, 100 and 250 m up, from a light horizontal pull (most of
+    // the line on the ground) to one that nearly lifts it; frictionless,
+    // with friction, and with so much friction that the grounded part's
+    // far end carries nothing.
+    let mut lying = 0;
+    for (w, ea) in [(0.0068 * 9.80665, 5e4), (0.17, 3e5)] {
+        for height in [100.0f64, 250.0] {
+            for h in [2.0, 5.0, 17.1, 60.0] {
+                for l0 in [300.0, 600.0, 1200.0] {
+                    for mu in [0.0, 0.5, 5.0] {
+                        let ls = (height * height + 2.0 * height * h / w).sqrt();
+                        if ls >= 0.98 * l0 {
+                            continue;
+                        }
+                        lying += 1;
+                        let [span, rise, v, touchdown, anchor] =
+                            lying_line(h, height, l0, w, ea, mu);
+                        let c = catenary::<f64>(span, rise, l0, w, ea, mu * w);
+                        let case =
+                            format!("w {w}, EA {ea}, {height} m up, H {h}, L0 {l0}, mu {mu}");
+                        let rel = |got: f64, want: f64, scale: f64| (got - want).abs() / scale;
+                        assert!(rel(c.h, h, h) < 1e-6, "{case}: H {} against {h}", c.h);
+                        assert!(rel(c.v, v, v) < 1e-6, "{case}: V {} against {v}", c.v);
+                        assert!(
+                            rel(c.grounded, touchdown, touchdown) < 1e-6,
+                            "{case}: touchdown {} m from the anchor against {touchdown}",
+                            c.grounded
+                        );
+                        assert!(
+                            rel(c.anchor_tension, anchor, h) < 1e-6 && c.anchor_v == 0.0,
+                            "{case}: anchor {} N at {} against {anchor}",
+                            c.anchor_tension,
+                            c.anchor_v
+                        );
+                        // The working precision, f32: the ends resolved to
+                        // about 1e-7 of the span, a grounded line's pull
+                        // to about 1e-4 of itself.
+                        let c = catenary::<f32>(
+                            span as f32,
+                            rise as f32,
+                            l0 as f32,
+                            w as f32,
+                            ea as f32,
+                            (mu * w) as f32,
+                        );
+                        assert!(
+                            rel(c.h as f64, h, h) < 2e-4 && rel(c.v as f64, v, v) < 2e-4,
+                            "{case}: f32 ({}, {}) against ({h}, {v})",
+                            c.h,
+                            c.v
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(lying > 60, "{lying} cases on the ground");
+    // Where the line just reaches the ground at the anchor the two forms
+    // meet: the free catenary with V = W and the lying one with L_g = 0.
+    let (w, ea, h, l0) = (0.0667, 5e4, 10.0, 300.0);
+    let (span, rise) = irvine(h, w * l0, l0, w, ea);
+    for (dl, grounded) in [(-0.01, false), (0.01, true)] {
+        let c = catenary::<f64>(span, rise, l0 + dl, w, ea, 0.0);
+        assert_eq!(c.grounded > 0.0, grounded, "{dl} m of line more: {c:?}");
+        assert!(
+            (c.h - h).abs() < 0.02 * h && c.anchor_v.abs() < 0.05 * h,
+            "{c:?}"
+        );
+    }
+    // A line longer than the span and the rise together heaps on the
+    // ground: no horizontal pull, the weight of the line hanging straight
+    // down at the top.
+    let c = catenary::<f64>(50.0, 100.0, 300.0, w, ea, 0.0);
+    assert!(
+        c.h < 0.01 && (c.v - w * 100.0).abs() < 0.15 * w * 100.0,
+        "{c:?}"
+    );
 }
 
 fn body(free_lift: f64) -> (Design, Body<f64>) {
@@ -88,6 +203,7 @@ fn line(arm: f64, w: f64, ea: f64, c: f64) -> TetherParams<f64> {
         on: true,
         vertical: true,
         weight: w,
+        friction_w: 0.0,
         arm,
         height: 0.0,
         ea,
@@ -221,7 +337,7 @@ fn on_a_heavy_line_the_aerostat_rides_on_irvines_elastic_catenary() {
     );
     assert!((load.tension - drag.hypot(lift)).abs() < 1e-6 * lift);
     // The anchor's end: the same horizontal tension, the weight less.
-    let c = catenary::<f64>(r, z, l0, w, ea);
+    let c = catenary::<f64>(r, z, l0, w, ea, 0.0);
     let bottom = c.h.hypot(c.v - w * l0);
     let want = drag.hypot(lift - w * l0);
     assert!((bottom - want).abs() < 1e-6 * lift, "{bottom} vs {want}");
@@ -610,7 +726,7 @@ fn line_along_its_shape(
     };
     // Newton's method on the anchor's tension, from the weight-only
     // catenary's.
-    let c = catenary::<f64>(span, rise, l0, w, ea);
+    let c = catenary::<f64>(span, rise, l0, w, ea, 0.0);
     let mut t0 = [c.h, c.v - w * l0];
     for _ in 0..30 {
         let y = end(t0);
@@ -648,7 +764,7 @@ fn the_lumped_line_drag_is_within_its_stated_error_of_the_drag_along_the_line() 
     let mut tp = line(0.0, w, ea, 0.0);
     tp.drag_k = k;
     // Without wind the shooting gives Irvine's catenary.
-    let c = catenary::<f64>(150.0, 100.0, 180.0, w, ea);
+    let c = catenary::<f64>(150.0, 100.0, 180.0, w, ea, 0.0);
     let (fx, fz) = line_along_its_shape(150.0, 100.0, 180.0, w, ea, k, 0.0);
     assert!((fx + c.h).abs() < 1e-6 * c.h && (fz + c.v).abs() < 1e-6 * c.h);
     // The largest relative error of the pull on the aerostat at 4, 6, 8 m/s.

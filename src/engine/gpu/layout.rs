@@ -115,7 +115,9 @@ pub struct Params {
     /// Invocations of the flight kernel (`fly`), each flying the chunk's
     /// trajectories one after another from the work queue.
     pub n_slots: u32,
-    pub pad3: f32,
+    /// The ground friction's fall of tension along a grounded line, N/m
+    /// (`TetherParams::friction_w`).
+    pub t_friction_w: f32,
     pub pad4: f32,
 }
 const _: () = assert!(std::mem::size_of::<Params>() == 368);
@@ -220,6 +222,12 @@ pub struct TrajState {
     pub flags: u32,
     pub stall_mark: f32,
     pub stall_steps: u32,
+    /// The stall's window (`StallWindow`): steps, saturated, at the
+    /// drum's end, at a lift bound.
+    pub window_steps: u32,
+    pub window_saturated: u32,
+    pub window_drum_end: u32,
+    pub window_lift_bound: u32,
     /// Measured climate: the record point at or before the current time.
     pub record_j: u32,
     /// Tether: unstretched length, reel speed and command, tension, largest
@@ -229,6 +237,8 @@ pub struct TrajState {
     pub reel_cmd: f32,
     pub tension: f32,
     pub max_tension: f32,
+    pub max_anchor: f32,
+    pub max_grounded: f32,
     pub min_margin: f32,
     pub slack_steps: u32,
     pub winch_energy: f32,
@@ -258,7 +268,7 @@ pub struct TrajState {
     /// Arc length gained on steps that ended inside the corridor, m.
     pub covered: f32,
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 280);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 304);
 
 pub const FLAG_COMPLETED: u32 = 1;
 pub const FLAG_BLOWN_OFF: u32 = 2;
@@ -352,6 +362,7 @@ impl Params {
             anchor_count: ctx.tether.anchor.len() as u32,
             anchor_speed: ctx.tether.anchor_speed,
             t_weight: ctx.tether.weight,
+            t_friction_w: ctx.tether.friction_w,
             t_vertical: ctx.tether.vertical as u32,
             vertical_on: ctx.vertical.on as u32,
             v_control: ctx.vertical.control as u32,
@@ -489,9 +500,17 @@ impl TrajState {
             } else {
                 Outcome::TimedOut
             },
+            stall: crate::model::result::StallWindow {
+                steps: self.window_steps,
+                saturated: self.window_saturated,
+                drum_end: self.window_drum_end,
+                lift_bound: self.window_lift_bound,
+            },
             tether: hist.map(|h| crate::model::flight::TetherAccumulated {
                 winch_energy_j: self.winch_energy as f64,
                 max_tension_n: self.max_tension as f64,
+                max_anchor_tension_n: self.max_anchor as f64,
+                max_grounded_m: self.max_grounded as f64,
                 p99_tension_n: crate::model::tether::tension_quantile(
                     &h[..TENSION_BINS],
                     self.flown,

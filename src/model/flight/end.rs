@@ -11,9 +11,10 @@ use crate::model::num::{Mask, Num};
 use crate::model::path::{path_completed, path_nearest};
 use crate::model::real::{fast_atan2, wrap_pi, Real, V2};
 use crate::model::result::{
-    summarize, Accumulated, FlightResult, Outcome, TetherAccumulated, TraceRow, VerticalAccumulated,
+    summarize, Accumulated, FlightResult, Outcome, StallWindow, TetherAccumulated, TraceRow,
+    VerticalAccumulated,
 };
-use crate::model::tether::{tension_bin, tension_quantile, tether_force, winch_power};
+use crate::model::tether::{tension_bin, tension_quantile, tether_force, winch_power, DRUM_END_M};
 use crate::model::vertical::{buoyancy_energy, elevation_bin, elevation_quantile};
 
 /// Adds 1 to the counters of the trajectories where `m` holds.
@@ -89,6 +90,8 @@ pub fn step_end<T: Num>(
             .add_where(-half_dt * (t0 + end.tension) * ts.reel, go);
         f.l0 = T::select(go, f.l0 + ts.reel * dt, f.l0);
         f.max_tension = T::select(go, f.max_tension.max(end.tension), f.max_tension);
+        f.max_anchor = T::select(go, f.max_anchor.max(end.anchor_tension), f.max_anchor);
+        f.max_grounded = T::select(go, f.max_grounded.max(end.grounded), f.max_grounded);
         f.tension = T::select(go, end.tension, f.tension);
         f.min_margin = T::select(
             go,
@@ -106,7 +109,7 @@ pub fn step_end<T: Num>(
             }
         }
         if vp.on {
-            let elevation = fast_atan2(end.height, end.horizontal);
+            let elevation = fast_atan2(end.anchor_up, end.anchor_along);
             f.elevation = T::select(go, elevation, f.elevation);
             f.min_elev = T::select(go, f.min_elev.min(elevation), f.min_elev);
             f.max_elev = T::select(go, f.max_elev.max(elevation), f.max_elev);
@@ -167,9 +170,32 @@ pub fn step_end<T: Num>(
             * dt;
     let late =
         (T::splat(ctx.path.total_length) - progress).gt(T::splat(ctx.path.cruise_speed) * left_s);
+    // What the stall runs into, counted until the mission is abandoned.
+    let no = T::Mask::splat(false);
+    let drum_end = if tp.on {
+        f.l0.ge(T::splat(tp.l_max) - T::c(DRUM_END_M))
+    } else {
+        no
+    };
+    let lift_bound = if vp.control {
+        ts.lift.ge(T::splat(vp.lift_max)) | ts.lift.le(T::splat(vp.lift_min))
+    } else {
+        no
+    };
     for i in 0..T::LANES {
         if !go.lane(i) {
             continue;
+        }
+        if !f.abandoned.lane(i) {
+            let w = T::get_mut(&mut f.window, i);
+            if gained.lane(i) {
+                *w = [0; 4];
+            } else {
+                w[0] += 1;
+                w[1] += f.saturated.lane(i) as u32;
+                w[2] += drum_end.lane(i) as u32;
+                w[3] += lift_bound.lane(i) as u32;
+            }
         }
         let stall = T::get_mut(&mut f.stall_steps, i);
         if gained.lane(i) {
@@ -289,9 +315,17 @@ pub fn flight_result<R: Real>(
             saturated_steps: f.saturated_steps,
             flown: f.flown,
             outcome: f.ended.unwrap_or(Outcome::TimedOut),
+            stall: StallWindow {
+                steps: f.window[0],
+                saturated: f.window[1],
+                drum_end: f.window[2],
+                lift_bound: f.window[3],
+            },
             tether: ctx.tether.on.then(|| TetherAccumulated {
                 winch_energy_j: f.winch_energy.sum.f64(),
                 max_tension_n: f.max_tension.f64(),
+                max_anchor_tension_n: f.max_anchor.f64(),
+                max_grounded_m: f.max_grounded.f64(),
                 p99_tension_n: tension_quantile(&f.tension_hist, f.flown, 0.99),
                 slack_steps: f.slack_steps,
                 min_margin_n: f.min_margin.f64(),

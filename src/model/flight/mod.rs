@@ -161,6 +161,9 @@ pub struct Flight<T: Num> {
     /// slew limits, and the steps flown under such controls.
     pub saturated: T::Mask,
     pub saturated_steps: T::Each<u32>,
+    /// The stall's window until the mission is abandoned (`StallWindow`):
+    /// its steps, and those saturated, at the drum's end, at a lift bound.
+    pub window: T::Each<[u32; 4]>,
     /// Progress when it last grew by `ABANDON_GAIN_M`, m, the steps flown
     /// since, and whether the mission has been abandoned.
     pub stall_mark: T,
@@ -196,6 +199,10 @@ pub struct Flight<T: Num> {
     /// winch's electrical energy, J, and the tension histogram (steps per
     /// bin, `tether::TENSION_BINS`).
     pub max_tension: T,
+    /// Largest tension at the anchor, N, and longest length of line on the
+    /// ground, m.
+    pub max_anchor: T,
+    pub max_grounded: T,
     /// Tension at the current step boundary, N.
     pub tension: T,
     pub min_margin: T,
@@ -354,7 +361,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         };
         let line = tether_force(tp, &at, &s, w0, R::zero());
         (
-            fast_atan2(line.height, line.horizontal),
+            fast_atan2(line.anchor_up, line.anchor_along),
             line.pull_down,
             line.tension,
         )
@@ -371,6 +378,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         seg: 0,
         saturated: false,
         saturated_steps: 0,
+        window: [0; 4],
         stall_mark: near.arc,
         stall_steps: 0,
         abandoned: false,
@@ -393,6 +401,8 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         reel: R::zero(),
         reel_cmd: R::zero(),
         max_tension: R::zero(),
+        max_anchor: R::zero(),
+        max_grounded: R::zero(),
         tension,
         min_margin: tp.free_lift,
         slack_steps: 0,

@@ -103,6 +103,14 @@ pub fn tether(c: &Check, t: &Option<TetherFile>, design: &Design) -> Result<Opti
             false,
             "kg/m",
         )?,
+        ground_friction: c.range(
+            "tether.ground_friction",
+            t.ground_friction,
+            0.0,
+            2.0,
+            false,
+            "(a Coulomb coefficient; 0 frictionless)",
+        )?,
         free_lift_n: c.positive("tether.free_lift_n", t.free_lift_n, 0.1, 1e6, "N")?,
         reel_speed_mps: c.range(
             "tether.reel_speed_mps",
