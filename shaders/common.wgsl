@@ -94,7 +94,7 @@ struct Params {
     v_lead: f32,
     n_slots: u32,
     t_friction_w: f32,
-    pad4: f32,
+    zero_bits: u32,
 }
 
 // Per-trajectory constants (TrajectoryConsts in src/model/flight/mod.rs).
@@ -419,6 +419,14 @@ fn angle2(v: vec2<f32>) -> f32 {
 // (tests/suite/gpu.rs: per_trajectory_agreement_of_gpu_and_cpu).
 fn kept(x: f32) -> f32 {
     return x * P.one;
+}
+
+// x, through an integer operation with P.zero_bits (0, unknown to the
+// compiler): unlike `kept`, whose multiplication by P.one joins a chain of
+// products that the driver may still regroup with a constant, no float
+// algebra reaches through it.
+fn opaque(x: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) ^ P.zero_bits);
 }
 
 // Kahan-compensated add: returns (sum, compensation). `kept` on the sum

@@ -541,6 +541,27 @@ fn math_probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     traces[8u * i + 7u] = norm2(vec2<f32>(x, y));
 }
 
+// Line probe: invocation i reads (span, rise, l0, chord, cos, tension) from
+// traces[16 i ..] and writes the catenary of the line of P's weight,
+// stiffness and ground friction (H, V, the anchor's tension, the grounded
+// length, the radial stiffness) and unstretched_for(chord, cos, tension)
+// to traces[16 i + 8 ..], so a test can hold them to the CPU's bits.
+@compute @workgroup_size(64)
+fn line_probe(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n_traj) {
+        return;
+    }
+    let b = 16u * i;
+    let c = catenary(traces[b], traces[b + 1u], traces[b + 2u], P.t_weight, P.t_ea, P.t_friction_w);
+    traces[b + 8u] = c.h;
+    traces[b + 9u] = c.v;
+    traces[b + 10u] = c.anchor_tension;
+    traces[b + 11u] = c.grounded;
+    traces[b + 12u] = c.radial_stiffness;
+    traces[b + 13u] = unstretched_for(traces[b + 3u], traces[b + 4u], traces[b + 5u]);
+}
+
 // Table probe: invocation i reads (beta, gamma, speed) from traces[8 i ..]
 // and writes the lookup to traces[8 i + 4 ..], so a test can compare the
 // device's interpolation with the CPU's.

@@ -320,7 +320,12 @@ fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, ab
     return min(max(max(min(radius, fastest_out), fastest_in), -P.t_reel_max), P.t_reel_max);
 }
 
-fn unstretched_for(chord: f32, cos: f32, t_top: f32) -> f32 {
+fn unstretched_for(chord_in: f32, cos: f32, t_top: f32) -> f32 {
+    // Opaque here and below: the driver regroups the callers' products
+    // with the chord, these products (with chord * chord in the height and
+    // the constant 24), h * h into the root's argument and the sum of the
+    // lying length, each parting from the CPU's bits.
+    let chord = opaque(chord_in);
     let stretch = 1.0 + t_top / P.t_ea;
     if (P.t_weight > 0.0) {
         let w = P.t_weight;
@@ -328,14 +333,12 @@ fn unstretched_for(chord: f32, cos: f32, t_top: f32) -> f32 {
         let span = chord * cos;
         let h = sqrt(max(chord * chord - span * span, 0.0));
         let t = max(t_top, w * h + WINCH_PRETENSION_N);
-        // Kept: the driver regroups these products (with chord * chord
-        // above), and h * h into the root's argument.
-        let q3 = kept(q * q) * kept(chord * chord * chord);
-        let sag = (chord + q3 / (24.0 * kept(t * t))) / stretch;
+        let q3 = opaque(q * q) * opaque(chord * chord * chord);
+        let sag = (chord + q3 / (24.0 * opaque(t * t))) / stretch;
         let a = (t - w * h) / w;
-        let hanging = sqrt(kept(h) * h + 2.0 * h * a);
+        let hanging = sqrt(opaque(h) * h + 2.0 * h * a);
         let reach = hanging * asinh_over(hanging / a);
-        let lying = (span - reach + hanging) / stretch;
+        let lying = (opaque(span - reach) + hanging) / stretch;
         return select(sag, min(sag, lying), reach < span);
     }
     return chord / stretch;

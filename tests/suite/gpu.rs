@@ -832,3 +832,71 @@ fn the_model_functions_have_bit_identical_gpu_twins() {
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The line's solve on the device against the CPU's: the catenary (hanging
+/// free and lying on the ground, with and without ground friction) and the
+/// winch's planned length, at 4096 points across the bundled missions'
+/// geometry. On lavapipe every output is the CPU's to the bit; elsewhere
+/// within 1e-4 (relative) for the points that are not at a regime's edge.
+#[test]
+fn the_line_solve_has_a_bit_identical_gpu_twin() {
+    use skysail::model::tether::{catenary, unstretched_for, TetherParams};
+    let Some(g) = gpu() else { return };
+    let exact = rounds_as_the_cpu(&g);
+    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let w = (0.0068 * 9.80665) as f32;
+    let ea = 5e4f32;
+    for mu in [0.0f32, 0.5] {
+        let points: Vec<[f32; 6]> = (0..4096)
+            .map(|_| {
+                let span = 5.0 + 395.0 * next();
+                let rise = 20.0 + 180.0 * next();
+                let chord = span.hypot(rise);
+                let l0 = chord * (0.98 + 0.6 * next());
+                [span, rise, l0, chord, span / chord, 1.0 + 199.0 * next()]
+            })
+            .collect();
+        let got = g.line_probe(w, ea, mu * w, &points).unwrap();
+        let mut tp = TetherParams::<f32>::off();
+        tp.on = true;
+        tp.weight = w;
+        tp.ea = ea;
+        tp.friction_w = mu * w;
+        let mut apart = 0;
+        let mut first = None;
+        for (p, d) in points.iter().zip(&got) {
+            let c = catenary::<f32>(p[0], p[1], p[2], w, ea, mu * w);
+            let cpu = [
+                c.h,
+                c.v,
+                c.anchor_tension,
+                c.grounded,
+                c.radial_stiffness,
+                unstretched_for::<f32>(&tp, p[3], p[4], p[5]),
+            ];
+            let differs = cpu.iter().zip(d).any(|(a, b)| {
+                if exact {
+                    a.to_bits() != b.to_bits()
+                } else {
+                    (a - b).abs() > 1e-4 * a.abs().max(1.0)
+                }
+            });
+            if differs {
+                apart += 1;
+                first.get_or_insert((*p, cpu, *d));
+            }
+        }
+        let most = if exact { 0 } else { points.len() / 100 };
+        assert!(
+            apart <= most,
+            "friction {mu}: {apart} of {} points apart (the first: {first:?})",
+            points.len()
+        );
+    }
+}

@@ -250,6 +250,8 @@ pub(super) struct Kernels {
     pub(super) philox: wgpu::ComputePipeline,
     pub(super) probe: wgpu::ComputePipeline,
     pub(super) math: wgpu::ComputePipeline,
+    /// `line_probe`: the catenary and the winch's planning at given points.
+    pub(super) line: wgpu::ComputePipeline,
     /// Sampler of the filtered variant.
     pub(super) sampler: Option<wgpu::Sampler>,
 }
@@ -343,6 +345,7 @@ impl Kernels {
         let philox = pipeline("philox_check");
         let probe = pipeline("table_probe");
         let math = pipeline("math_probe");
+        let line = pipeline("line_probe");
         compiled(gpu, scope, "the flight kernel")?;
         Ok(Self {
             layout,
@@ -352,6 +355,7 @@ impl Kernels {
             philox,
             probe,
             math,
+            line,
             sampler,
         })
     }

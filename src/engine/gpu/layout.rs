@@ -118,7 +118,9 @@ pub struct Params {
     /// The ground friction's fall of tension along a grounded line, N/m
     /// (`TetherParams::friction_w`).
     pub t_friction_w: f32,
-    pub pad4: f32,
+    /// 0, unknown to the shader compiler: `opaque` hides a value's algebra
+    /// behind an integer operation with it.
+    pub zero_bits: u32,
 }
 const _: () = assert!(std::mem::size_of::<Params>() == 368);
 

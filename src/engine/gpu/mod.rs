@@ -436,6 +436,38 @@ impl GpuEngine {
             .collect())
     }
 
+    /// The device's twins of the line's solve at `points` (span, rise, L0,
+    /// chord, cos, tension) for a line of weight `w` (N/m), stiffness `ea`
+    /// (N) and ground friction `mu_w` (N/m): the catenary's H, V, anchor
+    /// tension, grounded length and radial stiffness, and the winch's
+    /// `unstretched_for(chord, cos, tension)`.
+    pub fn line_probe(
+        &self,
+        w: f32,
+        ea: f32,
+        mu_w: f32,
+        points: &[[f32; 6]],
+    ) -> Result<Vec<[f32; 6]>> {
+        let n = points.len() as u32;
+        let params = Params {
+            n_traj: n,
+            one: 1.0,
+            t_weight: w,
+            t_ea: ea,
+            t_friction_w: mu_w,
+            ..Default::default()
+        };
+        let io: Vec<f32> = points
+            .iter()
+            .flat_map(|p| p.iter().copied().chain([0.0; 10]))
+            .collect();
+        let out = self.utility(&self.kernels.line, &params, None, &io, n)?;
+        Ok(out
+            .chunks_exact(16)
+            .map(|c| std::array::from_fn(|j| c[8 + j]))
+            .collect())
+    }
+
     /// The device's table lookups at `points` (hull angle rad, sail angle
     /// rad, airspeed m/s) for `plan`'s table at its flight density.
     pub fn table_probe(&self, plan: &Plan, points: &[[f32; 3]]) -> Result<Vec<[f32; 4]>> {
