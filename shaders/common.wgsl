@@ -191,6 +191,7 @@ struct TrajState {
     window_saturated: u32,
     window_drum_end: u32,
     window_lift_bound: u32,
+    window_sail_bound: u32,
     record_j: u32,
     l0: f32,
     reel: f32,

@@ -158,7 +158,11 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
     let tol = 1e-3 * P.max_thrust;
 
     let m_damp = b.yaw_damping * air.speed * s.yaw_rate;
-    let w_vane = v2 / (v2 + VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS);
+    var w_vane = v2 / (v2 + VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS);
+    if (!sail_on) {
+        let l2 = need_lateral * need_lateral;
+        w_vane = w_vane * (1.0 - l2 / (l2 + need_axial * need_axial + P.soft_force * P.soft_force));
+    }
     let vane = line.tension > 0.0
         && abs(air.beta) < P.max_hull_angle
         && table_lookup(SLOPE_PROBE_RAD, 0.0, air.speed).z < table_lookup(-SLOPE_PROBE_RAD, 0.0, air.speed).z;

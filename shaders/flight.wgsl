@@ -150,6 +150,7 @@ fn flight_init(p: TrajIn, id: u32) -> TrajState {
     t.window_saturated = 0u;
     t.window_drum_end = 0u;
     t.window_lift_bound = 0u;
+    t.window_sail_bound = 0u;
     t.record_j = record_j;
     t.l0 = l0;
     t.reel = 0.0;
@@ -378,6 +379,7 @@ fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
             t.window_saturated = 0u;
             t.window_drum_end = 0u;
             t.window_lift_bound = 0u;
+            t.window_sail_bound = 0u;
         } else {
             t.window_steps = t.window_steps + 1u;
             if ((t.flags & FLAG_SATURATED) != 0u) {
@@ -388,6 +390,9 @@ fn motion_step(p: TrajIn, id: u32, i: u32, st: ptr<function, TrajState>, k: u32)
             }
             if (BUOYANCY && (ts.lift >= P.v_lift_max || ts.lift <= P.v_lift_min)) {
                 t.window_lift_bound = t.window_lift_bound + 1u;
+            }
+            if (P.mode == MODE_SAIL && abs(t.sail) >= P.sail_max) {
+                t.window_sail_bound = t.window_sail_bound + 1u;
             }
         }
     }

@@ -353,11 +353,12 @@ pub(super) fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
     let l = &st.limits;
     if l.total() > 0 {
         say!(
-            "  held back ({} not at the end): engines at their limit {}, line too short {}, lift at its limit {}, no limit reached {}",
+            "  held back ({} not at the end): engines at their limit {}, line too short {}, lift at its limit {}, sail alone at its limit {}, no limit reached {}",
             l.total(),
             l.engines,
             l.line,
             l.lift,
+            l.sail,
             l.none
         );
     }

@@ -459,7 +459,17 @@ pub fn control_begin<T: Num>(
     // V^2 / (V^2 + V_vane^2) with V the relative airspeed: the fins' moment
     // grows as V^2, and in light air the heading loop keeps the hull where
     // the sail and engines need it.
-    let w_vane = v2 / (v2 + T::c(VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS));
+    let mut w_vane = v2 / (v2 + T::c(VANE_AIRSPEED_MPS * VANE_AIRSPEED_MPS));
+    // Without the sail the hull's tilt is the only side force there is: the
+    // fins' share gives way to the heading loop by the lateral part of the
+    // need, l^2 / (l^2 + a^2 + F_soft^2) (the engines push along the hull,
+    // so a hull left to weathervane into the relative wind cannot move the
+    // aerostat across it).
+    if !sail_on {
+        let l2 = need_lateral * need_lateral;
+        w_vane = w_vane
+            * (one - l2 / (l2 + need_axial * need_axial + cp.soft_force * cp.soft_force));
+    }
     let vane = if taut.any() {
         let stable = table.table_lookup(d, zero, air.speed)[2]
             .lt(table.table_lookup(-d, zero, air.speed)[2]);

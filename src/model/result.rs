@@ -80,19 +80,30 @@ pub enum Limit {
     /// The buoyancy control at the end of its range, or the line's pull
     /// beyond the free lift (`pulled_down`).
     Lift,
+    /// The sail at its angle limit over most of the stall in the mode that
+    /// flies it alone (`sail`, engines off): the force the mission needs is
+    /// beyond what the sail gives.
+    Sail,
     /// None of these: stalled with thrust, line and lift to spare, the
     /// controller's own failure.
     None,
 }
 
 impl Limit {
-    pub const ALL: [Limit; 4] = [Self::Engines, Self::Line, Self::Lift, Self::None];
+    pub const ALL: [Limit; 5] = [
+        Self::Engines,
+        Self::Line,
+        Self::Lift,
+        Self::Sail,
+        Self::None,
+    ];
     /// The name written to `trajectories.csv` and `summary.json`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Engines => "engines",
             Self::Line => "line",
             Self::Lift => "lift",
+            Self::Sail => "sail",
             Self::None => "none",
         }
     }
@@ -103,19 +114,22 @@ impl Limit {
 
 /// A stall's window: steps flown since the mission last gained ground
 /// (frozen once it is abandoned), and of those the steps under saturated
-/// controls, with the winch at the drum's end, and with the buoyancy
-/// control at the end of its range.
+/// controls, with the winch at the drum's end, with the buoyancy control
+/// at the end of its range, and with the sail at its angle limit in the
+/// sail-only mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StallWindow {
     pub steps: u32,
     pub saturated: u32,
     pub drum_end: u32,
     pub lift_bound: u32,
+    pub sail_bound: u32,
 }
 
 /// The limit of a trajectory that did not reach its path's end: `lift` for
-/// one pulled down, else the first of the line, the lift and the engines
-/// held over more than half of its last stall, else `none`. Completed and
+/// one pulled down, else the first of the line, the lift, the engines and
+/// the sail (sail-only mode) held over more than half of its last stall,
+/// else `none`. Completed and
 /// off-track missions reached the end: none is named.
 pub fn limit_of(outcome: Outcome, w: &StallWindow) -> Option<Limit> {
     let most = |n: u32| 2 * n as u64 > w.steps.max(1) as u64;
@@ -125,6 +139,7 @@ pub fn limit_of(outcome: Outcome, w: &StallWindow) -> Option<Limit> {
         _ if most(w.drum_end) => Some(Limit::Line),
         _ if most(w.lift_bound) => Some(Limit::Lift),
         _ if most(w.saturated) => Some(Limit::Engines),
+        _ if most(w.sail_bound) => Some(Limit::Sail),
         _ => Some(Limit::None),
     }
 }

@@ -331,6 +331,7 @@ pub fn page(d: &RunData) -> String {
             (Limit::Engines, "the engines at their thrust or slew limit: the push needed is beyond them"),
             (Limit::Line, "the winch at the drum's end: the line too short"),
             (Limit::Lift, "the buoyancy control at the end of its range, or pulled down"),
+            (Limit::Sail, "the sail at its angle limit, flown alone with the engines off: the force needed is beyond the sail"),
             (Limit::None, "none of these: stalled with thrust, line and lift to spare (the controller's own failure)"),
         ] {
             h += &format!(

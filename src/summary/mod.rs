@@ -304,6 +304,9 @@ pub struct Limits {
     pub line: usize,
     /// The buoyancy control at the end of its range, or pulled down.
     pub lift: usize,
+    /// The sail at its angle limit, flown alone (engines off).
+    #[serde(default)]
+    pub sail: usize,
     /// None of these: the controller's own failure.
     pub none: usize,
 }
@@ -315,6 +318,7 @@ impl Limits {
             engines: count(Limit::Engines),
             line: count(Limit::Line),
             lift: count(Limit::Lift),
+            sail: count(Limit::Sail),
             none: count(Limit::None),
         }
     }
@@ -323,12 +327,13 @@ impl Limits {
             Limit::Engines => self.engines,
             Limit::Line => self.line,
             Limit::Lift => self.lift,
+            Limit::Sail => self.sail,
             Limit::None => self.none,
         }
     }
     /// The trajectories that did not reach their end.
     pub fn total(&self) -> usize {
-        self.engines + self.line + self.lift + self.none
+        self.engines + self.line + self.lift + self.sail + self.none
     }
 }
 

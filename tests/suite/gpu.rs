@@ -253,6 +253,24 @@ fn bundled(name: &str, trajectories: u32) -> Run {
     .unwrap()
 }
 
+/// `bundled` flown in another control mode.
+fn bundled_in_mode(name: &str, mode: &str, trajectories: u32) -> Run {
+    let path = crate::root().join(format!("scenarios/{name}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = text.replace("mode = \"combined\"", &format!("mode = \"{mode}\""));
+    scenario::from_str(
+        &text,
+        &format!("{name}.toml"),
+        &crate::root().join("scenarios"),
+        &Overrides {
+            trajectories: Some(trajectories),
+            traces: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-9)
 }
@@ -600,8 +618,14 @@ fn per_trajectory_agreement_of_gpu_and_cpu() {
 #[test]
 fn tethered_and_towed_ensembles_agree_with_the_cpu() {
     let Some(engine) = gpu() else { return };
-    for name in ["tethered-sweep", "towed-survey"] {
-        let run = bundled(name, 64);
+    for (name, mode) in [
+        ("tethered-sweep", "combined"),
+        ("towed-survey", "combined"),
+        ("tethered-sweep", "engines"),
+        ("tethered-sweep", "sail"),
+    ] {
+        let run = bundled_in_mode(name, mode, 64);
+        let name = format!("{name} ({mode})");
         let cpu = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
         let gpu = engine.run(&run.plan, 0, &|_| {}).unwrap();
         let n = cpu.results.len();

@@ -534,12 +534,22 @@ fn a_tethered_run_reports_its_line() {
         let svg = std::fs::read_to_string(d.join("out").join(map)).unwrap();
         assert!(svg.contains("tether anchor"), "{map}");
     }
-    assert!(d.join("out/tension.svg").exists() && d.join("out/lift_margin.svg").exists());
+    for figure in ["tension.svg", "ground.svg", "lift_margin.svg"] {
+        assert!(d.join("out").join(figure).exists(), "{figure}");
+    }
     let page = std::fs::read_to_string(d.join("out/index.html")).unwrap();
     assert!(
         page.contains("Tether over every trajectory")
             && page.contains("tension.svg")
+            && page.contains("ground.svg")
             && page.contains("lift_margin.svg")
+    );
+    let tension = std::fs::read_to_string(d.join("out/tension.svg")).unwrap();
+    assert!(tension.contains("largest tension at the anchor"));
+    let ground = std::fs::read_to_string(d.join("out/ground.svg")).unwrap();
+    assert!(
+        ground.contains("over 16 tethered trajectories") && ground.contains("elevation at the anchor"),
+        "ground.svg"
     );
     let rows = std::fs::read_to_string(d.join("out/trajectories.csv")).unwrap();
     let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
@@ -691,17 +701,20 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
     // end on the line, most of them inside the corridor; the sail alone,
     // engines off, flies lines inside the wind window on the line's
     // reaction but not within the 10 m corridor (off track); the engines
-    // alone, the hull weathervaning on the line, half of it; the line's
-    // weight strands the rest in light wind (docs/tethered.md gives the
-    // rates over 200 trajectories).
+    // alone, holding the hull's tilt across the wind, reach it in most
+    // missions, about half of them inside the corridor (docs/tethered.md
+    // gives the rates over 200 trajectories).
     for (mode, reached_least, completed_least, rms_max) in [
         ("combined", 0.55, 0.4, 4.0),
         ("sail", 0.25, 0.0, 12.0),
-        ("engines", 0.3, 0.1, 10.0),
+        ("engines", 0.6, 0.25, 10.0),
     ] {
         let run = bundled("tethered-sweep", mode, 1200.0, 24);
         let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
         let n = out.results.len() as f64;
+        if mode != "sail" {
+            assert!(out.results.iter().all(|r| r.limit != Some(Limit::Sail)), "{mode}");
+        }
         let done: Vec<_> = out
             .results
             .iter()
@@ -725,8 +738,12 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
             rms[rms.len() / 2]
         );
         // The engines are off in the sail mode: its energy is the winch's
-        // and the buoyancy control's.
+        // and the buoyancy control's, and no failure is the engines'; some
+        // stall with the sail at its angle limit.
         if mode == "sail" {
+            let named = |l: Limit| out.results.iter().filter(|r| r.limit == Some(l)).count();
+            assert_eq!(named(Limit::Engines), 0);
+            assert!(named(Limit::Sail) >= 1, "no sail-limited stall");
             for r in &out.results {
                 let w = r.tether.unwrap().winch_energy_j + r.vertical.unwrap().buoyancy_energy_j;
                 assert!((r.energy_j - w).abs() <= 1e-5 * w.abs().max(1.0), "{r:?}");
@@ -850,8 +867,9 @@ fn a_pulled_down_trajectory_ends_on_the_step_that_pulls_it_down() {
 }
 
 /// The tethered sweep in a steady light westerly (2 m/s, no turbulence,
-/// gusts or drift), `n` trajectories, each engine good for `thrust` N.
-fn light_sweep(thrust: f64, n: u32) -> skysail::scenario::Run {
+/// gusts or drift), `n` trajectories, each engine good for `thrust` N: the
+/// scenario's text.
+fn light_sweep_text(thrust: f64, n: u32) -> String {
     let text =
         std::fs::read_to_string(crate::root().join("scenarios/tethered-sweep.toml")).unwrap();
     let mut doc: toml_edit::DocumentMut = text.parse().unwrap();
@@ -867,7 +885,13 @@ fn light_sweep(thrust: f64, n: u32) -> skysail::scenario::Run {
     wind["turbulence"] = toml_edit::table();
     wind["turbulence"]["model"] = toml_edit::value("none");
     doc["aerostat"]["engines"]["max_thrust_n"] = toml_edit::value(thrust);
-    with_trajectories(&doc.to_string(), "tethered-sweep", n)
+    doc["monte_carlo"]["trajectories"] = toml_edit::value(i64::from(n));
+    doc.to_string()
+}
+
+/// `light_sweep_text` as a run.
+fn light_sweep(thrust: f64, n: u32) -> skysail::scenario::Run {
+    with_trajectories(&light_sweep_text(thrust, n), "tethered-sweep", n)
 }
 
 #[test]
@@ -890,18 +914,42 @@ fn in_light_wind_the_engines_push_the_aerostat_out_against_a_heavy_line() {
             r.saturated_frac
         );
     }
-    // With 5 N each the push the line needs is beyond the engines: no
-    // mission completes, and each failure is named for the engines' limit
-    // (over most of its last stall the controls were at it).
-    let weak = CpuEngine::default()
-        .run(&light_sweep(5.0, 4).plan, 0, &|_| {})
-        .unwrap();
-    for r in &weak.results {
-        assert_ne!(r.outcome, Outcome::Completed, "trajectory {}", r.id);
-        assert_eq!(r.limit, Some(Limit::Engines), "trajectory {}: {r:?}", r.id);
-    }
     // Those that reach the end name no limit.
     assert!(able.results.iter().all(|r| r.limit.is_none()));
+    // With 5 N each the push the line needs is beyond the engines: no
+    // mission completes, and each failure is named for the engines' limit
+    // (over most of its last stall the controls were at it), in its row of
+    // trajectories.csv, in summary.json's counts and in the run page's
+    // table of what held the failures back.
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("weak.toml"), light_sweep_text(5.0, 4)).unwrap();
+    let out = crate::run_in(tmp.path(), &crate::quiet_cpu("run", "weak.toml", "out"));
+    crate::assert_success(&out);
+    let rows = std::fs::read_to_string(tmp.path().join("out/trajectories.csv")).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let (outcome, limit) = (column("outcome"), column("limit"));
+    let rows: Vec<Vec<&str>> = rows.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    for row in &rows {
+        assert_ne!(row[outcome], "completed", "{row:?}");
+        assert_eq!(row[limit], "engines", "{row:?}");
+    }
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(tmp.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(s["limits"]["engines"], 4, "{}", s["limits"]);
+    for other in ["line", "lift", "none"] {
+        assert_eq!(s["limits"][other], 0, "{}", s["limits"]);
+    }
+    let page = std::fs::read_to_string(tmp.path().join("out/index.html")).unwrap();
+    assert!(
+        page.contains("What held back the 4 missions that did not reach their end")
+            && page.contains("<td id=\"limit-engines\">4</td>")
+            && page.contains("<td id=\"limit-none\">0</td>"),
+        "the page's limit table"
+    );
 }
 
 #[test]
@@ -912,6 +960,7 @@ fn a_failure_is_named_for_the_limit_its_last_stall_held() {
         saturated,
         drum_end,
         lift_bound,
+        sail_bound: 0,
     };
     let stalled = Outcome::TimedOut;
     assert_eq!(limit_of(stalled, &window(51, 0, 0)), Some(Limit::Engines));
@@ -931,6 +980,18 @@ fn a_failure_is_named_for_the_limit_its_last_stall_held() {
     for reached in [Outcome::Completed, Outcome::OffTrack] {
         assert_eq!(limit_of(reached, &window(100, 100, 100)), None);
     }
+    // The sail flown alone at its angle limit comes after the engines
+    // (counted only with them off, so the two do not meet in a real stall).
+    let sail = |sail_bound| StallWindow {
+        sail_bound,
+        ..window(0, 0, 0)
+    };
+    assert_eq!(limit_of(stalled, &sail(51)), Some(Limit::Sail));
+    assert_eq!(limit_of(stalled, &sail(50)), Some(Limit::None));
+    assert_eq!(
+        limit_of(stalled, &StallWindow { saturated: 80, ..sail(90) }),
+        Some(Limit::Engines)
+    );
     // An empty window (abandoned for lack of time just after a gain).
     assert_eq!(
         limit_of(stalled, &StallWindow::default()),

@@ -225,11 +225,12 @@ pub struct TrajState {
     pub stall_mark: f32,
     pub stall_steps: u32,
     /// The stall's window (`StallWindow`): steps, saturated, at the
-    /// drum's end, at a lift bound.
+    /// drum's end, at a lift bound, with the sail at its limit alone.
     pub window_steps: u32,
     pub window_saturated: u32,
     pub window_drum_end: u32,
     pub window_lift_bound: u32,
+    pub window_sail_bound: u32,
     /// Measured climate: the record point at or before the current time.
     pub record_j: u32,
     /// Tether: unstretched length, reel speed and command, tension, largest
@@ -270,7 +271,7 @@ pub struct TrajState {
     /// Arc length gained on steps that ended inside the corridor, m.
     pub covered: f32,
 }
-const _: () = assert!(std::mem::size_of::<TrajState>() == 304);
+const _: () = assert!(std::mem::size_of::<TrajState>() == 308);
 
 pub const FLAG_COMPLETED: u32 = 1;
 pub const FLAG_BLOWN_OFF: u32 = 2;
@@ -507,6 +508,7 @@ impl TrajState {
                 saturated: self.window_saturated,
                 drum_end: self.window_drum_end,
                 lift_bound: self.window_lift_bound,
+                sail_bound: self.window_sail_bound,
             },
             tether: hist.map(|h| crate::model::flight::TetherAccumulated {
                 winch_energy_j: self.winch_energy as f64,

@@ -5,7 +5,7 @@
 //! trajectory's trace row, and its result (`flight_result`).
 
 use super::{finite, rates, Context, Flight, StepInput, TrajectoryConsts};
-use crate::model::control::ABANDON_GAIN_M;
+use crate::model::control::{Mode, ABANDON_GAIN_M};
 use crate::model::dynamics::{Controls, State};
 use crate::model::num::{Mask, Num};
 use crate::model::path::{path_completed, path_nearest};
@@ -182,6 +182,14 @@ pub fn step_end<T: Num>(
     } else {
         no
     };
+    // The sail at its angle limit, where it flies alone.
+    let sail_bound = if ctx.plan.gains.mode == Mode::Sail {
+        f.c.sail
+            .abs()
+            .ge(T::splat(<T::R as Real>::c(ctx.plan.design.sails.max_angle_rad)))
+    } else {
+        no
+    };
     for i in 0..T::LANES {
         if !go.lane(i) {
             continue;
@@ -189,12 +197,13 @@ pub fn step_end<T: Num>(
         if !f.abandoned.lane(i) {
             let w = T::get_mut(&mut f.window, i);
             if gained.lane(i) {
-                *w = [0; 4];
+                *w = [0; 5];
             } else {
                 w[0] += 1;
                 w[1] += f.saturated.lane(i) as u32;
                 w[2] += drum_end.lane(i) as u32;
                 w[3] += lift_bound.lane(i) as u32;
+                w[4] += sail_bound.lane(i) as u32;
             }
         }
         let stall = T::get_mut(&mut f.stall_steps, i);
@@ -320,6 +329,7 @@ pub fn flight_result<R: Real>(
                 saturated: f.window[1],
                 drum_end: f.window[2],
                 lift_bound: f.window[3],
+                sail_bound: f.window[4],
             },
             tether: ctx.tether.on.then(|| TetherAccumulated {
                 winch_energy_j: f.winch_energy.sum.f64(),

@@ -163,7 +163,7 @@ pub struct Flight<T: Num> {
     pub saturated_steps: T::Each<u32>,
     /// The stall's window until the mission is abandoned (`StallWindow`):
     /// its steps, and those saturated, at the drum's end, at a lift bound.
-    pub window: T::Each<[u32; 4]>,
+    pub window: T::Each<[u32; 5]>,
     /// Progress when it last grew by `ABANDON_GAIN_M`, m, the steps flown
     /// since, and whether the mission has been abandoned.
     pub stall_mark: T,
@@ -378,7 +378,7 @@ pub fn flight_init<R: Real>(ctx: &Context<R>, tc: &TrajectoryConsts<R>, id: u32)
         seg: 0,
         saturated: false,
         saturated_steps: 0,
-        window: [0; 4],
+        window: [0; 5],
         stall_mark: near.arc,
         stall_steps: 0,
         abandoned: false,

@@ -263,7 +263,7 @@ fn flight_of(x: &[u32], lane: usize) -> Flight<f32> {
         seg: n() as usize,
         saturated: n() % 2 == 1,
         saturated_steps: n(),
-        window: [n(), n(), n(), n()],
+        window: [n(), n(), n(), n(), n()],
         stall_mark: r(),
         stall_steps: n(),
         abandoned: n() % 2 == 1,

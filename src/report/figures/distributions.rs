@@ -6,6 +6,7 @@ use super::toolkit::{BLUE, GREEN};
 use crate::model::flight::Outcome;
 use crate::report::data::RunData;
 use crate::stats::{percentile, Metric};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// Positive finite values, sorted.
@@ -395,9 +396,9 @@ pub fn convergence(d: &RunData) -> Plot<String> {
     })
 }
 
-/// Tethered flight: the fraction of trajectories whose largest tension
-/// (and whose tension exceeded 1 % of the time) is above T, against T on a
-/// log axis, with the free lift marked.
+/// Tethered flight: the fraction of trajectories whose largest tension at
+/// the aerostat (and the tension there exceeded 1 % of the time, and the
+/// largest tension at the anchor) is above T, against T on a log axis.
 pub fn tension(d: &RunData) -> Plot<String> {
     let mut max: Vec<f64> = finite(
         d.results
@@ -409,22 +410,26 @@ pub fn tension(d: &RunData) -> Plot<String> {
             .iter()
             .filter_map(|r| r.tether.map(|t| t.p99_tension_n)),
     );
-    max.retain(|x| *x > 0.0);
-    p99.retain(|x| *x > 0.0);
-    max.sort_by(f64::total_cmp);
-    p99.sort_by(f64::total_cmp);
-    let lo = max
-        .first()
-        .copied()
-        .unwrap_or(1.0)
-        .min(p99.first().copied().unwrap_or(1.0))
-        .max(0.1)
-        * 0.8;
+    let mut anchor: Vec<f64> = finite(
+        d.results
+            .iter()
+            .filter_map(|r| r.tether.map(|t| t.max_anchor_tension_n)),
+    );
+    for v in [&mut max, &mut p99, &mut anchor] {
+        v.retain(|x| *x > 0.0);
+        v.sort_by(f64::total_cmp);
+    }
+    let lo = [&max, &p99, &anchor]
+        .iter()
+        .filter_map(|v| v.first().copied())
+        .fold(f64::INFINITY, f64::min);
+    let lo = if lo.is_finite() { lo } else { 1.0 }.max(0.1) * 0.8;
     let hi = max.last().copied().unwrap_or(10.0) * 1.25;
     let n = d.results.len().max(1) as f64;
     let series = [
-        (&max, "largest tension of a trajectory", RED_),
-        (&p99, "tension it exceeded 1 % of the time", BLUE),
+        (&max, "largest tension at the aerostat", RED_),
+        (&p99, "tension at the aerostat exceeded 1 % of the time", BLUE),
+        (&anchor, "largest tension at the anchor", GREEN),
     ];
     let entries: Vec<(String, Glyph)> = series
         .iter()
@@ -438,7 +443,7 @@ pub fn tension(d: &RunData) -> Plot<String> {
             ),
             (FONT, 20),
         )?;
-        let root = keyed(&root, &entries, 2, 13)?;
+        let root = keyed(&root, &entries, 3, 13)?;
         let mut chart = ChartBuilder::on(&root)
             .margin(15)
             .x_label_area_size(45)
@@ -456,6 +461,110 @@ pub fn tension(d: &RunData) -> Plot<String> {
                 .iter()
                 .enumerate()
                 .map(|(i, &x)| (x, (v.len() - i) as f64 / n))
+                .collect();
+            chart.draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?;
+        }
+        Ok(())
+    })
+}
+
+/// A chart on `area` of a share of trajectories (0 to 100 %, `y_desc`)
+/// against a linear range `x` labelled `x_desc`: the axes of the
+/// exceedance and cumulative figures of the line and the lift.
+fn share_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    x: std::ops::Range<f64>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Plot<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, 0.0..1.0)?;
+    chart
+        .configure_mesh()
+        .x_label_formatter(&|x| tick(*x))
+        .y_label_formatter(&|y| format!("{:.0} %", 100.0 * y))
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()?;
+    Ok(chart)
+}
+
+/// Tethered flight, the line on the ground (`ground.svg`): the share of
+/// trajectories whose longest length of line on the ground exceeded a
+/// length (left), and the share whose lowest and median elevation of the
+/// line at the anchor was at or below an angle (right; with the vertical
+/// balance on, which gives the elevation).
+pub fn ground(d: &RunData) -> Plot<String> {
+    let tethered: Vec<_> = d.results.iter().filter(|r| r.tether.is_some()).collect();
+    let mut grounded: Vec<f64> =
+        finite(tethered.iter().filter_map(|r| r.tether.map(|t| t.max_grounded_m)));
+    grounded.sort_by(f64::total_cmp);
+    let touched = grounded.iter().filter(|&&x| x > 0.0).count();
+    let elevation = |f: fn(&crate::model::result::VerticalResult) -> f64| {
+        let mut v = finite(tethered.iter().filter_map(|r| r.vertical.as_ref().map(f)));
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let lowest = elevation(|v| v.min_elevation_deg);
+    let median = elevation(|v| v.median_elevation_deg);
+    let n = tethered.len().max(1) as f64;
+    let title = format!(
+        "The line on the ground over {} tethered trajectories: {touched} laid line on the ground",
+        tethered.len()
+    );
+    svg(W, 520, |root| {
+        let root = root.titled(&title, (FONT, 18))?;
+        let (left, right) = root.split_horizontally(W / 2);
+        let left = keyed(
+            &left,
+            &[(
+                "longest line on the ground of a trajectory".to_string(),
+                Glyph::Line(BROWN),
+            )],
+            1,
+            13,
+        )?;
+        let hi = grounded.last().copied().unwrap_or(0.0).max(1.0) * 1.05;
+        let mut chart = share_chart(
+            &left,
+            0.0..hi,
+            "longest length on the ground (m)",
+            "trajectories above (%)",
+        )?;
+        let pts: Vec<(f64, f64)> = grounded
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| (x, (grounded.len() - i - 1) as f64 / n))
+            .collect();
+        chart.draw_series(LineSeries::new(thin(&pts), BROWN.stroke_width(2)))?;
+        let series = [
+            (&lowest, "lowest elevation of a trajectory", RED_),
+            (&median, "median elevation over its flight", BLUE),
+        ];
+        let entries: Vec<(String, Glyph)> = series
+            .iter()
+            .map(|s| (s.1.to_string(), Glyph::Line(s.2)))
+            .collect();
+        let right = keyed(&right, &entries, 2, 13)?;
+        let top = lowest
+            .iter()
+            .chain(&median)
+            .fold(0.0f64, |a, &b| a.max(b));
+        let top = (1.1 * top).clamp(5.0, 90.0);
+        let mut chart = share_chart(
+            &right,
+            0.0..top,
+            "line's elevation at the anchor (deg; 0: along the ground)",
+            "trajectories at or below (%)",
+        )?;
+        for (v, _, color) in series {
+            let pts: Vec<(f64, f64)> = v
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| (x, (i + 1) as f64 / n))
                 .collect();
             chart.draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?;
         }
@@ -520,18 +629,12 @@ pub fn lift_margin(d: &RunData) -> Plot<String> {
     svg(W, 520, |root| {
         let root = root.titled(&title, (FONT, 18))?;
         let root = keyed(&root, &entries, 2, 13)?;
-        let mut chart = ChartBuilder::on(&root)
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d((lo - pad)..(hi + pad), 0.0..1.0)?;
-        chart
-            .configure_mesh()
-            .x_label_formatter(&|x| tick(*x))
-            .y_label_formatter(&|y| format!("{:.0} %", 100.0 * y))
-            .x_desc("smallest free lift less the line's downward pull over the flight (N)")
-            .y_desc("trajectories at or below (%)")
-            .draw()?;
+        let mut chart = share_chart(
+            &root,
+            (lo - pad)..(hi + pad),
+            "smallest free lift less the line's downward pull over the flight (N)",
+            "trajectories at or below (%)",
+        )?;
         let pts: Vec<(f64, f64)> = m
             .iter()
             .enumerate()

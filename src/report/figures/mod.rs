@@ -156,10 +156,17 @@ pub const FIGURES: &[Figure] = &[
     },
     Figure {
         file: "tension.svg",
-        caption: "Exceedance of the largest and the 1 %-of-the-time tether tension over every trajectory: the loads the line and the winch must carry.",
+        caption: "Exceedance of the largest and the 1 %-of-the-time tether tension at the aerostat, and of the largest tension at the anchor, over every trajectory: the loads the line, the winch and the anchor must carry.",
         section: Section::Tether,
         shown: tethered,
         draw: distributions::tension,
+    },
+    Figure {
+        file: "ground.svg",
+        caption: "The line on the ground over every tethered trajectory: the share whose longest length lying on the ground exceeded a length (the anchor's end of a sagging line touches down where the catenary would pass below the ground), and the share whose lowest and median elevation of the line at the anchor was at or below an angle (0 deg while the line lies on the ground).",
+        section: Section::Tether,
+        shown: tethered,
+        draw: distributions::ground,
     },
     Figure {
         file: "lift_margin.svg",

@@ -25,6 +25,8 @@ pub const RED_: RGBColor = RGBColor(214, 39, 40);
 pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
 
 pub const GREY: RGBColor = RGBColor(120, 120, 120);
+
+pub const BROWN: RGBColor = RGBColor(140, 86, 75);
 /// Off track: reached the end, path not covered (matplotlib tab:olive).
 pub const OLIVE: RGBColor = RGBColor(188, 189, 34);
 
