@@ -467,8 +467,8 @@ pub fn control_begin<T: Num>(
     // aerostat across it).
     if !sail_on {
         let l2 = need_lateral * need_lateral;
-        w_vane = w_vane
-            * (one - l2 / (l2 + need_axial * need_axial + cp.soft_force * cp.soft_force));
+        w_vane =
+            w_vane * (one - l2 / (l2 + need_axial * need_axial + cp.soft_force * cp.soft_force));
     }
     let vane = if taut.any() {
         let stable = table.table_lookup(d, zero, air.speed)[2]

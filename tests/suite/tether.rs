@@ -548,7 +548,8 @@ fn a_tethered_run_reports_its_line() {
     assert!(tension.contains("largest tension at the anchor"));
     let ground = std::fs::read_to_string(d.join("out/ground.svg")).unwrap();
     assert!(
-        ground.contains("over 16 tethered trajectories") && ground.contains("elevation at the anchor"),
+        ground.contains("over 16 tethered trajectories")
+            && ground.contains("elevation at the anchor"),
         "ground.svg"
     );
     let rows = std::fs::read_to_string(d.join("out/trajectories.csv")).unwrap();
@@ -713,7 +714,10 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
         let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
         let n = out.results.len() as f64;
         if mode != "sail" {
-            assert!(out.results.iter().all(|r| r.limit != Some(Limit::Sail)), "{mode}");
+            assert!(
+                out.results.iter().all(|r| r.limit != Some(Limit::Sail)),
+                "{mode}"
+            );
         }
         let done: Vec<_> = out
             .results
@@ -929,7 +933,11 @@ fn in_light_wind_the_engines_push_the_aerostat_out_against_a_heavy_line() {
     let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
     let column = |name: &str| header.iter().position(|c| *c == name).unwrap();
     let (outcome, limit) = (column("outcome"), column("limit"));
-    let rows: Vec<Vec<&str>> = rows.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let rows: Vec<Vec<&str>> = rows
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
     assert_eq!(rows.len(), 4);
     for row in &rows {
         assert_ne!(row[outcome], "completed", "{row:?}");
@@ -989,7 +997,13 @@ fn a_failure_is_named_for_the_limit_its_last_stall_held() {
     assert_eq!(limit_of(stalled, &sail(51)), Some(Limit::Sail));
     assert_eq!(limit_of(stalled, &sail(50)), Some(Limit::None));
     assert_eq!(
-        limit_of(stalled, &StallWindow { saturated: 80, ..sail(90) }),
+        limit_of(
+            stalled,
+            &StallWindow {
+                saturated: 80,
+                ..sail(90)
+            }
+        ),
         Some(Limit::Engines)
     );
     // An empty window (abandoned for lack of time just after a gain).

@@ -184,9 +184,9 @@ pub fn step_end<T: Num>(
     };
     // The sail at its angle limit, where it flies alone.
     let sail_bound = if ctx.plan.gains.mode == Mode::Sail {
-        f.c.sail
-            .abs()
-            .ge(T::splat(<T::R as Real>::c(ctx.plan.design.sails.max_angle_rad)))
+        f.c.sail.abs().ge(T::splat(<T::R as Real>::c(
+            ctx.plan.design.sails.max_angle_rad,
+        )))
     } else {
         no
     };
