@@ -333,7 +333,7 @@ impl Limits {
     }
     /// The trajectories that did not reach their end.
     pub fn total(&self) -> usize {
-        self.engines + self.line + self.lift + self.sail + self.none
+        Limit::ALL.into_iter().map(|l| self.get(l)).sum()
     }
 }
 

@@ -428,7 +428,11 @@ pub fn tension(d: &RunData) -> Plot<String> {
     let n = d.results.len().max(1) as f64;
     let series = [
         (&max, "largest tension at the aerostat", RED_),
-        (&p99, "tension at the aerostat exceeded 1 % of the time", BLUE),
+        (
+            &p99,
+            "tension at the aerostat exceeded 1 % of the time",
+            BLUE,
+        ),
         (&anchor, "largest tension at the anchor", GREEN),
     ];
     let entries: Vec<(String, Glyph)> = series
@@ -492,6 +496,16 @@ fn share_chart<'a, 'b>(
     Ok(chart)
 }
 
+/// The cumulative share of `sorted` (ascending) over `n` trajectories: at
+/// each value, the share at or below it.
+fn at_or_below(sorted: &[f64], n: f64) -> Vec<(f64, f64)> {
+    sorted
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| (x, (i + 1) as f64 / n))
+        .collect()
+}
+
 /// Tethered flight, the line on the ground (`ground.svg`): the share of
 /// trajectories whose longest length of line on the ground exceeded a
 /// length (left), and the share whose lowest and median elevation of the
@@ -499,8 +513,11 @@ fn share_chart<'a, 'b>(
 /// balance on, which gives the elevation).
 pub fn ground(d: &RunData) -> Plot<String> {
     let tethered: Vec<_> = d.results.iter().filter(|r| r.tether.is_some()).collect();
-    let mut grounded: Vec<f64> =
-        finite(tethered.iter().filter_map(|r| r.tether.map(|t| t.max_grounded_m)));
+    let mut grounded: Vec<f64> = finite(
+        tethered
+            .iter()
+            .filter_map(|r| r.tether.map(|t| t.max_grounded_m)),
+    );
     grounded.sort_by(f64::total_cmp);
     let touched = grounded.iter().filter(|&&x| x > 0.0).count();
     let elevation = |f: fn(&crate::model::result::VerticalResult) -> f64| {
@@ -549,10 +566,7 @@ pub fn ground(d: &RunData) -> Plot<String> {
             .map(|s| (s.1.to_string(), Glyph::Line(s.2)))
             .collect();
         let right = keyed(&right, &entries, 2, 13)?;
-        let top = lowest
-            .iter()
-            .chain(&median)
-            .fold(0.0f64, |a, &b| a.max(b));
+        let top = lowest.iter().chain(&median).fold(0.0f64, |a, &b| a.max(b));
         let top = (1.1 * top).clamp(5.0, 90.0);
         let mut chart = share_chart(
             &right,
@@ -561,11 +575,7 @@ pub fn ground(d: &RunData) -> Plot<String> {
             "trajectories at or below (%)",
         )?;
         for (v, _, color) in series {
-            let pts: Vec<(f64, f64)> = v
-                .iter()
-                .enumerate()
-                .map(|(i, &x)| (x, (i + 1) as f64 / n))
-                .collect();
+            let pts = at_or_below(v, n);
             chart.draw_series(LineSeries::new(thin(&pts), color.stroke_width(2)))?;
         }
         Ok(())
@@ -635,11 +645,7 @@ pub fn lift_margin(d: &RunData) -> Plot<String> {
             "smallest free lift less the line's downward pull over the flight (N)",
             "trajectories at or below (%)",
         )?;
-        let pts: Vec<(f64, f64)> = m
-            .iter()
-            .enumerate()
-            .map(|(i, &x)| (x, (i + 1) as f64 / n))
-            .collect();
+        let pts = at_or_below(&m, n);
         chart.draw_series(LineSeries::new(thin(&pts), BLUE.stroke_width(2)))?;
         chart.draw_series(DashedLineSeries::new(
             vec![(0.0, 0.0), (0.0, 1.0)],
