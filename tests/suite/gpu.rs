@@ -240,17 +240,18 @@ fn philox_streams_are_identical() {
     }
 }
 
+/// The overrides of the bundled runs here: `trajectories`, two traced.
+fn traced(trajectories: u32) -> Overrides {
+    Overrides {
+        trajectories: Some(trajectories),
+        traces: Some(2),
+        ..Default::default()
+    }
+}
+
 fn bundled(name: &str, trajectories: u32) -> Run {
     let path = crate::root().join(format!("scenarios/{name}.toml"));
-    scenario::load(
-        &path,
-        &Overrides {
-            trajectories: Some(trajectories),
-            traces: Some(2),
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    scenario::load(&path, &traced(trajectories)).unwrap()
 }
 
 /// `bundled` flown in another control mode.
@@ -262,13 +263,21 @@ fn bundled_in_mode(name: &str, mode: &str, trajectories: u32) -> Run {
         &text,
         &format!("{name}.toml"),
         &crate::root().join("scenarios"),
-        &Overrides {
-            trajectories: Some(trajectories),
-            traces: Some(2),
-            ..Default::default()
-        },
+        &traced(trajectories),
     )
     .unwrap()
+}
+
+/// Uniform f32 draws in [0, 1) from an xorshift64 stream seeded with `seed`
+/// (24 bits each): test points, reproducible without a generator crate.
+fn uniform_from(seed: u64) -> impl FnMut() -> f32 {
+    let mut rng = seed;
+    move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32
+    }
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -796,13 +805,7 @@ fn the_model_functions_have_bit_identical_gpu_twins() {
     use skysail::model::real::{fast_atan2, ln_f32, sin_cos_f32, wrap_pi, V2};
     let Some(g) = gpu() else { return };
     let exact = rounds_as_the_cpu(&g);
-    let mut rng = 0x2545_F491_4F6C_DD1Du64;
-    let mut next = || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut next = uniform_from(0x2545_F491_4F6C_DD1D);
     let mut points: Vec<[f32; 2]> = (0..8192)
         .map(|k| {
             let scale = [0.01f32, 1.0, 10.0, 400.0][k % 4];
@@ -867,13 +870,7 @@ fn the_line_solve_has_a_bit_identical_gpu_twin() {
     use skysail::model::tether::{catenary, unstretched_for, TetherParams};
     let Some(g) = gpu() else { return };
     let exact = rounds_as_the_cpu(&g);
-    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut next = uniform_from(0x9E37_79B9_7F4A_7C15);
     let w = (0.0068 * 9.80665) as f32;
     let ea = 5e4f32;
     for mu in [0.0f32, 0.5] {

@@ -33,6 +33,14 @@ fn irvine(h: f64, v: f64, l0: f64, w: f64, ea: f64) -> (f64, f64) {
     (span, rise)
 }
 
+/// The line's solve in the working precision, f32, from the f64 arguments
+/// of `catenary` (span, rise, unstretched length, weight per metre, EA and
+/// the ground's friction per metre).
+fn catenary_f32(a: [f64; 6]) -> skysail::model::tether::Catenary<f32> {
+    let [span, rise, l0, w, ea, mu_w] = a.map(|x| x as f32);
+    catenary(span, rise, l0, w, ea, mu_w)
+}
+
 #[test]
 fn catenary_solves_irvines_equations() {
     // Taut and sagging lines, light and heavy, the anchor's end pulled up
@@ -58,14 +66,7 @@ fn catenary_solves_irvines_equations() {
         );
         // f32 resolves the ends to about 1e-7 of the span: EA times that
         // in tension.
-        let c = catenary::<f32>(
-            span as f32,
-            rise as f32,
-            l0 as f32,
-            w as f32,
-            ea as f32,
-            0.0,
-        );
+        let c = catenary_f32([span, rise, l0, w, ea, 0.0]);
         let tol = 2e-7 * ea * (span.max(rise) / l0) + 1e-4 * h;
         assert!(
             (c.h as f64 - h).abs() < tol && (c.v as f64 - v).abs() < tol,
@@ -146,14 +147,7 @@ fn a_line_on_the_ground_lies_as_the_mooring_lines_catenary_with_bottom_contact()
                         // The working precision, f32: the ends resolved to
                         // about 1e-7 of the span, a grounded line's pull
                         // to about 1e-4 of itself.
-                        let c = catenary::<f32>(
-                            span as f32,
-                            rise as f32,
-                            l0 as f32,
-                            w as f32,
-                            ea as f32,
-                            (mu * w) as f32,
-                        );
+                        let c = catenary_f32([span, rise, l0, w, ea, mu * w]);
                         assert!(
                             rel(c.h as f64, h, h) < 2e-4 && rel(c.v as f64, v, v) < 2e-4,
                             "{case}: f32 ({}, {}) against ({h}, {v})",
