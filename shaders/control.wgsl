@@ -1,6 +1,7 @@
 // The controller, twin of src/model/control.rs.
 
 const SAIL_CANDIDATES: u32 = 7u;
+const SAIL_TURN_SHARE: f32 = 0.8;
 const VANE_AIRSPEED_MPS: f32 = 2.0;
 const SLOPE_PROBE_RAD: f32 = 0.05;
 const CONFLICT_AIRSPEED_MPS: f32 = 0.5;
@@ -31,7 +32,9 @@ struct Command {
 fn force_for(b: TrajIn, s: State, course: vec2<f32>, track: Tracking, scale: f32) -> vec2<f32> {
     let speed = track.speed * scale;
     let v_des = course * speed;
-    let ahead = perp(track.tangent) * (track.curvature * kept(speed) * speed);
+    // The centripetal force of a turn with the hull along the path is
+    // (m + a1) v^2 / R: the lateral added mass does not enter.
+    let ahead = perp(track.tangent) * (track.curvature * kept(speed) * speed * (b.mass_axial / b.control_mass));
     let f = ((v_des - s.vel) * P.k_v + ahead) * b.control_mass;
     let n = norm2(f);
     if (n > P.max_force) {
@@ -104,7 +107,11 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
     let sail_on = P.mode != MODE_ENGINES;
     var sail_lift = 0.0;
     if (sail_on) {
-        sail_lift = 0.5 * abs(table_lookup(0.0, P.sail_max, air.speed).y);
+        var share = 0.5;
+        if (track.curvature != 0.0) {
+            share = SAIL_TURN_SHARE;
+        }
+        sail_lift = share * abs(table_lookup(0.0, P.sail_max, air.speed).y);
     }
     let lateral = dot2(need, perp(upwind));
     let need_lateral = lateral - clampf(lateral, -sail_lift, sail_lift);
@@ -120,11 +127,15 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
     let authority = 0.5 * (P.max_thrust - P.min_thrust) * b.arm;
     let max_angle = P.max_hull_angle * min(authority / max(munk, authority), 1.0);
     let to_wind = wrap_pi(clampf(offset, -max_angle, max_angle) - air.beta);
-    var to_need = wrap_pi(angle2(need) - s.heading);
-    if (reversible && abs(to_need) > HALF_PI && dot2(need, lead) < 0.0) {
+    var light_need = need;
+    if (track.curvature != 0.0) {
+        light_need = need - perp(upwind) * (lateral - need_lateral);
+    }
+    var to_need = wrap_pi(angle2(light_need) - s.heading);
+    if (reversible && abs(to_need) > HALF_PI && dot2(light_need, lead) < 0.0) {
         to_need = wrap_pi(to_need + PI);
     }
-    let n2 = dot2(need, need);
+    let n2 = dot2(light_need, light_need);
     let w_need = n2 / (n2 + P.soft_force * P.soft_force);
     let light = 1.0 - w_air;
     let turn = w_air * to_wind + light * (w_need * to_need + (1.0 - w_need) * to_course);
@@ -137,7 +148,12 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
     let accel_limit = P.max_yaw_accel * widen;
     let stop_rate = sqrt(2.0 * accel_limit * abs(turn));
     let rate_limit = min(P.max_yaw_rate * widen, stop_rate);
-    let rate = clampf(P.k_p / P.k_d * turn, -rate_limit, rate_limit);
+    var rate = clampf(P.k_p / P.k_d * turn, -rate_limit, rate_limit);
+    if (track.curvature != 0.0) {
+        let ur = s.vel - wind;
+        let acc = perp(track.tangent) * (track.curvature * kept(track.speed) * track.speed);
+        rate = rate + cross2(ur, acc) / max(dot2(ur, ur), 0.25);
+    }
     var yaw_accel = P.k_d * (rate - s.yaw_rate);
     if (yaw_accel * s.yaw_rate >= 0.0) {
         yaw_accel = clampf(yaw_accel, -accel_limit, accel_limit);

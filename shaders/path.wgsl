@@ -28,6 +28,12 @@ fn arc_tracking(s: Segment, next: Segment, pos: vec2<f32>) -> ArcTrack {
     return ArcTrack(sgn * (radius - d), perp(r * (sgn / d)));
 }
 
+// Twin of path::arc_ramp (the yaw acceleration is the heading loop's).
+fn arc_ramp(k: f32, speed: f32, x: f32) -> f32 {
+    let d = max(abs(k) * kept(speed) * speed / (P.max_yaw_accel + P.max_yaw_accel), 1e-3);
+    return min(max(0.5 + x / (d + d), 0.0), 1.0);
+}
+
 fn path_track(seg_in: u32, pos: vec2<f32>, wind_speed: f32) -> Tracking {
     let last = P.n_segments - 1u;
     var seg = seg_in;
@@ -62,7 +68,9 @@ fn path_track(seg_in: u32, pos: vec2<f32>, wind_speed: f32) -> Tracking {
             let arc = arc_tracking(prev, s, pos);
             track.cross_track = arc.cross_track;
             track.tangent = arc.tangent;
-            track.curvature = prev.turn_curvature;
+        }
+        if (prev.turn_curvature != 0.0) {
+            track.curvature = prev.turn_curvature * arc_ramp(prev.turn_curvature, prev.turn_speed, prev.turn_tangent - along);
         }
         v_in = max(prev.turn_speed, go);
         arc_in = prev.turn_tangent;
@@ -74,7 +82,9 @@ fn path_track(seg_in: u32, pos: vec2<f32>, wind_speed: f32) -> Tracking {
             let arc = arc_tracking(s, segments[seg + 1u], pos);
             track.cross_track = arc.cross_track;
             track.tangent = arc.tangent;
-            track.curvature = s.turn_curvature;
+        }
+        if (s.turn_curvature != 0.0) {
+            track.curvature = track.curvature + s.turn_curvature * arc_ramp(s.turn_curvature, s.turn_speed, along - (s.length - s.turn_tangent));
         }
         let v_out = max(s.turn_speed, go);
         down2 = kept(v_out) * v_out + two_a * max(s.length - s.turn_tangent - along, 0.0);

@@ -229,7 +229,8 @@ fn bench_calm(path: &Path, json: bool) -> Result<()> {
     let t0 = Instant::now();
     let (flown, floor) = crate::model::ideal::calm_check(&run.plan);
     let wall = t0.elapsed().as_secs_f64();
-    let ratio = flown.energy_j / floor.total_j();
+    let ratio = flown.energy_j / floor.straight_j();
+    let ratio_to_plan = flown.energy_j / floor.planned_j();
     if json {
         say!(
             "{}",
@@ -237,10 +238,15 @@ fn bench_calm(path: &Path, json: bool) -> Result<()> {
                 "scenario": run.name,
                 "outcome": flown.outcome.name(),
                 "energy_j": flown.energy_j,
-                "ideal_j": floor.total_j(),
+                "straight_j": floor.straight_j(),
+                "pivot_j": floor.pivot_j(),
+                "planned_j": floor.planned_j(),
                 "ideal_drag_j": floor.drag_j,
                 "ideal_kinetic_j": floor.kinetic_j,
+                "ideal_turn_j": floor.turn_j,
+                "pivot_kinetic_j": floor.pivot_kinetic_j,
                 "ratio": ratio,
+                "ratio_to_plan": ratio_to_plan,
                 "target_ratio": CALM_TARGET_RATIO,
                 "rms_cross_track_m": flown.rms_cross_track_m,
                 "max_cross_track_m": flown.max_cross_track_m,
@@ -257,17 +263,21 @@ fn bench_calm(path: &Path, json: bool) -> Result<()> {
             flown.rms_cross_track_m,
             flown.max_cross_track_m
         );
+        say!("  electrical energy {:.2} kJ", flown.energy_j * 1e-3);
         say!(
-            "  electrical energy {:.2} kJ; ideal {:.2} kJ (drag along the legs {:.2} kJ, speed-ups of the planned turns {:.2} kJ)",
-            flown.energy_j * 1e-3,
-            floor.total_j() * 1e-3,
-            floor.drag_j * 1e-3,
-            floor.kinetic_j * 1e-3
+            "  floors: straight line {:.2} kJ (drag along the legs); stop and pivot at every corner {:.2} kJ (+ {:.2} kJ of speed-ups); planned turns {:.2} kJ (+ {:.2} kJ of speed-ups, + {:.2} kJ carrying the arcs)",
+            floor.straight_j() * 1e-3,
+            floor.pivot_j() * 1e-3,
+            floor.pivot_kinetic_j * 1e-3,
+            floor.planned_j() * 1e-3,
+            floor.kinetic_j * 1e-3,
+            floor.turn_j * 1e-3
         );
         say!(
-            "  ratio {:.2} (target at most {:.1})",
+            "  ratio to the straight line {:.2} (target at most {:.1}); to the planned turns' floor {:.2}",
             ratio,
-            CALM_TARGET_RATIO
+            CALM_TARGET_RATIO,
+            ratio_to_plan
         );
     }
     Ok(())

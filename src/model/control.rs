@@ -56,6 +56,10 @@ pub const ABANDON_GAIN_M: f64 = 10.0;
 /// Number of sail-angle candidates evaluated per control update.
 pub const SAIL_CANDIDATES: usize = 7;
 
+/// Steps of the sail angle over which the turn plan scans the sails' side
+/// force.
+pub const SAIL_SCAN: usize = 60;
+
 /// Which actuators the controller may use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
@@ -298,7 +302,12 @@ pub fn control_begin<T: Num>(
     let force_for = |scale: T| {
         let speed = track.speed * scale;
         let v_des = course.scale(speed);
-        let ahead = track.tangent.perp().scale(track.curvature * speed * speed);
+        // The centripetal force of a turn with the hull along the path is
+        // (m + a1) v^2 / R: the lateral added mass does not enter.
+        let ahead = track
+            .tangent
+            .perp()
+            .scale(track.curvature * speed * speed * (body.mass_axial / cp.mass));
         let f = ((v_des - s.vel).scale(cp.k_v) + ahead).scale(cp.mass);
         let n = f.norm();
         V2::select(n.gt(cp.max_force), f.scale(cp.max_force / n), f)
@@ -335,11 +344,13 @@ pub fn control_begin<T: Num>(
     // rest (zero without one).
     let need = line_rest(f_req - line_across + upwind.scale(drag));
     let need_axial = need.dot(upwind);
-    // With the sail in use, its lift takes the lateral need first; the hull
-    // tilts only for the rest.
+    // With the sail in use, its lift takes the lateral need first (half of
+    // its lift at the angle limit, and on a planned arc the share the turn
+    // plan gave it, `SAIL_TURN_SHARE`); the hull tilts only for the rest.
     let sail_on = cp.mode != Mode::Engines;
     let sail_lift = if sail_on {
-        half * table.table_at(&aligned, cp.sail_max)[1].abs()
+        let share = T::select(track.curvature.ne(zero), T::c(SAIL_TURN_SHARE), half);
+        share * table.table_at(&aligned, cp.sail_max)[1].abs()
     } else {
         zero
     };
@@ -383,12 +394,21 @@ pub fn control_begin<T: Num>(
     // engines a need against the leading direction (braking) is met by
     // reverse thrust, the tail towards it; a need along it is met by the
     // leading end, so that at a corner the hull turns with the path.
-    let mut to_need = wrap_pi(need.angle() - s.heading);
+    // On a planned arc the need the nose turns to is the engines': the
+    // sail's share of the lateral need is taken off (the nose turned to the
+    // turn's centre would yaw the hull into it, against its Munk moment).
+    let on_arc = track.curvature.ne(zero);
+    let light_need = V2::select(
+        on_arc,
+        need - upwind.perp().scale(lateral - need_lateral),
+        need,
+    );
+    let mut to_need = wrap_pi(light_need.angle() - s.heading);
     if reversible {
-        let flip = to_need.abs().gt(T::frac_pi_2()) & need.dot(lead).lt(zero);
+        let flip = to_need.abs().gt(T::frac_pi_2()) & light_need.dot(lead).lt(zero);
         to_need = T::select(flip, wrap_pi(to_need + T::pi()), to_need);
     }
-    let n2 = need.dot(need);
+    let n2 = light_need.dot(light_need);
     let w_need = n2 / (n2 + cp.soft_force * cp.soft_force);
     let light = one - w_air;
     let turn = w_air * to_wind + light * (w_need * to_need + (one - w_need) * to_course);
@@ -420,7 +440,21 @@ pub fn control_begin<T: Num>(
     let accel_limit = cp.max_yaw_accel * widen;
     let stop_rate = (T::c(2.0) * accel_limit * turn.abs()).sqrt();
     let rate_limit = (cp.max_yaw_rate * widen).min(stop_rate);
-    let rate = clamp(cp.k_p / cp.k_d * turn, -rate_limit, rate_limit);
+    let mut rate = clamp(cp.k_p / cp.k_d * turn, -rate_limit, rate_limit);
+    // On a planned arc the relative wind turns with the planned centripetal
+    // acceleration a, at the rate u_r x a / |u_r|^2 (u_r the velocity
+    // through the air), which is fed forward: the hull turns with the flow
+    // instead of lagging it by k_d / k_p of that rate, yawed against the
+    // turn.
+    if on_arc.any() {
+        let ur = s.vel - wind;
+        let acc = track
+            .tangent
+            .perp()
+            .scale(track.curvature * track.speed * track.speed);
+        let ahead = ur.cross(acc) / ur.dot(ur).max(T::c(0.25));
+        rate = T::select(on_arc, rate + ahead, rate);
+    }
     // The acceleration limit shapes only the spin-up of a commanded turn:
     // an acceleration against the current yaw rate (damping a disturbance,
     // or stopping) keeps the loop's full authority.
@@ -603,11 +637,21 @@ impl TurnEstimate {
     }
 }
 
+/// Share of the sails' largest side force that a planned arc may ask of
+/// them: the rest is left to the loops for gusts and tracking.
+pub const SAIL_TURN_SHARE: f64 = 0.8;
+
+/// Share of the corridor's half-width by which an arc may leave the path
+/// where the sail flies it: the rest is left to the tracking error around
+/// it (4 m of the default survey's 10 m; docs/controller.md).
+pub const ARC_CORRIDOR_SHARE: f64 = 0.6;
+
 /// What the turn estimates need to know about the aerostat (nominal, f64).
 pub struct TurnModel {
-    /// Mass for along-track speed changes and sideways, kg.
+    /// Mass for speed changes along the path and for the centripetal force
+    /// of a turn with the hull along the path (m + a1: the lateral added
+    /// mass does not enter while the body moves along its axis), kg.
     pub mass: f64,
-    pub mass_lateral: f64,
     /// Yaw inertia, kg m^2, and engine arm, m.
     pub inertia: f64,
     pub arm: f64,
@@ -621,6 +665,14 @@ pub struct TurnModel {
     /// Tightest arc worth flying, m: the hull's length (an arc tighter than
     /// the hull is a pivot with a creep, and is planned as one).
     pub min_radius: f64,
+    /// Largest sail angle the plan counts on for a turn, rad: the sail's
+    /// limit where sail and engines fly together (`combined`), else 0. With
+    /// the sail alone the engines that hold an arc's speed are off, and the
+    /// sail-only missions fared worse on arcs (docs/controller.md).
+    pub sail_max: f64,
+    /// Largest distance from the path an arc the sails carry may have, m
+    /// (`ARC_CORRIDOR_SHARE` of the corridor's half-width).
+    pub max_offset: f64,
 }
 
 impl TurnModel {
@@ -629,7 +681,6 @@ impl TurnModel {
         let g = &plan.gains;
         Self {
             mass: m.mass_kg + m.added_axial_kg,
-            mass_lateral: m.mass_kg + m.added_lateral_kg,
             inertia: m.inertia_kg_m2 + m.added_inertia_kg_m2,
             arm: plan.design.engines.arm_m,
             engines: EngineParams::new(
@@ -644,7 +695,50 @@ impl TurnModel {
             max_yaw_rate: g.max_yaw_rate_rad_s,
             max_yaw_accel: g.max_yaw_accel_rad_s2,
             min_radius: 2.0 * plan.design.hull.semi_length_m,
+            sail_max: match g.mode {
+                Mode::Engines | Mode::Sail => 0.0,
+                Mode::Combined => plan.design.sails.max_angle_rad,
+            },
+            max_offset: ARC_CORRIDOR_SHARE * plan.path.corridor_half_width_m,
         }
+    }
+
+    /// The largest side force of the sails at airspeed `v` with the hull
+    /// along the flow, N, and the sail angle that gives it, rad (scanned in
+    /// `SAIL_SCAN` steps up to the mode's limit).
+    pub fn sail_peak(&self, v: f64) -> (f64, f64) {
+        (0..=SAIL_SCAN)
+            .map(|k| {
+                let angle = self.sail_max * k as f64 / SAIL_SCAN as f64;
+                (self.table.table_lookup(0.0, angle, v)[1].abs(), angle)
+            })
+            .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    }
+
+    /// The part of a side force `need` (N) at airspeed `v` that the sails
+    /// carry (at most `SAIL_TURN_SHARE` of their peak), and the drag of the
+    /// aligned hull with the sails at the smallest angle that gives it, N
+    /// (linear between the scanned angles).
+    pub fn sail_side(&self, v: f64, need: f64) -> (f64, f64) {
+        let (peak, at) = self.sail_peak(v);
+        let side = need.min(SAIL_TURN_SHARE * peak);
+        let look = |angle: f64| {
+            let f = self.table.table_lookup(0.0, angle, v);
+            (f[1].abs(), f[0])
+        };
+        let mut prev = look(0.0);
+        if side <= prev.0 {
+            return (side, prev.1);
+        }
+        for k in 1..=SAIL_SCAN {
+            let cur = look(at * k as f64 / SAIL_SCAN as f64);
+            if cur.0 >= side {
+                let t = (side - prev.0) / (cur.0 - prev.0);
+                return (side, prev.1 + t * (cur.1 - prev.1));
+            }
+            prev = cur;
+        }
+        (side, prev.1)
     }
 
     /// Drag of the aligned hull at airspeed `v`, N.
@@ -696,21 +790,36 @@ impl TurnModel {
     }
 
     /// A turn through `angle` (rad, positive left) on an arc of `radius` (m)
-    /// tangent to both legs, at the speed the profile's acceleration and the
-    /// yaw-rate limit allow there. The engines are taken to supply the
-    /// centripetal force, tilted from the flight path (the sail, where it
-    /// helps, makes the real turn cheaper); the tracking error along the arc
-    /// is its distance R (1 - cos phi) from the nearer leg.
+    /// tangent to both legs. The centripetal force M v^2 / R is carried by
+    /// the sails up to `SAIL_TURN_SHARE` of their peak, at the drag of the
+    /// sail angle that gives it, and for the rest by thrust tilted from the
+    /// flight path; the speed is the cruise speed where the yaw-rate limit
+    /// and the profile's acceleration (which bounds the thrust's share of
+    /// the centripetal acceleration) allow it. The tracking error along the
+    /// arc is its distance R (1 - cos phi) from the nearer leg.
     pub fn arc(&self, angle: f64, radius: f64) -> TurnEstimate {
         let half = 0.5 * angle.abs();
-        let v = self
-            .speed
-            .min((self.accel * radius).sqrt())
-            .min(self.max_yaw_rate * radius);
-        let force = self.mass_lateral * v * v / radius;
-        let drag = self.drag(v);
-        let time = angle.abs() * radius / v;
-        let extra = self.power(drag.hypot(force), v) - self.power(drag, v);
+        // Both the centripetal force and the sails' side force grow as v^2.
+        let sail_per_v2 = if self.sail_max > 0.0 {
+            SAIL_TURN_SHARE * self.sail_peak(self.speed).0 / (self.speed * self.speed)
+        } else {
+            0.0
+        };
+        let thrust_per_v2 = self.mass / radius - sail_per_v2;
+        let carried = if sail_per_v2 == 0.0 {
+            (self.accel * radius).sqrt()
+        } else if thrust_per_v2 > 0.0 {
+            (self.mass * self.accel / thrust_per_v2).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        // The heading loop's rate limit grows as 1 + (v / 0.5 m/s)^2 with the
+        // airspeed (`control_begin`).
+        let mut v = self.speed.min(carried);
+        if v > self.max_yaw_rate * radius * (1.0 + 4.0 * v * v) {
+            v = self.max_yaw_rate * radius;
+        }
+        let extra = self.arc_drag_energy(angle, radius, v);
         // int_0^h (1 - cos phi)^2 dphi, both halves of the arc.
         let g = 1.5 * half - 2.0 * half.sin() + 0.25 * (2.0 * half).sin();
         TurnEstimate {
@@ -721,16 +830,55 @@ impl TurnModel {
             },
             energy_j: self.ramp_energy(self.speed, v)
                 + self.ramp_energy(v, self.speed)
-                + extra.max(0.0) * time
+                + extra
                 + self.yaw_energy(v / radius),
             e2_m2s: 2.0 * radius.powi(3) / v * g,
         }
     }
 
-    /// The cheapest turn by J through `angle` (rad, positive left) between
-    /// legs of lengths `l_in` and `l_out` (m): a stop-and-pivot, or an arc
-    /// whose tangent points lie within half of each leg, with radius halved
-    /// from the largest down to the hull's length.
+    /// Energy beyond straight flight of carrying the centripetal force
+    /// M v^2 / R of a turn through `angle` (rad) on an arc of `radius` (m)
+    /// at speed `v` (m/s), J: the sails' part at the drag of their angle,
+    /// the rest by thrust tilted from the flight path, through the engines'
+    /// momentum theory for the arc's duration.
+    pub fn arc_drag_energy(&self, angle: f64, radius: f64, v: f64) -> f64 {
+        let force = self.mass * v * v / radius;
+        let (side, drag) = if self.sail_max > 0.0 {
+            self.sail_side(v, force)
+        } else {
+            (0.0, self.drag(v))
+        };
+        let time = angle.abs() * radius / v;
+        let extra = self.power(drag.hypot(force - side), v) - self.power(self.drag(v), v);
+        extra.max(0.0) * time
+    }
+
+    /// What an estimate costs by J in the plan, m^2 s. Where the sail and
+    /// engines fly together, an arc whose distance from the path stays
+    /// within `max_offset` is the reference guidance flies, so its tracking
+    /// error is counted against itself (none planned) and it competes by
+    /// energy; a wider one, and every arc in the other modes, is weighed by
+    /// its distance from the path.
+    pub fn plan_cost(&self, t: &TurnEstimate, angle: f64) -> f64 {
+        let radius = if t.turn.curvature == 0.0 {
+            0.0
+        } else {
+            1.0 / t.turn.curvature.abs()
+        };
+        let offset = radius * (1.0 - (0.5 * angle.abs()).cos());
+        if self.sail_max > 0.0 && offset <= self.max_offset {
+            self.q * t.energy_j
+        } else {
+            t.cost(self.q)
+        }
+    }
+
+    /// The cheapest turn by J (`plan_cost`) through `angle` (rad, positive
+    /// left) between legs of lengths `l_in` and `l_out` (m): a
+    /// stop-and-pivot, or an arc whose tangent points lie within half of
+    /// each leg, with radius halved from the largest down to the hull's
+    /// length; in `combined` mode the largest radius whose arc keeps within
+    /// `max_offset` of the path is tried first.
     pub fn best_turn(&self, angle: f64, l_in: f64, l_out: f64) -> TurnEstimate {
         if angle.abs() < 1e-3 {
             return TurnEstimate {
@@ -744,14 +892,27 @@ impl TurnModel {
             };
         }
         let mut best = self.pivot();
+        let mut best_cost = self.plan_cost(&best, angle);
         if angle.abs() < std::f64::consts::PI - 1e-3 {
-            let mut radius = 0.5 * l_in.min(l_out) / (0.5 * angle.abs()).tan();
+            let half = 0.5 * angle.abs();
+            let fits = 0.5 * l_in.min(l_out) / half.tan();
+            let kept = self.max_offset / (1.0 - half.cos());
+            let mut radii = Vec::new();
+            if self.sail_max > 0.0 && kept < fits {
+                radii.push(kept);
+            }
+            let mut radius = fits;
             while radius >= self.min_radius {
-                let arc = self.arc(angle, radius);
-                if arc.cost(self.q) < best.cost(self.q) {
-                    best = arc;
-                }
+                radii.push(radius);
                 radius *= 0.5;
+            }
+            for radius in radii.into_iter().filter(|r| *r >= self.min_radius) {
+                let arc = self.arc(angle, radius);
+                let cost = self.plan_cost(&arc, angle);
+                if cost < best_cost {
+                    best = arc;
+                    best_cost = cost;
+                }
             }
         }
         best
@@ -794,14 +955,27 @@ mod tests {
     #[test]
     fn corners_are_planned_by_their_cost() {
         let pivot = Turn::default();
-        // The default q values a square metre-second of tracking error at
-        // 100 J: every survey corner is a stop-and-pivot ...
+        // With the sail, every survey corner is an arc that the sail carries
+        // at cruise speed, as wide as 60 % of the corridor's half-width
+        // allows (R (1 - cos 45 deg) <= 6 m) within half the 40 m connector.
         let p = plan("");
         let turns = plan_turns(&p, &p.path);
         assert_eq!(turns.len(), 6);
+        for t in &turns {
+            let radius = 1.0 / t.turn.curvature.abs();
+            assert!((radius - 20.0).abs() < 1e-9, "{t:?}");
+            assert!((t.turn.tangent - 20.0).abs() < 1e-9 && t.turn.speed == 2.5);
+        }
+        let m = TurnModel::new(&p);
+        assert!(turns[0].energy_j < m.pivot().energy_j);
+        // With the engines alone, the default q values a square
+        // metre-second of tracking error at 100 J: every corner is a
+        // stop-and-pivot ...
+        let e = plan("[control]\nmode = \"engines\"\n");
+        let turns = plan_turns(&e, &e.path);
         assert!(turns.iter().all(|t| t.turn == pivot && t.e2_m2s == 0.0));
         // ... while a gentle bend is flown on an arc at full speed.
-        let m = TurnModel::new(&p);
+        let m = TurnModel::new(&e);
         let bend = m.best_turn(10f64.to_radians(), 100.0, 100.0);
         assert!(
             bend.turn.curvature > 0.0 && bend.turn.speed == 2.5,
@@ -818,18 +992,44 @@ mod tests {
         );
         // Where energy weighs more, a 45 degree corner is an arc too, slower
         // than cruise, whose tangent points fit within half of each leg.
-        let m = TurnModel::new(&plan("[control]\nq = 10.0\n"));
+        let m = TurnModel::new(&plan("[control]\nmode = \"engines\"\nq = 10.0\n"));
         let corner = m.best_turn(45f64.to_radians(), 100.0, 40.0);
         assert!(corner.turn.curvature > 0.0, "{corner:?}");
         assert!(corner.turn.tangent <= 20.0 + 1e-9 && corner.turn.speed <= 2.5);
         assert!(corner.energy_j < m.pivot().energy_j);
         // A reversal cannot be an arc.
         assert_eq!(m.best_turn(std::f64::consts::PI, 100.0, 100.0).turn, pivot);
+        let m = TurnModel::new(&p);
+        assert_eq!(m.best_turn(std::f64::consts::PI, 100.0, 100.0).turn, pivot);
+    }
+
+    #[test]
+    fn the_sails_carry_what_their_side_force_allows() {
+        let m = TurnModel::new(&plan(""));
+        // At the hull's zero angle the side force peaks at the stall angle.
+        let (peak, at) = m.sail_peak(2.5);
+        assert!((at.to_degrees() - 25.0).abs() < 0.6, "{at}");
+        assert!(peak > 30.0 && peak < 45.0, "{peak}");
+        // A need within the share is carried whole, at more drag than the
+        // aligned hull's; a larger one is capped at the share.
+        let (side, drag) = m.sail_side(2.5, 10.0);
+        assert_eq!(side, 10.0);
+        assert!(drag > m.drag(2.5));
+        let (side, _) = m.sail_side(2.5, 1e3);
+        assert!((side - SAIL_TURN_SHARE * peak).abs() < 1e-9);
+        // Carried by the sails, a wide arc costs only their drag; the same
+        // arc on thrust alone costs more.
+        let e = TurnModel::new(&plan("[control]\nmode = \"engines\"\n"));
+        let (sail, thrust) = (
+            m.arc_drag_energy(1.0, 40.0, 2.0),
+            e.arc_drag_energy(1.0, 40.0, 2.0),
+        );
+        assert!(sail > 0.0 && sail < thrust, "{sail} {thrust}");
     }
 
     #[test]
     fn arc_costs_follow_their_geometry() {
-        let m = TurnModel::new(&plan(""));
+        let m = TurnModel::new(&plan("[control]\nmode = \"engines\"\n"));
         // The tracking integral of an arc grows as R^3 / v at a fixed angle.
         let (a, b) = (m.arc(0.5, 40.0), m.arc(0.5, 80.0));
         assert_eq!(a.turn.speed, 2.0); // sqrt(0.1 m/s^2 x 40 m)

@@ -3,30 +3,53 @@
 //!
 //! In still air the aerostat must overcome the drag of its aligned hull
 //! along every leg at the reference speed, through the engines' momentum
-//! theory (normal working state: the inflow runs with the thrust), and must
-//! supply the kinetic energy of every speed-up its turns need: from rest at
-//! the start and after each stop, from the passing speed after each arc,
-//! at the engines' efficiency and without induced losses. `skysail bench
-//! --calm` flies the same mission in calm air and compares.
+//! theory (normal working state: the inflow runs with the thrust): the
+//! straight-line floor. Its turns add the kinetic energy of every speed-up
+//! they need, at the engines' efficiency and without induced losses (from
+//! rest at the start and after each stop, from the passing speed after each
+//! arc), and on an arc the drag of carrying its centripetal force. Three
+//! floors follow: the straight line, every corner a stop and pivot, and the
+//! turns the controller plans. `skysail bench --calm` flies the same mission
+//! in calm air and compares.
 
-use crate::model::control::{plan_turns, Gains};
+use crate::model::control::{plan_turns, Gains, TurnModel};
 use crate::model::engines::{engine_power, EngineParams};
 use crate::model::flight::{fly, Context, FlightResult};
 use crate::model::wind::{Direction, Drift, MeanSpeed};
 use crate::model::Plan;
 
-/// The calm-air floor of a mission, J.
+/// The calm-air floors of a mission, J.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ideal {
-    /// Drag power along every leg at the reference speed, times the time.
+    /// Drag power along every leg at the reference speed, times the time:
+    /// the straight-line floor, what the path's length alone costs.
     pub drag_j: f64,
-    /// Kinetic energy of the planned speed-ups over the engines' efficiency.
+    /// Kinetic energy of the speed-ups the planned turns need over the
+    /// engines' efficiency: from rest at the start and after each stop, from
+    /// the passing speed after each arc.
     pub kinetic_j: f64,
+    /// Energy beyond straight flight of carrying the planned arcs'
+    /// centripetal force (the sails' drag at their angle, tilted thrust for
+    /// the rest).
+    pub turn_j: f64,
+    /// Kinetic energy of the speed-ups if every corner were a stop and pivot
+    /// (from rest at the start and after each corner).
+    pub pivot_kinetic_j: f64,
 }
 
 impl Ideal {
-    pub fn total_j(&self) -> f64 {
-        self.drag_j + self.kinetic_j
+    /// The straight-line floor, J.
+    pub fn straight_j(&self) -> f64 {
+        self.drag_j
+    }
+    /// The floor with every corner a stop and pivot, J.
+    pub fn pivot_j(&self) -> f64 {
+        self.drag_j + self.pivot_kinetic_j
+    }
+    /// The floor of the turns the controller plans (arcs where it flies
+    /// them), J.
+    pub fn planned_j(&self) -> f64 {
+        self.drag_j + self.kinetic_j + self.turn_j
     }
 }
 
@@ -49,7 +72,7 @@ pub fn calm(plan: &Plan) -> Plan {
     p
 }
 
-/// The calm-air floor of `plan`'s mission with the turns its controller plans.
+/// The calm-air floors of `plan`'s mission with the turns its controller plans.
 pub fn ideal(plan: &Plan) -> Ideal {
     let g: &Gains = &plan.gains;
     let v = g.speed_mps;
@@ -60,13 +83,26 @@ pub fn ideal(plan: &Plan) -> Ideal {
     let cruise_w = 2.0 * engine_power(&engines, 0.5 * drag, v);
     let drag_j = cruise_w * plan.path.length_m() / v;
     let m = plan.mass.mass_kg + plan.mass.added_axial_kg;
-    let speed_ups: f64 = std::iter::once(0.0)
-        .chain(plan_turns(plan, &plan.path).iter().map(|t| t.turn.speed))
-        .map(|pass| 0.5 * m * (v * v - pass.min(v).powi(2)))
+    let speed_up = |pass: f64| 0.5 * m * (v * v - pass.min(v).powi(2)) / e.efficiency;
+    let turns = plan_turns(plan, &plan.path);
+    let model = TurnModel::new(plan);
+    let turn_j = turns
+        .iter()
+        .filter(|t| t.turn.curvature != 0.0)
+        .map(|t| {
+            let radius = 1.0 / t.turn.curvature.abs();
+            let angle = 2.0 * (t.turn.tangent / radius).atan();
+            model.arc_drag_energy(angle, radius, t.turn.speed)
+        })
         .sum();
     Ideal {
         drag_j,
-        kinetic_j: speed_ups / e.efficiency,
+        kinetic_j: std::iter::once(0.0)
+            .chain(turns.iter().map(|t| t.turn.speed))
+            .map(speed_up)
+            .sum(),
+        turn_j,
+        pivot_kinetic_j: (turns.len() + 1) as f64 * speed_up(0.0),
     }
 }
 

@@ -131,6 +131,9 @@ pub struct PathGeom<R> {
     /// Acceleration of the speed profile into and out of turns in calm
     /// air, m/s^2 (`path_track` raises it in wind).
     pub turn_accel: R,
+    /// Yaw acceleration at which guidance's curvature ramps into and out of
+    /// a planned arc, rad/s^2 (the heading loop's limit; infinite: a step).
+    pub yaw_accel: R,
 }
 
 /// The turn planned at one corner (f64, before conversion).
@@ -177,11 +180,14 @@ impl<R: Real> PathGeom<R> {
             window: R::c(window),
             cruise_speed: R::c(cruise_speed_mps),
             turn_accel: R::c(turn_accel_mps2),
+            yaw_accel: R::c(f64::INFINITY),
         }
     }
 
-    /// The geometry with `turns[k]` planned at the corner where segment k ends.
-    pub fn with_turns(mut self, turns: &[Turn]) -> Self {
+    /// The geometry with `turns[k]` planned at the corner where segment k
+    /// ends, their curvature ramped in and out at `yaw_accel_rad_s2`.
+    pub fn with_turns(mut self, turns: &[Turn], yaw_accel_rad_s2: f64) -> Self {
+        self.yaw_accel = R::c(yaw_accel_rad_s2);
         for (s, t) in self.segments.iter_mut().zip(turns) {
             s.turn_tangent = R::c(t.tangent);
             s.turn_speed = R::c(t.speed);
@@ -198,7 +204,9 @@ pub struct Tracking<T: Num> {
     pub cross_track: T,
     /// Unit tangent of the reference at the aerostat.
     pub tangent: V2<T>,
-    /// Signed curvature of the reference, 1/m (positive turning left).
+    /// Signed curvature guidance feeds forward, 1/m (positive turning
+    /// left): the planned arc's, ramped linearly across each of its ends
+    /// (`arc_ramp`).
     pub curvature: T,
     /// Ground speed the turn plan allows here, m/s.
     pub speed: T,
@@ -259,6 +267,19 @@ fn arc_tracking<T: Num>(s: &Segments<T>, next_start: V2<T>, pos: V2<T>) -> (T, V
     let r = pos - centre;
     let d = r.norm().max(T::c(1e-6));
     (sign * (radius - d), r.scale(sign / d).perp())
+}
+
+/// The share of a planned arc's curvature fed forward at `x` metres into
+/// the arc from its end (negative before it): rising linearly from 0 to 1
+/// over 2 d centred on the end, with d = |k| u^2 / (2 a) for an arc of
+/// curvature `k` passed at `speed` u, so that the yaw rate k u builds up at
+/// the yaw acceleration a (`yaw_accel`) instead of in a step, which the
+/// heading loop would meet with a burst of differential thrust. The shares
+/// of two arcs whose ends meet add up to 1 there.
+#[inline(always)]
+fn arc_ramp<T: Num>(k: T, speed: T, x: T, yaw_accel: T::R) -> T {
+    let d = (k.abs() * speed * speed / T::splat(yaw_accel + yaw_accel)).max(T::c(1e-3));
+    (T::c(0.5) + x / (d + d)).max(T::zero()).min(T::one())
 }
 
 /// Moves the guidance segment index `seg` past the corners whose bisector
@@ -337,7 +358,16 @@ pub fn path_track<T: Num>(
         let (ct, tg) = arc_tracking(&prev, s.start, pos);
         cross_track = T::select(arc_in, ct, cross_track);
         tangent = V2::select(arc_in, tg, tangent);
-        curvature = T::select(arc_in, prev.turn_curvature, curvature);
+    }
+    let ramp_in = has_prev & prev.turn_curvature.ne(zero);
+    if ramp_in.any() {
+        let share = arc_ramp(
+            prev.turn_curvature,
+            prev.turn_speed,
+            prev.turn_tangent - along,
+            g.yaw_accel,
+        );
+        curvature = T::select(ramp_in, prev.turn_curvature * share, curvature);
     }
     let v_in = T::select(has_prev, prev.turn_speed.max(go), go);
     let arc_start = T::select(has_prev, prev.turn_tangent, zero);
@@ -348,7 +378,16 @@ pub fn path_track<T: Num>(
         let (ct, tg) = arc_tracking(&s, next_start, pos);
         cross_track = T::select(arc_out, ct, cross_track);
         tangent = V2::select(arc_out, tg, tangent);
-        curvature = T::select(arc_out, s.turn_curvature, curvature);
+    }
+    let ramp_out = has_next & s.turn_curvature.ne(zero);
+    if ramp_out.any() {
+        let share = arc_ramp(
+            s.turn_curvature,
+            s.turn_speed,
+            along - (s.length - s.turn_tangent),
+            g.yaw_accel,
+        );
+        curvature = T::select(ramp_out, curvature + s.turn_curvature * share, curvature);
     }
     let v_out = s.turn_speed.max(go);
     let down2 = T::select(
@@ -566,11 +605,14 @@ mod tests {
     fn an_arc_is_tracked_through_the_corner() {
         // A left turn of 90 degrees on an arc of radius 10 m, tangent 10 m
         // either side of the corner, passed at 1 m/s.
-        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1).with_turns(&[Turn {
-            tangent: 10.0,
-            speed: 1.0,
-            curvature: 0.1,
-        }]);
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1).with_turns(
+            &[Turn {
+                tangent: 10.0,
+                speed: 1.0,
+                curvature: 0.1,
+            }],
+            f64::INFINITY,
+        );
         let centre = V2::new(90.0, 10.0);
         let h = std::f64::consts::FRAC_1_SQRT_2;
         for (seg_in, r, seg_out) in [(0, 10.0, 0), (0, 11.0, 0), (0, 9.0, 0)] {

@@ -390,7 +390,7 @@ fn a_wind_limit_is_stated_only_where_the_run_establishes_it() {
         let s = json(&tmp.path().join(out).join("summary.json"));
         (s["wind_limit_mps"].clone(), console)
     };
-    // Long enough that 6 of 64 fail: too few failures for a limit.
+    // Long enough that 3 of 64 fail: too few failures for a limit.
     let (w, console) = limit(&scenario(tmp.path(), "long.toml", 400.0, ""), "long");
     assert_eq!(w["p90_status"], "too_few_failures", "{w}");
     assert!(w["p90"].is_null() && w["min_p90"].is_null() && w["fit"].is_null());
@@ -403,7 +403,7 @@ fn a_wind_limit_is_stated_only_where_the_run_establishes_it() {
     // Short: light winds time out, success rises with wind, and the
     // interval of the lowest wind for 90 % success runs past the winds
     // sampled: a bound, not a value.
-    let (w, console) = limit(&scenario(tmp.path(), "short.toml", 120.0, ""), "short");
+    let (w, console) = limit(&scenario(tmp.path(), "short.toml", 100.0, ""), "short");
     assert_eq!(
         (&w["trend"], &w["p90_status"]),
         (&"rises".into(), &"beyond_sampled".into()),
@@ -526,7 +526,7 @@ fn sensitivity_ranks_the_input_a_constructed_case_makes_dominant() {
     // drag factor, nearly fixed now, ranks below it.
     let (s, _) = case(
         "wind",
-        "distribution = \"weibull\"\nk = 2.0\nmean_mps = 6.5",
+        "distribution = \"weibull\"\nk = 2.0\nmean_mps = 10.0",
         0.02,
         300,
     );

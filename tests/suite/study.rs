@@ -545,7 +545,7 @@ fn until_flies_each_case_to_its_precision_and_resume_reuses_it() {
     let tmp = tempfile::tempdir().unwrap();
     let study = write_study(
         tmp.path(),
-        "until = [\"success.ci95.half <= 0.08\"]\nmax_trajectories = 400\n\
+        "until = [\"success.ci95.half <= 0.05\"]\nmax_trajectories = 400\n\
          [[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.0, 0.3]\n",
     );
     let ok = sweep(tmp.path(), &study, "out");
@@ -561,7 +561,7 @@ fn until_flies_each_case_to_its_precision_and_resume_reuses_it() {
         let half = (s["success"]["ci95"][1].as_f64().unwrap()
             - s["success"]["ci95"][0].as_f64().unwrap())
             / 2.0;
-        assert_eq!(u["met"], half <= 0.08, "{s}");
+        assert_eq!(u["met"], half <= 0.05, "{s}");
         let n = s["trajectories"].as_u64().unwrap();
         assert!(n > 24 && n <= 400, "{n}");
         // The case's folder is a fixed-count run of the count it needed.
@@ -585,7 +585,7 @@ fn until_flies_each_case_to_its_precision_and_resume_reuses_it() {
     // Other targets are other settings: nothing is reused.
     let tighter = std::fs::read_to_string(&study)
         .unwrap()
-        .replace("<= 0.08", "<= 0.07");
+        .replace("<= 0.05", "<= 0.04");
     std::fs::write(&study, tighter).unwrap();
     let third = sweep(tmp.path(), &study, "out");
     let text = String::from_utf8_lossy(&third.stdout);

@@ -81,7 +81,7 @@ impl<'a, R: Real> Context<'a, R> {
             plan,
             table: plan.table.convert::<R>().lookup_at_density(plan.rho_kg_m3),
             path: PathGeom::new(&local, plan.gains.speed_mps, plan.gains.turn_accel_mps2)
-                .with_turns(&turns),
+                .with_turns(&turns, plan.gains.max_yaw_accel_rad_s2),
             origin,
             engines: EngineParams::new(
                 &plan.design.engines,
