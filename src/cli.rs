@@ -345,7 +345,8 @@ pub enum Command {
         skysail optimize scenarios/studies/optimise-tether.toml --pending"
     )]
     Optimize(OptimizeArgs),
-    /// Compare two runs (or two study cases): B against A, paired where they share random numbers.
+    /// Compare two runs (or two study cases): B against A, paired where they share random numbers,
+    /// path and climate.
     #[command(
         after_help = "Writes compare.json and summary.md (the verdict and every difference with its 95 %\n\
         interval) into --out (default reports/compare/<A>-vs-<B>/); prints the verdict (docs/outputs.md).\n\n\
@@ -362,6 +363,10 @@ pub enum Command {
         /// Output folder (default reports/compare/<A>-vs-<B>/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Compare runs of different missions (different paths), unpaired;
+        /// without it such a comparison is refused.
+        #[arg(long)]
+        unpaired: bool,
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,

@@ -56,6 +56,10 @@ pub enum Error {
     /// intervals: a verdict, like a failed gate (exit status 1).
     #[error("{file}: {why}; see evaluations.csv")]
     NoFeasibleDesign { file: String, why: String },
+    /// Two runs that cannot be compared as asked: the message names both
+    /// and what differs, and what to pass instead.
+    #[error("{message}")]
+    Incomparable { message: String },
     /// A command-line value that is out of range.
     #[error("option `{flag}` = {value} is invalid: {valid}")]
     Flag {

@@ -1,11 +1,17 @@
 //! `skysail compare`: run B against run A, from their folders.
 
 use super::*;
-use crate::study::contrast::{self, contrast_of};
+use crate::study::contrast::{self, contrast_of, Missions};
 
-/// `skysail compare`.
-pub fn compare(a: &Path, b: &Path, out: Option<&Path>, quiet: bool) -> Result<()> {
-    let c = contrast_of(a, b)?;
+/// `skysail compare`: runs of different missions are refused unless
+/// `unpaired` (`--unpaired`) lets them through, unpaired.
+pub fn compare(a: &Path, b: &Path, out: Option<&Path>, unpaired: bool, quiet: bool) -> Result<()> {
+    let missions = if unpaired {
+        Missions::MayDiffer
+    } else {
+        Missions::Same
+    };
+    let c = contrast_of(a, b, missions)?;
     let dir = out.map(Path::to_path_buf).unwrap_or_else(|| {
         Path::new("reports")
             .join("compare")

@@ -307,6 +307,7 @@ pub fn optimize(args: &OptimizeArgs) -> Result<()> {
                 "the base design",
                 &optimum_dir,
                 "the optimum",
+                crate::study::contrast::Missions::MayDiffer,
             )?;
             Some(page::Optimum {
                 evaluation: inc.confirm.clone(),

@@ -1,8 +1,9 @@
 //! A contrast of two runs, or of two cases of a study: B against A, each
 //! metric's difference with its 95 % interval and a verdict in words.
 //!
-//! Where the two share random numbers (the same seed: trajectory i of A
-//! and of B drew the same streams), the differences are paired trajectory
+//! Where the two share random numbers (the same path, climate, seed and
+//! parameter draws, so that trajectory i of A and of B drew the same
+//! streams, which their drawn inputs confirm), the differences are paired trajectory
 //! by trajectory over the ids both flew: tracking and energy over the pairs in
 //! which both completed, with the percentile-bootstrap interval of the
 //! mean difference; success over every pair, with McNemar's exact test on
@@ -123,7 +124,107 @@ fn common(ra: &[FlightResult], rb: &[FlightResult]) -> (Vec<FlightResult>, Vec<F
     (keep(ra), keep(rb))
 }
 
-/// B (`sb`, `rb`) against A (`sa`, `ra`); `seed` drives the bootstraps.
+/// The first field in which two scenario tables differ, in words
+/// ("`length_m` 300 and 120", "`speed` only in A"), or `None` where they
+/// are the same; `at` is the table's dotted name.
+fn first_difference(at: &str, a: Option<&toml::Value>, b: Option<&toml::Value>) -> Option<String> {
+    let name = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match (a, b) {
+        (None, None) => None,
+        (Some(_), None) => Some(format!("`{at}` only in A")),
+        (None, Some(_)) => Some(format!("`{at}` only in B")),
+        (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => x
+            .keys()
+            .chain(y.keys().filter(|k| !x.contains_key(*k)))
+            .find_map(|k| first_difference(&name(k), x.get(k), y.get(k))),
+        (Some(x), Some(y)) if x == y => None,
+        (Some(x), Some(y)) => Some(format!("`{at}` {x} and {y}")),
+    }
+}
+
+/// What two runs' scenarios as run (`scenario.toml` of each folder) say
+/// of pairing their trajectories: the path that makes the mission, and
+/// the climate and parameter draws that make each trajectory's inputs.
+/// The design (aerostat, control, tether, step) may differ: that is what
+/// a comparison is for.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scenarios {
+    /// How the paths differ ("`[path]` field ..."), where they do.
+    pub mission: Option<String>,
+    /// Why the inputs are not shared, where the paths are the same.
+    pub inputs: Option<String>,
+}
+
+impl Scenarios {
+    /// From the two scenario texts; a text that does not parse counts as
+    /// nothing in common.
+    pub fn of(a: &str, b: &str) -> Self {
+        let (Ok(ta), Ok(tb)) = (a.parse::<toml::Table>(), b.parse::<toml::Table>()) else {
+            return Self {
+                mission: None,
+                inputs: Some("their scenarios could not be read as TOML".into()),
+            };
+        };
+        let field = |key: &str| first_difference(key, ta.get(key), tb.get(key));
+        let mission = field("path").map(|d| format!("they fly different paths ({d})"));
+        let inputs = field("wind")
+            .map(|d| format!("their climates differ ({d})"))
+            .or_else(|| {
+                ["mass_sigma_frac", "drag_sigma_frac"]
+                    .iter()
+                    .find_map(|k| {
+                        let get =
+                            |t: &toml::Table| t.get("monte_carlo").and_then(|m| m.get(*k)).cloned();
+                        first_difference(
+                            &format!("monte_carlo.{k}"),
+                            get(&ta).as_ref(),
+                            get(&tb).as_ref(),
+                        )
+                    })
+                    .map(|d| format!("their parameter draws differ ({d})"))
+            });
+        Self { mission, inputs }
+    }
+}
+
+/// The first common trajectory whose drawn inputs differ between A and B
+/// (bit for bit; the same where both are undefined), in words: the mean
+/// wind's direction, the mass and drag factors and a measured climate's
+/// start, which no design field moves (the mean speed is the climate's at
+/// the flight altitude, which a design may change).
+fn drawn_apart(ca: &[FlightResult], cb: &[FlightResult]) -> Option<String> {
+    let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+    ca.iter().zip(cb).find_map(|(x, y)| {
+        let draws = [
+            (
+                "mean wind direction",
+                x.mean_wind_from_deg,
+                y.mean_wind_from_deg,
+            ),
+            ("mass scale", x.mass_scale, y.mass_scale),
+            ("drag scale", x.drag_scale, y.drag_scale),
+            (
+                "start",
+                x.start.map_or(f64::NAN, |s| s.start_s),
+                y.start.map_or(f64::NAN, |s| s.start_s),
+            ),
+        ];
+        draws.iter().find(|d| !same(d.1, d.2)).map(|(what, u, v)| {
+            format!("trajectory {} drew a different {what} ({u} and {v})", x.id)
+        })
+    })
+}
+
+/// B (`sb`, `rb`) against A (`sa`, `ra`), paired unless `scenarios` or
+/// the results say the trajectories are not pairs; `seed` drives the
+/// bootstraps.
+#[allow(clippy::too_many_arguments)]
 pub fn contrast(
     a: &str,
     sa: &Summary,
@@ -131,16 +232,21 @@ pub fn contrast(
     b: &str,
     sb: &Summary,
     rb: &[FlightResult],
+    scenarios: &Scenarios,
     seed: u64,
 ) -> Contrast {
     let trajectories = [ra.len(), rb.len()];
     let (ca, cb) = common(ra, rb);
-    let why = if sa.seed != sb.seed {
+    let why = if let Some(m) = &scenarios.mission {
+        Some(m.clone())
+    } else if sa.seed != sb.seed {
         Some(format!("their seeds differ ({} and {})", sa.seed, sb.seed))
+    } else if let Some(m) = &scenarios.inputs {
+        Some(m.clone())
     } else if ca.is_empty() {
         Some("they flew no trajectory id in common".to_string())
     } else {
-        None
+        drawn_apart(&ca, &cb)
     };
     let paired = why.is_none();
     let (ra, rb) = if paired { (&ca[..], &cb[..]) } else { (ra, rb) };
@@ -262,15 +368,31 @@ fn name_of(dir: &Path) -> String {
     )
 }
 
+/// Whether a comparison may be of runs that fly different paths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Missions {
+    /// Refused (`skysail compare` without `--unpaired`).
+    Same,
+    /// Compared unpaired, with the reason (`--unpaired`, and a study's or
+    /// an optimisation's contrasts, whose cases a study's axes made).
+    MayDiffer,
+}
+
 /// B against A, from their folders (`skysail compare`, and a study's
 /// contrasts from its case folders, so the two agree); the bootstraps are
 /// seeded from A's seed.
-pub fn contrast_of(a: &Path, b: &Path) -> Result<Contrast> {
-    contrast_named(a, &name_of(a), b, &name_of(b))
+pub fn contrast_of(a: &Path, b: &Path, missions: Missions) -> Result<Contrast> {
+    contrast_named(a, &name_of(a), b, &name_of(b), missions)
 }
 
 /// `contrast_of`, the two runs called `name_a` and `name_b` in the verdict.
-pub fn contrast_named(a: &Path, name_a: &str, b: &Path, name_b: &str) -> Result<Contrast> {
+pub fn contrast_named(
+    a: &Path,
+    name_a: &str,
+    b: &Path,
+    name_b: &str,
+    missions: Missions,
+) -> Result<Contrast> {
     // Every file as skysail wrote it, before anything of it is read.
     crate::report::files::verify_for_reading(a)?;
     crate::report::files::verify_for_reading(b)?;
@@ -283,6 +405,17 @@ pub fn contrast_named(a: &Path, name_a: &str, b: &Path, name_b: &str) -> Result<
             });
         }
     }
+    let scenarios = Scenarios::of(&da.scenario_toml, &db.scenario_toml);
+    if let (Some(d), Missions::Same) = (&scenarios.mission, missions) {
+        return Err(Error::Incomparable {
+            message: format!(
+                "{} and {}: {d}, so they are different missions and their trajectories are \
+                 not pairs; pass --unpaired to compare them unpaired",
+                a.display(),
+                b.display()
+            ),
+        });
+    }
     Ok(contrast(
         name_a,
         &da.summary,
@@ -290,6 +423,7 @@ pub fn contrast_named(a: &Path, name_a: &str, b: &Path, name_b: &str) -> Result<
         name_b,
         &db.summary,
         &db.results,
+        &scenarios,
         da.summary.seed ^ 0xc0_ffee,
     ))
 }

@@ -200,8 +200,12 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
         .map(|p| {
             Ok(contrast::StudyContrast {
                 label: p.label.clone(),
-                contrast: contrast::contrast_of(&dir(&study.cases[p.a]), &dir(&study.cases[p.b]))
-                    .map_err(|e| Error::Malformed {
+                contrast: contrast::contrast_of(
+                    &dir(&study.cases[p.a]),
+                    &dir(&study.cases[p.b]),
+                    contrast::Missions::MayDiffer,
+                )
+                .map_err(|e| Error::Malformed {
                     file: out.display().to_string(),
                     message: format!("contrast {}: {e}", p.label),
                 })?,

@@ -465,6 +465,79 @@ fn a_contrast_of_two_cases_equals_compare_of_their_folders() {
 }
 
 #[test]
+fn compare_pairs_only_runs_of_one_mission_in_one_climate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = SMALL.replace("trajectories = 64", "trajectories = 8");
+    let variants = [
+        ("a", String::new()),
+        // Another design: paired.
+        ("design", "[control]\nq = 0.5\n".to_string()),
+        // Another climate on the same path: unpaired, with the reason.
+        (
+            "climate",
+            "[wind.speed]\ndistribution = \"weibull\"\nk = 2.0\nmean_mps = 6.0\n".to_string(),
+        ),
+    ];
+    let fly = |name: &str, text: &str| {
+        std::fs::write(tmp.path().join(format!("{name}.toml")), text).unwrap();
+        let file = format!("{name}.toml");
+        let mut args = crate::quiet_cpu("run", &file, name);
+        args.push("--no-report");
+        crate::assert_success(&crate::run_in(tmp.path(), &args));
+    };
+    for (name, extra) in &variants {
+        fly(name, &format!("{base}\n{extra}"));
+    }
+    // Another mission: the same aerostat and climate on another path.
+    fly("path", &base.replace("[150.0, 60.0]]", "[150.0, 90.0]]"));
+    let compare = |b: &str, extra: &[&str]| {
+        let out = format!("a-{b}");
+        let mut args = vec!["compare", "a", b, "--out", out.as_str()];
+        args.extend_from_slice(extra);
+        let r = crate::run_in(tmp.path(), &args);
+        (r, tmp.path().join(&out))
+    };
+    let (r, out) = compare("design", &[]);
+    crate::assert_success(&r);
+    assert_eq!(json(&out.join("compare.json"))["paired"], true);
+    let (r, out) = compare("climate", &[]);
+    crate::assert_success(&r);
+    let c = json(&out.join("compare.json"));
+    assert_eq!(c["paired"], false);
+    let why = c["unpaired_because"].as_str().unwrap();
+    assert!(why.starts_with("their climates differ (`wind"), "{why}");
+    assert!(c["verdict"]
+        .as_str()
+        .unwrap()
+        .contains("unpaired, as their climates differ"));
+    // Different missions are refused, naming both and the remedy, and
+    // nothing is written ...
+    let (r, out) = compare("path", &[]);
+    assert_eq!(
+        r.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("they fly different paths (`path.points_m`") && err.contains("--unpaired"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // ... unless asked for, unpaired, with the reason.
+    let (r, out) = compare("path", &["--unpaired"]);
+    crate::assert_success(&r);
+    let c = json(&out.join("compare.json"));
+    assert_eq!(c["paired"], false);
+    assert!(c["success"]["mcnemar_p"].is_null());
+    assert!(c["verdict"]
+        .as_str()
+        .unwrap()
+        .contains("unpaired, as they fly different paths"));
+}
+
+#[test]
 fn compare_of_a_run_with_itself_finds_no_difference() {
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("s.toml"), SMALL).unwrap();
