@@ -90,6 +90,7 @@ kept vertical-balance-passive vertical-balance \
     "$(cd "$work/vertical-balance" && ls -d cases/*-altitude=passive-*)/summary.json"
 result abandon-window study.json sweep scenarios/studies/abandon-window.toml --backend cpu
 printed calm bench --calm --json scenarios/crop-survey.toml
+printed coverage bench --coverage 200 --batch 400,1000 --backend cpu --json scenarios/crop-survey.toml
 result climates study.json sweep scenarios/studies/climates.toml --backend cpu
 for climate in measured fitted; do
     case=$(cd "$work/climates/cases" && ls -d *-climate=$climate)

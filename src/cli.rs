@@ -274,6 +274,22 @@ pub struct BenchArgs {
     /// Rounds of `--compare`.
     #[arg(long, default_value_t = 1)]
     pub rounds: u32,
+    /// Replication study of the 90 % wind limit's 95 % interval: fly N
+    /// disjoint batches of each `--batch` size (one pool of N times the
+    /// largest batch, each batch its own trajectory ids, so its own random
+    /// numbers) and count how often a batch's interval holds the whole
+    /// pool's limit.
+    #[arg(long, value_name = "N")]
+    pub coverage: Option<u32>,
+    /// With --coverage: trajectories per batch.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "400,1000",
+        value_name = "SIZES",
+        requires = "coverage"
+    )]
+    pub batch: Vec<u32>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -322,7 +338,8 @@ pub enum Command {
         Examples:\n  \
         skysail bench --backend cpu\n  \
         skysail bench scenarios/bench/crop-survey-60s.toml --compare cpu-scalar,cpu,gpu --rounds 3\n  \
-        skysail bench scenarios/bench/crop-survey-60s.toml --backend gpu --trajectories 100000 --json"
+        skysail bench scenarios/bench/crop-survey-60s.toml --backend gpu --trajectories 100000 --json\n  \
+        skysail bench --backend cpu --coverage 200 --batch 400,1000"
     )]
     Bench(BenchArgs),
     /// Run a study (a sweep of cases) and compare the cases.

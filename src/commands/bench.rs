@@ -283,6 +283,180 @@ fn bench_calm(path: &Path, json: bool) -> Result<()> {
     Ok(())
 }
 
+/// One batch size of `bench --coverage`: how often a batch's 95 % interval
+/// of the limit holds the pool's limit.
+#[derive(Debug, Default, serde::Serialize)]
+struct Coverage {
+    trajectories: u32,
+    replications: u32,
+    /// Batches that establish the limit, and of those, whose interval
+    /// holds the pool's, lies wholly above it, or wholly below it.
+    established: u32,
+    covered: u32,
+    above: u32,
+    below: u32,
+    coverage: f64,
+    /// Batches fitted with the logistic and with the spline.
+    logistic: u32,
+    spline: u32,
+    /// Batches whose 95 % Wilson interval of success holds the pool's rate.
+    success_covered: u32,
+}
+
+/// `skysail bench --coverage N --batch 400,1000`: the replication study
+/// of the wind limit's interval (docs/outputs.md).
+fn bench_coverage(
+    path: &Path,
+    backend: Backend,
+    threads: Option<usize>,
+    reps: u32,
+    batches: &[u32],
+    json: bool,
+) -> Result<()> {
+    use crate::stats::envelope::Shape;
+    use crate::stats::logistic::{wind_limit, Trend, WindLimit};
+    use rayon::prelude::*;
+    let largest = batches.iter().copied().max().unwrap_or(0);
+    if reps == 0 || largest == 0 {
+        return Err(Error::Flag {
+            flag: if reps == 0 { "--coverage" } else { "--batch" }.into(),
+            value: if reps == 0 {
+                reps.to_string()
+            } else {
+                format!("{batches:?}")
+            },
+            valid: "at least 1 replication of at least 1 trajectory".into(),
+        }
+        .into());
+    }
+    let pool = reps.checked_mul(largest).ok_or_else(|| Error::Flag {
+        flag: "--coverage".into(),
+        value: reps.to_string(),
+        valid: format!(
+            "at most {} batches of {largest} trajectories",
+            u32::MAX / largest
+        ),
+    })?;
+    let run = untraced(path, Some(pool))?;
+    let engine = choose_engine(backend, threads, Precision::F32, None, json)?;
+    let t0 = Instant::now();
+    let out = engine.run(&run.plan, 0, &|_| {})?;
+    let fly_s = t0.elapsed().as_secs_f64();
+    let outcomes = |rs: &[crate::model::flight::FlightResult]| -> (Vec<f64>, Vec<bool>) {
+        (
+            rs.iter().map(|r| r.mean_wind_speed_mps).collect(),
+            rs.iter()
+                .map(|r| r.outcome == crate::model::flight::Outcome::Completed)
+                .collect(),
+        )
+    };
+    // The limit on the trend's side of a run: the highest wind at 90 %
+    // success, or the lowest where success rises with wind.
+    let limit = |w: &WindLimit| match w.trend {
+        Some(Trend::Rises) => (w.min_p90, w.min_p90_ci95),
+        _ => (w.p90, w.p90_ci95),
+    };
+    let (u, ok) = outcomes(&out.results);
+    let long = wind_limit(&u, &ok, run.plan.seed);
+    let rate = ok.iter().filter(|&&o| o).count() as f64 / ok.len() as f64;
+    let (Some(truth), _) = limit(&long) else {
+        return Err(Error::Incomparable {
+            message: format!(
+                "{}: the pool of {pool} trajectories does not establish a 90 % wind limit ({}); \
+                 a coverage study needs one",
+                path.display(),
+                long.headline()
+            ),
+        }
+        .into());
+    };
+    let t1 = Instant::now();
+    let rows: Vec<Coverage> = batches
+        .iter()
+        .map(|&b| {
+            let per: Vec<(Option<(f64, [f64; 2])>, Option<Shape>, bool)> = (0..reps)
+                .into_par_iter()
+                .map(|r| {
+                    let lo = (r * b) as usize;
+                    let (u, ok) = outcomes(&out.results[lo..lo + b as usize]);
+                    let w = wind_limit(&u, &ok, run.plan.seed ^ u64::from(r));
+                    let ci = w.success_interval();
+                    let got = match limit(&w) {
+                        (Some(v), Some(ci)) => Some((v, ci)),
+                        _ => None,
+                    };
+                    (got, w.shape, ci[0] <= rate && rate <= ci[1])
+                })
+                .collect();
+            let mut c = Coverage {
+                trajectories: b,
+                replications: reps,
+                ..Default::default()
+            };
+            for (got, shape, s) in per {
+                c.success_covered += s as u32;
+                c.logistic += (shape == Some(Shape::Logistic)) as u32;
+                c.spline += (shape == Some(Shape::Spline)) as u32;
+                if let Some((_, [a, z])) = got {
+                    c.established += 1;
+                    c.covered += (a <= truth && truth <= z) as u32;
+                    c.above += (a > truth) as u32;
+                    c.below += (z < truth) as u32;
+                }
+            }
+            c.coverage = c.covered as f64 / c.established.max(1) as f64;
+            c
+        })
+        .collect();
+    let stats_s = t1.elapsed().as_secs_f64();
+    if json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "scenario": run.name,
+                "pool": pool,
+                "long_run": {
+                    "limit_mps": truth,
+                    "ci95": limit(&long).1,
+                    "trend": long.trend,
+                    "shape": long.shape,
+                    "success": rate,
+                    "headline": long.headline(),
+                },
+                "batches": rows,
+                "fly_s": fly_s,
+                "statistics_s": stats_s,
+            })
+        );
+        return Ok(());
+    }
+    say!(
+        "{}: {pool} trajectories flown in {fly_s:.0} s; the pool's {}",
+        run.name,
+        long.headline()
+    );
+    say!("  envelope: {}", long.fit_words());
+    for c in &rows {
+        say!(
+            "  {} batches of {}: {} establish a limit; their 95 % interval holds the pool's {truth:.2} m/s in {} ({:.1} %), lies wholly above it in {} ({:.1} %) and wholly below in {}; {} logistic, {} spline; the success interval holds the pool's {:.2} % in {} ({:.1} %)",
+            c.replications,
+            c.trajectories,
+            c.established,
+            c.covered,
+            100.0 * c.coverage,
+            c.above,
+            100.0 * c.above as f64 / c.established.max(1) as f64,
+            c.below,
+            c.logistic,
+            c.spline,
+            100.0 * rate,
+            c.success_covered,
+            100.0 * c.success_covered as f64 / c.replications as f64
+        );
+    }
+    Ok(())
+}
+
 /// The calm-air energy ratio the controller is held to (docs/controller.md).
 pub const CALM_TARGET_RATIO: f64 = 1.5;
 
@@ -299,6 +473,8 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         kernel,
         ref compare,
         rounds,
+        coverage,
+        ref batch,
     } = *args;
     let t_build = Instant::now();
     let default = Path::new("scenarios/crop-survey.toml");
@@ -308,6 +484,9 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     }
     if kernel {
         return bench_kernel(path, json);
+    }
+    if let Some(reps) = coverage {
+        return bench_coverage(path, backend, threads, reps, batch, json);
     }
     if !compare.is_empty() {
         return bench_compare(

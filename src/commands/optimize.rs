@@ -656,6 +656,7 @@ fn search_all(
             screen: base_screen,
             confirm: base_confirm,
             in_domain: p.base_in_domain(),
+            note: p.base_note(),
         },
         incumbent,
         convergence,

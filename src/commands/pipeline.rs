@@ -363,7 +363,14 @@ pub(super) fn print_summary(s: &Summary, dir: &Path) -> Result<()> {
             l.none
         );
     }
-    say!("  {}", st.wind_limit_mps.headline());
+    let w = &st.wind_limit_mps;
+    say!("  {}", w.headline());
+    if !w.fit_words().is_empty() {
+        say!("    envelope: {}", w.fit_words());
+    }
+    if w.needs_bins() {
+        say!("    success by mean wind: {}", w.bins_line());
+    }
     let m = &st.metrics;
     let (e, x, c) = (
         m.get("energy_j"),

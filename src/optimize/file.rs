@@ -823,6 +823,30 @@ impl Problem {
             .collect()
     }
 
+    /// Where the base scenario does not give the base design in full, what
+    /// stood in for it: "span: not set by the base scenario, 2.5 (the middle
+    /// of its range) used; q: 3.0 in the base scenario, outside 0.1 .. 2,
+    /// 1.05 used". `None` where it gives every value.
+    pub fn base_note(&self) -> Option<String> {
+        let notes: Vec<String> = self
+            .variables
+            .iter()
+            .zip(self.start())
+            .filter(|(v, s)| v.base != Some(*s))
+            .map(|(v, s)| match v.base {
+                None => format!(
+                    "{}: not set by the base scenario, {s} (the middle of its range) used",
+                    v.name
+                ),
+                Some(b) => format!(
+                    "{}: {b} in the base scenario, outside its domain, {s} (the middle of its range) used",
+                    v.name
+                ),
+            })
+            .collect();
+        (!notes.is_empty()).then(|| notes.join("; "))
+    }
+
     /// Whether the base scenario's own design lies in the domain (it is
     /// then the design the optimum is compared with as it stands).
     pub fn base_in_domain(&self) -> bool {
@@ -856,15 +880,17 @@ impl Problem {
             "name".into(),
             toml::Value::String(format!("{base_name}-{}", self.name)),
         );
-        let base_description = self
-            .base
-            .get("description")
-            .and_then(|v| v.as_str())
-            .unwrap_or("");
+        // The optimisation's own description, not the base scenario's: the
+        // optimisation may fly the base in another climate or mission.
+        let about = if self.description.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", self.description.trim_end_matches('.'))
+        };
         t.insert(
             "description".into(),
             toml::Value::String(format!(
-                "A design of optimisation {}: {}. Base scenario: {base_description}",
+                "A design of optimisation {}{about}: {}.",
                 self.name,
                 settings.join(", ")
             )),

@@ -64,13 +64,32 @@ pub struct Judged {
     pub violation: f64,
 }
 
+/// A generation as `summary.json` writes it: `usize::MAX`, the slices' "no
+/// generation", as `null`.
+mod generation {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(g: &usize, s: S) -> Result<S::Ok, S::Error> {
+        match *g {
+            usize::MAX => s.serialize_none(),
+            g => s.serialize_u64(g as u64),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+        Ok(Option::<usize>::deserialize(d)?.unwrap_or(usize::MAX))
+    }
+}
+
 /// One flown design: a row of `evaluations.csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
     /// Folder under `evaluations/`.
     pub folder: String,
     pub stage: Stage,
-    /// The search's generation (0: the base design, before the search).
+    /// The search's generation (0: the base design, before the search);
+    /// `null` in `summary.json` for a slice point, which belongs to none.
+    #[serde(with = "generation")]
     pub generation: usize,
     /// The variables' values, in the file's order.
     pub values: Vec<f64>,

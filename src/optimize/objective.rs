@@ -11,7 +11,7 @@
 //! energy and raise the 90th percentile).
 
 use crate::model::flight::{FlightResult, Outcome};
-use crate::stats::logistic::fit;
+use crate::stats::logistic::{refit_speed, wind_limit};
 use crate::stats::{nullable, percentile};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -50,9 +50,9 @@ type Statistic = Box<dyn Fn(&[&FlightResult]) -> f64 + Sync>;
 /// a resample can recompute: `success.p`, a completed-mission metric's (or,
 /// under `flown.`, a flown-to-the-end metric's) `mean`, `min`, `max` or
 /// percentile `pNN`, or a wind limit's speed
-/// (`wind_limit_mps.p90`, `p50`, `min_p90`, `min_p50`, from the logistic
-/// fit of success against mean wind).
-fn statistic(key: &str) -> Option<Statistic> {
+/// (`wind_limit_mps.p90`, `p50`, `min_p90`, `min_p50`: each resample
+/// refitted with the shape the run's envelope chose, `run`).
+fn statistic(key: &str, run: &[FlightResult]) -> Option<Statistic> {
     let parts: Vec<&str> = key.split('.').collect();
     use crate::summary::{Column, COMPLETED_METRICS, FLOWN_METRICS};
     type Keep = fn(&FlightResult) -> bool;
@@ -71,20 +71,22 @@ fn statistic(key: &str) -> Option<Statistic> {
                 / rs.len() as f64
         })),
         ["wind_limit_mps", level] => {
-            let (p, falls) = match *level {
-                "p90" => (0.9, true),
-                "p50" => (0.5, true),
-                "min_p90" => (0.9, false),
-                "min_p50" => (0.5, false),
-                _ => return None,
-            };
+            if !["p90", "p50", "min_p90", "min_p50"].contains(level) {
+                return None;
+            }
+            // The run's own envelope fixes the shape (and a spline's
+            // smoothing) that each resample is refitted with.
+            let level = level.to_string();
+            let u: Vec<f64> = run.iter().map(|r| r.mean_wind_speed_mps).collect();
+            let ok: Vec<bool> = run
+                .iter()
+                .map(|r| r.outcome == Outcome::Completed)
+                .collect();
+            let w = wind_limit(&u, &ok, 3);
             Some(Box::new(move |rs: &[&FlightResult]| {
                 let u: Vec<f64> = rs.iter().map(|r| r.mean_wind_speed_mps).collect();
                 let ok: Vec<bool> = rs.iter().map(|r| r.outcome == Outcome::Completed).collect();
-                match fit(&u, &ok) {
-                    Some(f) if f.b1 != 0.0 && (f.b1 < 0.0) == falls => f.speed_at(p),
-                    _ => f64::NAN,
-                }
+                refit_speed(&w, &u, &ok, &level)
             }))
         }
         [name, stat] => {
@@ -145,8 +147,8 @@ pub fn objective_contrast(
     paired: bool,
     seed: u64,
 ) -> Option<ObjectiveContrast> {
-    let f = statistic(key)?;
-    let (a, b) = (f(&all(ra)), f(&all(rb)));
+    let (fa, fb) = (statistic(key, ra)?, statistic(key, rb)?);
+    let (a, b) = (fa(&all(ra)), fb(&all(rb)));
     let paired = paired && ra.len() == rb.len() && ra.iter().zip(rb).all(|(x, y)| x.id == y.id);
     let diffs: Vec<f64> = (0..RESAMPLES)
         .into_par_iter()
@@ -162,7 +164,7 @@ pub fn objective_contrast(
             } else {
                 draw(&mut g, rb.len())
             };
-            f(&pick(rb, &ib)) - f(&pick(ra, &ia))
+            fb(&pick(rb, &ib)) - fa(&pick(ra, &ia))
         })
         .collect();
     let mut v: Vec<f64> = diffs.into_iter().filter(|x| x.is_finite()).collect();

@@ -26,6 +26,9 @@ pub struct Base {
     /// Whether the base scenario's own values lie in the bounds (else the
     /// middle of a variable's range stood in for them).
     pub in_domain: bool,
+    /// What stood in for the values the base scenario does not give.
+    #[serde(default)]
+    pub note: Option<String>,
 }
 
 /// The optimum: its confirmation, its gates, and its paired contrast with
@@ -258,7 +261,71 @@ pub fn display(key: &str) -> (String, f64, &'static str) {
     .iter()
     .find_map(|(long, short)| key.strip_prefix(long).map(|rest| format!("{short}{rest}")))
     .unwrap_or_else(|| key.to_string());
-    (short, factor, unit)
+    (words(&short), factor, unit)
+}
+
+/// A summary key in words: `wind_limit_mps.p90` "highest mean wind at 90 %
+/// success", `energy_j.p50` "median energy (completed)", `success.ci95.lo`
+/// "mission success, lower end of its 95 % interval"; a key it does not
+/// know keeps its name.
+pub fn words(key: &str) -> String {
+    let parts: Vec<&str> = key.split('.').collect();
+    let (set, parts) = match parts.as_slice() {
+        ["flown", rest @ ..] => (" (flown to the end)", rest.to_vec()),
+        ["tether", rest @ ..] | ["vertical", rest @ ..] => (" (all trajectories)", rest.to_vec()),
+        rest => (" (completed)", rest.to_vec()),
+    };
+    let end = |e: &str| match e {
+        "lo" => ", lower end of its 95 % interval",
+        "hi" => ", upper end of its 95 % interval",
+        "half" => ", half-width of its 95 % interval",
+        _ => "",
+    };
+    let stat = |s: &str| -> Option<String> {
+        Some(match s {
+            "mean" => "mean".into(),
+            "min" => "least".into(),
+            "max" => "greatest".into(),
+            "p50" => "median".into(),
+            _ => format!("{}th percentile", s.strip_prefix('p')?.parse::<u32>().ok()?),
+        })
+    };
+    let metric = |m: &str| {
+        let m = m
+            .trim_end_matches("_frac")
+            .trim_end_matches("_mps")
+            .trim_end_matches("_j")
+            .trim_end_matches("_m")
+            .trim_end_matches("_n")
+            .trim_end_matches("_s");
+        m.replace('_', " ").replace("rms", "RMS")
+    };
+    match parts.as_slice() {
+        ["success", "p"] => "mission success".into(),
+        ["success", "ci95", e] => format!("mission success{}", end(e)),
+        ["wind_limit_mps", level, rest @ ..] => {
+            let (side, pct) = match level.trim_end_matches("_ci95") {
+                "p90" => ("highest", 90),
+                "p50" => ("highest", 50),
+                "min_p90" => ("lowest", 90),
+                "min_p50" => ("lowest", 50),
+                _ => return key.to_string(),
+            };
+            format!(
+                "{side} mean wind at {pct} % success{}",
+                rest.first().map_or("", |e| end(e))
+            )
+        }
+        [m, s, rest @ ..] => match stat(s.trim_end_matches("_ci95")) {
+            Some(st) => format!(
+                "{st} {}{set}{}",
+                metric(m),
+                rest.first().map_or("", |e| end(e))
+            ),
+            None => key.to_string(),
+        },
+        _ => key.to_string(),
+    }
 }
 
 fn with_unit(value: f64, key: &str) -> String {
@@ -562,7 +629,7 @@ pub fn write(p: &Problem, r: &Found, out: &Path) -> Result<Summary> {
         "convergence.svg".into(),
         format!(
             "The best design confirmed feasible so far ({} at {} trajectories, 95 % interval as bars) against the designs screened and against the trajectories flown; grey dots: every screened design's value at {} trajectories, red where a constraint fails at its point estimate.",
-            p.objective.key, p.budget.confirm_trajectories, p.budget.screen_trajectories
+            words(&p.objective.key), p.budget.confirm_trajectories, p.budget.screen_trajectories
         ),
     ));
     for (i, sl) in r.slices.iter().enumerate() {
@@ -575,8 +642,8 @@ pub fn write(p: &Problem, r: &Found, out: &Path) -> Result<Summary> {
         figures.push((
             name,
             format!(
-                "Through the optimum along {} (the other variables held at the optimum), at {} trajectories: the objective and each constraint's quantity with its 95 % interval; dashed: the constraint's threshold; dotted: the optimum's value.",
-                sl.variable, p.budget.screen_trajectories
+                "Through the optimum along {} (the other variables held at the optimum): screening estimates at {} trajectories, the objective and each constraint's quantity with its 95 % interval; dashed: the constraint's threshold; dotted: the optimum's value. A constraint is judged on the hard end of its 95 % interval at {} trajectories, not on these points, so where a curve crosses its threshold here is not where the search drew the line.",
+                sl.variable, p.budget.screen_trajectories, p.budget.confirm_trajectories
             ),
         ));
     }
@@ -631,6 +698,9 @@ pub fn markdown(p: &Problem, s: &Summary, prefix: &str) -> String {
         s.objective.key,
         s.method.seed
     );
+    if let Some(n) = &s.base.note {
+        m += &format!("The base scenario does not give the whole base design: {n}.\n\n");
+    }
     m += "| | base design | optimum |\n|---|---|---|\n";
     let opt = s.optimum.as_ref().map(|o| &o.evaluation);
     for (i, (v, vs)) in p.variables.iter().zip(&s.variables).enumerate() {
@@ -710,6 +780,12 @@ fn html(p: &Problem, s: &Summary, figures: &[(String, String)]) -> String {
         s.budget.confirm_per_generation,
         s.budget.confirm_trajectories
     );
+    if let Some(n) = &s.base.note {
+        h += &format!(
+            "<p class=\"warn\" id=\"base-note\">The base scenario does not give the whole base design: {}.</p>\n",
+            escape(n)
+        );
+    }
     h += "<table>\n<thead><tr><th class=\"l\"></th><th class=\"l\">domain</th><th>base design</th><th>optimum</th></tr></thead>\n<tbody>\n";
     let opt = s.optimum.as_ref().map(|o| &o.evaluation);
     for (i, v) in s.variables.iter().enumerate() {
@@ -999,7 +1075,7 @@ fn slice(p: &Problem, r: &Found, which: usize) -> Plot<String> {
         |root| {
             let root = root.titled(
                 &format!(
-                    "Slice through the optimum along {} (bars: 95 % intervals, {} traj.)",
+                    "Slice through the optimum along {}: screening estimates at {} trajectories (bars: 95 % intervals)",
                     v.name, p.budget.screen_trajectories
                 ),
                 (FONT, 18),
@@ -1010,7 +1086,13 @@ fn slice(p: &Problem, r: &Found, which: usize) -> Plot<String> {
                 &[
                     ("point estimate".into(), Glyph::Dot(BLUE)),
                     ("95 % interval".into(), Glyph::Bar(BLUE)),
-                    ("the constraint's threshold".into(), Glyph::Dashed(RED_)),
+                    (
+                        format!(
+                            "the constraint's threshold (judged on its interval at {} trajectories)",
+                            p.budget.confirm_trajectories
+                        ),
+                        Glyph::Dashed(RED_),
+                    ),
                     ("the optimum's value".into(), Glyph::Dashed(GREY)),
                     (
                         "no value at this count (evaluations.csv says why)".into(),
@@ -1172,4 +1254,36 @@ fn pareto(p: &Problem, r: &Found, par: &Pareto) -> Plot<String> {
         )?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_read_as_words() {
+        for (key, words_of) in [
+            ("wind_limit_mps.p90", "highest mean wind at 90 % success"),
+            ("wind_limit_mps.min_p50", "lowest mean wind at 50 % success"),
+            (
+                "wind_limit_mps.p90_ci95.lo",
+                "highest mean wind at 90 % success, lower end of its 95 % interval",
+            ),
+            ("success.p", "mission success"),
+            (
+                "success.ci95.lo",
+                "mission success, lower end of its 95 % interval",
+            ),
+            ("metrics.energy_j.p50", "median energy (completed)"),
+            (
+                "flown.energy_j.p90",
+                "90th percentile energy (flown to the end)",
+            ),
+            ("rms_cross_track_m.mean", "mean RMS cross track (completed)"),
+            ("wall_s", "wall_s"),
+        ] {
+            assert_eq!(display(key).0, words_of, "{key}");
+        }
+        assert_eq!(display("metrics.energy_j.p50").2, "kJ");
+    }
 }

@@ -20,6 +20,28 @@ pub fn escape(s: &str) -> String {
 }
 
 /// Four significant digits, plain notation where readable.
+/// The cells of the envelope's bins table, the page's and `summary.md`'s:
+/// mean wind (m/s), trajectories, completed, success (%), 95 % Wilson
+/// interval (%).
+pub fn bin_cells(w: &crate::stats::logistic::WindLimit) -> Vec<[String; 5]> {
+    w.bins
+        .iter()
+        .map(|b| {
+            [
+                format!("{:.1} .. {:.1}", b.from_mps, b.to_mps),
+                b.trajectories.to_string(),
+                b.completed.to_string(),
+                number(100.0 * b.completed as f64 / b.trajectories as f64),
+                format!(
+                    "{} .. {}",
+                    number(100.0 * b.ci95[0]),
+                    number(100.0 * b.ci95[1])
+                ),
+            ]
+        })
+        .collect()
+}
+
 pub fn number(x: f64) -> String {
     if !x.is_finite() {
         return "n/a".into();
@@ -285,10 +307,24 @@ pub fn page(d: &RunData) -> String {
         number(100.0 * st.success.ci95[1]),
         escape(&crate::summary::success_rule(s)),
     );
+        let w = &st.wind_limit_mps;
         h += &format!(
             "<p class=\"headline\" id=\"wind-limit\">{}.</p>\n",
-            escape(&st.wind_limit_mps.headline())
+            escape(&w.headline())
         );
+        if !w.fit_words().is_empty() {
+            h += &format!(
+                "<p id=\"wind-fit\">Envelope: {}.</p>\n",
+                escape(&w.fit_words())
+            );
+        }
+        if w.needs_bins() {
+            h += "<table id=\"wind-bins\">\n<thead><tr><th>mean wind (m/s)</th><th>trajectories</th><th>completed</th><th>success (%)</th><th>95 % Wilson interval (%)</th></tr></thead>\n<tbody>\n";
+            for cells in bin_cells(w) {
+                h += &format!("<tr><td>{}</td></tr>\n", cells.join("</td><td>"));
+            }
+            h += "</tbody>\n</table>\n";
+        }
         if let Some(u) = &s.until {
             h += &format!(
                 "<p class=\"headline{}\" id=\"until\">Trajectory count: {}.</p>\n",

@@ -132,7 +132,18 @@ pub fn summary_md(
         number(100.0 * st.success.ci95[1]),
         o.listing()
     );
-    m += &format!("- **Wind limit**: {}\n", st.wind_limit_mps.headline());
+    let w = &st.wind_limit_mps;
+    m += &format!("- **Wind limit**: {}\n", w.headline());
+    if !w.fit_words().is_empty() {
+        m += &format!("  - Fit: {}\n", w.fit_words());
+    }
+    if w.needs_bins() {
+        m += "  - Success by mean wind (95 % Wilson intervals):\n\n    | mean wind (m/s) | trajectories | completed | success (%) | 95 % interval (%) |\n    |---|---|---|---|---|\n";
+        for cells in super::html::bin_cells(w) {
+            m += &format!("    | {} |\n", cells.join(" | "));
+        }
+        m += "\n";
+    }
     if let Some(u) = &s.until {
         m += &format!("- **Trajectory count**: {}\n", u.sentence());
     }

@@ -7,11 +7,13 @@
 //! run, so a report is reproducible and an interval never leaves the range
 //! of the data: a non-negative quantity never gets a negative bound.
 //! Proportions get Wilson intervals (`binomial`); success against wind speed
-//! is a logistic fit (`logistic`); shifts between two runs are
+//! is a checked fit with a confidence band (`envelope`) from which a run
+//! states its wind limits (`logistic`); shifts between two runs are
 //! Hodges-Lehmann estimates with rank-test intervals (`rank`).
 
 pub mod binomial;
 pub mod bootstrap;
+pub mod envelope;
 pub mod logistic;
 pub mod rank;
 pub mod sensitivity;

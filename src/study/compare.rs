@@ -90,6 +90,11 @@ pub struct CaseSummary {
     /// Over every trajectory flown to its end.
     pub energy_flown_j: Metric,
     pub vs_baseline: Vec<Difference>,
+    /// Why this case's trajectories are not pairs of the baseline's (another
+    /// path, seed or climate); `null` where they are. Where they are not,
+    /// only the unpaired intervals of `vs_baseline` apply.
+    #[serde(default)]
+    pub vs_baseline_unpaired_because: Option<String>,
     /// Whether the case was taken from an earlier run of the study.
     pub reused: bool,
     /// The case's acceptance gates, judged on its summary (docs/ci.md).
@@ -212,7 +217,9 @@ pub fn differences(case: &[FlightResult], base: &[FlightResult], seed: u64) -> V
     v
 }
 
-/// The summary of one case against the baseline's results.
+/// The summary of one case against the baseline's results (`unpaired`:
+/// why they are not pairs, where they are not).
+#[allow(clippy::too_many_arguments)]
 pub fn case_summary(
     name: &str,
     levels: &[(String, String)],
@@ -221,6 +228,7 @@ pub fn case_summary(
     base: &[FlightResult],
     threshold: f64,
     reused: bool,
+    unpaired: Option<String>,
 ) -> CaseSummary {
     let st = &s.stats;
     CaseSummary {
@@ -237,8 +245,19 @@ pub fn case_summary(
         time_in_corridor_frac: st.metrics.get("time_in_corridor_frac").clone(),
         energy_flown_j: st.metrics_flown.get("energy_j").clone(),
         vs_baseline: differences(results, base, s.seed),
+        vs_baseline_unpaired_because: unpaired,
         reused,
         gates: Vec::new(),
+    }
+}
+
+/// A text field of a CSV row, quoted where it holds a comma, a quote or a
+/// line break (RFC 4180).
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
     }
 }
 
@@ -317,6 +336,7 @@ pub fn cases_csv(s: &StudySummary) -> String {
             }
         }
     }
+    header.push("vs_baseline_unpaired_because".into());
     out += &header.join(",");
     out.push('\n');
     for c in &s.cases {
@@ -368,26 +388,33 @@ pub fn cases_csv(s: &StudySummary) -> String {
                 .map(num),
             );
         }
+        // Not pairs: the paired columns stay empty.
+        let paired = c.vs_baseline_unpaired_because.is_none();
+        let p = |x: f64| if paired { num(x) } else { String::new() };
         for d in &c.vs_baseline {
-            row.push(d.pairs.to_string());
-            row.extend(
-                [
-                    d.median,
-                    d.median_ci95[0],
-                    d.median_ci95[1],
-                    d.unpaired_median_ci95[0],
-                    d.unpaired_median_ci95[1],
-                    d.case_higher,
-                    d.case_lower,
-                    d.mean,
-                    d.paired_ci95[0],
-                    d.paired_ci95[1],
-                    d.unpaired_ci95[0],
-                    d.unpaired_ci95[1],
-                ]
-                .map(num),
-            );
+            row.push(if paired {
+                d.pairs.to_string()
+            } else {
+                String::new()
+            });
+            row.extend([
+                p(d.median),
+                p(d.median_ci95[0]),
+                p(d.median_ci95[1]),
+                num(d.unpaired_median_ci95[0]),
+                num(d.unpaired_median_ci95[1]),
+                p(d.case_higher),
+                p(d.case_lower),
+                p(d.mean),
+                p(d.paired_ci95[0]),
+                p(d.paired_ci95[1]),
+                num(d.unpaired_ci95[0]),
+                num(d.unpaired_ci95[1]),
+            ]);
         }
+        row.push(csv_text(
+            c.vs_baseline_unpaired_because.as_deref().unwrap_or(""),
+        ));
         out += &row.join(",");
         out.push('\n');
     }

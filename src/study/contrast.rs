@@ -158,7 +158,7 @@ pub struct Contrast {
 
 /// The trajectories of A and B that share random numbers: those of the
 /// ids both flew, when their seeds agree (results are in id order).
-fn common(ra: &[FlightResult], rb: &[FlightResult]) -> (Vec<FlightResult>, Vec<FlightResult>) {
+pub fn common(ra: &[FlightResult], rb: &[FlightResult]) -> (Vec<FlightResult>, Vec<FlightResult>) {
     let ids: std::collections::BTreeSet<u32> = ra.iter().map(|r| r.id).collect();
     let both: std::collections::BTreeSet<u32> = rb
         .iter()
@@ -271,6 +271,30 @@ fn drawn_apart(ca: &[FlightResult], cb: &[FlightResult]) -> Option<String> {
     })
 }
 
+/// Why B's trajectories are not pairs of A's, or `None` where they are:
+/// one mission, one seed, the same inputs (`scenarios`), and the same
+/// drawn inputs for every common id (`ca`, `cb`, the runs' common ids in
+/// order).
+pub fn unpaired_because(
+    sa: &Summary,
+    ca: &[FlightResult],
+    sb: &Summary,
+    cb: &[FlightResult],
+    scenarios: &Scenarios,
+) -> Option<String> {
+    if let Some(m) = &scenarios.mission {
+        Some(m.clone())
+    } else if sa.seed != sb.seed {
+        Some(format!("their seeds differ ({} and {})", sa.seed, sb.seed))
+    } else if let Some(m) = &scenarios.inputs {
+        Some(m.clone())
+    } else if ca.is_empty() {
+        Some("they flew no trajectory id in common".to_string())
+    } else {
+        drawn_apart(ca, cb)
+    }
+}
+
 /// B (`sb`, `rb`) against A (`sa`, `ra`), paired unless `scenarios` or
 /// the results say the trajectories are not pairs; `seed` drives the
 /// bootstraps.
@@ -287,17 +311,7 @@ pub fn contrast(
 ) -> Contrast {
     let trajectories = [ra.len(), rb.len()];
     let (ca, cb) = common(ra, rb);
-    let why = if let Some(m) = &scenarios.mission {
-        Some(m.clone())
-    } else if sa.seed != sb.seed {
-        Some(format!("their seeds differ ({} and {})", sa.seed, sb.seed))
-    } else if let Some(m) = &scenarios.inputs {
-        Some(m.clone())
-    } else if ca.is_empty() {
-        Some("they flew no trajectory id in common".to_string())
-    } else {
-        drawn_apart(&ca, &cb)
-    };
+    let why = unpaired_because(sa, &ca, sb, &cb, scenarios);
     let paired = why.is_none();
     let (ra, rb) = if paired { (&ca[..], &cb[..]) } else { (ra, rb) };
     let completed: fn(&FlightResult) -> bool = |r| r.outcome == Outcome::Completed;

@@ -167,8 +167,19 @@ fn read_summary(dir: &Path) -> Result<Summary> {
 /// folder) from the case folders under `out/cases/`.
 pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Result<StudySummary> {
     let dir = |c: &Case| out.join("cases").join(&c.name);
-    let base_results =
-        report::data::read_results(&dir(&study.cases[study.baseline]).join("trajectories.csv"))?;
+    let base_dir = dir(&study.cases[study.baseline]);
+    let base_results = report::data::read_results(&base_dir.join("trajectories.csv"))?;
+    let base_summary = read_summary(&base_dir)?;
+    let scenario_text = |d: &Path| -> Result<String> {
+        std::fs::read_to_string(d.join("scenario.toml")).map_err(|e| {
+            Error::Io {
+                path: d.join("scenario.toml"),
+                source: e,
+            }
+            .into()
+        })
+    };
+    let base_scenario = scenario_text(&base_dir)?;
     let mut cases: Vec<CaseSummary> = Vec::with_capacity(study.cases.len());
     let mut engines: Vec<String> = Vec::new();
     for (i, c) in study.cases.iter().enumerate() {
@@ -182,6 +193,11 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
         if !engines.contains(&engine) {
             engines.push(engine);
         }
+        // The table's case-against-baseline columns are paired only where
+        // the two runs' trajectories are pairs, as a contrast's are.
+        let scenarios = contrast::Scenarios::of(&scenario_text(&d)?, &base_scenario);
+        let (cc, cb) = contrast::common(&results, &base_results);
+        let unpaired = contrast::unpaired_because(&summary, &cc, &base_summary, &cb, &scenarios);
         let mut case = case_summary(
             &c.name,
             &c.labels,
@@ -190,6 +206,7 @@ pub fn compare(study: &Study, out: &Path, into: &Path, reused: &[bool]) -> Resul
             &base_results,
             study.success_threshold,
             reused[i],
+            unpaired,
         );
         // Judged afresh, so that a reused case meets the gates of this sweep.
         case.gates = summary.judged(&study.gates_of(c)).gates;

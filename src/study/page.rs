@@ -437,15 +437,28 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
     ];
     svg(1200, 460, |root| {
         let root = root.titled(
-            &format!("Against {name} (bars: 95 % intervals)"),
+            &format!(
+                "Against {name} (bars: 95 % intervals; open triangles: a wind limit beyond the winds sampled, at its bound)"
+            ),
             (FONT, 18),
         )?;
         let areas = root.split_evenly((1, 3));
         for (area, (title, unit, get)) in areas.iter().zip(panels) {
+            let bound = |c: &CaseSummary| match c.wind_limit_mps.p90_bound {
+                Some(b)
+                    if unit == "m/s"
+                        && c.wind_limit_mps.p90.is_none()
+                        && c.wind_limit_mps.trend != Some(crate::stats::logistic::Trend::Rises)
+                        && b.op == crate::stats::logistic::Side::Above =>
+                {
+                    b.mps
+                }
+                _ => f64::NAN,
+            };
             let (lo, hi) = span(
                 s.cases.iter().flat_map(|c| {
                     let (v, ci) = get(c);
-                    [v, ci[0], ci[1]]
+                    [v, ci[0], ci[1], bound(c)]
                 }),
                 0.1,
             );
@@ -453,10 +466,15 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
             // (the other panels' is the same); elsewhere room above the
             // data for the legend, a line per group.
             let percent = unit == "percent";
+            // The key stands in the last panel alone (the series are the
+            // same in each), with room above the data for it.
+            let keyed = unit == "kJ";
             let (lo, hi) = if percent {
                 (lo.clamp(0.0, 90.0), 100.0)
-            } else {
+            } else if keyed {
                 (lo, hi + 0.12 * groups.len() as f64 * (hi - lo))
+            } else {
+                (lo, hi)
             };
             let mut chart = ChartBuilder::on(area)
                 .caption(title, (FONT, 15))
@@ -469,8 +487,13 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
                 .x_desc(name.as_str())
                 .y_desc(unit)
                 .draw()?;
+            let wind = unit == "m/s";
+            let mut drawn = 0usize;
             for (i, (gname, cases)) in groups.iter().enumerate() {
+                // Colour, then dash, so that every series differs: six
+                // colours solid, the next six dashed, then dotted.
                 let color = PALETTE[i % PALETTE.len()];
+                let dash = [0u32, 8, 3][(i / PALETTE.len()).min(2)];
                 let mut pts: Vec<(f64, f64, [f64; 2])> = cases
                     .iter()
                     .map(|c| {
@@ -480,19 +503,29 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
                     .filter(|p| p.0.is_finite() && p.1.is_finite())
                     .collect();
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                chart
-                    .draw_series(LineSeries::new(
+                drawn += pts.len();
+                let style = color.stroke_width(2);
+                if dash == 0 {
+                    chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), style))?
+                } else {
+                    chart.draw_series(DashedLineSeries::new(
                         pts.iter().map(|p| (p.0, p.1)),
-                        color.stroke_width(2),
+                        dash,
+                        4,
+                        style,
                     ))?
-                    .label(if gname.is_empty() {
-                        "cases".to_string()
-                    } else {
-                        gname.clone()
-                    })
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
+                }
+                .label(if gname.is_empty() {
+                    "cases".to_string()
+                } else {
+                    gname.clone()
+                })
+                .legend(move |(x, y)| {
+                    let gap = if dash == 0 { 0 } else { 4 };
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (10 - gap / 2, 0)], style)
+                        + PathElement::new(vec![(10 + gap / 2, 0), (20, 0)], style)
+                });
                 chart.draw_series(
                     pts.iter()
                         .filter(|p| p.2[0].is_finite() && p.2[1].is_finite())
@@ -507,8 +540,35 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
                     pts.iter()
                         .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
                 )?;
+                if wind {
+                    // A limit beyond the sampled winds is a bound: an
+                    // open triangle at the bound, the limit above it.
+                    let bounds: Vec<(f64, f64)> = cases
+                        .iter()
+                        .map(|c| (x_of(c), bound(c)))
+                        .filter(|p| p.1.is_finite())
+                        .filter(|p| p.0.is_finite() && (lo..=hi).contains(&p.1))
+                        .collect();
+                    drawn += bounds.len();
+                    chart.draw_series(
+                        bounds
+                            .iter()
+                            .map(|&p| TriangleMarker::new(p, 6, color.stroke_width(2))),
+                    )?;
+                }
             }
-            if !percent {
+            if drawn == 0 {
+                // Nothing to draw: say so rather than leave a blank panel.
+                chart.draw_series([Text::new(
+                    if wind {
+                        "no case establishes a 90 % wind limit (see the case table)"
+                    } else {
+                        "no case has a value"
+                    },
+                    (x0 + 0.03 * (x1 - x0), 0.5 * (lo + hi)),
+                    (FONT, 12),
+                )])?;
+            } else if keyed {
                 legend(&mut chart, SeriesLabelPosition::UpperRight, 11)?;
             }
         }
@@ -573,6 +633,25 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
                 let rises = w.trend == Some(Trend::Rises);
                 let from = if rises { "from " } else { "" };
                 let none = [f64::NAN; 2];
+                if let Some(r) = w
+                    .ranges_90
+                    .iter()
+                    .max_by_key(|r| r.trajectories)
+                    .filter(|_| w.trend == Some(Trend::Peaks) || w.ranges_90.len() > 1)
+                {
+                    // Not one limit: the range at 90 % holding the most
+                    // trajectories, and how many more there are.
+                    let more = match w.ranges_90.len() {
+                        1 => String::new(),
+                        n => format!(" +{}", n - 1),
+                    };
+                    return (
+                        f64::NAN,
+                        none,
+                        format!("{:.1}..{:.1}{more}", r.from_mps, r.to_mps),
+                        "not monotone".into(),
+                    );
+                }
                 match (w.p90, w.p90_ci95, w.min_p90, w.min_p90_ci95, w.p90_bound) {
                     (Some(v), Some(ci), ..) => (v, ci, format!("{v:.2} m/s"), String::new()),
                     (_, _, Some(v), Some([a, b]), _) => (
@@ -584,7 +663,7 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
                     (.., Some(b)) => (
                         f64::NAN,
                         none,
-                        format!("{from}{} {:.2} m/s", b.op.symbol(), b.mps),
+                        format!("{from}{} {:.2}", b.op.symbol(), b.mps),
                         "a bound".into(),
                     ),
                     _ => (
@@ -600,6 +679,8 @@ fn heatmap(study: &Study, s: &StudySummary) -> Plot<String> {
                                 1 => "1 success".into(),
                                 n => format!("{n} successes"),
                             },
+                            Status::NotReached => "never 90 %".into(),
+                            Status::NoFit => "no fit passes".into(),
                             _ => "no trend".into(),
                         },
                     ),
@@ -813,7 +894,7 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
             "heatmap.svg".into(),
             heatmap(study, s).map_err(|e| fail("heatmap.svg", e))?,
             format!(
-                "Success (95 % Wilson interval), the highest mean wind at 90 % success and the median energy of completed missions (95 % bootstrap intervals) by {} and {}{}; one colour scale per quantity across the panels; a wind limit the case does not establish, or a lowest wind where success rises with wind, is written in words and not coloured.",
+                "Success (95 % Wilson interval), the highest mean wind at 90 % success and the median energy of completed missions (95 % bootstrap intervals) by {} and {}{}; one colour scale per quantity across the panels; a wind limit the case does not establish is written in words and not coloured: a lowest wind where success rises with wind (\"from\"), a bound where the limit lies beyond the sampled winds (\"> 9.2, a bound\": the limit is higher still; \"<\" lower still), the range at 90 % holding the most trajectories where success rises and falls (\"2.3..8.3 +1, not monotone\": and one range more, in m/s), \"never 90 %\" where the fitted success stays below it.",
                 study.axes[0].name,
                 study.axes[1].name,
                 if study.axes.len() > 2 {
@@ -840,6 +921,14 @@ pub fn write(study: &Study, s: &StudySummary, out: &Path) -> Result<()> {
     }
     h += "<th>success (95 % CI)</th><th>90 % success up to (m/s)</th><th>completed</th><th>median energy (kJ, 95 % CI)</th><th>median RMS (m, 95 % CI)</th><th>success vs baseline: mean paired difference (points, 95 % CI)</th><th>energy vs baseline: median paired difference (kJ, Hodges-Lehmann, signed-rank 95 % CI; pairs higher / lower)</th><th>RMS vs baseline: median paired difference (m, Hodges-Lehmann, signed-rank 95 % CI; pairs higher / lower)</th></tr></thead>\n<tbody>\n";
     let diff = |c: &CaseSummary, m: &str, k: f64| {
+        if let Some(why) = &c.vs_baseline_unpaired_because {
+            // Not pairs: no paired difference to give.
+            return if m == "success" {
+                escape(&format!("not paired: {why}"))
+            } else {
+                "not paired".to_string()
+            };
+        }
         c.vs_baseline
             .iter()
             .find(|d| d.metric == m)

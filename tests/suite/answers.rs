@@ -421,27 +421,38 @@ fn a_wind_limit_is_stated_only_where_the_run_establishes_it() {
     let (w, console) = limit(&scenario(tmp.path(), "long.toml", 400.0, ""), "long");
     assert_eq!(w["p90_status"], "too_few_failures", "{w}");
     assert!(w["p90"].is_null() && w["min_p90"].is_null() && w["fit"].is_null());
-    let why = format!("{} failures of 64, fewer than the 10", w["failures"]);
+    let why = format!("{} failures of 64, fewer than the 5", w["failures"]);
     assert!(w["note"].as_str().unwrap().contains(&why), "{w}");
     assert!(
         console.contains("90 % wind limit not established"),
         "{console}"
     );
-    // Short: light winds time out, success rises with wind, and the
-    // interval of the lowest wind for 90 % success runs past the winds
-    // sampled: a bound, not a value.
+    // Short: light winds time out and a few missions in the strongest
+    // winds fail too. The monotonicity test refuses one logistic curve;
+    // the spline holds 90 % from about 2 to about 7 m/s, but with 11
+    // failures in 64 its band cannot tell the two ends apart: no limit
+    // is claimed, and the page gives the bins.
     let (w, console) = limit(&scenario(tmp.path(), "short.toml", 100.0, ""), "short");
     assert_eq!(
-        (&w["trend"], &w["p90_status"]),
-        (&"rises".into(), &"beyond_sampled".into()),
-        "{w}"
+        (&w["shape"], &w["trend"], &w["p90_status"]),
+        (&"spline".into(), &"peaks".into(), &"unseparated".into()),
+        "{}",
+        w["checks"]
     );
+    assert!(w["checks"]["monotone"]["p"].as_f64().unwrap() < 0.05, "{w}");
     assert!(w["min_p90"].is_null() && w["p90"].is_null(), "{w}");
-    assert_eq!(w["p90_bound"]["op"], ">", "{w}");
-    let bound = w["p90_bound"]["mps"].as_f64().unwrap();
-    assert!(bound < w["sampled_mps"][1].as_f64().unwrap(), "{w}");
+    let r = &w["ranges_90"][0];
+    let (from, to) = (
+        r["from_mps"].as_f64().unwrap(),
+        r["to_mps"].as_f64().unwrap(),
+    );
+    assert!(1.5 < from && from < 3.0 && 6.0 < to && to < 8.0, "{r}");
     assert!(
-        console.contains(&format!("from more than {bound:.2} m/s")),
+        console.contains("cannot tell the range's two ends apart"),
+        "{console}"
+    );
+    assert!(
+        console.contains("success by mean wind: 0.0-0.5 m/s 0 % of 2"),
         "{console}"
     );
     // The bundled towed survey loses missions as the wind grows (off its
@@ -567,4 +578,61 @@ fn sensitivity_ranks_the_input_a_constructed_case_makes_dominant() {
     let wind = effect(&s, "success", "mean_wind_speed_mps");
     assert_eq!(wind["rank"], 1, "{s}");
     assert!(wind["ci95"][1].as_f64().unwrap() < 0.0, "{wind}");
+}
+
+/// `skysail bench --coverage`: disjoint batches of one pool, each batch's
+/// interval of the 90 % wind limit counted against the pool's limit. At a
+/// CI-sized count the study shows its bookkeeping; its level is measured
+/// at 200 batches (docs/outputs.md, "How far to trust the wind limit") and
+/// the method's in the unit test `the_limits_interval_covers_the_true_limit`.
+#[test]
+fn the_coverage_study_counts_intervals_against_the_pools_limit() {
+    let towed = crate::root().join("scenarios/towed-survey.toml");
+    let out = skysail()
+        .arg("bench")
+        .arg(&towed)
+        .args(["--backend", "cpu", "--coverage", "8", "--batch", "150,250"])
+        .arg("--json")
+        .output()
+        .unwrap();
+    crate::assert_success(&out);
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["pool"], 2000, "{r}");
+    let limit = r["long_run"]["limit_mps"].as_f64().unwrap();
+    assert!(limit > 1.0 && limit < 20.0, "{r}");
+    let batches = r["batches"].as_array().unwrap();
+    assert_eq!(batches.len(), 2, "{r}");
+    for (b, size) in batches.iter().zip([150, 250]) {
+        assert_eq!(
+            (b["trajectories"].as_u64(), b["replications"].as_u64()),
+            (Some(size), Some(8)),
+            "{b}"
+        );
+        let n = |k: &str| b[k].as_u64().unwrap();
+        assert!(n("established") >= 4, "{b}");
+        assert_eq!(
+            n("covered") + n("above") + n("below"),
+            n("established"),
+            "{b}"
+        );
+        assert!(
+            n("logistic") + n("spline") <= 8 && n("success_covered") <= 8,
+            "{b}"
+        );
+        let c = b["coverage"].as_f64().unwrap();
+        assert!(
+            (c - n("covered") as f64 / n("established") as f64).abs() < 1e-12,
+            "{b}"
+        );
+    }
+    // No batches: refused, naming the flag.
+    let calm = skysail()
+        .args(["bench", "--backend", "cpu", "--coverage", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(calm.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&calm.stderr).contains("--coverage"),
+        "{calm:?}"
+    );
 }

@@ -331,3 +331,63 @@ fn a_number_edited_by_hand_fails_the_check() {
     assert_eq!(format(8_737_768.5, "M.1"), "8.7");
     assert!(render("{{a.missing}}", &result).is_err());
 }
+
+/// The README's command block names every command and every flag that
+/// `skysail <command> --help` lists.
+#[test]
+fn the_readme_lists_every_command_and_flag() {
+    let readme = std::fs::read_to_string(crate::root().join("README.md")).unwrap();
+    let start = readme.find("## Commands").expect("a Commands section");
+    let block: String = readme[start..]
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.starts_with("## "))
+        .filter(|l| l.starts_with("    "))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let commands = [
+        "run",
+        "merge",
+        "report",
+        "compare",
+        "sweep",
+        "optimize",
+        "bench",
+        "devices",
+        "table show",
+        "table export",
+        "table check",
+        "table plot",
+        "wind sample",
+        "wind fit",
+    ];
+    let mut missing = Vec::new();
+    for c in commands {
+        if !block.contains(&format!("skysail {c}")) {
+            missing.push(format!("skysail {c}"));
+        }
+        let help = crate::skysail()
+            .args(c.split(' '))
+            .arg("--help")
+            .output()
+            .unwrap();
+        assert!(help.status.success(), "skysail {c} --help");
+        for line in String::from_utf8_lossy(&help.stdout).lines() {
+            let Some(flag) = line
+                .trim_start()
+                .split([' ', ','])
+                .find(|w| w.starts_with("--"))
+            else {
+                continue;
+            };
+            let named = line.trim_start().starts_with("--") || line.trim_start().starts_with('-');
+            if named && flag != "--help" && !block.contains(flag) {
+                missing.push(format!("skysail {c} {flag}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "README.md's Commands block lacks: {missing:?}"
+    );
+}

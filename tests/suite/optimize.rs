@@ -256,6 +256,19 @@ fn the_optimum_is_the_grids_best_with_a_fifth_of_its_evaluations() {
     for l in slices {
         assert_eq!(l.split(',').nth(2), Some(""), "{l}");
     }
+    // ... and summary.json's designs carry their real generations.
+    for e in [&s["base"]["confirm"], &s["optimum"]["evaluation"]] {
+        assert!(e["generation"].as_u64().is_some_and(|g| g < 1000), "{e}");
+    }
+    // Labels in words, and the slices say what they show.
+    assert!(
+        html.contains("mean energy per km (flown to the end)"),
+        "{html}"
+    );
+    assert!(
+        html.contains("screening estimates at"),
+        "the slices' captions say so"
+    );
     roxmltree::Document::parse_with_options(
         &html,
         roxmltree::ParsingOptions {

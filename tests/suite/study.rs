@@ -823,3 +823,52 @@ fn until_flies_each_case_to_its_precision_and_resume_reuses_it() {
     let text = String::from_utf8_lossy(&third.stdout);
     assert_eq!(text.matches("reused").count(), 0, "{text}");
 }
+
+/// The case table's columns against the baseline are paired only where
+/// the case's trajectories are pairs of the baseline's: a case in another
+/// climate is not, says why, and gives no paired difference.
+#[test]
+fn a_case_in_another_climate_is_not_paired_with_the_baseline() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(
+        tmp.path(),
+        "[[axis]]\nname = \"wind\"\npath = \"wind.speed\"\nreplace = true\n\
+         [axis.options]\nlight = { distribution = \"fixed\", speed_mps = 3.0 }\n\
+         fresh = { distribution = \"fixed\", speed_mps = 6.0 }\n\
+         [[axis]]\nname = \"q\"\npath = \"control.q\"\nvalues = [0.5, 2.0]\n",
+    );
+    crate::assert_success(&sweep(tmp.path(), &study, "out"));
+    let s = json(&tmp.path().join("out/study.json"));
+    let cases = s["cases"].as_array().unwrap();
+    let baseline = s["baseline"].as_str().unwrap();
+    let wind = |c: &serde_json::Value| c["levels"][0][1].as_str().unwrap().to_string();
+    let base_wind = wind(cases.iter().find(|c| c["name"] == baseline).unwrap());
+    let csv = std::fs::read_to_string(tmp.path().join("out/cases.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |k: &str| header.iter().position(|h| *h == k).unwrap();
+    let page = std::fs::read_to_string(tmp.path().join("out/index.html")).unwrap();
+    for c in cases {
+        let why = &c["vs_baseline_unpaired_because"];
+        let row = csv
+            .lines()
+            .find(|l| l.starts_with(&format!("{},", c["name"].as_str().unwrap())))
+            .unwrap();
+        let cell = |k: &str| row.split(',').nth(col(k)).unwrap().to_string();
+        if wind(c) == base_wind {
+            assert!(why.is_null(), "{c}");
+            assert!(!cell("energy_j_median_diff").is_empty(), "{row}");
+        } else {
+            let why = why.as_str().unwrap();
+            assert!(why.starts_with("their climates differ"), "{why}");
+            assert_eq!(cell("energy_j_median_diff"), "", "{row}");
+            // The unpaired interval of success stays (no mission in the
+            // fresh wind completes, so energy has none).
+            assert!(!cell("success_unpaired_lo").is_empty(), "{row}");
+            assert!(row.contains("their climates differ"), "{row}");
+        }
+    }
+    assert!(
+        page.contains("not paired: their climates differ"),
+        "the page says why"
+    );
+}

@@ -9,7 +9,8 @@ use crate::summary::SpeedDistribution;
 use plotters::prelude::*;
 
 /// Success probability against mean wind speed (bins, Wilson intervals,
-/// logistic fit, 90 % and 50 % speeds) and against relative wind direction.
+/// the fit with its band, 90 % and 50 % limits) and against relative wind
+/// direction.
 pub fn envelope(d: &RunData) -> Plot<String> {
     let bins = wind_bins(&d.results);
     let mut by_speed = vec![(0.0, 0usize, 0usize); bins.len()];
@@ -56,16 +57,30 @@ pub fn envelope(d: &RunData) -> Plot<String> {
         let half = 0.15 * (bins.first().map_or(1.0, |b| b.1 - b.0));
         draw_rates(&mut chart, &rates(&by_speed), half)?;
         let mut entries = rates_key();
-        if let Some(f) = w.fit {
+        if !w.band.is_empty() {
+            // The band: upper edge left to right, lower edge back.
+            let band: Vec<(f64, f64)> = w
+                .band
+                .iter()
+                .map(|b| (b[0], b[3]))
+                .chain(w.band.iter().rev().map(|b| (b[0], b[2])))
+                .collect();
+            chart.draw_series([Polygon::new(band, RED_.mix(0.15).filled())])?;
             chart.draw_series(LineSeries::new(
-                (0..=200).map(|i| {
-                    let u = u0 + (u1 - u0) * i as f64 / 200.0;
-                    (u, f.p(u))
-                }),
+                w.band.iter().map(|b| (b[0], b[1])),
                 RED_.stroke_width(2),
             ))?;
-            entries.push(("logistic fit".into(), Glyph::Line(RED_)));
+            let shape = w.shape.map_or("fit", |s| s.words());
+            entries.push((shape.to_string(), Glyph::Line(RED_)));
+            entries.push(("its 95 % band".into(), Glyph::Block(RED_, 0.15)));
         }
+        chart.draw_series(DashedLineSeries::new(
+            vec![(u0, 0.9), (u1, 0.9)],
+            3,
+            3,
+            BLACK.mix(0.5).stroke_width(1),
+        ))?;
+        entries.push(("the 90 % level".into(), Glyph::Dashed(GREY)));
         let (values, bounds) = w.drawn();
         let color = |level: u8| if level == 90 { GREEN } else { PURPLE };
         for (level, v, ci) in values {
@@ -81,7 +96,7 @@ pub fn envelope(d: &RunData) -> Plot<String> {
                 color.stroke_width(2),
             ))?;
             entries.push((
-                format!("{level} % success at {v:.2} m/s (band: 95 % interval)"),
+                format!("{level} % success at {v:.2} m/s (shade: its 95 % interval)"),
                 Glyph::Dashed(color),
             ));
         }

@@ -79,7 +79,7 @@ pub const FIGURES: &[Figure] = &[
     },
     Figure {
         file: "envelope.svg",
-        caption: "Operating envelope: mission success against the trajectory's mean wind speed (bins with 95 % Wilson intervals, the logistic fit, and the speeds of 90 % and 50 % success) and against the wind direction relative to the first leg of the path.",
+        caption: "Operating envelope: mission success against the trajectory's mean wind speed (bins with 95 % Wilson intervals; the fit the data support, a logistic where success is monotone in wind and the logistic fits, a penalised spline otherwise, with its pointwise 95 % band; the limits of 90 % and 50 % success with their intervals, the winds where the band holds the level) and against the wind direction relative to the first leg of the path.",
         section: Section::Figures,
         shown: always,
         draw: envelope::envelope,

@@ -279,21 +279,8 @@ pub fn finite(v: impl IntoIterator<Item = f64>) -> Vec<f64> {
 /// Wind-speed bins over the sampled mean speeds: 0.5 m/s wide, widened so
 /// that there are at most 30; (lo, hi) edges, m/s.
 pub fn wind_bins(results: &[FlightResult]) -> Vec<(f64, f64)> {
-    let u = finite(results.iter().map(|r| r.mean_wind_speed_mps));
-    if u.is_empty() {
-        return Vec::new();
-    }
-    let lo = u.iter().cloned().fold(f64::MAX, f64::min);
-    let hi = u.iter().cloned().fold(f64::MIN, f64::max);
-    let mut width = 0.5;
-    while (hi - lo) / width > 30.0 {
-        width *= 2.0;
-    }
-    let start = (lo / width).floor() * width;
-    let n = (((hi - start) / width).floor() as usize + 1).max(1);
-    (0..n)
-        .map(|i| (start + i as f64 * width, start + (i + 1) as f64 * width))
-        .collect()
+    let u: Vec<f64> = results.iter().map(|r| r.mean_wind_speed_mps).collect();
+    crate::stats::envelope::bin_edges(&u)
 }
 
 /// The speeds the bins cover, m/s; (0, 1) when there are none.
