@@ -438,7 +438,7 @@ fn along_axis(study: &Study, s: &StudySummary, axis: usize) -> Plot<String> {
     svg(1200, 460, |root| {
         let root = root.titled(
             &format!(
-                "Against {name} (bars: 95 % intervals; open triangles: a wind limit beyond the winds sampled, at its bound)"
+                "Against {name} (bars: 95 % intervals; triangles: a wind limit beyond the winds sampled, drawn at its bound)"
             ),
             (FONT, 18),
         )?;
