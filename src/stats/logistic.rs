@@ -77,22 +77,6 @@ impl Groups {
     }
 }
 
-/// Fits success (`ok`) against `u`. `None` when the outcomes do not vary.
-pub fn fit(u: &[f64], ok: &[bool]) -> Option<Logistic> {
-    fit_groups(&Groups::of(u, ok))
-}
-
-/// Fits grouped outcomes: the logistic of `envelope::poly`, in m/s.
-/// `None` when they do not vary.
-pub fn fit_groups(g: &Groups) -> Option<Logistic> {
-    let total: f64 = g.n.iter().sum();
-    let k: f64 = g.ok.iter().sum();
-    if total < 2.0 || k == 0.0 || k == total {
-        return None;
-    }
-    envelope::poly(g, 1).and_then(|f| as_logistic(&f))
-}
-
 /// The logistic a degree-1 fit describes, in m/s.
 fn as_logistic(f: &Fit) -> Option<Logistic> {
     match f.basis {
@@ -592,6 +576,16 @@ fn main_range(ranges: &[Range]) -> Option<&Range> {
     ranges.iter().max_by_key(|r| r.trajectories)
 }
 
+/// Trajectories flown in mean winds of the span `s`.
+fn held(g: &Groups, s: &envelope::Span) -> usize {
+    g.speed
+        .iter()
+        .zip(&g.n)
+        .filter(|(u, _)| (s.lo_mps..=s.hi_mps).contains(*u))
+        .map(|(_, n)| *n as usize)
+        .sum()
+}
+
 /// The ranges of wind at `level` success under the fit `f`, judged against
 /// the sampled winds lo..hi; those holding no trajectory left out.
 fn ranges_at(f: &Fit, g: &Groups, level: f64, lo: f64, hi: f64) -> Vec<Range> {
@@ -621,13 +615,7 @@ fn ranges_at(f: &Fit, g: &Groups, level: f64, lo: f64, hi: f64) -> Vec<Range> {
                 to_mps: s.hi_mps,
                 from: s.from.as_ref().map(end),
                 to: s.to.as_ref().map(end),
-                trajectories: g
-                    .speed
-                    .iter()
-                    .zip(&g.n)
-                    .filter(|(u, _)| (s.lo_mps..=s.hi_mps).contains(*u))
-                    .map(|(_, n)| *n as usize)
-                    .sum(),
+                trajectories: held(g, s),
             }
         })
         // A range no trajectory flew in is the curve between two sparse
@@ -676,14 +664,7 @@ pub fn refit_speed(w: &WindLimit, u: &[f64], ok: &[bool], key: &str) -> f64 {
         _ => return f64::NAN,
     };
     let spans = envelope::spans(&f, level, lo, hi);
-    let main = spans.iter().max_by_key(|s| {
-        g.speed
-            .iter()
-            .zip(&g.n)
-            .filter(|(u, _)| (s.lo_mps..=s.hi_mps).contains(*u))
-            .map(|(_, n)| *n as usize)
-            .sum::<usize>()
-    });
+    let main = spans.iter().max_by_key(|s| held(&g, s));
     main.and_then(|s| if upper { s.to } else { s.from })
         .map_or(f64::NAN, |c| c.mps)
 }
