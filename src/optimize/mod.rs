@@ -9,6 +9,7 @@
 //! 95 % intervals. `page` writes the folder's summaries and figures.
 
 pub mod file;
+pub mod flat;
 pub mod objective;
 pub mod page;
 pub mod search;

@@ -141,6 +141,11 @@ pub struct VariableSummary {
     /// from a bound: which bound, in words.
     #[serde(default)]
     pub optimum_at_bound: Option<String>,
+    /// The stretch of its slice over which the objective is no worse than
+    /// the optimum's confirmed interval, and the digits it supports
+    /// (`optimize::flat`); absent without a slice.
+    #[serde(default)]
+    pub flat: Option<super::flat::Flat>,
 }
 
 /// Share of a variable's range within which an optimum counts as at its
@@ -151,6 +156,8 @@ pub const BOUND_SHARE: f64 = 0.05;
 /// the control weight q's.
 pub fn unit_of(path: &str) -> &'static str {
     let last = path.rsplit('.').next().unwrap_or(path);
+    // An element of an array field has the field's unit: `anchor_m[0]`.
+    let last = last.split('[').next().unwrap_or(last);
     for (suffix, unit) in [
         ("_mps", "m/s"),
         ("_deg", "deg"),
@@ -194,8 +201,20 @@ fn at_bound(v: &super::file::Variable, x: f64) -> Option<String> {
     }
 }
 
+/// An optimum's value in the design table: at the digits its flat range
+/// supports, with the range, or in full where no slice gives one.
+fn optimum_cell(x: f64, v: &VariableSummary, unit: &str) -> String {
+    match &v.flat {
+        Some(f) => f.text.clone(),
+        None => format!("{}{unit} (no slice: no flat range)", number(x)),
+    }
+}
+
+/// What a flat range is, under the design table.
+const FLAT_MEANS: &str = "Each optimum value is written to the digit its flat range supports: the stretch of its slice (screening count, the optimum's seeds, read as a paired shift from the slice's point at the optimum) over which the objective is no worse than the worse end of the optimum's confirmed 95 % interval (its low end when maximising) and every constraint holds at its point estimate. Anywhere in a wide flat range serves about as well: a weak preference of the search, not a finding (docs/optimize.md).";
+
 /// What a bound-held optimum means, for the page and `summary.md`.
-const AT_BOUND_MEANS: &str = "the optimum is the bound: widen the range, or add the cost the model leaves out (a longer arm, say, weighs and drags nothing in the model; docs/optimize.md)";
+const AT_BOUND_MEANS: &str = "the optimum is the bound: widen the range, or add the cost the model leaves out (for example, a longer engine arm weighs and drags nothing in the model; docs/optimize.md)";
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BudgetSummary {
@@ -393,13 +412,65 @@ pub fn objective_text(p: &Problem, e: &Evaluation) -> String {
     }
 }
 
+/// `value` and its unit, if it has one: "2.5 m".
+fn with_space(value: String, unit: &str) -> String {
+    if unit.is_empty() {
+        value
+    } else {
+        format!("{value} {unit}")
+    }
+}
+
 fn design_text(p: &Problem, values: &[f64]) -> String {
     p.variables
         .iter()
         .zip(values)
-        .map(|(v, x)| format!("{} = {}", v.name, number(*x)))
+        .map(|(v, x)| format!("{} = {}", v.name, with_space(number(*x), unit_of(&v.path))))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The optimum's values at the digits their flat ranges support, where
+/// the slices give them: "sail span = 2 m, engine arm = 3.4 m".
+fn optimum_text(p: &Problem, values: &[f64], flats: &[Option<super::flat::Flat>]) -> String {
+    p.variables
+        .iter()
+        .zip(values)
+        .zip(flats)
+        .map(|((v, x), f)| {
+            let unit = unit_of(&v.path);
+            match f {
+                Some(f) => format!("{} = {}", v.name, super::flat::at(*x, f.place, unit)),
+                None => format!("{} = {}", v.name, with_space(number(*x), unit)),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Each variable's flat range at the optimum, from its slice.
+fn flats(p: &Problem, r: &Found) -> Vec<Option<super::flat::Flat>> {
+    p.variables
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let o = r.optimum.as_ref()?;
+            let sl = r.slices.iter().find(|s| s.variable == v.name)?;
+            let points: Vec<&Evaluation> = sl.folders.iter().filter_map(|f| find(r, f)).collect();
+            let confirmed = (o.evaluation.objective?, o.evaluation.objective_ci95?);
+            o.evaluation.objective_note.is_none().then_some(())?;
+            super::flat::flat_range(
+                p.objective.goal,
+                v,
+                i,
+                &points,
+                o.evaluation.values[i],
+                confirmed,
+                o.screen.objective?,
+                unit_of(&v.path),
+            )
+        })
+        .collect()
 }
 
 /// `evaluations.csv`: one row per design and count, in the order the
@@ -503,7 +574,7 @@ fn pareto_front(p: &Problem, r: &Found) -> Option<Pareto> {
     })
 }
 
-fn headline(p: &Problem, r: &Found, spent: &Spent) -> String {
+fn headline(p: &Problem, r: &Found, spent: &Spent, flats: &[Option<super::flat::Flat>]) -> String {
     let effort = format!(
         "{} designs screened at {} trajectories, {} confirmed at {}; {}",
         spent.screened,
@@ -516,7 +587,7 @@ fn headline(p: &Problem, r: &Found, spent: &Spent) -> String {
         Some(o) => format!(
             "Optimum {} at {}; the base design ({}) gives {}. {effort}.",
             objective_text(p, &o.evaluation),
-            design_text(p, &o.evaluation.values),
+            optimum_text(p, &o.evaluation.values, flats),
             design_text(p, &r.base.confirm.values),
             objective_text(p, &r.base.confirm)
                 .split_once(' ')
@@ -544,6 +615,7 @@ pub fn write(p: &Problem, r: &Found, out: &Path) -> Result<Summary> {
             .sum(),
         ended: r.ended.clone(),
     };
+    let flats = flats(p, r);
     let s = Summary {
         optimisation: p.name.clone(),
         description: p.description.clone(),
@@ -583,6 +655,7 @@ pub fn write(p: &Problem, r: &Found, out: &Path) -> Result<Summary> {
                     .optimum
                     .as_ref()
                     .and_then(|o| at_bound(v, o.evaluation.values[i])),
+                flat: flats[i].clone(),
             })
             .collect(),
         budget: BudgetSummary {
@@ -592,7 +665,7 @@ pub fn write(p: &Problem, r: &Found, out: &Path) -> Result<Summary> {
             confirm_per_generation: p.budget.confirm_per_generation,
             slice_points: p.budget.slice_points,
         },
-        headline: headline(p, r, &spent),
+        headline: headline(p, r, &spent, &flats),
         spent,
         base: r.base.clone(),
         optimum: r.optimum.clone(),
@@ -701,7 +774,7 @@ pub fn markdown(p: &Problem, s: &Summary, prefix: &str) -> String {
     if let Some(n) = &s.base.note {
         m += &format!("The base scenario does not give the whole base design: {n}.\n\n");
     }
-    m += "| | base design | optimum |\n|---|---|---|\n";
+    m += "| | base design | optimum (flat range) |\n|---|---|---|\n";
     let opt = s.optimum.as_ref().map(|o| &o.evaluation);
     for (i, (v, vs)) in p.variables.iter().zip(&s.variables).enumerate() {
         let unit = if vs.unit.is_empty() {
@@ -713,7 +786,7 @@ pub fn markdown(p: &Problem, s: &Summary, prefix: &str) -> String {
             "| {} | {}{unit} | {}{} |\n",
             v.name,
             number(s.base.confirm.values[i]),
-            opt.map_or("-".into(), |o| format!("{}{unit}", number(o.values[i]))),
+            opt.map_or("-".into(), |o| optimum_cell(o.values[i], vs, &unit)),
             vs.optimum_at_bound
                 .as_ref()
                 .map_or(String::new(), |b| format!(" (**{b}**: {AT_BOUND_MEANS})"))
@@ -732,6 +805,9 @@ pub fn markdown(p: &Problem, s: &Summary, prefix: &str) -> String {
             cell(&s.base.confirm),
             opt.map_or("-".into(), cell)
         );
+    }
+    if s.variables.iter().any(|v| v.flat.is_some()) {
+        m += &format!("\n{FLAT_MEANS}\n");
     }
     if let Some(o) = &s.optimum {
         m += &format!("\nPaired, optimum against base: {}\n", o.contrast.verdict);
@@ -786,7 +862,7 @@ fn html(p: &Problem, s: &Summary, figures: &[(String, String)]) -> String {
             escape(n)
         );
     }
-    h += "<table>\n<thead><tr><th class=\"l\"></th><th class=\"l\">domain</th><th>base design</th><th>optimum</th></tr></thead>\n<tbody>\n";
+    h += "<table>\n<thead><tr><th class=\"l\"></th><th class=\"l\">domain</th><th>base design</th><th>optimum (flat range)</th></tr></thead>\n<tbody>\n";
     let opt = s.optimum.as_ref().map(|o| &o.evaluation);
     for (i, v) in s.variables.iter().enumerate() {
         let unit = if v.unit.is_empty() {
@@ -800,7 +876,7 @@ fn html(p: &Problem, s: &Summary, figures: &[(String, String)]) -> String {
             escape(&v.path),
             escape(&v.domain),
             number(s.base.confirm.values[i]),
-            opt.map_or("-".into(), |o| format!("{}{unit}", number(o.values[i]))),
+            escape(&opt.map_or("-".into(), |o| optimum_cell(o.values[i], v, &unit))),
             v.optimum_at_bound.as_ref().map_or(String::new(), |b| format!(
                 "<br/><strong class=\"warn\" id=\"bound-{i}\">{}</strong>: {}",
                 escape(b),
@@ -830,6 +906,9 @@ fn html(p: &Problem, s: &Summary, figures: &[(String, String)]) -> String {
         number(100.0 * s.base.confirm.success_p),
         opt.map_or("-".into(), |o| format!("{} %", number(100.0 * o.success_p)))
     );
+    if s.variables.iter().any(|v| v.flat.is_some()) {
+        h += &format!("<p id=\"flat\">{}</p>\n", escape(FLAT_MEANS));
+    }
     if let Some(o) = &s.optimum {
         h += &format!(
             "<h2>Optimum against the base design</h2>\n<p id=\"objective-difference\">{}</p>\n<p id=\"verdict\">{}</p>\n<p>Both at {} trajectories with the same seed: {}. <a href=\"optimum/index.html\">The optimum's run</a>, <a href=\"optimum.toml\">optimum.toml</a> (a scenario that flies it again).</p>\n",

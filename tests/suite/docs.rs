@@ -1,28 +1,40 @@
 //! Numbers quoted in README.md and docs/ come from generated blocks: each
-//! block holds its template in an HTML comment, names the committed result
-//! file its numbers come from (docs/results/, written by
-//! `scripts/refresh-docs.sh` from the command the file names), and its text
-//! must be the template filled from that file. A number edited by hand
-//! fails here; `SKYSAIL_REFRESH_DOCS=1` rewrites the blocks instead (what
-//! the script does after re-running the commands).
+//! block names, in one short comment, its template under docs/templates/;
+//! the template's first line names the committed result files its numbers
+//! come from (docs/results/, written by `scripts/refresh-docs.sh` from the
+//! command each file names), and the block's text must be the template
+//! filled from them. A number edited by hand fails here;
+//! `SKYSAIL_REFRESH_DOCS=1` rewrites the blocks instead (what the script
+//! does after re-running the commands). The documents themselves read as
+//! prose: no line of README.md or docs/*.md is longer than `WIDTH`.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 const OPEN: &str = "<!-- generated from ";
 const CLOSE: &str = "<!-- end generated -->";
+/// The first line of a template file: `results: <file> <file> ...`.
+const RESULTS: &str = "results:";
+/// The longest line a document may hold, in characters.
+const WIDTH: usize = 160;
 
-/// One block: where it is, the result files, its template and its text.
+/// One block: where it is, its template file, and its text.
 struct Block {
     file: PathBuf,
     line: usize,
+    /// The template file, relative to the repository root.
+    template_file: String,
+    /// Byte range of the text between the comment and the closing marker.
+    text: std::ops::Range<usize>,
+}
+
+/// A template: the result files it is filled from and its text.
+struct Template {
     /// One file, whose result the template's paths start from, or several,
     /// whose results the paths reach by file stem first
     /// (`{{tethered-modes-sail.success.p}}`).
     results: Vec<String>,
-    template: String,
-    /// Byte range of the text between the comment and the closing marker.
-    text: std::ops::Range<usize>,
+    text: String,
 }
 
 fn blocks(file: &Path, doc: &str) -> Vec<Block> {
@@ -30,28 +42,19 @@ fn blocks(file: &Path, doc: &str) -> Vec<Block> {
     let mut at = 0;
     while let Some(i) = doc[at..].find(OPEN).map(|i| i + at) {
         let line = doc[..i].lines().count() + 1;
-        let head_end = doc[i..]
-            .find('\n')
-            .map(|j| i + j)
-            .expect("a block's header line");
-        let head = doc[i + OPEN.len()..head_end].trim_end_matches(':');
-        let results: Vec<String> = head.split_whitespace().map(str::to_string).collect();
+        let head_end = doc[i..].find(" -->\n").map(|j| i + j).unwrap_or_else(|| {
+            panic!(
+                "{}:{line}: a block's comment is `{OPEN}<template> -->` on one line",
+                file.display()
+            )
+        });
+        let template_file = doc[i + OPEN.len()..head_end].trim().to_string();
         assert!(
-            !results.is_empty(),
-            "{}:{line}: a block names its result file",
+            !template_file.is_empty() && !template_file.contains(char::is_whitespace),
+            "{}:{line}: a block names one template file",
             file.display()
         );
-        let end_comment = doc[head_end..]
-            .find("-->\n")
-            .map(|j| head_end + j)
-            .unwrap_or_else(|| {
-                panic!(
-                    "{}:{line}: the block's comment is not closed",
-                    file.display()
-                )
-            });
-        let template = doc[head_end + 1..end_comment].to_string();
-        let start = end_comment + 4;
+        let start = head_end + 5;
         let end = doc[start..]
             .find(CLOSE)
             .map(|j| start + j)
@@ -59,13 +62,38 @@ fn blocks(file: &Path, doc: &str) -> Vec<Block> {
         out.push(Block {
             file: file.to_path_buf(),
             line,
-            results,
-            template,
+            template_file,
             text: start..end,
         });
         at = end + CLOSE.len();
     }
     out
+}
+
+/// A template file's parts: its `results:` line, then its text.
+fn template(name: &str, file: &str) -> Result<Template, String> {
+    let (head, text) = file
+        .split_once('\n')
+        .ok_or_else(|| format!("{name}: no `{RESULTS}` line"))?;
+    let results: Vec<String> = head
+        .strip_prefix(RESULTS)
+        .ok_or_else(|| format!("{name}: the first line is `{RESULTS} <result files>`"))?
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    if results.is_empty() {
+        return Err(format!("{name}: `{RESULTS}` names no result file"));
+    }
+    Ok(Template {
+        results,
+        text: text.to_string(),
+    })
+}
+
+fn read_template(name: &str) -> Template {
+    let p = crate::root().join(name);
+    let file = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    template(name, &file).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The value at `path` in `v`: keys and array indices separated by dots;
@@ -179,7 +207,37 @@ fn format(x: f64, spec: &str) -> String {
     }
 }
 
-/// The template filled from `result`: `{{path}}` or `{{path|spec}}`.
+/// Where `{{path|wrap}}` breaks a string: at spaces, before this column.
+const WRAP: usize = 76;
+
+/// `s` laid out from the end of `before`, broken at spaces so that no line
+/// passes `WRAP` characters (a word longer than that stands alone), each
+/// new line indented as the line `s` starts on.
+fn wrapped(before: &str, s: &str) -> String {
+    let line = before.rsplit('\n').next().unwrap_or("");
+    let indent: String = line.chars().take_while(|c| *c == ' ').collect();
+    let mut column = line.chars().count();
+    let mut out = String::new();
+    for (i, word) in s.split(' ').enumerate() {
+        let n = word.chars().count();
+        if i > 0 {
+            if column + 1 + n > WRAP && column > indent.len() {
+                out.push('\n');
+                out += &indent;
+                column = indent.len();
+            } else {
+                out.push(' ');
+                column += 1;
+            }
+        }
+        out += word;
+        column += n;
+    }
+    out
+}
+
+/// The template filled from `result`: `{{path}}` or `{{path|spec}}`, where
+/// a number's spec is `format`'s and a string's is empty or `wrap`.
 fn render(template: &str, result: &Value) -> Result<String, String> {
     let mut out = String::new();
     let mut rest = template;
@@ -191,12 +249,41 @@ fn render(template: &str, result: &Value) -> Result<String, String> {
         let v = lookup(result, path.trim())?;
         out += &match v {
             Value::Number(n) => format(n.as_f64().unwrap_or(f64::NAN), spec.trim()),
+            Value::String(s) if spec.trim() == "wrap" => wrapped(&out, s),
             Value::String(s) => s.clone(),
             other => other.to_string(),
         };
         rest = &rest[j + 2..];
     }
     Ok(out + rest)
+}
+
+/// Every template file under docs/templates/, relative to the root.
+fn templates() -> Vec<String> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|e| e == "md") {
+                out.push(p);
+            }
+        }
+    }
+    let root = crate::root();
+    let mut v = Vec::new();
+    walk(&root.join("docs/templates"), &mut v);
+    let mut v: Vec<String> = v
+        .iter()
+        .map(|p| {
+            p.strip_prefix(&root)
+                .unwrap()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    v.sort();
+    v
 }
 
 /// README.md and every Markdown file of docs/.
@@ -257,14 +344,23 @@ fn every_generated_block_is_its_template_filled_from_its_committed_result() {
     let refresh = std::env::var_os("SKYSAIL_REFRESH_DOCS").is_some();
     let mut wrong = Vec::new();
     let mut count = 0;
+    let mut used = std::collections::BTreeSet::new();
     for file in documents() {
         let doc = std::fs::read_to_string(&file).unwrap();
         let mut new = doc.clone();
         // Back to front, so that earlier ranges stay valid as text changes.
         for b in blocks(&file, &doc).into_iter().rev() {
             count += 1;
-            let v = results(&b.results);
-            let want = render(&b.template, &v)
+            assert!(
+                used.insert(b.template_file.clone()),
+                "{}:{}: {} fills a second block",
+                b.file.display(),
+                b.line,
+                b.template_file
+            );
+            let t = read_template(&b.template_file);
+            let v = results(&t.results);
+            let want = render(&t.text, &v)
                 .unwrap_or_else(|e| panic!("{}:{}: {e}", b.file.display(), b.line));
             if doc[b.text.clone()] != want {
                 // The first line that differs, and the file line it is on.
@@ -285,7 +381,7 @@ fn every_generated_block_is_its_template_filled_from_its_committed_result() {
                 wrong.push(format!(
                     "{}:{at}: the text is not what {} gives:\n  written: {written}\n  result:  {wanted}",
                     b.file.display(),
-                    b.results.join(" and "),
+                    t.results.join(" and "),
                 ));
                 new.replace_range(b.text.clone(), &want);
             }
@@ -295,6 +391,11 @@ fn every_generated_block_is_its_template_filled_from_its_committed_result() {
         }
     }
     assert!(count >= 5, "only {count} generated blocks");
+    let unused: Vec<String> = templates()
+        .into_iter()
+        .filter(|t| !used.contains(t))
+        .collect();
+    assert!(unused.is_empty(), "templates no document fills: {unused:?}");
     assert!(
         refresh || wrong.is_empty(),
         "{}\n(scripts/refresh-docs.sh re-runs the commands; SKYSAIL_REFRESH_DOCS=1 cargo test --release docs:: rewrites the text from the committed results)",
@@ -306,20 +407,22 @@ fn every_generated_block_is_its_template_filled_from_its_committed_result() {
 fn a_number_edited_by_hand_fails_the_check() {
     let result: Value =
         serde_json::json!({"a": {"energy_j": 15800.0, "rows": [{"name": "x=1.5", "p": 0.613}]}});
-    let template =
-        "B uses {{a.energy_j|k.1}} kJ; {{a.rows[name=x=1.5].p|%.0}} % of {{a.energy_j|,.0}}\n";
-    let doc = format!(
-        "intro\n{OPEN}test.json:\n{template}-->\nB uses 15.8 kJ; 61 % of 15,800\n{CLOSE}\n"
-    );
+    let file = "results: test.json\nB uses {{a.energy_j|k.1}} kJ; {{a.rows[name=x=1.5].p|%.0}} % of {{a.energy_j|,.0}}\n";
+    let t = template("t/x.md", file).unwrap();
+    assert_eq!(t.results, ["test.json"]);
+    let two = template(
+        "t/y.md",
+        &file.replace("test.json", "docs/results/a.json docs/results/b.json"),
+    )
+    .unwrap();
+    assert_eq!(two.results, ["docs/results/a.json", "docs/results/b.json"]);
+    assert!(template("t/z.md", "B uses {{a.energy_j}}\n").is_err());
+    assert!(template("t/z.md", "results:\nB\n").is_err());
+    let doc = format!("intro\n{OPEN}t/x.md -->\nB uses 15.8 kJ; 61 % of 15,800\n{CLOSE}\n");
     let b = &blocks(Path::new("t.md"), &doc)[0];
     assert_eq!(b.line, 2);
-    assert_eq!(b.results, ["test.json"]);
-    let two = doc.replace("test.json:", "docs/results/a.json docs/results/b.json:");
-    assert_eq!(
-        blocks(Path::new("t.md"), &two)[0].results,
-        ["docs/results/a.json", "docs/results/b.json"]
-    );
-    let want = render(&b.template, &result).unwrap();
+    assert_eq!(b.template_file, "t/x.md");
+    let want = render(&t.text, &result).unwrap();
     assert_eq!(doc[b.text.clone()], want);
     let edited = doc.replace("15.8 kJ", "15.9 kJ");
     let b = &blocks(Path::new("t.md"), &edited)[0];
@@ -330,6 +433,18 @@ fn a_number_edited_by_hand_fails_the_check() {
     assert_eq!(format(1234.5, ",.1"), "1,234.5");
     assert_eq!(format(8_737_768.5, "M.1"), "8.7");
     assert!(render("{{a.missing}}", &result).is_err());
+    let long = serde_json::json!({"v": "one two three ".repeat(20).trim_end()});
+    let text = render("  - A verdict: {{v|wrap}} End.\n", &long).unwrap();
+    assert!(text.lines().count() > 3, "{text}");
+    assert!(
+        text.lines()
+            .all(|l| l.chars().count() <= WRAP && l.starts_with("  ")),
+        "{text}"
+    );
+    assert_eq!(
+        text.split_whitespace().collect::<Vec<_>>().join(" "),
+        format!("- A verdict: {} End.", long["v"].as_str().unwrap())
+    );
 }
 
 /// The README's command block names every command and every flag that
@@ -389,5 +504,27 @@ fn the_readme_lists_every_command_and_flag() {
     assert!(
         missing.is_empty(),
         "README.md's Commands block lacks: {missing:?}"
+    );
+}
+
+/// The documents read as prose: no line longer than `WIDTH` characters, in
+/// the text written by hand and in the generated text alike (a template's
+/// own lines may be longer, since its paths are).
+#[test]
+fn no_document_line_is_longer_than_the_width() {
+    let mut long = Vec::new();
+    for file in documents() {
+        let doc = std::fs::read_to_string(&file).unwrap();
+        for (i, line) in doc.lines().enumerate() {
+            let n = line.chars().count();
+            if n > WIDTH {
+                long.push(format!("{}:{}: {n} characters", file.display(), i + 1));
+            }
+        }
+    }
+    assert!(
+        long.is_empty(),
+        "lines longer than {WIDTH} characters:\n{}",
+        long.join("\n")
     );
 }

@@ -228,6 +228,37 @@ fn the_optimum_is_the_grids_best_with_a_fifth_of_its_evaluations() {
             assert!(flagged.unwrap().starts_with("at its upper bound"));
         }
     }
+    // Each value with its flat range, written to the digits it supports,
+    // on the page and in the headline.
+    for (i, value) in [os, oc].into_iter().enumerate() {
+        let f = &vars[i]["flat"];
+        let (lo, hi) = (
+            f["range"][0].as_f64().unwrap(),
+            f["range"][1].as_f64().unwrap(),
+        );
+        assert!(lo <= value && value <= hi, "{f}");
+        let place = f["place"].as_f64().unwrap();
+        let width = hi - lo;
+        assert!(
+            width <= 0.0 || (place <= width && width < 10.0 * place),
+            "a place of {place} for a range {width} wide"
+        );
+        let decimals = (-place.log10().round()).max(0.0) as usize;
+        let rounded = if place >= 1.0 {
+            format!("{:.0}", (value / place).round() * place)
+        } else {
+            format!("{value:.decimals$}")
+        };
+        let text = f["text"].as_str().unwrap();
+        assert!(text.starts_with(&rounded), "{text} for {value}");
+        assert!(html.contains(text), "{text} not on the page");
+        assert!(
+            s["headline"].as_str().unwrap().contains(&rounded),
+            "{}",
+            s["headline"]
+        );
+    }
+    assert!(html.contains("id=\"flat\""));
     // The objective's own paired difference, optimum less base.
     let d = &s["optimum"]["objective"];
     assert!(
