@@ -19,7 +19,7 @@ use crate::model::flight::{
 use crate::model::flight::{flight_step, Consts};
 use crate::model::lanes::{L, M};
 use crate::model::num::{Lanes, Mask};
-use crate::model::real::Real;
+use crate::model::real::{LaneWidth, Real};
 use crate::model::Plan;
 use rayon::prelude::*;
 
@@ -163,25 +163,38 @@ struct Work<'a, R> {
 /// What a worker returns: each trajectory's result and trace, in order.
 type Flown = Vec<(FlightResult, Option<Vec<TraceRow>>)>;
 
-/// Flies one worker's chunk in the lanes of `isa`.
+/// Flies one worker's chunk in the lanes of `isa`, at the lane count the
+/// precision fixes for it (`Real::at_lane_width`): two widths compiled per
+/// precision, one per instruction set.
 fn fly_chunk<R: Real>(isa: Isa, w: &Work<R>) -> Flown {
-    let f32 = R::NAME == "f32";
     #[cfg(target_arch = "x86_64")]
-    if isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked on the line above).
-        return unsafe {
-            if f32 {
-                fly_lanes_avx2::<R, 16>(w)
-            } else {
-                fly_lanes_avx2::<R, 8>(w)
-            }
-        };
+    let avx2 = isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = {
+        let _ = isa;
+        false
+    };
+    R::at_lane_width(avx2, Chunk(w))
+}
+
+/// A worker's chunk, flown at the lane width `Real::at_lane_width` picks.
+struct Chunk<'w, 'a, R>(&'w Work<'a, R>);
+
+impl<R: Real> LaneWidth<R> for Chunk<'_, '_, R> {
+    type Out = Flown;
+    fn avx2<const N: usize>(self) -> Flown {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `fly_chunk` asks for AVX2 only where the CPU has it.
+            unsafe { fly_lanes_avx2::<R, N>(self.0) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            fly_lanes::<R, N>(self.0)
+        }
     }
-    let _ = isa;
-    if f32 {
-        fly_lanes::<R, 8>(w)
-    } else {
-        fly_lanes::<R, 4>(w)
+    fn baseline<const N: usize>(self) -> Flown {
+        fly_lanes::<R, N>(self.0)
     }
 }
 

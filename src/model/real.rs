@@ -55,10 +55,34 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn floor_fast(self) -> Self {
         Self::from_i32(self.floor_i32())
     }
+    /// Runs `f` at the lane count this precision fills the registers of
+    /// an instruction set with: AVX2's sixteen 256-bit registers or the
+    /// x86-64 baseline's sixteen 128-bit ones, each lane vector two
+    /// registers (16 or 8 lanes of f32, 8 or 4 of f64). The count is fixed
+    /// here per precision, so that only the two widths a precision can run
+    /// at are compiled.
+    fn at_lane_width<F: LaneWidth<Self>>(avx2: bool, f: F) -> F::Out;
+}
+
+/// Work done at a lane count chosen by the precision (`Real::at_lane_width`).
+pub trait LaneWidth<R> {
+    type Out;
+    /// At `N` lanes, compiled for AVX2.
+    fn avx2<const N: usize>(self) -> Self::Out;
+    /// At `N` lanes, compiled for the x86-64 baseline.
+    fn baseline<const N: usize>(self) -> Self::Out;
 }
 
 impl Real for f32 {
     const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn at_lane_width<F: LaneWidth<Self>>(avx2: bool, f: F) -> F::Out {
+        if avx2 {
+            f.avx2::<16>()
+        } else {
+            f.baseline::<8>()
+        }
+    }
     #[inline(always)]
     fn floor_i32(self) -> i32 {
         let m = self + 12_582_912.0;
@@ -106,6 +130,14 @@ impl Real for f32 {
 
 impl Real for f64 {
     const NAME: &'static str = "f64";
+    #[inline(always)]
+    fn at_lane_width<F: LaneWidth<Self>>(avx2: bool, f: F) -> F::Out {
+        if avx2 {
+            f.avx2::<8>()
+        } else {
+            f.baseline::<4>()
+        }
+    }
     #[inline(always)]
     fn floor_i32(self) -> i32 {
         let m = self + 6_755_399_441_055_744.0;
