@@ -64,6 +64,7 @@ struct Allocation {
     prev_sail: f32,
     f_req: vec2<f32>,
     line_across: vec2<f32>,
+    line_wanted: f32,
     line: TetherLoad,
     yaw_accel: f32,
     yaw_rate: f32,
@@ -82,7 +83,12 @@ struct Allocation {
 fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Controls, abandoned: bool, line: TetherLoad) -> Allocation {
     // 1. Guidance.
     let course_angle = angle2(track.tangent) + fast_atan2(-track.cross_track, P.lookahead);
-    let course = from_angle(course_angle);
+    var course = from_angle(course_angle);
+    // On a taut line past the path's end: back along the last segment.
+    let past = line.tension > 0.0 && track.beyond > 0.0;
+    if (past) {
+        course = from_angle(angle2(-track.tangent) + fast_atan2(track.cross_track, P.lookahead));
+    }
     let air = airflow(s.heading, wind - s.vel);
     let upwind = -air.flow;
     let v2 = kept(air.speed) * air.speed;
@@ -94,9 +100,18 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
         lead = -course;
     }
     let to_course = wrap_pi(angle2(lead) - s.heading);
+    // On a taut line the profile's speed is at least the speed back to the
+    // path.
+    var profile = track;
+    if (line.tension > 0.0) {
+        profile.speed = max(track.speed, track.recover);
+    }
+    if (past) {
+        profile.speed = track.recover;
+    }
     var f_req = vec2<f32>(0.0, 0.0);
     if (!abandoned) {
-        f_req = force_for(b, s, course, track, 1.0);
+        f_req = force_for(b, s, course, profile, 1.0);
     }
 
     // 2. Heading reference.
@@ -142,7 +157,7 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
     let hold0 = clampf((HOLD_AT_RAD - abs(turn)) / HOLD_SPAN_RAD, 0.0, 1.0);
     let hold = 1.0 - track.stopping * (1.0 - hold0);
     if (hold < 1.0 && !abandoned) {
-        f_req = force_for(b, s, course, track, hold);
+        f_req = force_for(b, s, course, profile, hold);
     }
     let widen = 1.0 + 4.0 * v2;
     let accel_limit = P.max_yaw_accel * widen;
@@ -182,7 +197,14 @@ fn control_begin(b: TrajIn, s: State, wind: vec2<f32>, track: Tracking, prev: Co
     let vane = line.tension > 0.0
         && abs(air.beta) < P.max_hull_angle
         && table_lookup(SLOPE_PROBE_RAD, 0.0, air.speed).z < table_lookup(-SLOPE_PROBE_RAD, 0.0, air.speed).z;
-    return Allocation(sail_on, engines_on, abandoned, vane, w_vane, air, axis, axial_airspeed, prev.sail, f_req, line_across, line, yaw_accel, s.yaw_rate, m_damp, lo1, hi1, lo2, hi2, shrink, tol, inv_ref2);
+    // What the line should take, from the aerodynamic force at the sail
+    // angle in force.
+    var line_wanted = 0.0;
+    if (line.tension > 0.0) {
+        let a = aero_force(b, air, prev.sail);
+        line_wanted = -dot2(f_req - line_across - a.force, line.radial);
+    }
+    return Allocation(sail_on, engines_on, abandoned, vane, w_vane, air, axis, axial_airspeed, prev.sail, f_req, line_across, line_wanted, line, yaw_accel, s.yaw_rate, m_damp, lo1, hi1, lo2, hi2, shrink, tol, inv_ref2);
 }
 
 // Stage 3: for each sail angle reachable within the sail's rate limit the

@@ -208,9 +208,10 @@ fn control_phase(p: TrajIn, st: ptr<function, TrajState>, k: u32) {
     t.seg = track.seg;
     let line = line_load(ts, s, w0, 0.0);
     let abandoned = (t.flags & FLAG_ABANDONED) != 0u;
-    let cmd = control_allocate(p, control_begin(p, s, w0, track, c, abandoned, line));
+    let al = control_begin(p, s, w0, track, c, abandoned, line);
+    let cmd = control_allocate(p, al);
     if (TETHER) {
-        t.reel_cmd = winch_command(ts, s, track, line, abandoned);
+        t.reel_cmd = winch_command(ts, s, track, line, al.line_wanted, abandoned);
     }
     if (BUOYANCY) {
         let b = buoyancy_command(s, line.pull_down, t.lift_ff, (t.flags & FLAG_HOLD_AWAKE) != 0u);

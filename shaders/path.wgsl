@@ -10,6 +10,8 @@ struct Tracking {
     curvature: f32,
     speed: f32,
     stopping: f32,
+    beyond: f32,
+    recover: f32,
 }
 
 struct ArcTrack {
@@ -59,7 +61,7 @@ fn path_track(seg_in: u32, pos: vec2<f32>, wind_speed: f32) -> Tracking {
     let a = P.turn_accel * (1.0 + kept(wind_speed) * wind_speed / cruise2);
     let two_a = 2.0 * a;
     let go = sqrt(two_a * STOP_MARGIN_M);
-    var track = Tracking(seg, cross2(t, pos - vec2<f32>(s.sx, s.sy)), t, 0.0, 0.0, 0.0);
+    var track = Tracking(seg, cross2(t, pos - vec2<f32>(s.sx, s.sy)), t, 0.0, 0.0, 0.0, 0.0, 0.0);
     var v_in = go;
     var arc_in = 0.0;
     if (seg > 0u) {
@@ -92,6 +94,10 @@ fn path_track(seg_in: u32, pos: vec2<f32>, wind_speed: f32) -> Tracking {
     let v2 = min(min(cruise2, up2), down2);
     track.speed = sqrt(v2);
     track.stopping = min(max(2.0 - 0.5 * track.speed / go, 0.0), 1.0);
+    if (seg >= last) {
+        track.beyond = max(along - s.length, 0.0);
+    }
+    track.recover = min(sqrt(two_a * (abs(track.cross_track) + track.beyond)), P.speed);
     return track;
 }
 

@@ -10,6 +10,7 @@ const WINCH_RADIUS_GAIN_PER_S: f32 = 0.5;
 const WINCH_TENSION_GAIN_PER_S: f32 = 2.0;
 const WINCH_PRETENSION_N: f32 = 5.0;
 const WINCH_CEILING_LIFT_FRAC: f32 = 0.5;
+const WINCH_EXCESS_THRUST_SHARE: f32 = 0.25;
 const CONTROL_FLOOR_FACTOR: f32 = 1.0;
 const LINE_GIVE_M: f32 = 1.0;
 const DRUM_END_M: f32 = 0.5;
@@ -299,7 +300,7 @@ fn tension_ceiling(height: f32, length: f32) -> f32 {
     return WINCH_CEILING_LIFT_FRAC * P.t_ceiling_lift * length / max(height, 1.0);
 }
 
-fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, abandoned: bool) -> f32 {
+fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, wanted: f32, abandoned: bool) -> f32 {
     if (abandoned) {
         return 0.0;
     }
@@ -310,7 +311,13 @@ fn winch_command(ts: TetherStep, s: State, track: Tracking, line: TetherLoad, ab
     let path_rate = dot2(track.tangent * track.speed, r) / path_len;
     let stretch = 1.0 + line.tension / P.t_ea;
     let cos_path = sqrt(dot2(r, r)) / path_len;
-    let to_path = unstretched_for(path_len, cos_path, line.tension);
+    // A heavy line planned on no more than the wanted pull and a quarter
+    // of one engine's thrust.
+    var planned = line.tension;
+    if (P.t_weight > 0.0) {
+        planned = min(line.tension, wanted + P.t_weight * h + P.max_thrust * WINCH_EXCESS_THRUST_SHARE);
+    }
+    let to_path = unstretched_for(path_len, cos_path, planned);
     let radius = path_rate / stretch + max(WINCH_RADIUS_GAIN_PER_S * (to_path - ts.l0), -WINCH_PULL_MPS);
     let cos_line = line.horizontal / line.length;
     let floor = unstretched_for(line.length, cos_line, WINCH_PRETENSION_N);

@@ -233,6 +233,12 @@ pub struct Allocation<T: Num> {
     pub sail_max: T,
     pub f_req: V2<T>,
     pub line_across: V2<T>,
+    /// The pull towards the anchor that would leave the sail and engines
+    /// only the rest of the requested force (the aerodynamic force at the
+    /// sail angle in force and the guidance's request, the line's drag
+    /// across itself aside), N, zero on a slack line: what the winch plans
+    /// its length on (`tether::winch_command`).
+    pub line_wanted: T,
     pub line_radial: V2<T>,
     pub hold_min: T,
     pub hold_max: T,
@@ -277,7 +283,17 @@ pub fn control_begin<T: Num>(
 
     // 1. Guidance: the course, and the force that flies it.
     let course_angle = track.tangent.angle() + fast_atan2(-track.cross_track, cp.lookahead);
-    let course = V2::from_angle(course_angle);
+    let mut course = V2::from_angle(course_angle);
+    // On a taut line an aerostat carried past the path's end off its
+    // corridor turns back along the last segment towards the end (line of
+    // sight reversed), at the speed back (`Tracking::recover`): following
+    // the last segment on would carry it away until the drum ran out.
+    let taut = line.tension.gt(zero);
+    let past = taut & track.beyond.gt(zero);
+    if past.any() {
+        let back = (-track.tangent).angle() + fast_atan2(track.cross_track, cp.lookahead);
+        course = V2::select(past, V2::from_angle(back), course);
+    }
     let air = airflow(s.heading, wind - s.vel);
     let upwind = -air.flow;
     let v2 = air.speed * air.speed;
@@ -298,8 +314,14 @@ pub fn control_begin<T: Num>(
     // The force that flies the course at a fraction `scale` of the
     // profile's speed, with the arc's centripetal acceleration fed forward,
     // saturated.
+    // On a taut line the profile's speed is at least the speed back to the
+    // path (`Tracking::recover`): the line draws the aerostat off the path
+    // while its hull turns at a pivot, where the profile is at rest, and
+    // the velocity loop alone would leave it there.
+    let profile = T::select(taut, track.speed.max(track.recover), track.speed);
+    let profile = T::select(past, track.recover, profile);
     let force_for = |scale: T| {
-        let speed = track.speed * scale;
+        let speed = profile * scale;
         let v_des = course.scale(speed);
         // The centripetal force of a turn with the hull along the path is
         // (m + a1) v^2 / R: the lateral added mass does not enter.
@@ -367,7 +389,6 @@ pub fn control_begin<T: Num>(
     // and the engines' share of their thrust supply it: the tilt of free
     // flight, sized for engines alone, would load the line with the hull's
     // lift many times over.
-    let taut = line.tension.gt(zero);
     let d = T::c(SLOPE_PROBE_RAD);
     let mut offset = T::select(
         need_axial.ge(zero),
@@ -510,6 +531,17 @@ pub fn control_begin<T: Num>(
     } else {
         Mask::splat(false)
     };
+    // What the line should take: the pull towards the anchor that leaves
+    // the sail and engines only the rest of the request, from the
+    // aerodynamic force at the sail angle in force (the sail's lift and
+    // drag are the line's to hold as much as the hull's).
+    let line_wanted = if taut.any() {
+        let row = table.table_row(air.beta, air.speed);
+        let (f_aero, _, _) = aero_force_at(table, body, &air, &row, prev.sail);
+        T::select(taut, -(f_req - line_across - f_aero).dot(line.radial), zero)
+    } else {
+        zero
+    };
     Allocation {
         sail_on,
         engines_on,
@@ -524,6 +556,7 @@ pub fn control_begin<T: Num>(
         sail_max: cp.sail_max,
         f_req,
         line_across,
+        line_wanted,
         line_radial: line.radial,
         hold_min: line.hold_min,
         hold_max: line.hold_max,

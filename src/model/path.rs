@@ -214,6 +214,15 @@ pub struct Tracking<T: Num> {
     /// margin's ramp, 3 margins along it), falling to 0 at four times that
     /// speed (15 margins along).
     pub stopping: T,
+    /// How far the aerostat is past the path's end along the last segment,
+    /// m (0 short of it and on every other segment).
+    pub beyond: T,
+    /// The speed from which the profile's acceleration brakes to rest
+    /// across the distance back to the path, sqrt(2 a (|e| + beyond)) with
+    /// e the cross-track error, at most the cruise speed, m/s: the speed
+    /// back of an aerostat drawn off the path where the profile itself is
+    /// slow or has ended (guidance on a tether: at a pivot, past the end).
+    pub recover: T,
 }
 
 /// The segments of each trajectory, field by field (gathered from the
@@ -397,12 +406,17 @@ pub fn path_track<T: Num>(
     );
     let v2 = cruise2.min(up2).min(down2);
     let speed = v2.sqrt();
+    let beyond = T::select(has_next, zero, (along - s.length).max(zero));
     Tracking {
         cross_track,
         tangent,
         curvature,
         speed,
         stopping: (T::c(2.0) - T::c(0.5) * speed / go).max(zero).min(T::one()),
+        beyond,
+        recover: (two_a * (cross_track.abs() + beyond))
+            .sqrt()
+            .min(T::splat(g.cruise_speed)),
     }
 }
 
@@ -599,6 +613,26 @@ mod tests {
         // The last segment does not brake at the end of the path.
         let t = path_track(&g, &mut 1, V2::new(100.0, 49.0), 0.0, true);
         assert_eq!(t.speed, 2.5);
+    }
+
+    #[test]
+    fn the_speed_back_brakes_across_the_distance_to_the_path() {
+        let g = PathGeom::<f64>::new(&corner(), 2.5, 0.1);
+        // 8 m off the first leg: sqrt(2 a 8), nothing past the end.
+        let t = path_track(&g, &mut 0, V2::new(30.0, 8.0), 0.0, true);
+        assert_eq!(t.beyond, 0.0);
+        assert!((t.recover - (2.0 * 0.1 * 8.0f64).sqrt()).abs() < 1e-12);
+        // 6 m past the path's end and 3 m beside the last leg: the distance
+        // back counts both; far off, the cruise speed at most.
+        let t = path_track(&g, &mut 1, V2::new(103.0, 56.0), 0.0, true);
+        assert!((t.beyond - 6.0).abs() < 1e-12);
+        assert!((t.recover - (2.0 * 0.1 * 9.0f64).sqrt()).abs() < 1e-12);
+        let t = path_track(&g, &mut 1, V2::new(100.0, 150.0), 0.0, true);
+        assert_eq!(t.recover, 2.5);
+        // Past the end of the first leg the next one takes over: only the
+        // path's end has a beyond.
+        let t = path_track(&g, &mut 0, V2::new(104.0, 1.0), 0.0, true);
+        assert_eq!(t.beyond, 0.0);
     }
 
     #[test]

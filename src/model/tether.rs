@@ -697,6 +697,13 @@ pub const CONTROL_FLOOR_FACTOR: f64 = 1.0;
 /// A taut line sheds its pull within millimetres; a sagging one keeps
 /// nearly all of it over this metre, and the engines must push against it.
 pub const LINE_GIVE_M: f64 = 1.0;
+/// How much harder than the controller wants a heavy line may pull before
+/// the winch pays it out, as a share of one engine's largest thrust: a
+/// quarter (an eighth of both engines') leaves the engines their authority
+/// against a line that would draw the aerostat in, and a line held at the
+/// pull it has otherwise keeps its stiffness for tracking (docs/model.md,
+/// "The winch's planning", gives the trade as measured).
+pub const WINCH_EXCESS_THRUST_SHARE: f64 = 0.25;
 /// Ceiling of the tension band, as the fraction of the free lift the line's
 /// downward pull may take.
 pub const WINCH_CEILING_LIFT_FRAC: f64 = 0.5;
@@ -713,7 +720,10 @@ pub fn tension_ceiling<T: Num>(tp: &TetherParams<T::R>, height: T, length: T) ->
 /// the unstretched length that puts the line, at its present strain, at the
 /// radius the attachment point has when G is on the path point abreast of
 /// the aerostat at its altitude, with a heavy line's sag added (the
-/// shallow-sag excess q^2 L^3 / (24 T^2) of the transverse weight q), (that
+/// shallow-sag excess q^2 L^3 / (24 T^2) of the transverse weight q, or
+/// the line lying on the ground); a heavy line is planned on no more than
+/// the pull `wanted` (N) the controller asks of it with `excess` (N) on
+/// top, so that a line pulling harder is paid out (that
 /// radius's rate
 /// along the path fed forward, pulling in at most `WINCH_PULL_MPS` faster).
 /// The band keeps the tension between `WINCH_PRETENSION_N` and
@@ -730,6 +740,8 @@ pub fn winch_command<T: Num>(
     s: &State<T>,
     track: &crate::model::path::Tracking<T>,
     line: &TetherLoad<T>,
+    wanted: T,
+    excess: T,
     abandoned: T::Mask,
 ) -> T {
     let zero = T::zero();
@@ -748,10 +760,23 @@ pub fn winch_command<T: Num>(
     let path_rate = track.tangent.scale(track.speed).dot(r) / path_len;
     let stretch = one + line.tension / ea;
     let cos_path = r.dot(r).sqrt() / path_len;
-    let to_path = unstretched_for(tp, path_len, cos_path, line.tension);
+    let cos_line = line.horizontal / line.length;
+    // A heavy line is planned on no more than the pull the controller
+    // wants from it and `WINCH_EXCESS_THRUST_SHARE` of one engine's thrust
+    // (a top tension of that pull and the weight of the line's height, as
+    // a line touching down has): where the line pulls harder than that, the
+    // winch pays it out towards the pull that leaves the engines their
+    // thrust, and elsewhere it keeps the present tension, which keeps the
+    // line stiff for tracking.
+    let planned = if tp.weight > <T::R as num_traits::Zero>::zero() {
+        let w = T::splat(tp.weight);
+        line.tension.min(wanted + w * h + excess)
+    } else {
+        line.tension
+    };
+    let to_path = unstretched_for(tp, path_len, cos_path, planned);
     let radius = path_rate / stretch
         + (T::c(WINCH_RADIUS_GAIN_PER_S) * (to_path - ts.l0)).max(-T::c(WINCH_PULL_MPS));
-    let cos_line = line.horizontal / line.length;
     let floor = unstretched_for(tp, line.length, cos_line, T::c(WINCH_PRETENSION_N));
     let ceiling = unstretched_for(
         tp,

@@ -702,13 +702,13 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
     // end on the line, most of them inside the corridor; the sail alone,
     // engines off, flies lines inside the wind window on the line's
     // reaction but not within the 10 m corridor (off track); the engines
-    // alone, holding the hull's tilt across the wind, reach it in most
-    // missions, about half of them inside the corridor (docs/tethered.md
-    // gives the rates over 200 trajectories).
+    // alone, holding the hull's tilt across the wind, reach it in nearly
+    // every mission, about two in three inside the corridor
+    // (docs/tethered.md gives the rates over 200 trajectories).
     for (mode, reached_least, completed_least, rms_max) in [
         ("combined", 0.55, 0.4, 4.0),
         ("sail", 0.25, 0.0, 12.0),
-        ("engines", 0.6, 0.25, 10.0),
+        ("engines", 0.9, 0.5, 10.0),
     ] {
         let run = bundled("tethered-sweep", mode, 1200.0, 24);
         let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
@@ -717,6 +717,12 @@ fn the_bundled_tethered_missions_fly_in_every_mode() {
             assert!(
                 out.results.iter().all(|r| r.limit != Some(Limit::Sail)),
                 "{mode}"
+            );
+            // With the engines on, no mission is abandoned with thrust,
+            // line and lift to spare.
+            assert!(
+                out.results.iter().all(|r| r.limit != Some(Limit::None)),
+                "{mode}: a stall with no limit reached"
             );
         }
         let done: Vec<_> = out
@@ -958,6 +964,33 @@ fn in_light_wind_the_engines_push_the_aerostat_out_against_a_heavy_line() {
             && page.contains("<td id=\"limit-none\">0</td>"),
         "the page's limit table"
     );
+}
+
+#[test]
+fn in_near_calm_the_engines_alone_bring_the_aerostat_back_to_its_path() {
+    use skysail::engine::{cpu::CpuEngine, Engine};
+    // In a steady 0.5 m/s the line draws the aerostat off each line's end
+    // while its hull turns there (engines only: the hull's tilt is its only
+    // side force), and the profile is at rest: the guidance's speed back to
+    // the path and a winch that pays out a line pulling harder than asked
+    // bring it back with most of its thrust unused. Flown with the
+    // profile's speed and the line kept at its tension, 3 of these 8 were
+    // drawn off and abandoned (limit `none`).
+    let mut doc: toml_edit::DocumentMut = light_sweep_text(80.0, 8).parse().unwrap();
+    doc["wind"]["speed"]["speed_mps"] = toml_edit::value(0.5);
+    doc["control"]["mode"] = toml_edit::value("engines");
+    let run = with_trajectories(&doc.to_string(), "tethered-sweep", 8);
+    let out = CpuEngine::default().run(&run.plan, 0, &|_| {}).unwrap();
+    for r in &out.results {
+        assert_eq!(r.outcome, Outcome::Completed, "trajectory {}: {r:?}", r.id);
+        assert!(r.limit.is_none(), "trajectory {}: {:?}", r.id, r.limit);
+        assert!(
+            r.saturated_frac < 0.05,
+            "trajectory {}: {}",
+            r.id,
+            r.saturated_frac
+        );
+    }
 }
 
 #[test]

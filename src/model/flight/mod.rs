@@ -21,7 +21,7 @@ pub use crate::model::result::{
 };
 use crate::model::tether::{
     anchor_at, starting_length, tether_force, winch_command, winch_reel, TetherParams, TetherStep,
-    TENSION_BINS,
+    TENSION_BINS, WINCH_EXCESS_THRUST_SHARE,
 };
 use crate::model::turn_plan::plan_turns;
 use crate::model::vertical::{buoyancy_command, buoyancy_lift, VerticalParams, ELEVATION_BINS};
@@ -537,7 +537,18 @@ pub fn step_guide<T: Num>(
         &line,
     );
     if tp.on {
-        let cmd = winch_command(tp, ts, &f.s, &track, &line, f.abandoned);
+        let excess =
+            T::splat(ctx.engines.max_thrust * <T::R as Real>::c(WINCH_EXCESS_THRUST_SHARE));
+        let cmd = winch_command(
+            tp,
+            ts,
+            &f.s,
+            &track,
+            &line,
+            a.line_wanted,
+            excess,
+            f.abandoned,
+        );
         f.reel_cmd = T::select(m, cmd, f.reel_cmd);
     }
     let vp = &ctx.vertical;
