@@ -311,15 +311,15 @@ pub fn control_begin<T: Num>(
         course
     };
     let to_course = wrap_pi(lead.angle() - s.heading);
-    // The force that flies the course at a fraction `scale` of the
-    // profile's speed, with the arc's centripetal acceleration fed forward,
-    // saturated.
     // On a taut line the profile's speed is at least the speed back to the
     // path (`Tracking::recover`): the line draws the aerostat off the path
     // while its hull turns at a pivot, where the profile is at rest, and
     // the velocity loop alone would leave it there.
     let profile = T::select(taut, track.speed.max(track.recover), track.speed);
     let profile = T::select(past, track.recover, profile);
+    // The force that flies the course at a fraction `scale` of the
+    // profile's speed, with the arc's centripetal acceleration fed forward,
+    // saturated.
     let force_for = |scale: T| {
         let speed = profile * scale;
         let v_des = course.scale(speed);
